@@ -1,0 +1,1 @@
+"""hexfft_bringup."""

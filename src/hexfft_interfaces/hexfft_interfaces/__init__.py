@@ -1,0 +1,1 @@
+"""hexfft_interfaces: the contract every hexfft node speaks through."""

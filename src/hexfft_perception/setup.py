@@ -1,0 +1,25 @@
+"""ament_python setup for hexfft_perception (works with colcon and with pip install -e)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'hexfft_perception'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='hexfft developers',
+    maintainer_email='hexfft@example.org',
+    description="Camera image to hole period: bird's-eye homography, HSV mask, contours, FFT.",
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+        ],
+    },
+)
