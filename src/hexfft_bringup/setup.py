@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer='hexfft developers',
     maintainer_email='hexfft@example.org',
-    description='Fake robot, gait manager, HEXA bridge and the plain-Python bringup of the hexfft graph.',
+    description=('Fake robot, gait manager, HEXA bridge and the plain-Python bringup '
+                 'of the hexfft graph.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

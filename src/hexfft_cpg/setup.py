@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer='hexfft developers',
     maintainer_email='hexfft@example.org',
-    description='Coupled modified Hopf oscillators and HEXA kinematics: 18 joint commands at 100 Hz.',
+    description=('Coupled modified Hopf oscillators and HEXA kinematics: '
+                 '18 joint commands at 100 Hz.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer='hexfft developers',
     maintainer_email='hexfft@example.org',
-    description='The hexfft contract: topic names, message types, QoS, units, joint names and message/numpy conversions.',
+    description=('The hexfft contract: topic names, message types, QoS, units, joint names '
+                 'and message/numpy conversions.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
