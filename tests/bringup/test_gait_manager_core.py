@@ -1,0 +1,150 @@
+"""Gait manager state machine, driven with explicit robot time (no ROS graph)."""
+
+import pytest
+
+from hexfft_bringup.gait_manager import Estimate, GaitManager, ManagerConfig, Phase
+
+
+class ScriptedRobot:
+    """Answers the manager's commands like the CPG node would, after fixed delays."""
+
+    def __init__(self, manager, posture_time=0.2, step_time=1.0):
+        self.manager = manager
+        self.posture_time = posture_time
+        self.step_time = step_time
+        self.state = 'standing'
+        self.steps = 0
+        self.pending = None
+        self.commands = []
+        self.step_lengths = []
+
+    def apply(self, actions, now):
+        for action in actions:
+            if action.kind == 'gait_command':
+                self.commands.append(action.value)
+                word, *count = action.value.split()
+                if word == 'photograph':
+                    self.state = 'to_photograph'
+                    self.pending = (now + self.posture_time, 'photograph', 0)
+                elif word == 'stand':
+                    self.state = 'from_photograph'
+                    self.pending = (now + self.posture_time, 'standing', 0)
+                elif word == 'walk':
+                    self.state = 'walking'
+                    n = int(count[0]) if count else 1
+                    self.pending = (now + n * self.step_time, 'standing', n)
+                elif word == 'stop':
+                    self.state = 'stopped'
+                    self.pending = None
+            elif action.kind == 'step_length':
+                self.step_lengths.append(action.value)
+
+    def tick(self, now):
+        if self.pending and now >= self.pending[0]:
+            _, self.state, n = self.pending
+            self.steps += n
+            self.pending = None
+        self.manager.on_gait_state(self.state, now)
+        self.manager.on_step_count(self.steps, now)
+        self.manager.on_robot_alive(now)
+
+
+def run(manager, robot, period_at, until, dt=0.01, camera=lambda t: True, confidence=0.9):
+    now = 0.0
+    robot.apply(manager.start(now), now)
+    while now < until and manager.phase not in (Phase.DONE, Phase.STOPPED):
+        now = round(now + dt, 6)
+        robot.tick(now)
+        if camera(now):
+            manager.on_camera_frame(now)
+            if robot.state == 'photograph' and round(now / 0.05, 6).is_integer():
+                p = period_at(now)
+                manager.on_estimate(Estimate(p, p - 0.04, confidence, now))
+        robot.apply(manager.update(now), now)
+    return now
+
+
+def make(**kw):
+    config = ManagerConfig(**{'total_steps': 5, **kw})
+    manager = GaitManager(config, planner=lambda period, spacing, holes: period)
+    return manager, ScriptedRobot(manager)
+
+
+def test_full_cycle_walks_the_requested_steps_with_step_equal_to_period():
+    manager, robot = make()
+    run(manager, robot, lambda t: 0.095, until=60)
+    assert manager.phase is Phase.DONE, manager.reason
+    assert robot.steps == 5
+    assert robot.step_lengths == pytest.approx([0.095] * 5)
+    assert robot.commands[:4] == ['photograph', 'stand', 'walk 1', 'photograph']
+    assert len(manager.photograph_pauses) == 5
+    assert all(p < 1.0 for p in manager.photograph_pauses)
+
+
+def test_no_estimate_stops_with_a_reason():
+    manager, robot = make()
+    run(manager, robot, lambda t: float('nan'), until=20)
+    assert manager.phase is Phase.STOPPED
+    assert 'no hole estimate' in manager.reason
+    assert robot.commands[-1] == 'stop'
+
+
+def test_low_confidence_stops():
+    manager, robot = make()
+    run(manager, robot, lambda t: 0.1, until=20, confidence=0.1)
+    assert manager.phase is Phase.STOPPED
+    assert 'low-confidence' in manager.reason
+
+
+def test_infeasible_period_stops_before_walking():
+    manager, robot = make()
+    run(manager, robot, lambda t: 0.20, until=20)
+    assert manager.phase is Phase.STOPPED
+    assert 'outside the feasible range' in manager.reason
+    assert robot.steps == 0 and not any(c.startswith('walk') for c in robot.commands)
+
+
+def test_camera_silence_stops_within_the_timeout():
+    manager, robot = make(total_steps=0, camera_timeout_s=0.5)
+    stop_at = run(manager, robot, lambda t: 0.1, until=30, camera=lambda t: t < 3.0)
+    assert manager.phase is Phase.STOPPED
+    assert 'camera has been silent' in manager.reason
+    assert 3.0 < stop_at <= 3.0 + 0.5 + 0.02
+
+
+def test_sudden_change_is_confirmed_then_used():
+    manager, robot = make(total_steps=6)
+    run(manager, robot, lambda t: 0.095 if t < 4.0 else 0.12, until=60)
+    assert manager.phase is Phase.DONE, manager.reason
+    assert robot.step_lengths[0] == pytest.approx(0.095)
+    assert robot.step_lengths[-1] == pytest.approx(0.12)
+
+
+def test_planner_refusal_stops():
+    config = ManagerConfig(total_steps=3)
+
+    def planner(period, spacing, holes):
+        raise ValueError('no gait puts every foot on solid ground')
+
+    manager = GaitManager(config, planner)
+    robot = ScriptedRobot(manager)
+    run(manager, robot, lambda t: 0.1, until=20)
+    assert manager.phase is Phase.STOPPED
+    assert 'no safe step' in manager.reason
+
+
+def test_link_down_stops():
+    manager, robot = make(total_steps=0)
+    robot.apply(manager.start(0.0), 0.0)
+    manager.on_link_state(False, 0.1)
+    actions = manager.update(0.1)
+    assert manager.phase is Phase.STOPPED
+    assert any(a.kind == 'gait_command' and a.value == 'stop' for a in actions)
+
+
+@pytest.mark.parametrize('bad', [dict(settle_time_s=-1), dict(min_confidence=2.0),
+                                 dict(feasible_period_m=(0.2, 0.1)), dict(total_steps=-1),
+                                 dict(steps_per_photograph=0)])
+def test_bad_configuration_is_refused(bad):
+    with pytest.raises(ValueError):
+        ManagerConfig(**bad)
