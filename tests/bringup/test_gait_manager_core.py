@@ -148,3 +148,12 @@ def test_link_down_stops():
 def test_bad_configuration_is_refused(bad):
     with pytest.raises(ValueError):
         ManagerConfig(**bad)
+
+
+def test_open_loop_walks_a_fixed_step_without_photographs():
+    manager, robot = make(open_loop_step_m=0.10, total_steps=4)
+    run(manager, robot, lambda t: 0.095, until=60)
+    assert manager.phase is Phase.DONE, manager.reason
+    assert robot.steps == 4
+    assert robot.step_lengths == [0.10]
+    assert 'photograph' not in robot.commands

@@ -98,6 +98,8 @@ class ManagerConfig:
         Silence after which the camera or the robot is considered lost.
     transition_timeout_s : float
         Longest wait for the CPG to reach a commanded posture or finish a walk, per step.
+    open_loop_step_m : float or None
+        When set, the paper's open-loop baseline: this fixed step, no photographs, no estimates.
     """
 
     steps_per_photograph: int = 1
@@ -112,6 +114,7 @@ class ManagerConfig:
     camera_timeout_s: float = 0.5
     robot_timeout_s: float = 0.5
     transition_timeout_s: float = 5.0
+    open_loop_step_m: float | None = None
 
     def __post_init__(self):
         positive = ('settle_time_s', 'estimate_timeout_s', 'max_estimate_spread_m',
@@ -131,6 +134,9 @@ class ManagerConfig:
             raise ValueError(f'min_estimates must be an integer >= 1, got {self.min_estimates!r}')
         if not (0.0 <= self.min_confidence <= 1.0):
             raise ValueError(f'min_confidence must be in [0, 1], got {self.min_confidence!r}')
+        if self.open_loop_step_m is not None and not (
+                math.isfinite(self.open_loop_step_m) and self.open_loop_step_m > 0):
+            raise ValueError(f'open_loop_step_m must be positive, got {self.open_loop_step_m!r}')
         low, high = self.feasible_period_m
         if not (math.isfinite(low) and math.isfinite(high) and 0 < low < high):
             raise ValueError(f'feasible_period_m must be (min, max) with 0 < min < max, got '
@@ -285,7 +291,13 @@ class GaitManager:
         return False
 
     def _do_wait_ready(self, now):
-        if self.gait_state == GaitState.STANDING.value:
+        if self.gait_state == GaitState.STANDING.value and self.config.open_loop_step_m:
+            self.step_lengths.append(self.config.open_loop_step_m)
+            self._emit('step_length', self.config.open_loop_step_m)
+            self._pause_started = now
+            self._enter(Phase.RETURN, now, f'open loop, fixed step '
+                                           f'{self.config.open_loop_step_m:.4f} m')
+        elif self.gait_state == GaitState.STANDING.value:
             self._begin_photograph(now)
         elif self._timed_out(now, self.config.transition_timeout_s):
             self._stop(now, 'the CPG did not report standing in time')
@@ -372,6 +384,10 @@ class GaitManager:
             self.steps_done += self._walk_count
             if self.config.total_steps and self.steps_done >= self.config.total_steps:
                 self._enter(Phase.DONE, now, f'walked {self.steps_done} steps')
+                return
+            if self.config.open_loop_step_m:
+                self._pause_started = now
+                self._enter(Phase.RETURN, now, 'open loop, walking on')
                 return
             self._begin_photograph(now)
         elif self._timed_out(now, self.config.transition_timeout_s * self._walk_count):
