@@ -1,0 +1,187 @@
+"""gait_manager_node: sequences photograph, estimate, step length and walk (thin ROS wrapper).
+
+All decisions are in :mod:`hexfft_bringup.gait_manager`; this node converts messages at the
+boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes its actions.
+"""
+
+import math
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import Float64, String
+
+from hexfft_interfaces import ensure_local_discovery, topics
+from hexfft_interfaces.holes import pose_array_to_holes
+from hexfft_interfaces.joints import array_from_joint_state
+from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.stamps import stamp_to_seconds
+
+from .footfall_planner import FootfallPlanner, HolesObservation, PlannerConfig
+from .gait_manager import Estimate, GaitManager, ManagerConfig, Phase
+
+_PARAMETERS = {
+    'steps_per_photograph': 1,
+    'total_steps': 0,
+    'settle_time_s': 0.05,
+    'estimate_timeout_s': 1.5,
+    'min_estimates': 3,
+    'min_confidence': 0.5,
+    'max_estimate_spread_m': 0.003,
+    'change_threshold_m': 0.004,
+    'feasible_period_min_m': 0.09,
+    'feasible_period_max_m': 0.13,
+    'camera_timeout_s': 0.5,
+    'robot_timeout_s': 0.5,
+    'transition_timeout_s': 5.0,
+    'update_rate_hz': 50.0,
+    'phase_correction': True,
+    'open_loop_step_m': 0.0,
+    'foot_radius_m': 0.01,
+    'max_phase_correction_m': 0.01,
+}
+
+
+class GaitManagerNode(Node):
+    """Runs :class:`GaitManager` on ROS topics.
+
+    Parameters (``gait_manager: ros__parameters:``) are those of :class:`ManagerConfig` and
+    :class:`PlannerConfig`; ``open_loop_step_m > 0`` walks the paper's open-loop baseline
+    (fixed step, no photographs).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__('gait_manager', **kwargs)
+        for name, default in _PARAMETERS.items():
+            self.declare_parameter(name, default)
+        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        try:
+            self._config = ManagerConfig(
+                steps_per_photograph=int(p['steps_per_photograph']),
+                total_steps=int(p['total_steps']),
+                settle_time_s=float(p['settle_time_s']),
+                estimate_timeout_s=float(p['estimate_timeout_s']),
+                min_estimates=int(p['min_estimates']),
+                min_confidence=float(p['min_confidence']),
+                max_estimate_spread_m=float(p['max_estimate_spread_m']),
+                change_threshold_m=float(p['change_threshold_m']),
+                feasible_period_m=(float(p['feasible_period_min_m']),
+                                   float(p['feasible_period_max_m'])),
+                camera_timeout_s=float(p['camera_timeout_s']),
+                robot_timeout_s=float(p['robot_timeout_s']),
+                transition_timeout_s=float(p['transition_timeout_s']),
+                open_loop_step_m=float(p['open_loop_step_m']) or None,
+            )
+            self._planner = FootfallPlanner(PlannerConfig(
+                phase_correction=bool(p['phase_correction']),
+                foot_radius_m=float(p['foot_radius_m']),
+                max_phase_correction_m=float(p['max_phase_correction_m']),
+            ))
+            rate = float(p['update_rate_hz'])
+            if not (math.isfinite(rate) and rate > 0):
+                raise ValueError(f'update_rate_hz must be positive, got {rate}')
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f'gait_manager: bad parameter: {exc}') from exc
+        self.manager = GaitManager(self._config, self._planner.plan)
+
+        self._command_pub = create_publisher(self, topics.GAIT_COMMAND)
+        self._step_pub = create_publisher(self, topics.STEP_LENGTH)
+        self._state_pub = create_publisher(self, topics.GAIT_MANAGER_STATE)
+        self._latest = {'period': None, 'spacing': None, 'confidence': 1.0, 'holes': None}
+        create_subscription(self, topics.GAIT_STATE, self._on_gait_state)
+        create_subscription(self, topics.STEP_COUNT, self._on_step_count)
+        create_subscription(self, topics.CAMERA_INFO, self._on_camera_info)
+        create_subscription(self, topics.JOINT_STATES, self._on_joint_states)
+        create_subscription(self, topics.HOLES, self._on_holes)
+        create_subscription(self, topics.HOLE_SPACING, self._on_spacing)
+        create_subscription(self, topics.HOLE_CONFIDENCE, self._on_confidence)
+        create_subscription(self, topics.HOLE_PERIOD, self._on_period)
+        create_subscription(self, topics.LINK_STATE, self._on_link_state)
+        self._timer = self.create_timer(1.0 / rate, self._tick)
+        self.get_logger().info('gait manager ready: ' + (
+            f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
+            if self._config.open_loop_step_m else 'closed loop'))
+
+    # ------------------------------------------------------------------ boundary
+    def _now(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_gait_state(self, msg):
+        self.manager.on_gait_state(msg.data, self._now())
+
+    def _on_step_count(self, msg):
+        self.manager.on_step_count(msg.data, self._now())
+
+    def _on_camera_info(self, msg):
+        self.manager.on_camera_frame(self._now())
+
+    def _on_joint_states(self, msg):
+        try:
+            q = array_from_joint_state(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'ignoring joint_states: {exc}', throttle_duration_sec=2.0)
+            return
+        self.manager.on_robot_alive(self._now())
+        self._planner.observe_joints(q)
+
+    def _on_holes(self, msg):
+        centres, yaw = pose_array_to_holes(msg)
+        self._latest['holes'] = HolesObservation(
+            centres_x=centres[:, 0].copy(), stamp_s=stamp_to_seconds(msg.header.stamp))
+        self.manager.on_holes(self._latest['holes'])
+
+    def _on_spacing(self, msg):
+        self._latest['spacing'] = msg.data
+
+    def _on_confidence(self, msg):
+        self._latest['confidence'] = msg.data
+
+    def _on_period(self, msg):
+        holes = self._latest['holes']
+        if holes is None:
+            return
+        spacing = self._latest['spacing']
+        self.manager.on_estimate(Estimate(
+            period_m=float(msg.data),
+            spacing_m=float(spacing) if spacing is not None else float('nan'),
+            confidence=float(self._latest['confidence']),
+            stamp_s=holes.stamp_s))
+
+    def _on_link_state(self, msg):
+        self.manager.on_link_state(msg.data == 'up', self._now())
+
+    def _tick(self):
+        for action in self.manager.update(self._now()):
+            if action.kind == 'gait_command':
+                self._command_pub.publish(String(data=action.value))
+            elif action.kind == 'step_length':
+                self._step_pub.publish(Float64(data=float(action.value)))
+            elif action.kind == 'state':
+                self._state_pub.publish(String(data=action.value))
+                log = self.get_logger().warning if self.manager.phase is Phase.STOPPED \
+                    else self.get_logger().info
+                log(action.value)
+
+    @property
+    def finished(self):
+        """True once the manager is DONE or STOPPED."""
+        return self.manager.phase in (Phase.DONE, Phase.STOPPED)
+
+
+def main(args=None):
+    ensure_local_discovery()
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = GaitManagerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
