@@ -1,0 +1,192 @@
+"""Rigid-body helpers of the fake robot: least-squares fit, rotations, support polygon (pure).
+
+Rotations are 3x3 matrices that map body coordinates to world coordinates
+(``p_world = R @ p_body + t``). Euler angles are roll-pitch-yaw about fixed x, y, z
+(``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``); quaternions are (x, y, z, w) as in geometry_msgs.
+"""
+
+import math
+
+import numpy as np
+
+
+def fit_rigid(body_points, world_points, min_extent_m=1e-3):
+    """Least-squares rigid transform that maps body points onto world points (Kabsch).
+
+    Finds ``R, t`` minimising ``sum_i |R @ b_i + t - w_i|^2`` with ``R`` a proper rotation.
+
+    Parameters
+    ----------
+    body_points : array_like, shape (N, 3)
+        Points in the body frame (m), N >= 3 and not collinear.
+    world_points : array_like, shape (N, 3)
+        The same points in the world frame (m).
+    min_extent_m : float
+        Minimum RMS spread (m) of the points across their best-fit line; below it the
+        rotation about that line is undetermined.
+
+    Returns
+    -------
+    R : numpy.ndarray, shape (3, 3)
+    t : numpy.ndarray, shape (3,)
+        World position (m) of the body origin.
+
+    Raises
+    ------
+    ValueError
+        For mismatched shapes, fewer than 3 points, or (nearly) collinear points.
+    """
+    b = np.asarray(body_points, dtype=np.float64)
+    w = np.asarray(world_points, dtype=np.float64)
+    if b.ndim != 2 or b.shape[1] != 3 or b.shape != w.shape:
+        raise ValueError(f'body_points and world_points must both be (N, 3), got {b.shape} '
+                         f'and {w.shape}')
+    fit = try_fit_rigid(b, w, min_extent_m)
+    if fit is None:
+        raise ValueError('a rigid fit needs at least 3 points that are not collinear')
+    return fit
+
+
+def try_fit_rigid(b, w, min_extent_m=1e-3):
+    """:func:`fit_rigid` for validated float (N, 3) arrays; None when the fit is undetermined.
+
+    The spread test reuses the SVD of the cross-covariance: for matching point sets its
+    singular values are N times the squared RMS spreads along the principal axes.
+    """
+    n = b.shape[0]
+    if n < 3:
+        return None
+    bc = b.sum(axis=0) / n
+    wc = w.sum(axis=0) / n
+    H = (b - bc).T @ (w - wc)
+    U, S, Vt = np.linalg.svd(H)
+    if S[1] < n * min_extent_m * min_extent_m:
+        return None
+    d = np.linalg.det(Vt.T @ U.T)
+    if d < 0:
+        Vt = Vt.copy()
+        Vt[2] = -Vt[2]
+    R = Vt.T @ U.T
+    return R, wc - R @ bc
+
+
+def is_well_spread(points, min_extent_m=1e-3):
+    """Whether points span a plane: RMS spread across their best-fit line >= ``min_extent_m``.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+    min_extent_m : float
+        Minimum spread (m).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.shape[0] < 3:
+        return False
+    s = np.linalg.svd(p - p.mean(axis=0), compute_uv=False)
+    return bool(s[1] / math.sqrt(p.shape[0]) >= min_extent_m)
+
+
+def rotation_from_rpy(roll, pitch, yaw):
+    """Rotation matrix (3, 3) of roll, pitch, yaw (rad), ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def rpy_from_rotation(R):
+    """(roll, pitch, yaw) in rad of a rotation matrix (3, 3); inverse of rotation_from_rpy."""
+    R = np.asarray(R, dtype=np.float64)
+    pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
+    roll = math.atan2(R[2, 1], R[2, 2])
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    return roll, pitch, yaw
+
+
+def quaternion_from_rotation(R):
+    """Unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (3, 3)."""
+    R = np.asarray(R, dtype=np.float64)
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = [0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = [(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
+    q = np.asarray(q)
+    q /= np.linalg.norm(q)
+    return q if q[3] >= 0 else -q
+
+
+def support_margin(points_xy, query_xy):
+    """Signed distance (m) from a point to the edge of the convex hull of support points.
+
+    Parameters
+    ----------
+    points_xy : array_like, shape (N, 2)
+        Stance foot positions on the ground (m).
+    query_xy : array_like, shape (2,)
+        The point to test, e.g. the body centre's ground projection (m).
+
+    Returns
+    -------
+    float
+        Positive inside the support polygon, negative outside; ``-inf`` for fewer than 3
+        points or a degenerate (collinear) hull.
+    """
+    pts = np.asarray(points_xy, dtype=np.float64)
+    q = np.asarray(query_xy, dtype=np.float64)
+    if pts.shape[0] < 3:
+        return -math.inf
+    hull = _convex_hull(pts)
+    if len(hull) < 3:
+        return -math.inf
+    margin = math.inf
+    inside = True
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
+        edge = b - a
+        length = math.hypot(edge[0], edge[1])
+        # Hull is counter-clockwise: the inside is to the left of every edge.
+        cross = (edge[0] * (q[1] - a[1]) - edge[1] * (q[0] - a[0])) / length
+        margin = min(margin, cross)
+        inside &= cross >= 0
+    if inside:
+        return float(margin)
+    return -float(min(_segment_distance(q, a, b)
+                      for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True)))
+
+
+def _segment_distance(q, a, b):
+    ab = b - a
+    s = np.clip(np.dot(q - a, ab) / max(np.dot(ab, ab), 1e-300), 0.0, 1.0)
+    return float(np.linalg.norm(q - (a + s * ab)))
+
+
+def _convex_hull(pts):
+    """Counter-clockwise convex hull (Andrew's monotone chain) of (N, 2) points."""
+    order = np.lexsort((pts[:, 1], pts[:, 0]))
+    p = [tuple(pts[i]) for i in order]
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for pt in p:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], pt) <= 1e-15:
+            lower.pop()
+        lower.append(pt)
+    for pt in reversed(p):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], pt) <= 1e-15:
+            upper.pop()
+        upper.append(pt)
+    return np.asarray(lower[:-1] + upper[:-1])
