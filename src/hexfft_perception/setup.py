@@ -12,6 +12,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
     ],
+    package_data={PACKAGE: ['data/*.csv']},
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='hexfft developers',
@@ -20,6 +21,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'perception_node = hexfft_perception.perception_node:main',
+            'hexfft_calibrate = hexfft_perception.calibrate:main',
+            'hexfft_estimate = hexfft_perception.estimate:main',
+            'hexfft_perception_bench = hexfft_perception.bench:main',
         ],
     },
 )

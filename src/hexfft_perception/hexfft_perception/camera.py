@@ -1,0 +1,321 @@
+"""Pinhole camera model, camera poses and the photograph-posture camera configuration.
+
+Frames follow REP 103 (see ``docs/architecture.md``):
+
+- a *reference* frame (``world`` or ``base_footprint``): x forward, y left, z up, ground at z = 0;
+- ``camera_optical_frame``: z out of the lens, x right, y down.
+
+A pose ``T_ref_camera`` is a (4, 4) homogeneous matrix that maps points from the camera optical
+frame into the reference frame (its last column is the camera position in the reference frame).
+
+The defaults (:data:`DEFAULT_INTRINSICS`, :data:`DEFAULT_MOUNT`) are the ones written in
+``config/camera.yaml``; the fake robot and the perception tests read the same numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+__all__ = [
+    'DEFAULT_INTRINSICS',
+    'DEFAULT_MOUNT',
+    'CameraIntrinsics',
+    'CameraMount',
+    'camera_pose',
+    'default_camera_config_path',
+    'ground_to_pixel_homography',
+    'load_camera_config',
+    'pixel_to_ground_homography',
+    'project_ground_points',
+]
+
+
+def _finite_positive(name, value):
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f'{name} must be a finite positive number, got {value!r}')
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraIntrinsics:
+    """Intrinsics of an undistorted pinhole camera.
+
+    Pixel centres sit at integer coordinates (OpenCV convention): the image spans
+    u in [-0.5, width - 0.5], v in [-0.5, height - 0.5].
+
+    Attributes
+    ----------
+    width, height : int
+        Image size in pixels.
+    fx, fy : float
+        Focal lengths in pixels.
+    cx, cy : float
+        Principal point in pixels.
+    """
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    def __post_init__(self):
+        for name in ('width', 'height'):
+            value = getattr(self, name)
+            if int(value) != value or value <= 0:
+                raise ValueError(f'{name} must be a positive integer, got {value!r}')
+            object.__setattr__(self, name, int(value))
+        for name in ('fx', 'fy'):
+            object.__setattr__(self, name, _finite_positive(name, getattr(self, name)))
+        for name in ('cx', 'cy'):
+            value = float(getattr(self, name))
+            if not math.isfinite(value):
+                raise ValueError(f'{name} must be finite, got {value!r}')
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def centred(cls, width=640, height=480, focal_px=685.0):
+        """Square pixels and the principal point at the image centre.
+
+        Parameters
+        ----------
+        width, height : int
+            Image size in pixels (640x480 by default; HEXA's own frames are 1280x720).
+        focal_px : float
+            Focal length in pixels (685 px, the paper's Table 1 average, by default).
+        """
+        return cls(width, height, focal_px, focal_px, (width - 1) / 2.0, (height - 1) / 2.0)
+
+    @property
+    def size(self):
+        """``(width, height)`` in pixels, the order OpenCV uses."""
+        return (self.width, self.height)
+
+    @property
+    def matrix(self):
+        """The (3, 3) camera matrix K."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def scaled(self, width, height):
+        """Intrinsics of the same camera after resizing its images to ``width`` x ``height``."""
+        sx, sy = width / self.width, height / self.height
+        return CameraIntrinsics(width, height, self.fx * sx, self.fy * sy,
+                                (self.cx + 0.5) * sx - 0.5, (self.cy + 0.5) * sy - 0.5)
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraMount:
+    """Camera pose relative to ``base_footprint`` in the photograph posture.
+
+    Attributes
+    ----------
+    x, y, z : float
+        Position of the camera's optical centre (m) in ``base_footprint``; z is the height above
+        the ground.
+    pitch : float
+        Downward tilt of the optical axis below the horizontal (rad, positive looks down).
+    yaw : float
+        Rotation of the optical axis about +z (rad, positive looks left).
+    roll : float
+        Rotation about the optical axis (rad, REP 103 sense about the forward axis).
+    """
+
+    x: float
+    y: float
+    z: float
+    pitch: float
+    yaw: float = 0.0
+    roll: float = 0.0
+
+    def __post_init__(self):
+        for field in dataclasses.fields(self):
+            value = float(getattr(self, field.name))
+            if not math.isfinite(value):
+                raise ValueError(f'camera mount {field.name} must be finite, got {value!r}')
+            object.__setattr__(self, field.name, value)
+        if self.z <= 0:
+            raise ValueError(f'camera height z must be above the ground (> 0 m), got {self.z}')
+        if not 0.0 < self.pitch < math.pi / 2:
+            raise ValueError(f'camera pitch must look down at the ground, 0 < pitch < pi/2 rad, '
+                             f'got {self.pitch}')
+
+    def pose(self):
+        """``T_base_footprint_camera_optical``, shape (4, 4)."""
+        return camera_pose((self.x, self.y, self.z), self.pitch, self.yaw, self.roll)
+
+
+DEFAULT_INTRINSICS = CameraIntrinsics.centred(640, 480, 685.0)
+"""640x480, f = 685 px (paper, Table 1), principal point at the centre."""
+
+DEFAULT_MOUNT = CameraMount(x=0.05, y=0.0, z=0.14, pitch=math.radians(33.0))
+"""Photograph posture: 5 cm ahead of the body centre, 14 cm above the ground, 33 deg down."""
+
+
+def camera_pose(position, pitch, yaw=0.0, roll=0.0):
+    """Pose of a camera optical frame in a REP 103 reference frame.
+
+    The camera is first given a body-like frame (x forward, y left, z up) rotated by
+    ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``, so a positive pitch tips the view down; the optical frame
+    then has z along that forward axis, x to its right and y down.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        Optical centre (m) in the reference frame.
+    pitch, yaw, roll : float
+        Angles (rad).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4)
+        ``T_ref_camera``: maps camera optical coordinates to reference coordinates.
+    """
+    position = np.asarray(position, dtype=float)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise ValueError(f'position must be 3 finite numbers, got {position!r}')
+    if not all(math.isfinite(a) for a in (pitch, yaw, roll)):
+        raise ValueError('pitch, yaw and roll must be finite')
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    cr, sr = math.cos(roll), math.sin(roll)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    body = rz @ ry @ rx
+    # Optical axes expressed in the body-like frame: x_opt = -y, y_opt = -z, z_opt = +x.
+    body_from_optical = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    pose = np.eye(4)
+    pose[:3, :3] = body @ body_from_optical
+    pose[:3, 3] = position
+    return pose
+
+
+def _check_pose(T_ref_camera):
+    pose = np.asarray(T_ref_camera, dtype=float)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise ValueError(f'camera pose must be a finite (4, 4) matrix, got shape {pose.shape}')
+    rotation = pose[:3, :3]
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6) or np.linalg.det(
+            rotation) < 0:
+        raise ValueError('camera pose rotation must be a proper rotation matrix')
+    if pose[2, 3] <= 0:
+        raise ValueError(f'camera must be above the ground plane z = 0, got z = {pose[2, 3]}')
+    return pose
+
+
+def pixel_to_ground_homography(intrinsics, T_ref_camera):
+    """Homography from image pixels to ground-plane coordinates.
+
+    A pixel ``(u, v, 1)`` maps to ``G @ (u, v, 1) ~ (x, y, 1)``, the point where its ray meets the
+    ground z = 0 of the reference frame. The result is meaningful where the third component of
+    ``G @ p`` is negative before normalisation (the ray points down); see
+    :func:`hexfft_perception.render.ground_footprints`.
+
+    Parameters
+    ----------
+    intrinsics : CameraIntrinsics
+    T_ref_camera : array_like, shape (4, 4)
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+    """
+    pose = _check_pose(T_ref_camera)
+    centre = pose[:3, 3]
+    k_inv = np.linalg.inv(intrinsics.matrix)
+    # Ray d = R K^-1 p meets z = 0 at C + t d with t = -Cz / dz, i.e. (x, y) =
+    # (Cx dz - Cz dx, Cy dz - Cz dy) / dz.
+    mix = np.array([[-centre[2], 0.0, centre[0]], [0.0, -centre[2], centre[1]], [0.0, 0.0, 1.0]])
+    return mix @ pose[:3, :3] @ k_inv
+
+
+def ground_to_pixel_homography(intrinsics, T_ref_camera):
+    """Inverse of :func:`pixel_to_ground_homography`: ground (x, y, 1) -> pixel (u, v, 1)."""
+    return np.linalg.inv(pixel_to_ground_homography(intrinsics, T_ref_camera))
+
+
+def project_ground_points(intrinsics, T_ref_camera, points_xy):
+    """Project ground points (z = 0) into the image.
+
+    Parameters
+    ----------
+    intrinsics : CameraIntrinsics
+    T_ref_camera : array_like, shape (4, 4)
+    points_xy : array_like, shape (N, 2)
+        Ground points (m) in the reference frame.
+
+    Returns
+    -------
+    pixels : numpy.ndarray, shape (N, 2)
+        ``(u, v)`` in pixels.
+    in_front : numpy.ndarray of bool, shape (N,)
+        Whether each point lies in front of the camera (positive depth).
+    """
+    pose = _check_pose(T_ref_camera)
+    pts = np.asarray(points_xy, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f'points_xy must have shape (N, 2), got {pts.shape}')
+    world = np.column_stack([pts, np.zeros(len(pts))])
+    cam = (world - pose[:3, 3]) @ pose[:3, :3]
+    depth = cam[:, 2]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        uv = (cam[:, :2] / depth[:, None]) * [intrinsics.fx, intrinsics.fy] + [
+            intrinsics.cx, intrinsics.cy]
+    return uv, depth > 0
+
+
+def default_camera_config_path():
+    """``config/camera.yaml`` of the source tree (the workspace root above ``src/``)."""
+    return Path(__file__).resolve().parents[3] / 'config' / 'camera.yaml'
+
+
+def load_camera_config(path=None):
+    """Read intrinsics and the photograph-posture mount from ``config/camera.yaml``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        YAML file with ``camera: {width, height, fx, fy, cx, cy}`` and
+        ``photograph_mount: {x, y, z, pitch_deg, yaw_deg, roll_deg}``. When omitted, the
+        workspace's ``config/camera.yaml`` is read if it exists, else the built-in defaults
+        (which equal that file) are returned.
+
+    Returns
+    -------
+    intrinsics : CameraIntrinsics
+    mount : CameraMount
+
+    Raises
+    ------
+    ValueError
+        When the file is missing keys or holds invalid values.
+    FileNotFoundError
+        When an explicit ``path`` does not exist.
+    """
+    if path is None:
+        path = default_camera_config_path()
+        if not path.exists():
+            return DEFAULT_INTRINSICS, DEFAULT_MOUNT
+    path = Path(path)
+    with path.open() as handle:
+        data = yaml.safe_load(handle) or {}
+    try:
+        cam = data['camera']
+        mount = data['photograph_mount']
+        intrinsics = CameraIntrinsics(cam['width'], cam['height'], cam['fx'], cam['fy'],
+                                      cam['cx'], cam['cy'])
+        camera_mount = CameraMount(
+            x=mount['x'], y=mount['y'], z=mount['z'], pitch=math.radians(mount['pitch_deg']),
+            yaw=math.radians(mount.get('yaw_deg', 0.0)),
+            roll=math.radians(mount.get('roll_deg', 0.0)))
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f'{path}: camera config needs camera.{{width,height,fx,fy,cx,cy}} and '
+                         f'photograph_mount.{{x,y,z,pitch_deg}}; problem: {exc!r}') from exc
+    return intrinsics, camera_mount
