@@ -1,0 +1,279 @@
+"""perception_node: camera frames in, hole period, spacing and hole positions out.
+
+Subscribes ``CAMERA_IMAGE`` (sensor QoS, newest frame only) and publishes, per accepted frame
+and in this order, ``HOLES`` (stamped with the source image's time), ``HOLE_PERIOD``,
+``HOLE_SPACING`` and ``HOLE_CONFIDENCE``; ``PERCEPTION_DEBUG_IMAGE`` only while someone
+subscribes to it (see :mod:`hexfft_interfaces.topics`).
+
+Threading: the subscription callback only stores the message (microseconds) in its own callback
+group; a worker thread owned by the node takes the newest stored frame, at most
+``max_rate_hz`` times a second, and runs the pipeline. Frames that arrive meanwhile replace the
+stored one, so stale frames are dropped, never queued, and no executor thread is ever blocked
+by image processing: a CPG timer in the same process keeps its 100 Hz with any executor
+(a MultiThreadedExecutor is still recommended when several nodes share a process).
+
+Parameters (validated at start; see ``config/perception.yaml``): ``calibration_file``,
+``hsv_lower``, ``hsv_upper``, ``min_confidence``, ``max_rate_hz``, ``method``, ``metric``,
+``focal_px``, ``pinhole_distance_m``, ``warn_period_s``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+
+import cv2
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from std_msgs.msg import Float64
+
+from hexfft_interfaces import ensure_local_discovery, topics
+from hexfft_interfaces.holes import holes_to_pose_array
+from hexfft_interfaces.image import image_to_numpy, numpy_to_image
+from hexfft_interfaces.ros import create_publisher, create_subscription
+
+from .birdseye import CalibrationError, load_calibration
+from .debug_view import annotate_crop
+from .pipeline import PIPELINE_METHODS, HolePipeline, PinholeScale, PipelineConfig
+from .segmentation import ORANGE_HSV_LOWER, ORANGE_HSV_UPPER, SegmentationConfig
+
+_TO_BGR = {
+    'bgr8': None,
+    '8UC3': None,
+    'rgb8': cv2.COLOR_RGB2BGR,
+    'bgra8': cv2.COLOR_BGRA2BGR,
+    'rgba8': cv2.COLOR_RGBA2BGR,
+}
+
+
+class PerceptionConfigError(ValueError):
+    """A parameter of perception_node is invalid; the message says which and how to fix it."""
+
+
+class PerceptionNode(Node):
+    """Hole period from camera frames (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('perception_node', **kwargs)
+        self._declare_parameters()
+        self._pipeline, self._min_confidence, self._min_interval, self._warn_period = (
+            self._read_parameters())
+        self._holes_pub = create_publisher(self, topics.HOLES)
+        self._period_pub = create_publisher(self, topics.HOLE_PERIOD)
+        self._spacing_pub = create_publisher(self, topics.HOLE_SPACING)
+        self._confidence_pub = create_publisher(self, topics.HOLE_CONFIDENCE)
+        self._debug_pub = create_publisher(self, topics.PERCEPTION_DEBUG_IMAGE)
+        self._condition = threading.Condition()
+        self._latest = None
+        self._stopping = False
+        self._stats = {'received': 0, 'dropped': 0, 'processed': 0, 'published': 0,
+                       'rejected': 0, 'errors': 0}
+        self._image_group = MutuallyExclusiveCallbackGroup()
+        self._image_sub = create_subscription(self, topics.CAMERA_IMAGE, self._on_image,
+                                              callback_group=self._image_group)
+        self._worker = threading.Thread(target=self._work, name='perception_worker',
+                                        daemon=True)
+        self._worker.start()
+        cal = self._pipeline.calibration
+        self.get_logger().info(
+            f'calibration {self.get_parameter("calibration_file").value}: camera '
+            f'{cal.image_size[0]}x{cal.image_size[1]}, bird\'s-eye {cal.birdseye_size[0]}x'
+            f'{cal.birdseye_size[1]} px at {cal.scale:g} px/m; at most '
+            f'{1.0 / self._min_interval:g} Hz, min confidence {self._min_confidence:g}')
+
+    # -- parameters ---------------------------------------------------------------------------
+
+    def _declare_parameters(self):
+        def describe(text):
+            return ParameterDescriptor(description=text)
+
+        self.declare_parameter('calibration_file', '', describe(
+            "bird's-eye calibration YAML from python -m hexfft_perception.calibrate"))
+        self.declare_parameter('hsv_lower', list(ORANGE_HSV_LOWER),
+                               describe('lower HSV bound of the hole colour (H 0..179)'))
+        self.declare_parameter('hsv_upper', list(ORANGE_HSV_UPPER),
+                               describe('upper HSV bound of the hole colour'))
+        self.declare_parameter('min_confidence', 0.5,
+                               describe('estimates below this confidence (0..1) are dropped'))
+        self.declare_parameter('max_rate_hz', 10.0, describe('frames processed per second'))
+        self.declare_parameter('method', 'centres', describe(
+            f'period estimator: {", ".join(PIPELINE_METHODS)}'))
+        self.declare_parameter('metric', 'calibration', describe(
+            'pixels to metres: calibration (scale) or pinhole (Eqs. 9-10)'))
+        self.declare_parameter('focal_px', 685.0, describe('focal length for metric=pinhole'))
+        self.declare_parameter('pinhole_distance_m', 0.257, describe(
+            'camera to image-centre ground distance for metric=pinhole'))
+        self.declare_parameter('warn_period_s', 5.0,
+                               describe('seconds between repeated warnings'))
+
+    def _read_parameters(self):
+        p = {name: self.get_parameter(name).value for name in (
+            'calibration_file', 'hsv_lower', 'hsv_upper', 'min_confidence', 'max_rate_hz',
+            'method', 'metric', 'focal_px', 'pinhole_distance_m', 'warn_period_s')}
+
+        def number(name, low=None, high=None, low_open=False):
+            value = p[name]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not math.isfinite(value):
+                raise PerceptionConfigError(f'parameter {name} must be a finite number, got '
+                                            f'{value!r}')
+            if low is not None and (value < low or (low_open and value == low)):
+                raise PerceptionConfigError(f'parameter {name} must be '
+                                            f'{">" if low_open else ">="} {low}, got {value}')
+            if high is not None and value > high:
+                raise PerceptionConfigError(f'parameter {name} must be <= {high}, got {value}')
+            return float(value)
+
+        min_confidence = number('min_confidence', 0.0, 1.0)
+        rate = number('max_rate_hz', 0.0, 1000.0, low_open=True)
+        warn_period = number('warn_period_s', 0.0, low_open=True)
+        if p['method'] not in PIPELINE_METHODS:
+            raise PerceptionConfigError(f'parameter method must be one of {PIPELINE_METHODS}, '
+                                        f'got {p["method"]!r}')
+        if p['metric'] not in ('calibration', 'pinhole'):
+            raise PerceptionConfigError(f"parameter metric must be 'calibration' or 'pinhole', "
+                                        f'got {p["metric"]!r}')
+        pinhole = None
+        if p['metric'] == 'pinhole':
+            pinhole = PinholeScale(number('focal_px', 0.0, low_open=True),
+                                   number('pinhole_distance_m', 0.0, low_open=True))
+        try:
+            segmentation = SegmentationConfig(hsv_lower=tuple(p['hsv_lower']),
+                                              hsv_upper=tuple(p['hsv_upper']))
+        except (TypeError, ValueError) as exc:
+            raise PerceptionConfigError(f'parameters hsv_lower/hsv_upper: {exc}') from None
+        try:
+            calibration = load_calibration(p['calibration_file'])
+        except CalibrationError as exc:
+            raise PerceptionConfigError(
+                f'parameter calibration_file: {exc} Then start the node with '
+                f'--ros-args -p calibration_file:=/path/to/calibration.yaml') from None
+        pipeline = HolePipeline(calibration, PipelineConfig(
+            segmentation=segmentation, method=p['method'], pinhole=pinhole))
+        return pipeline, min_confidence, 1.0 / rate, warn_period
+
+    # -- frames -------------------------------------------------------------------------------
+
+    def _on_image(self, msg):
+        with self._condition:
+            self._stats['received'] += 1
+            if self._latest is not None:
+                self._stats['dropped'] += 1
+            self._latest = msg
+            self._condition.notify()
+
+    def stats(self):
+        """Counters: received, dropped (replaced before processing), processed, published,
+        rejected (no holes / low confidence) and errors (bad frames)."""
+        with self._condition:
+            return dict(self._stats)
+
+    def _work(self):
+        next_allowed = 0.0
+        while True:
+            with self._condition:
+                while not self._stopping and (
+                        self._latest is None or time.monotonic() < next_allowed):
+                    timeout = None if self._latest is None else next_allowed - time.monotonic()
+                    self._condition.wait(timeout)
+                if self._stopping:
+                    return
+                msg, self._latest = self._latest, None
+            next_allowed = time.monotonic() + self._min_interval
+            try:
+                self._process(msg)
+            except Exception as exc:  # noqa: BLE001 - one bad frame must not stop the node
+                if not rclpy.ok(context=self.context) or self._stopping:
+                    return
+                with self._condition:
+                    self._stats['errors'] += 1
+                self.get_logger().error(f'frame skipped after an unexpected error: {exc!r}',
+                                        throttle_duration_sec=self._warn_period)
+
+    def _process(self, msg):
+        log = self.get_logger()
+        try:
+            image = self._to_bgr(msg)
+            want_debug = self._debug_pub.get_subscription_count() > 0
+            result = self._pipeline.process(image, keep_images=want_debug)
+        except ValueError as exc:  # bad encoding, truncated data, size, ... (and calibration)
+            with self._condition:
+                self._stats['errors'] += 1
+            log.warning(f'frame skipped: {exc}', throttle_duration_sec=self._warn_period)
+            return
+        with self._condition:
+            self._stats['processed'] += 1
+        if want_debug:
+            self._debug_pub.publish(numpy_to_image(annotate_crop(result), 'bgr8',
+                                                   stamp=msg.header.stamp,
+                                                   frame_id=msg.header.frame_id))
+        if not result.ok:
+            with self._condition:
+                self._stats['rejected'] += 1
+            log.warning(f'no estimate: {result.reason}; check the camera view and the HSV '
+                        f'bounds', throttle_duration_sec=self._warn_period)
+            return
+        if result.confidence < self._min_confidence:
+            with self._condition:
+                self._stats['rejected'] += 1
+            log.warning(f'estimate {result.period_m:.4f} m dropped: confidence '
+                        f'{result.confidence:.2f} < min_confidence {self._min_confidence:g}',
+                        throttle_duration_sec=self._warn_period)
+            return
+        self._holes_pub.publish(holes_to_pose_array(
+            result.hole_centres_x, result.hole_centres_y, stamp=msg.header.stamp))
+        self._period_pub.publish(Float64(data=float(result.period_m)))
+        self._spacing_pub.publish(Float64(data=float(result.spacing_m)))
+        self._confidence_pub.publish(Float64(data=float(result.confidence)))
+        with self._condition:
+            self._stats['published'] += 1
+        log.debug(f'period {result.period_m:.4f} m, spacing {result.spacing_m:.4f} m, '
+                  f'confidence {result.confidence:.2f}, {result.timings_ms["total"]:.1f} ms')
+
+    @staticmethod
+    def _to_bgr(msg):
+        if msg.encoding not in _TO_BGR:
+            raise ValueError(f'encoding {msg.encoding!r} is not a colour image; the hole mask '
+                             f'needs one of {sorted(_TO_BGR)}')
+        image = image_to_numpy(msg)
+        code = _TO_BGR[msg.encoding]
+        return image if code is None else cv2.cvtColor(image, code)
+
+    def destroy_node(self):
+        with self._condition:
+            self._stopping = True
+            self._condition.notify_all()
+        if self._worker.is_alive() and threading.current_thread() is not self._worker:
+            self._worker.join(timeout=5.0)
+        return super().destroy_node()
+
+
+def main(args=None):
+    ensure_local_discovery()
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = PerceptionNode()
+        executor = MultiThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except PerceptionConfigError as exc:
+        print(f'perception_node: {exc}', file=sys.stderr)
+        status = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

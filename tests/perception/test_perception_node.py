@@ -1,0 +1,174 @@
+"""perception_node in-process: rendered frames in on the camera topic, hole period out."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from hexfft_interfaces import topics
+from hexfft_interfaces.holes import pose_array_to_holes
+from hexfft_interfaces.image import numpy_to_image
+from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_perception import camera, render, scenes
+
+pytestmark = pytest.mark.ros
+
+PERIOD = 0.1037
+
+
+@pytest.fixture(scope='module')
+def calibration_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp('perception') / 'calibration.yaml'
+    scenes.calibrate_in_the_loop().save(path)
+    return str(path)
+
+
+@pytest.fixture(scope='module')
+def frame():
+    field = render.HoleField(period=PERIOD, width=0.04, first_centre=0.16)
+    scene = render.Scene(objects=(field, render.Disc(0.16 + 1.5 * PERIOD, 0.03, 0.015)))
+    return render.render(camera.DEFAULT_INTRINSICS, camera.DEFAULT_MOUNT.pose(), scene,
+                         scenes.HARD_EFFECTS, rng=5)
+
+
+def _make_node(ros_context, calibration_file, **params):
+    from rclpy.parameter import Parameter
+
+    from hexfft_perception.perception_node import PerceptionNode
+
+    overrides = [Parameter('calibration_file', value=calibration_file),
+                 Parameter('max_rate_hz', value=100.0)]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    return PerceptionNode(context=ros_context, parameter_overrides=overrides)
+
+
+class _Harness:
+    def __init__(self, ros_context, executor, node):
+        from rclpy.node import Node
+        from ros_helpers import Collector
+
+        self.executor = executor
+        self.node = node
+        self.client = Node('perception_test_client', context=ros_context)
+        self.camera = create_publisher(self.client, topics.CAMERA_IMAGE)
+        self.periods, self.holes, self.spacing = Collector(), Collector(), Collector()
+        self.debug = Collector()
+        create_subscription(self.client, topics.HOLE_PERIOD, self.periods)
+        create_subscription(self.client, topics.HOLES, self.holes)
+        create_subscription(self.client, topics.HOLE_SPACING, self.spacing)
+        executor.add_node(node)
+        executor.add_node(self.client)
+
+    def send_until(self, msg, predicate, timeout_s=10.0):
+        """Publish ``msg`` every 0.1 s (sensor QoS is best effort) until ``predicate()``."""
+        from ros_helpers import spin_until, wait_for_subscribers
+
+        assert wait_for_subscribers(self.executor, self.camera, 1, timeout_s=5.0)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            self.camera.publish(msg)
+            if spin_until(self.executor, predicate, timeout_s=0.1):
+                return True
+        return False
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.executor.remove_node(self.client)
+        self.node.destroy_node()
+        self.client.destroy_node()
+
+
+def test_rendered_scene_in_hole_period_out(ros_context, executor, calibration_file, frame):
+    node = _make_node(ros_context, calibration_file)
+    h = _Harness(ros_context, executor, node)
+    try:
+        msg = numpy_to_image(frame, 'bgr8', frame_id='camera_optical_frame')
+        msg.header.stamp.sec = 42
+        assert h.send_until(msg, lambda: len(h.periods) and len(h.holes) and len(h.spacing))
+        assert abs(h.periods.last.data - PERIOD) <= 1e-3
+        assert abs(h.spacing.last.data - (PERIOD - 0.04)) <= 1.5e-3
+        centres, yaw = pose_array_to_holes(h.holes.last)
+        assert h.holes.last.header.stamp.sec == 42
+        assert h.holes.last.header.frame_id == 'base_footprint'
+        truth = 0.16 + PERIOD * np.arange(10)
+        assert len(centres) >= 2
+        for x in centres[:, 0]:
+            assert np.min(np.abs(truth - x)) < 1e-3
+        np.testing.assert_allclose(yaw, math.pi / 2)
+    finally:
+        h.close()
+
+
+def test_bad_frames_are_skipped_and_the_next_good_frame_is_served(
+        ros_context, executor, calibration_file, frame):
+    node = _make_node(ros_context, calibration_file)
+    h = _Harness(ros_context, executor, node)
+    try:
+        good = numpy_to_image(frame, 'bgr8')
+        mono = numpy_to_image(frame[:, :, 0].copy(), 'mono8')
+        truncated = numpy_to_image(frame, 'bgr8')
+        truncated.data = truncated.data[:-100]
+        empty = numpy_to_image(frame, 'bgr8')
+        empty.height, empty.width, empty.step, empty.data = 0, 0, 0, []
+        black = numpy_to_image(np.zeros_like(frame), 'bgr8')
+        orange = numpy_to_image(np.full_like(frame, render.ORANGE_BGR), 'bgr8')
+        odd_size = numpy_to_image(frame[:100, :150].copy(), 'bgr8')
+        for bad in (mono, truncated, empty, odd_size):
+            before = node.stats()['errors']
+            assert h.send_until(bad, lambda b=before: node.stats()['errors'] > b)
+        for no_holes in (black, orange):
+            before = node.stats()['rejected']
+            assert h.send_until(no_holes, lambda b=before: node.stats()['rejected'] > b)
+        assert len(h.periods) == 0
+        assert h.send_until(good, lambda: len(h.periods) > 0)
+        assert abs(h.periods.last.data - PERIOD) <= 1e-3
+        # rgb8 frames are converted, not misread.
+        rgb = numpy_to_image(np.ascontiguousarray(frame[:, :, ::-1]), 'rgb8')
+        count = len(h.periods)
+        assert h.send_until(rgb, lambda: len(h.periods) > count)
+        assert abs(h.periods.last.data - PERIOD) <= 1e-3
+    finally:
+        h.close()
+
+
+def test_debug_image_only_when_subscribed(ros_context, executor, calibration_file, frame):
+    from ros_helpers import Collector, wait_for_publishers
+
+    node = _make_node(ros_context, calibration_file)
+    h = _Harness(ros_context, executor, node)
+    try:
+        debug = Collector()
+        sub = create_subscription(h.client, topics.PERCEPTION_DEBUG_IMAGE, debug)
+        assert wait_for_publishers(executor, sub, 1)
+        assert h.send_until(numpy_to_image(frame, 'bgr8'), lambda: len(debug) > 0)
+        assert debug.last.encoding == 'bgr8' and debug.last.height > 50
+    finally:
+        h.close()
+
+
+@pytest.mark.parametrize('params, needle', [
+    ({'min_confidence': float('nan')}, 'min_confidence'),
+    ({'max_rate_hz': 0.0}, 'max_rate_hz'),
+    ({'method': 'magic'}, 'method'),
+    ({'hsv_lower': [5, 100]}, 'hsv'),
+    ({'metric': 'pinhole', 'focal_px': float('nan')}, 'focal_px'),
+])
+def test_invalid_parameters_fail_loudly(ros_context, calibration_file, params, needle):
+    from hexfft_perception.perception_node import PerceptionConfigError
+
+    with pytest.raises(PerceptionConfigError, match=needle):
+        _make_node(ros_context, calibration_file, **params)
+
+
+def test_missing_calibration_stops_with_instructions(ros_context, tmp_path):
+    from hexfft_perception.perception_node import PerceptionConfigError
+
+    with pytest.raises(PerceptionConfigError, match='hexfft_perception.calibrate'):
+        _make_node(ros_context, str(tmp_path / 'nope.yaml'))
+    with pytest.raises(PerceptionConfigError, match='calibrate'):
+        _make_node(ros_context, '')
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('format: hexfft_birdseye_calibration\nversion: 1\nhomography: [1, 2]\n')
+    with pytest.raises(PerceptionConfigError, match='calibrate'):
+        _make_node(ros_context, str(broken))
