@@ -177,7 +177,7 @@ class Calibration:
         h = np.array(self.homography, dtype=float)
         if h.shape != (3, 3) or not np.all(np.isfinite(h)):
             raise CalibrationError(f'homography must be a finite 3x3 matrix, got shape {h.shape}')
-        if abs(np.linalg.det(h / np.abs(h).max())) < 1e-12:
+        if not np.abs(h).max() > 0 or abs(np.linalg.det(h / np.abs(h).max())) < 1e-12:
             raise CalibrationError('homography is singular. ' + CALIBRATE_HINT)
         h.setflags(write=False)
         object.__setattr__(self, 'homography', h)
