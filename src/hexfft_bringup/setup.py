@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'fake_robot_node = hexfft_bringup.fake_robot_node:main',
         ],
     },
 )

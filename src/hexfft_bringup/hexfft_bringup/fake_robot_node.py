@@ -1,0 +1,281 @@
+"""fake_robot_node: the simulated HEXA on ROS topics (thin wrapper of the pure core).
+
+Subscribes ``joint_commands``; steps :class:`hexfft_bringup.fake_robot.FakeRobot` on a timer;
+publishes ``joint_states`` (measured), ``body_pose`` (``world`` frame), ``footfalls`` (one
+message per instant with touchdowns), ``camera/image_raw`` + ``camera/camera_info`` and,
+optionally, ``/clock``.
+
+Time
+----
+- ``publish_clock: false`` (default): the simulation follows this node's clock; each tick
+  advances it by the clock time elapsed since the previous tick (at most ``max_catch_up_s``).
+- ``publish_clock: true``: the node owns simulated time. Each tick of a steady wall timer
+  advances the simulation by exactly ``update_period_s`` and publishes ``/clock``; the timer
+  period is ``update_period_s / real_time_factor``, so a factor of 4 runs four times faster
+  than real time (as fast as the machine allows). Every other node then runs with
+  ``use_sim_time: true``; this node must not (it would wait for its own clock).
+
+Run: ``python -m hexfft_bringup.fake_robot_node --ros-args --params-file config/fake_robot.yaml``
+"""
+
+import math
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from hexfft_interfaces import ensure_local_discovery, frames, topics
+from hexfft_interfaces.footfalls import footfalls_to_msg
+from hexfft_interfaces.image import camera_info, numpy_to_image
+from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
+from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.stamps import seconds_to_stamp
+
+from .fake_robot import FakeRobotConfig
+from .simulation import build_simulation
+
+_PARAMETERS = {
+    'world_file': '',
+    'hexa_model_file': '',
+    'camera_file': '',
+    'override_hole_period_m': 0.0,
+    'override_hole_width_m': 0.0,
+    'noise': True,
+    'seed': -1,
+    'physics_dt_s': 0.002,
+    'update_period_s': 0.01,
+    'max_catch_up_s': 0.1,
+    'publish_clock': False,
+    'real_time_factor': 1.0,
+    'foot_radius_m': 0.01,
+    'servo_time_constant_s': 0.02,
+    'servo_slew_rate_rad_s': 6.0,
+    'touch_tolerance_m': 0.0001,
+    'release_height_m': 0.0005,
+    'path_log_period_s': 0.02,
+    'camera_enabled': True,
+    'camera_rate_hz': 10.0,
+    'camera_always': False,
+    'camera_encoding': 'bgr8',
+    'warn_period_s': 2.0,
+}
+
+
+class FakeRobotNode(Node):
+    """Runs the fake robot core on ROS topics.
+
+    Parameters (``fake_robot: ros__parameters:``, see ``config/fake_robot.yaml``) are
+    validated at start; a bad value raises ValueError naming it.
+
+    Attributes
+    ----------
+    simulation : hexfft_bringup.simulation.Simulation
+        The pure simulation (robot, camera, world); its ``robot`` holds the footfall log and
+        the body path for summaries and plots.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__('fake_robot', **kwargs)
+        for name, default in _PARAMETERS.items():
+            self.declare_parameter(name, default)
+        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        try:
+            self._configure(p)
+        except (TypeError, ValueError, FileNotFoundError) as exc:
+            raise ValueError(f'fake_robot: bad parameter: {exc}') from exc
+        robot = self.simulation.robot
+
+        self._joint_pub = create_publisher(self, topics.JOINT_STATES)
+        self._pose_pub = create_publisher(self, topics.BODY_POSE)
+        self._footfall_pub = create_publisher(self, topics.FOOTFALLS)
+        self._image_pub = create_publisher(self, topics.CAMERA_IMAGE)
+        self._info_pub = create_publisher(self, topics.CAMERA_INFO)
+        self._clock_pub = create_publisher(self, topics.CLOCK) if self._publish_clock else None
+        create_subscription(self, topics.JOINT_COMMANDS, self._on_joint_commands)
+
+        self.commands_received = 0
+        self.commands_rejected = 0
+        self.frames_published = 0
+        self._next_frame_s = 0.0
+        if self._publish_clock:
+            self._time_origin_s = 0.0
+            self._last_clock_s = None
+            wall = Clock(clock_type=ClockType.STEADY_TIME)
+            self._timer = self.create_timer(self._update_period_s / self._real_time_factor,
+                                            self._tick, clock=wall)
+        else:
+            self._time_origin_s = self._clock_now_s()
+            self._last_clock_s = self._time_origin_s
+            self._timer = self.create_timer(self._update_period_s, self._tick)
+        self._publish_state()
+        world = robot.world
+        self.get_logger().info(
+            f'fake robot ready: {world!r}; start body x {robot.body_position[0]:.4f} m; '
+            f'physics {1.0 / robot.config.physics_dt_s:.0f} Hz, '
+            + (f'owning /clock at {self._real_time_factor:g}x real time'
+               if self._publish_clock else 'following the node clock')
+            + (f', camera {self._camera_rate_hz:g} Hz '
+               f'({"always" if self._camera_always else "when subscribed"})'
+               if self._camera_enabled else ', camera off'))
+
+    # ------------------------------------------------------------------ set-up
+    def _configure(self, p):
+        def positive(name):
+            value = float(p[name])
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be a finite number > 0, got {p[name]!r}')
+            return value
+
+        def override(name):
+            value = float(p[name])
+            if value == 0.0:
+                return None
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be > 0, or 0 to keep the world file value')
+            return value
+
+        self._update_period_s = positive('update_period_s')
+        self._max_catch_up_s = positive('max_catch_up_s')
+        self._real_time_factor = positive('real_time_factor')
+        self._camera_rate_hz = positive('camera_rate_hz')
+        self._warn_period_s = positive('warn_period_s')
+        self._publish_clock = bool(p['publish_clock'])
+        self._camera_enabled = bool(p['camera_enabled'])
+        self._camera_always = bool(p['camera_always'])
+        self._encoding = str(p['camera_encoding'])
+        if self._encoding not in ('bgr8', 'rgb8'):
+            raise ValueError(f"camera_encoding must be 'bgr8' or 'rgb8', got {self._encoding!r}")
+        if not self._publish_clock and self._real_time_factor != 1.0:
+            raise ValueError('real_time_factor other than 1 needs publish_clock: true (the node '
+                             'must own simulated time to run faster or slower than real time)')
+        if self._publish_clock and self.get_parameter('use_sim_time').value:
+            raise ValueError('publish_clock: true with use_sim_time: true would make the node '
+                             'wait for its own clock; leave use_sim_time false on the fake robot')
+        seed = int(p['seed'])
+        if seed < -1:
+            raise ValueError(f'seed must be >= 0, or -1 for the world file seed, got {seed}')
+        robot_config = FakeRobotConfig(
+            physics_dt_s=positive('physics_dt_s'), foot_radius_m=positive('foot_radius_m'),
+            servo_time_constant_s=positive('servo_time_constant_s'),
+            servo_slew_rate_rad_s=positive('servo_slew_rate_rad_s'),
+            touch_tolerance_m=positive('touch_tolerance_m'),
+            release_height_m=positive('release_height_m'),
+            path_log_period_s=positive('path_log_period_s'))
+        if self._update_period_s < robot_config.physics_dt_s:
+            raise ValueError('update_period_s must be >= physics_dt_s')
+        self.simulation = build_simulation(
+            world_file=p['world_file'] or None, hexa_file=p['hexa_model_file'] or None,
+            camera_file=p['camera_file'] or None, robot_config=robot_config,
+            period_override_m=override('override_hole_period_m'),
+            width_override_m=override('override_hole_width_m'),
+            noise=bool(p['noise']), seed=None if seed == -1 else seed)
+
+    # ------------------------------------------------------------------ time
+    def _clock_now_s(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def sim_time_s(self):
+        """Simulated time (s) on the ROS time line this node stamps with."""
+        return self._time_origin_s + self.simulation.robot.time_s
+
+    def _stamp(self, seconds):
+        return seconds_to_stamp(max(seconds, 0.0))
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_joint_commands(self, msg):
+        try:
+            q = array_from_joint_state(msg)
+            clipped = self.simulation.robot.set_command(q)
+        except ValueError as exc:
+            self.commands_rejected += 1
+            self.get_logger().warning(f'ignoring joint_commands (holding the last command): '
+                                      f'{exc}', throttle_duration_sec=self._warn_period_s)
+            return
+        self.commands_received += 1
+        if clipped:
+            self.get_logger().warning('joint_commands beyond the joint limits were clipped',
+                                      throttle_duration_sec=self._warn_period_s)
+
+    def _tick(self):
+        robot = self.simulation.robot
+        if self._publish_clock:
+            step = self._update_period_s
+        else:
+            now = self._clock_now_s()
+            step = now - self._last_clock_s
+            self._last_clock_s = now
+            if step <= 0.0:
+                return  # the clock stood still or jumped back (e.g. a replayed /clock)
+            if step > self._max_catch_up_s:
+                self.get_logger().warning(
+                    f'simulation fell {step:.3f} s behind the clock; advancing '
+                    f'{self._max_catch_up_s:.3f} s only',
+                    throttle_duration_sec=self._warn_period_s)
+                step = self._max_catch_up_s
+        rows = robot.advance(step)
+        if self._publish_clock:
+            self._clock_pub.publish(ClockMsg(clock=self._stamp(self.sim_time_s())))
+        if rows.shape[0]:
+            rows[:, 0] += self._time_origin_s
+            self._footfall_pub.publish(footfalls_to_msg(rows))
+        self._publish_state()
+        self._maybe_publish_camera()
+
+    def _publish_state(self):
+        robot = self.simulation.robot
+        stamp = self._stamp(self.sim_time_s())
+        self._joint_pub.publish(joint_state_from_array(
+            robot.measured_joint_positions(), stamp=stamp, velocities=robot.joint_velocities))
+        pose = topics.BODY_POSE.msg_type()
+        pose.header.stamp = stamp
+        pose.header.frame_id = frames.WORLD
+        x, y, z = robot.body_position
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = x, y, z
+        qx, qy, qz, qw = robot.body_quaternion
+        o = pose.pose.orientation
+        o.x, o.y, o.z, o.w = qx, qy, qz, qw
+        self._pose_pub.publish(pose)
+
+    def _maybe_publish_camera(self):
+        if not self._camera_enabled:
+            return
+        robot = self.simulation.robot
+        if robot.time_s + 1e-9 < self._next_frame_s:
+            return
+        self._next_frame_s = max(self._next_frame_s + 1.0 / self._camera_rate_hz,
+                                 robot.time_s)
+        wanted = (self._camera_always or self._image_pub.get_subscription_count() > 0
+                  or self._info_pub.get_subscription_count() > 0)
+        if not wanted:
+            return
+        stamp = self._stamp(self.sim_time_s())
+        image = self.simulation.image()
+        if self._encoding == 'rgb8':
+            image = image[..., ::-1]
+        cam = self.simulation.camera.intrinsics
+        self._image_pub.publish(numpy_to_image(image, self._encoding, stamp=stamp,
+                                               frame_id=frames.CAMERA_OPTICAL))
+        self._info_pub.publish(camera_info(cam.width, cam.height, cam.fx, cam.fy, cam.cx, cam.cy,
+                                           stamp=stamp, frame_id=frames.CAMERA_OPTICAL))
+        self.frames_published += 1
+
+
+def main(args=None):
+    ensure_local_discovery()
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = FakeRobotNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
