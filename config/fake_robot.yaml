@@ -31,6 +31,9 @@ fake_robot:
     # and a new footfall is armed, once it is pulled release_height_m above its anchor.
     touch_tolerance_m: 0.0001
     release_height_m: 0.0005
+    # A stance foot the legs strain more than this far (m) from where it stands slides
+    # (non-rigid stance commands); rigid stance motion never slides.
+    slide_threshold_m: 0.001
     # Period of the body-path log kept for summaries and plots (s).
     path_log_period_s: 0.02
     # Camera: rendered at camera_rate_hz of simulated time, only while someone subscribes to

@@ -151,6 +151,7 @@ def test_tripod_walk_advances_one_step_length_per_cycle_without_sliding(step_len
     npt.assert_allclose(robot.body_position - x0, (cycles * step_length_m, 0.0, 0.0), atol=1e-6)
     npt.assert_allclose(robot.body_rpy, (0.0, 0.0, 0.0), atol=1e-9)
     assert max(sliding) < 1e-9
+    assert robot.slide_distance_m == 0.0
     falls = robot.footfalls
     for leg in range(6):
         x = falls[falls[:, COL['leg']] == leg, COL['x_m']]
@@ -164,6 +165,26 @@ def test_tripod_walk_advances_one_step_length_per_cycle_without_sliding(step_len
     starts = times[np.r_[True, np.diff(times) > 0.05]]
     npt.assert_allclose(np.diff(starts), CYCLE_S / 2, atol=0.011)
     assert len(starts) * 3 == len(times)
+
+
+def test_non_rigid_stance_commands_make_the_feet_slide():
+    # From the standing posture, command the gait's first posture with every foot down:
+    # tripod A's feet go back and tripod B's forward by stroke / 2 in base_link. No rigid body
+    # motion can follow that, so each foot strains up to the threshold, then slides.
+    step = 0.08
+    robot = FakeRobot.from_model(MODEL, far_world())  # lagging servos: gradual strain
+    target = tripod_feet(0.0, step)
+    target[:, 2] = MODEL.ground_z
+    robot.set_command(ik(target))
+    robot.advance(1.0)
+    assert robot.contacts.all()
+    threshold = robot.config.slide_threshold_m
+    # The fit turns the body a little (tripod A has two left legs) and takes part of the
+    # strain; the feet slide the rest, at most the full stroke / 2 each.
+    assert 0.5 * 6 * step / 4 < robot.slide_distance_m < 6 * step / 4
+    assert robot.max_stance_residual_m < 0.005  # vs stroke / 2 = 20 mm without sliding
+    strain = np.linalg.norm(robot.feet_world[:, :2] - robot._anchor[:, :2], axis=1)
+    assert strain.max() <= threshold + 1e-12
 
 
 def test_servo_lag_shortens_the_stride_a_little():

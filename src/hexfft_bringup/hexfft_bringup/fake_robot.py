@@ -68,15 +68,20 @@ class FakeRobotConfig:
         Must exceed ``touch_tolerance_m`` (the hysteresis band).
     path_log_period_s : float
         Period of the body-path log (s).
+    slide_threshold_m : float
+        How far (m, horizontally) the legs may strain a stance foot away from its anchor
+        before it slides: beyond it the anchor is dragged along so the strain stays at the
+        threshold (a kinematic stand-in for friction). Rigid stance motion never slides.
     """
 
     physics_dt_s: float = 0.002
     foot_radius_m: float = 0.010
-    servo_time_constant_s: float = 0.030
+    servo_time_constant_s: float = 0.020
     servo_slew_rate_rad_s: float = 6.0
     touch_tolerance_m: float = 0.0001
     release_height_m: float = 0.0005
     path_log_period_s: float = 0.02
+    slide_threshold_m: float = 0.001
 
     def __post_init__(self):
         for field in dataclasses.fields(self):
@@ -146,7 +151,11 @@ class FakeRobot:
         self._next_log_step = 0
         self.max_stance_residual_m = 0.0
         """Largest distance (m) seen between a stance foot and its anchor after a fit: how far
-        the commanded leg motion disagrees with rigid stance (what a real foot would slide)."""
+        the commanded leg motion strained the stance before the feet slid (bounded by about
+        ``slide_threshold_m`` horizontally; vertical strain does not slide)."""
+        self.slide_distance_m = 0.0
+        """Total distance (m) stance feet slid because the legs strained them beyond
+        ``slide_threshold_m`` (non-rigid stance commands); slip noise is not included."""
         self.unsupported_time_s = 0.0
         """Time (s) with fewer than three stance feet, when the body had to drop."""
         self.unstable_time_s = 0.0
@@ -254,6 +263,7 @@ class FakeRobot:
             self._drop()
         self._feet_world = feet_b @ self._R.T + self._t
         self._track_residual()
+        self._slide()
         if self._steps >= self._next_log_step:
             self._log_path()
 
@@ -360,6 +370,20 @@ class FakeRobot:
             residual = np.linalg.norm(self._feet_world[idx] - self._anchor[idx], axis=1).max()
             self.max_stance_residual_m = max(self.max_stance_residual_m, float(residual))
 
+    def _slide(self):
+        """Drag strained stance feet: their anchors follow beyond the slide threshold."""
+        idx = np.flatnonzero(self._contact)
+        if not idx.size:
+            return
+        strain = self._feet_world[idx, :2] - self._anchor[idx, :2]
+        length = np.hypot(strain[:, 0], strain[:, 1])
+        limit = self.config.slide_threshold_m
+        over = length > limit
+        if over.any():
+            moved = strain[over] * (1.0 - limit / length[over])[:, None]
+            self._anchor[idx[over], :2] += moved
+            self.slide_distance_m += float(np.hypot(moved[:, 0], moved[:, 1]).sum())
+
     def _log_path(self):
         roll, pitch, yaw = rigid.rpy_from_rotation(self._R)
         idx = np.flatnonzero(self._contact)
@@ -464,6 +488,7 @@ class FakeRobot:
             'min_margin_m': float(falls[:, 6].min()) if falls.size else math.nan,
             'body_x_m': float(self._t[0]),
             'max_stance_residual_m': self.max_stance_residual_m,
+            'slide_distance_m': self.slide_distance_m,
             'unsupported_time_s': self.unsupported_time_s,
             'unstable_time_s': self.unstable_time_s,
             'clipped_commands': int(self.servos.clipped_commands),

@@ -55,6 +55,7 @@ _PARAMETERS = {
     'touch_tolerance_m': 0.0001,
     'release_height_m': 0.0005,
     'path_log_period_s': 0.02,
+    'slide_threshold_m': 0.001,
     'camera_enabled': True,
     'camera_rate_hz': 10.0,
     'camera_always': False,
@@ -162,7 +163,8 @@ class FakeRobotNode(Node):
             servo_slew_rate_rad_s=positive('servo_slew_rate_rad_s'),
             touch_tolerance_m=positive('touch_tolerance_m'),
             release_height_m=positive('release_height_m'),
-            path_log_period_s=positive('path_log_period_s'))
+            path_log_period_s=positive('path_log_period_s'),
+            slide_threshold_m=positive('slide_threshold_m'))
         if self._update_period_s < robot_config.physics_dt_s:
             raise ValueError('update_period_s must be >= physics_dt_s')
         self.simulation = build_simulation(

@@ -56,7 +56,7 @@ def camera_effects(noise):
 
 def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_config=None,
                      period_override_m=None, width_override_m=None, noise=True, seed=None,
-                     initial_q=None):
+                     initial_q=None, start=None):
     """Build the fake robot's simulation from configuration files.
 
     Parameters
@@ -73,6 +73,8 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
         Replaces the world file's seed.
     initial_q : array_like, shape (6, 3), optional
         Starting posture (rad); the model's standing posture by default.
+    start : hexfft_bringup.world.StartPose, optional
+        Replaces the world file's start pose.
 
     Returns
     -------
@@ -94,7 +96,8 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
     model = load_hexa_model(hexa_file)
     q0 = standing_posture(model) if initial_q is None else initial_q
     robot = FakeRobot.from_model(model, world, q0, config=robot_config or FakeRobotConfig(),
-                                 noise=noise_config, start=config.start)
+                                 noise=noise_config,
+                                 start=config.start if start is None else start)
     intrinsics, _ = load_camera_config(camera_file)
     mount = mount_from_body(model.camera_mount_xyz, model.camera_mount_pitch)
     camera = FakeCamera(intrinsics, mount, world, camera_effects(noise_config),
