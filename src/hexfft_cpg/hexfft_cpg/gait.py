@@ -1,0 +1,397 @@
+"""From CPG outputs to joint angles, and step length <-> limit-cycle width (no rclpy).
+
+Joint mapping (paper section 4.2)
+---------------------------------
+- ``x`` (rad, from lateral, positive towards the rear, :mod:`hexfft_cpg.cpg`) sets the leg's yaw
+  in ``base_link``: ``phi = side * (pi/2 + x)`` (side +1 left, -1 right), so the coxa angle is
+  ``phi - hip_yaw``.
+- The foot is placed where that leg direction meets the leg's *stance line*: the line parallel
+  to the heading (``y = Y_i``) on the ground (``z = -standing_height``). ``Y_i`` is fixed by the
+  ready posture: the foot at ``neutral_reach`` from the coxa axis at ``x = c_x``. The femur and the
+  tibia come from inverse kinematics of that point, so the stance foot path is exactly that
+  straight line at constant height (the paper computes the distal joint by IK for the same reason).
+- In swing (``y > c_y``) the femur is lifted by ``lift_gain * (y - c_y)``; the tibia keeps its
+  stance-line value. In stance the foot is on the ground.
+
+Step length
+-----------
+One step is one gait cycle (``docs/architecture.md``). The stance half of the cycle sweeps ``x``
+from ``c_x - a`` to ``c_x + a``, and the foot moves back along its stance line by the stroke
+``D_i [cot(phi_c - a) - cot(phi_c + a)]`` (``D_i``: distance of the line from the coxa axis,
+``phi_c``: neutral leg angle from the heading). With the duty factor 1/2 of Eq. 12's symmetric
+cycle the body advances one stroke per half cycle, so ``step_length = 2 * stroke``. Solving this
+per leg gives each leg's ``a``. End legs sit 45 degrees off lateral, where a coxa swing moves the
+foot further, so they need a smaller ``a`` than the middle legs for the same distance: the
+reason Eq. 15 has 0.22 and 0.32.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .cpg import NUM_LEGS, PAPER_CX, PAPER_CY
+from .kinematics import LEG_SIDE
+
+# Neighbouring legs whose segments may meet: along each side, and across the front and rear.
+NEIGHBOUR_PAIRS = ((0, 2), (2, 4), (1, 3), (3, 5), (0, 1), (4, 5))
+
+
+@dataclasses.dataclass(frozen=True)
+class StepRange:
+    """Feasible step lengths and what limits them.
+
+    Attributes
+    ----------
+    minimum, maximum : float
+        Feasible step lengths (m), inclusive.
+    lower_reason, upper_reason : str
+        What sets each bound.
+    """
+
+    minimum: float
+    maximum: float
+    lower_reason: str
+    upper_reason: str
+
+    def contains(self, step_length):
+        """Whether ``step_length`` (m) is inside the range."""
+        return self.minimum <= step_length <= self.maximum
+
+    def clamp(self, step_length):
+        """``step_length`` (m) clamped into the range."""
+        return min(max(step_length, self.minimum), self.maximum)
+
+    def describe(self):
+        """For warnings: ``'0.020..0.150 m (upper bound: ...)'``."""
+        return (f'{self.minimum:.3f}..{self.maximum:.3f} m '
+                f'(lower bound: {self.lower_reason}; upper bound: {self.upper_reason})')
+
+
+class GaitKinematics:
+    """Map CPG states to joint angles on a HEXA model.
+
+    Parameters
+    ----------
+    model : hexfft_cpg.kinematics.HexaModel
+    c_x : array_like, shape (6,), optional
+        Limit-cycle centres (rad, Eq. 13 in canonical order by default).
+    c_y : array_like, shape (6,), optional
+        Vertical centres (rad); swing is ``y > c_y``.
+    lift_gain : float
+        Femur lift per radian of ``y - c_y`` in swing (dimensionless), > 0.
+    """
+
+    def __init__(self, model, c_x=PAPER_CX, c_y=PAPER_CY, lift_gain=1.0):
+        self.model = model
+        self.c_x = np.asarray(c_x, dtype=np.float64)
+        self.c_y = np.asarray(c_y, dtype=np.float64)
+        if self.c_x.shape != (NUM_LEGS,) or self.c_y.shape != (NUM_LEGS,):
+            raise ValueError('c_x and c_y must have shape (6,)')
+        if not (math.isfinite(lift_gain) and lift_gain > 0):
+            raise ValueError(f'lift_gain must be positive, got {lift_gain}')
+        self.lift_gain = float(lift_gain)
+        self.side = LEG_SIDE
+        hips = model.hip_positions
+        self._hip_xy = hips[:, :2]
+        neutral_yaw = self.leg_yaw(self.c_x)
+        # Angle of the neutral leg direction from the heading (+x), in (0, pi) on both sides.
+        self.neutral_angle = np.abs(neutral_yaw)
+        self.line_y = hips[:, 1] + model.neutral_reach * np.sin(neutral_yaw)
+        self.line_distance = np.abs(self.line_y - hips[:, 1])
+        if np.any(self.line_distance < 1e-3):
+            raise ValueError('a stance line passes through a coxa axis; check c_x and hip_yaw')
+        ready = self.joint_angles(self.c_x, self.c_y)
+        if not ready.ok:
+            raise ValueError('ready posture infeasible: ' + '; '.join(ready.problems))
+        self._ready_q = ready.q
+
+    # ------------------------------------------------------------------ mapping
+    def leg_yaw(self, x):
+        """Leg direction in ``base_link`` (rad) for CPG outputs ``x`` (..., 6)."""
+        return self.side * (0.5 * math.pi + np.asarray(x, dtype=np.float64))
+
+    def stance_feet(self, x):
+        """Foot on its stance line for CPG outputs ``x``.
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 6)
+            Axial CPG output (rad).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 6, 3)
+            Foot positions on the ground in ``base_link`` (m); NaN where the leg direction does
+            not meet its line (leg turned past the heading).
+        """
+        phi = self.leg_yaw(x)
+        s = np.sin(phi)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t = (self.line_y - self._hip_xy[:, 1]) / s
+        t = np.where(t > 0, t, np.nan)
+        fx = self._hip_xy[:, 0] + t * np.cos(phi)
+        fy = np.where(np.isfinite(t), self.line_y + 0.0 * t, np.nan)
+        fz = np.where(np.isfinite(t), self.model.ground_z, np.nan)
+        return np.stack([fx, fy, fz], axis=-1)
+
+    def joint_angles(self, x, y):
+        """Joint angles for CPG outputs.
+
+        Parameters
+        ----------
+        x, y : array_like, shape (..., 6)
+            CPG state (rad).
+
+        Returns
+        -------
+        JointTargets
+            ``q`` (..., 6, 3) rad (NaN where infeasible), and feasibility flags.
+        """
+        x = np.asarray(x, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        feet = self.stance_feet(x)
+        finite = np.all(np.isfinite(feet), axis=-1)
+        safe_feet = np.where(finite[..., None], feet, self.model.hip_positions + [0.1, 0, 0])
+        solution = self.model.inverse_kinematics(safe_feet)
+        q = np.where(finite[..., None], solution.q, np.nan)
+        lift = self.lift_gain * np.maximum(y - self.c_y, 0.0)
+        q[..., 1] = q[..., 1] + lift
+        reachable = solution.reachable & finite
+        with np.errstate(invalid='ignore'):
+            within = self.model.within_limits(np.where(np.isfinite(q), q, 0.0)) & \
+                reachable[..., None]
+        return JointTargets(q=q, reachable=reachable, within_limits=within)
+
+    def ready_posture(self):
+        """numpy.ndarray, shape (6, 3): joints of the ready posture (rad), all feet mid-stroke."""
+        return self._ready_q.copy()
+
+    def ready_feet(self):
+        """numpy.ndarray, shape (6, 3): feet of the ready posture in ``base_link`` (m)."""
+        return self.model.forward_kinematics(self._ready_q)
+
+    # ------------------------------------------------------------------ step length
+    def stroke(self, a):
+        """Distance each stance foot travels along its line for half-widths ``a``.
+
+        Parameters
+        ----------
+        a : array_like, shape (..., 6)
+            Limit-cycle half-widths (rad), ``0 < a < neutral_angle``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 6)
+            Stroke (m).
+        """
+        a = np.asarray(a, dtype=np.float64)
+        ang = self.neutral_angle
+        with np.errstate(divide='ignore', invalid='ignore'):
+            out = self.line_distance * (1.0 / np.tan(ang - a) - 1.0 / np.tan(ang + a))
+        valid = (a > 0) & (ang - a > 0) & (ang + a < math.pi)
+        return np.where(valid, out, np.nan)
+
+    def step_length_of(self, a):
+        """Step length (m) of each leg for half-widths ``a`` (rad): twice the stroke."""
+        return 2.0 * self.stroke(a)
+
+    def amplitude_for(self, step_length):
+        """Half-width ``a`` per leg that gives a step length.
+
+        Parameters
+        ----------
+        step_length : float
+            Body advance per gait cycle (m), > 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            ``a`` (rad) with :meth:`step_length_of` equal to ``step_length`` on every leg.
+
+        Raises
+        ------
+        ValueError
+            If ``step_length`` is not positive or no ``a`` keeps the leg on its line.
+        """
+        step_length = float(step_length)
+        if not (math.isfinite(step_length) and step_length > 0):
+            raise ValueError(f'step_length must be positive (m), got {step_length}')
+        out = np.empty(NUM_LEGS)
+        for leg in range(NUM_LEGS):
+            ang = self.neutral_angle[leg]
+            a_max = min(ang, math.pi - ang) * (1.0 - 1e-9)
+
+            def residual(a, leg=leg):
+                amps = np.full(NUM_LEGS, a)
+                return self.step_length_of(amps)[leg] - step_length
+
+            if residual(a_max) < 0:
+                raise ValueError(f'step length {step_length} m is geometrically impossible for '
+                                 f'leg {leg}')
+            out[leg] = brentq(residual, 1e-12, a_max, xtol=1e-15, rtol=1e-15, maxiter=200)
+        return out
+
+    # ------------------------------------------------------------------ feasibility
+    def cycle_joint_angles(self, a, b, samples=181):
+        """Joint angles over the nominal cycle ``x = c_x + a cos t, y = c_y + b sin t``.
+
+        Parameters
+        ----------
+        a, b : array_like, shape (6,)
+            Half-widths and half-heights (rad).
+        samples : int
+            Phases sampled in [0, 2 pi).
+
+        Returns
+        -------
+        JointTargets
+            Shape (samples, 6, 3).
+        """
+        t = np.linspace(0.0, 2.0 * math.pi, samples, endpoint=False)[:, None]
+        x = self.c_x + np.asarray(a) * np.cos(t)
+        y = self.c_y + np.asarray(b) * np.sin(t)
+        return self.joint_angles(x, y)
+
+    def min_neighbour_clearance(self, a, b, phase_offsets, samples=181):
+        """Smallest distance between the leg segments of neighbouring legs over one cycle.
+
+        Parameters
+        ----------
+        a, b : array_like, shape (6,)
+            Half-widths and half-heights (rad).
+        phase_offsets : array_like, shape (6,)
+            Gait phases of the legs (rad), e.g. :func:`hexfft_cpg.cpg.nominal_phase_offsets`.
+        samples : int
+
+        Returns
+        -------
+        float
+            Minimum distance (m) between femur-tibia polylines of :data:`NEIGHBOUR_PAIRS`.
+        """
+        t = np.linspace(0.0, 2.0 * math.pi, samples, endpoint=False)[:, None]
+        phase = t + np.asarray(phase_offsets)
+        x = self.c_x + np.asarray(a) * np.cos(phase)
+        y = self.c_y + np.asarray(b) * np.sin(phase)
+        q = self.joint_angles(x, y).q
+        if not np.all(np.isfinite(q)):
+            return float('nan')
+        pts = self.model.leg_points(q)[..., 1:, :]  # femur axis, knee, foot: (samples, 6, 3, 3)
+        # Sample points along the femur and tibia segments.
+        w = np.linspace(0.0, 1.0, 9)[:, None]
+        femur = pts[..., 0:1, :] + w * (pts[..., 1:2, :] - pts[..., 0:1, :])
+        tibia = pts[..., 1:2, :] + w * (pts[..., 2:3, :] - pts[..., 1:2, :])
+        poly = np.concatenate([femur, tibia], axis=-2)  # (samples, 6, 18, 3)
+        best = np.inf
+        for i, j in NEIGHBOUR_PAIRS:
+            diff = poly[:, i, :, None, :] - poly[:, j, None, :, :]
+            best = min(best, float(np.sqrt((diff ** 2).sum(-1)).min()))
+        return best
+
+    def feasible_step_range(self, b, phase_offsets, min_step_length, min_clearance,
+                            lift_margin=1.15, resolution=1e-4, upper_search=0.4):
+        """Step lengths the legs can walk: joint limits, line geometry and leg clearance.
+
+        Parameters
+        ----------
+        b : array_like, shape (6,)
+            Half-heights of the limit cycles (rad).
+        phase_offsets : array_like, shape (6,)
+            Gait phases (rad), for the clearance check.
+        min_step_length : float
+            Configured floor (m); see ``ControllerConfig.min_step_length``.
+        min_clearance : float
+            Smallest allowed distance between neighbouring legs' segments (m).
+        lift_margin : float
+            ``b`` is scaled by this for the limit check: the coupled network's cycle is taller
+            than ``b`` (about 9 % with Eq. 15).
+        resolution : float
+            Precision (m) of the upper bound (bisection).
+        upper_search : float
+            Largest step length tried (m).
+
+        Returns
+        -------
+        StepRange
+
+        Raises
+        ------
+        ValueError
+            If not even ``min_step_length`` is feasible.
+        """
+        b = np.asarray(b, dtype=np.float64) * lift_margin
+
+        def problem(step):
+            try:
+                a = self.amplitude_for(step)
+            except ValueError:
+                return 'the legs cannot follow their stance lines'
+            cycle = self.cycle_joint_angles(a, b)
+            if not cycle.ok:
+                return 'kinematics: ' + cycle.problems[0]
+            clearance = self.min_neighbour_clearance(a, b, phase_offsets)
+            if not clearance >= min_clearance:
+                return (f'leg-to-leg clearance below {min_clearance * 1000:.0f} mm '
+                        f'({clearance * 1000:.1f} mm)')
+            return None
+
+        first = problem(min_step_length)
+        if first is not None:
+            raise ValueError(f'even the minimum step length {min_step_length} m is infeasible: '
+                             f'{first}')
+        # Feasibility shrinks monotonically with the step length (wider sweeps reach further
+        # and bring neighbours closer), so bisect between a feasible and an infeasible length.
+        reason = problem(upper_search)
+        if reason is None:
+            step, reason = float(upper_search), f'upper search bound {upper_search} m'
+        else:
+            lo, hi = float(min_step_length), float(upper_search)
+            while hi - lo > resolution:
+                mid = 0.5 * (lo + hi)
+                why = problem(mid)
+                if why is None:
+                    lo = mid
+                else:
+                    hi, reason = mid, why
+            step = lo
+        return StepRange(minimum=float(min_step_length), maximum=step,
+                         lower_reason='configured min_step_length',
+                         upper_reason=reason)
+
+
+@dataclasses.dataclass(frozen=True)
+class JointTargets:
+    """Joint angles from :meth:`GaitKinematics.joint_angles` with feasibility flags.
+
+    Attributes
+    ----------
+    q : numpy.ndarray, shape (..., 6, 3)
+        Joint angles (rad), NaN where the target is infeasible.
+    reachable : numpy.ndarray of bool, shape (..., 6)
+    within_limits : numpy.ndarray of bool, shape (..., 6, 3)
+    """
+
+    q: np.ndarray
+    reachable: np.ndarray
+    within_limits: np.ndarray
+
+    @property
+    def ok(self):
+        """bool: every leg reachable and every joint within its limits."""
+        return bool(np.all(self.reachable) and np.all(self.within_limits))
+
+    @property
+    def problems(self):
+        """list of str: the first few infeasible legs/joints, readable."""
+        legs = ('lf', 'rf', 'lm', 'rm', 'lr', 'rr')
+        joints = ('coxa', 'femur', 'tibia')
+        out = [f'{legs[i[-1]]} cannot reach its stance line' for i in np.argwhere(~self.reachable)]
+        bad = np.argwhere(self.reachable[..., None] & ~self.within_limits)
+        out += [f'{legs[i[-2]]}_{joints[i[-1]]} outside its limits' for i in bad]
+        seen, unique = set(), []
+        for item in out:
+            if item not in seen:
+                seen.add(item)
+                unique.append(item)
+        return unique[:6]
