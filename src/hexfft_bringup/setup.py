@@ -22,6 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'fake_robot_node = hexfft_bringup.fake_robot_node:main',
+            'gait_manager_node = hexfft_bringup.gait_manager_node:main',
         ],
     },
 )

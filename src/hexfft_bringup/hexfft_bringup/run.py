@@ -1,12 +1,15 @@
 """Start the hexfft graph from plain Python: ``python -m hexfft_bringup.run``.
 
-This first version starts whichever hexfft nodes are installed so far, in one process, spins
-them for ``--duration`` seconds (or until Ctrl-C), and says which parts of the closed loop are
-not there yet. The closed-loop bringup (fake robot, gait manager, summary and plots) replaces it.
+Interim version. By default it runs what exists of the closed loop in plain Python
+(:mod:`hexfft_bringup.offline_demo`: calibration in the loop, period estimate from a rendered
+camera frame, the CPG walking the fake robot) and prints a summary. ``--graph`` instead starts
+whichever hexfft nodes are installed, in one process, for ``--duration`` seconds, and says which
+are missing. The closed-loop ROS bringup (issue 5) is unfinished.
 """
 
 import argparse
 import importlib
+import json
 import sys
 
 from hexfft_interfaces import ensure_local_discovery
@@ -34,10 +37,26 @@ def available_nodes():
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description='Start the hexfft graph in one process.')
+    parser.add_argument('--graph', action='store_true',
+                        help='start the installed ROS nodes instead of the offline demo')
     parser.add_argument('--duration', type=float, default=3.0,
-                        help='seconds to run (default 3; 0 = until Ctrl-C)')
+                        help='with --graph: seconds to run (default 3; 0 = until Ctrl-C)')
+    parser.add_argument('--spacing', type=float, default=0.095,
+                        help='hole period of the world (m, default the paper\'s 0.095)')
+    parser.add_argument('--steps', type=int, default=10, help='steps to walk (default 10)')
+    parser.add_argument('--summary', help='write the summary JSON here')
     args = parser.parse_args(argv)
     ensure_local_discovery()
+    if not args.graph:
+        from .offline_demo import run
+
+        print('hexfft: the ROS closed loop is unfinished; running what exists, in plain Python')
+        summary = run(period_m=args.spacing, steps=args.steps)
+        print(json.dumps(summary, indent=2))
+        if args.summary:
+            with open(args.summary, 'w') as handle:
+                json.dump(summary, handle, indent=2)
+        return 0
     found, missing = available_nodes()
     print(f'hexfft: nodes available: {[k for k, _ in found] or "none"}')
     if missing:
