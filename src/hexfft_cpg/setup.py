@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'cpg_node = hexfft_cpg.cpg_node:main',
         ],
     },
 )

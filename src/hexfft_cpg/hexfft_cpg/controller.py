@@ -114,6 +114,31 @@ class ControllerConfig:
         coupling_matrix(self.gait)  # raises on an unknown gait
 
 
+@dataclasses.dataclass(frozen=True)
+class AmplitudeSolution:
+    """Result of :meth:`GaitController.solve_amplitude` for one step length.
+
+    Attributes
+    ----------
+    step_length : float
+        Step length (m) it was solved for.
+    a : numpy.ndarray, shape (6,)
+        Limit-cycle half-width per leg (rad).
+    network : CpgNetwork
+        Network with that ``a``.
+    start_state : numpy.ndarray, shape (6, 2)
+        Locked state at the reference boundary.
+    advance : numpy.ndarray, shape (6,)
+        Body advance per cycle measured per leg (m).
+    """
+
+    step_length: float
+    a: np.ndarray
+    network: object
+    start_state: np.ndarray
+    advance: np.ndarray
+
+
 class GaitController:
     """Tick-by-tick gait generator for HEXA.
 
@@ -158,6 +183,7 @@ class GaitController:
         self.clamp_count = 0
         self.ticks = 0
         self._pending_step_length = None
+        self._pending_solution = None
         self._steps_left = None
         self._after_settle = None       # STANDING or TO_PHOTOGRAPH or WALKING
         self._blend = None              # (q_from, q_to, elapsed, duration, on_done)
@@ -166,25 +192,42 @@ class GaitController:
         self._settle_requested = False
 
     # ------------------------------------------------------------------ set-up helpers
-    def _set_amplitude(self, step_length):
-        """Set ``a`` for a step length and find the locked start state.
+    def _set_amplitude(self, step_length, solution=None):
+        """Set ``a`` for a step length and the locked start state (see :meth:`solve_amplitude`)."""
+        if solution is None or solution.step_length != step_length:
+            solution = self.solve_amplitude(step_length)
+        self.network = solution.network
+        self.a = solution.a
+        self._start_state, self.measured_advance = solution.start_state, solution.advance
+
+    def solve_amplitude(self, step_length):
+        """``a`` per leg for a step length, and the locked start state (does not modify self).
 
         ``a`` starts from the kinematic solution (:meth:`GaitKinematics.amplitude_for`); the
         coupled network's phase does not advance uniformly (Eq. 12's coupling reshapes the
         cycle), which changes the duty factor a little, so the body advance per cycle is
-        measured on the simulated locked gait and ``a`` rescaled (twice at most).
+        measured on the simulated locked gait and ``a`` rescaled (twice at most). This
+        simulates a few cycles (0.1-0.6 s of compute): a node calls it outside its timer and
+        passes the result to :meth:`set_step_length`.
+
+        Parameters
+        ----------
+        step_length : float
+            Feasible step length (m).
+
+        Returns
+        -------
+        AmplitudeSolution
         """
         a = self.kinematics.amplitude_for(step_length)
         for _ in range(3):
             network = CpgNetwork(self._base_params.replace(a=a))
-            self.network = network
             start, advance = self._locked_start_state(network)
             ratio = step_length / float(np.mean(advance))
             if abs(ratio - 1.0) < 2e-3:
                 break
             a = a * ratio
-        self.a = a
-        self._start_state, self.measured_advance = start, advance
+        return AmplitudeSolution(float(step_length), a, network, start, advance)
 
     def _locked_start_state(self, net):
         """Locked CPG state at the reference boundary, and each leg's body advance per cycle (m).
@@ -241,13 +284,42 @@ class GaitController:
         return clamped.copy()
 
     # ------------------------------------------------------------------ commands
-    def set_step_length(self, step_length):
+    def check_step_length(self, step_length):
+        """Validate and clamp a step length request without applying it.
+
+        Returns
+        -------
+        applied : float
+            The request clamped into :attr:`step_range` (m).
+        warning : str or None
+            Why it was clamped, naming the feasible range.
+
+        Raises
+        ------
+        ValueError
+            For NaN, infinite, zero or negative requests.
+        """
+        value = float(step_length)
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f'step length must be a positive number of metres, got {value}; '
+                             f'keeping {self.step_length:.4f} m')
+        applied = self.step_range.clamp(value)
+        warning = None
+        if applied != value:
+            warning = (f'step length {value:.4f} m is outside the feasible range '
+                       f'{self.step_range.describe()}; using {applied:.4f} m')
+        return applied, warning
+
+    def set_step_length(self, step_length, solution=None):
         """Request a step length.
 
         Parameters
         ----------
         step_length : float
             Body advance per gait cycle (m).
+        solution : AmplitudeSolution, optional
+            Precomputed :meth:`solve_amplitude` of the clamped value (keeps the expensive solve
+            out of :meth:`tick`); solved here when missing or for another value.
 
         Returns
         -------
@@ -261,25 +333,22 @@ class GaitController:
         ValueError
             For NaN, infinite, zero or negative requests (the last valid value is kept).
         """
-        value = float(step_length)
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f'step length must be a positive number of metres, got {value}; '
-                             f'keeping {self.step_length:.4f} m')
-        applied = self.step_range.clamp(value)
-        warning = None
-        if applied != value:
-            warning = (f'step length {value:.4f} m is outside the feasible range '
-                       f'{self.step_range.describe()}; using {applied:.4f} m')
+        applied, warning = self.check_step_length(step_length)
+        if solution is None or solution.step_length != applied:
+            solution = self.solve_amplitude(applied)
         if self.state_name == WALKING and self._cpg_state is not None:
             self._pending_step_length = applied
+            self._pending_solution = solution
         else:
-            self._apply_step_length(applied)
+            self._pending_step_length = None
+            self._pending_solution = None
+            self._apply_step_length(applied, solution)
         return applied, warning
 
-    def _apply_step_length(self, step_length):
+    def _apply_step_length(self, step_length, solution=None):
         old_a = self.a
         self.step_length = step_length
-        self._set_amplitude(step_length)
+        self._set_amplitude(step_length, solution)
         return old_a
 
     def command(self, command, count=None):
@@ -367,8 +436,9 @@ class GaitController:
         self._steps_left = None
         self.state_name = STANDING
         if self._pending_step_length is not None:
-            self._apply_step_length(self._pending_step_length)
+            self._apply_step_length(self._pending_step_length, self._pending_solution)
             self._pending_step_length = None
+            self._pending_solution = None
         if then == TO_PHOTOGRAPH:
             self._enter_photograph()
 
@@ -465,8 +535,10 @@ class GaitController:
                 self._blend_to(self.ready_q, self.config.start_time, self._settled)
                 return out
             if self._pending_step_length is not None:
-                old_a = self._apply_step_length(self._pending_step_length)
+                old_a = self._apply_step_length(self._pending_step_length,
+                                                self._pending_solution)
                 self._pending_step_length = None
+                self._pending_solution = None
                 ratio = old_a / self.a
                 c_x = self.kinematics.c_x
                 state = state.copy()
