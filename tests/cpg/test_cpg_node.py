@@ -1,0 +1,162 @@
+"""cpg_node in-process: 18 joints at the nominal rate, smooth step-length changes, bad input."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from ros_helpers import Collector, spin_until, wait_for_publishers, wait_for_subscribers
+from std_msgs.msg import Float64, String
+
+from hexfft_cpg.config import config_path
+from hexfft_cpg.cpg_node import CpgConfigError, CpgNode
+from hexfft_interfaces import topics
+from hexfft_interfaces.joints import JOINT_NAMES, array_from_joint_state
+from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.stamps import stamp_to_seconds
+
+pytestmark = pytest.mark.ros
+
+# Largest joint change between consecutive 10 ms commands. Steady walking at 0.15 m peaks near
+# 0.06 rad per tick (swing); switching a from the 0.07 m to the 0.15 m cycle without blending
+# would add the difference of the coxa strokes (about 0.15 rad) in one tick.
+MAX_JOINT_STEP_RAD = 0.09
+
+
+@pytest.fixture
+def mt_executor(ros_context):
+    ex = MultiThreadedExecutor(num_threads=3, context=ros_context)
+    try:
+        yield ex
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+
+
+class Harness:
+    def __init__(self, context, executor, **overrides):
+        params = [Parameter(k, value=v) for k, v in overrides.items()]
+        self.node = CpgNode(context=context, parameter_overrides=params)
+        self.peer = Node('cpg_test_peer', context=context)
+        self.executor = executor
+        executor.add_node(self.node)
+        executor.add_node(self.peer)
+        self.joints, self.states, self.counts, self.status = (
+            Collector(), Collector(), Collector(), Collector())
+        self.subs = [create_subscription(self.peer, topics.JOINT_COMMANDS, self.joints),
+                     create_subscription(self.peer, topics.GAIT_STATE, self.states),
+                     create_subscription(self.peer, topics.STEP_COUNT, self.counts),
+                     create_subscription(self.peer, topics.CPG_STATUS, self.status)]
+        self.step_pub = create_publisher(self.peer, topics.STEP_LENGTH)
+        self.command_pub = create_publisher(self.peer, topics.GAIT_COMMAND)
+        for sub in self.subs:
+            assert wait_for_publishers(executor, sub)
+        assert wait_for_subscribers(executor, self.step_pub)
+        assert wait_for_subscribers(executor, self.command_pub)
+
+    def spin_until(self, predicate, timeout_s=5.0):
+        return spin_until(self.executor, predicate, timeout_s)
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.executor.remove_node(self.peer)
+        self.node.destroy_node()
+        self.peer.destroy_node()
+
+
+@pytest.fixture
+def harness_factory(ros_context, mt_executor):
+    made = []
+
+    def make(**overrides):
+        made.append(Harness(ros_context, mt_executor, **overrides))
+        return made[-1]
+    yield make
+    for h in made:
+        h.close()
+
+
+def test_walks_18_joints_at_nominal_rate_and_changes_step_length_smoothly(harness_factory):
+    h = harness_factory(step_length_m=0.07)
+    assert h.spin_until(lambda: len(h.joints) >= 5)
+    first = h.joints.last
+    assert list(first.name) == list(JOINT_NAMES) and len(first.name) == 18
+    assert len(first.position) == 18
+
+    h.command_pub.publish(String(data='walk'))
+    assert h.spin_until(lambda: h.node.status()['state'] == 'walking')
+    start = len(h.joints)
+    ok = h.spin_until(lambda: len(h.joints) >= start + 150, timeout_s=10.0)
+    assert ok, (len(h.joints), start, h.node.status())
+    h.step_pub.publish(Float64(data=0.15))
+    assert h.spin_until(lambda: h.node.status()['step_length_m'] == pytest.approx(0.15),
+                        timeout_s=8.0)
+    applied_at = len(h.joints)
+    assert h.spin_until(lambda: len(h.joints) >= applied_at + 100, timeout_s=10.0)
+
+    msgs = h.joints.messages[start:]
+    q = np.array([array_from_joint_state(m) for m in msgs])
+    steps = np.abs(np.diff(q, axis=0)).max(axis=(1, 2))
+    assert steps.max() <= MAX_JOINT_STEP_RAD, f'joint jump {steps.max():.4f} rad'
+    # The gait really moved the joints (not a constant stream).
+    assert np.ptp(q[:, :, 0]) > 0.1
+
+    # Rate over the node's own ROS time: messages per stamped second, and the nominal spacing.
+    stamps = np.array([stamp_to_seconds(m.header.stamp) for m in h.joints.messages])
+    assert np.all(np.diff(stamps) > 0)
+    rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
+    assert 80.0 <= rate <= 120.0, f'rate {rate:.1f} Hz'
+    assert np.median(np.diff(stamps)) == pytest.approx(0.010, abs=0.002)
+
+    assert h.spin_until(lambda: h.counts.last is not None and h.counts.last.data >= 1,
+                        timeout_s=5.0)
+    assert [m.data for m in h.states.messages][:2] == ['standing', 'walking']
+    assert h.spin_until(lambda: h.status.last is not None and
+                        json.loads(h.status.last.data)['step_length_m'] == pytest.approx(0.15))
+    status = json.loads(h.status.last.data)
+    for key in ('overruns', 'clamp_count', 'feasible_step_length_m', 'a_rad', 'step_length_m'):
+        assert key in status
+    assert status['feasible_step_length_m'][0] == pytest.approx(0.06)
+
+
+def test_refuses_bad_step_lengths_and_unknown_commands(harness_factory):
+    h = harness_factory()
+    assert h.spin_until(lambda: len(h.joints) >= 3)
+    before = h.node.status()
+    h.step_pub.publish(Float64(data=math.nan))
+    h.step_pub.publish(Float64(data=-0.1))
+    h.command_pub.publish(String(data='dance'))
+    h.command_pub.publish(String(data='stand 3'))
+    assert h.spin_until(lambda: h.node.status()['rejected'] ==
+                        {'step_length': 2, 'gait_command': 2})
+    after = h.node.status()
+    assert after['step_length_m'] == before['step_length_m'] == pytest.approx(0.10)
+    assert after['state'] == 'standing'
+
+    # Infeasible: clamped into the range, which is reported.
+    h.step_pub.publish(Float64(data=0.5))
+    upper = before['feasible_step_length_m'][1]
+    assert h.spin_until(lambda: h.node.status()['step_length_m'] == pytest.approx(upper, abs=1e-4),
+                        timeout_s=8.0)
+    assert h.node.status()['step_length_clamped'] == 1
+    # The node kept publishing throughout.
+    count = len(h.joints)
+    assert h.spin_until(lambda: len(h.joints) >= count + 10)
+
+
+def test_parameters_from_yaml_and_bad_configuration_fails_loudly(ros_context):
+    path = str(config_path('cpg.yaml'))
+    node = CpgNode(context=ros_context, cli_args=['--ros-args', '--params-file', path])
+    try:
+        assert node.get_parameter('rate_hz').value == 100.0
+        assert node.status()['gait'] == 'tripod'
+    finally:
+        node.destroy_node()
+    for bad, match in (({'step_length_m': 0.5}, 'feasible range'),
+                       ({'gait': 'gallop'}, 'gait'),
+                       ({'rate_hz': -1.0}, 'rate_hz')):
+        with pytest.raises(CpgConfigError, match=match):
+            CpgNode(context=ros_context,
+                    parameter_overrides=[Parameter(k, value=v) for k, v in bad.items()])
