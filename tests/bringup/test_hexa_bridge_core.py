@@ -1,0 +1,324 @@
+"""hexa_bridge core: conversions, limits, watchdog, start-up, stop/resume, backoff, token."""
+
+import os
+
+import numpy as np
+import numpy.testing as npt
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hexfft_bringup import hexa_protocol as proto
+from hexfft_bringup.fake_robot import standing_posture
+from hexfft_bringup.hexa_bridge import (
+    Backoff,
+    BridgeConfig,
+    HexaBridge,
+    JointMapper,
+    Mode,
+    Secret,
+    load_token,
+)
+from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_interfaces.joints import HEXA_LEG_INDEX
+
+MODEL = load_hexa_model()
+READY = standing_posture(MODEL)
+LOWER = np.array(proto.HEXA_MIN_DEG)
+UPPER = np.array(proto.HEXA_MAX_DEG)
+
+
+def _bridge(**config):
+    mapper = JointMapper(MODEL, margin_deg=0.5)
+    return HexaBridge(mapper, READY, BridgeConfig(**config))
+
+
+def _joints(messages):
+    return [m for m in messages if m['type'] == proto.JOINTS]
+
+
+def _started(bridge, now=0.0):
+    """Bring a bridge up, already at the ready posture, and let the start-up finish."""
+    out = bridge.on_session_up(bridge.ready_deg, now)
+    assert bridge.mode is Mode.STARTUP and _joints(out)
+    out = bridge.tick(now + 0.02)
+    assert bridge.mode is Mode.HELD and bridge.hold_reason == 'startup'
+    return now + 0.02
+
+
+def test_mapper_uses_hexa_leg_numbers_offsets_and_signs():
+    mapper = JointMapper(MODEL, margin_deg=0.0)
+    q = np.zeros((6, 3))
+    q[2] = [0.1, 0.2, 0.3]  # canonical lm = HEXA leg 5
+    deg = mapper.to_hexa(q)
+    npt.assert_allclose(deg[HEXA_LEG_INDEX[2]], MODEL.to_hexa_degrees(q[2]))
+    npt.assert_allclose(deg[5], [90 + 5.7295779, 90 - 11.4591559, 45 + 17.1887339], atol=1e-6)
+    npt.assert_allclose(deg[0], [90.0, 90.0, 45.0])
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-0.5, 0.5, (6, 3))
+    npt.assert_allclose(mapper.from_hexa(mapper.to_hexa(q)), q, atol=1e-12)
+    with pytest.raises(ValueError):
+        mapper.to_hexa(np.zeros(18))
+    with pytest.raises(ValueError):
+        JointMapper(MODEL, margin_deg=80.0)
+
+
+def test_config_is_validated():
+    with pytest.raises(ValueError, match='watchdog_timeout_s'):
+        BridgeConfig(watchdog_timeout_s=0.0)
+    with pytest.raises(ValueError, match='max_speed_deg_s'):
+        BridgeConfig(max_speed_deg_s=(1.0, 2.0))
+    with pytest.raises(ValueError, match='ready_speed'):
+        BridgeConfig(ready_speed_deg_s=500.0)
+    with pytest.raises(ValueError):
+        BridgeConfig(min_move_ms=50, max_move_ms=10)
+
+
+def test_start_up_moves_slowly_to_the_ready_posture():
+    bridge = _bridge(ready_speed_deg_s=30.0)
+    far = bridge.ready_deg.copy()
+    far[:, 1] -= 20.0  # every femur 20 deg away
+    out = bridge.on_session_up(far, 0.0)
+    frames, now = _joints(out), 0.0
+    while bridge.mode is Mode.STARTUP:
+        now += 0.02
+        frames += _joints(bridge.tick(now))
+        assert now < 2.0
+    degs = np.array([f['deg'] for f in frames])
+    steps = np.abs(np.diff(degs, axis=0))
+    assert steps.max() <= 30.0 * 0.02 + 1e-3
+    npt.assert_allclose(degs[-1], bridge.ready_deg, atol=1e-3)
+    assert 20.0 / 30.0 - 0.05 <= now <= 20.0 / 30.0 + 0.1
+    assert all(f['duration_ms'] == 20 for f in frames)
+    # Commands during the start-up are ignored.
+    bridge2 = _bridge()
+    bridge2.on_session_up(far, 0.0)
+    assert bridge2.on_command(READY, 0.01) == []
+    assert bridge2.counters['commands_ignored'] == 1
+
+
+def test_follows_commands_with_durations_matched_to_their_rate():
+    bridge = _bridge()
+    now = _started(bridge)
+    frames = []
+    for _ in range(40):  # 50 Hz commands
+        now += 0.02
+        frames += _joints(bridge.on_command(READY, now))
+    assert bridge.mode is Mode.FOLLOWING
+    assert len(frames) == 40
+    assert frames[-1]['duration_ms'] == 20
+    npt.assert_allclose(frames[-1]['deg'], bridge.ready_deg, atol=1e-3)
+    seqs = [f['seq'] for f in frames]
+    assert seqs == sorted(set(seqs))
+
+
+def test_slew_limit_caps_every_step():
+    bridge = _bridge(max_speed_deg_s=(100.0, 100.0, 100.0))
+    now = _started(bridge)
+    for _ in range(100):  # engage fully on the ready posture
+        now += 0.01
+        bridge.on_command(READY, now)
+    assert bridge.mode is Mode.FOLLOWING
+    jump = READY.copy()
+    jump[:, 0] += 0.5  # 28.6 deg at once
+    now += 0.01
+    frame = _joints(bridge.on_command(jump, now))[0]
+    step = np.abs(np.array(frame['deg']) - bridge.ready_deg)
+    assert step.max() == pytest.approx(100.0 * 0.01, abs=1e-3)
+    assert bridge.counters['slew_limited_frames'] >= 1
+
+
+def test_watchdog_holds_then_heartbeats_then_re_engages_slowly():
+    bridge = _bridge(watchdog_timeout_s=0.1)
+    now = _started(bridge)
+    for _ in range(10):
+        now += 0.01
+        bridge.on_command(READY, now)
+    last_command = now
+    out = []
+    while not any(m['type'] == proto.HOLD for m in out):
+        now += 0.02
+        out = bridge.tick(now)
+    assert 0.1 <= now - last_command <= 0.1 + 0.02 + 1e-9
+    assert out == [{'type': 'hold', 'seq': out[0]['seq'], 'reason': 'watchdog'}]
+    assert bridge.mode is Mode.HELD and bridge.counters['watchdog_holds'] == 1
+    beats = []
+    for _ in range(10):
+        now += 0.02
+        beats += bridge.tick(now)
+    assert len(beats) >= 3 and all(m['type'] == proto.HEARTBEAT for m in beats)
+    # Fresh commands engage again (the watchdog needs no resume), slowly at first.
+    moved = READY.copy()
+    moved[:, 2] += 0.3
+    frame = _joints(bridge.on_command(moved, now + 0.01))[0]
+    assert bridge.mode is Mode.ENGAGING
+    step = np.abs(np.array(frame['deg']) - bridge.ready_deg).max()
+    assert step <= bridge.config.ready_speed_deg_s * 0.01 + 1e-3
+
+
+def test_stop_holds_at_once_and_resume_needs_a_command():
+    bridge = _bridge()
+    now = _started(bridge)
+    bridge.on_command(READY, now + 0.01)
+    out = bridge.on_stop(now + 0.02)
+    assert out[0]['type'] == proto.HOLD and out[0]['reason'] == 'stop'
+    assert bridge.on_command(READY, now + 0.03) == []
+    assert bridge.counters['commands_ignored'] == 1
+    bridge.resume(now + 0.04)
+    assert _joints(bridge.on_command(READY, now + 0.05))
+    assert bridge.counters['resumes'] == 1
+
+
+def test_reconnect_holds_where_the_robot_is_until_resumed():
+    bridge = _bridge()
+    now = _started(bridge)
+    for _ in range(5):
+        now += 0.01
+        bridge.on_command(READY, now)
+    bridge.on_session_down(now)
+    assert bridge.mode is Mode.DISCONNECTED and bridge.on_command(READY, now + 0.01) == []
+    assert bridge.tick(now + 0.02) == []
+    robot = bridge.ready_deg + 3.0
+    out = bridge.on_session_up(robot, now + 0.5)
+    assert [m['type'] for m in out] == [proto.HOLD] and out[0]['reason'] == 'reconnected'
+    assert bridge.resume_required
+    for _ in range(20):
+        now += 0.01
+        assert bridge.on_command(READY, now + 0.5) == []
+    bridge.resume(now + 0.6)
+    frame = _joints(bridge.on_command(READY, now + 0.61))[0]
+    # It starts from where the robot is, not from where it was before the drop.
+    assert np.abs(np.array(frame['deg']) - robot).max() <= 30.0 * 0.01 + 1e-3
+
+
+def test_robot_hold_report_stops_following():
+    bridge = _bridge()
+    now = _started(bridge)
+    bridge.on_command(READY, now + 0.01)
+    bridge.on_robot_held(bridge.ready_deg, 'watchdog', now + 0.02)
+    assert bridge.mode is Mode.HELD and bridge.hold_reason == 'watchdog'
+    assert bridge.counters['robot_holds'] == 1
+
+
+def test_commands_faster_than_the_send_rate_are_merged():
+    bridge = _bridge(max_send_rate_hz=100.0)
+    now = _started(bridge)
+    sent = 0
+    for i in range(40):  # 400 Hz commands
+        now += 0.0025
+        sent += len(_joints(bridge.on_command(READY, now)))
+        if i % 4 == 3:
+            sent += len(_joints(bridge.tick(now)))
+    assert sent <= 12
+    assert bridge.counters['commands_merged'] >= 25
+    with pytest.raises(ValueError):
+        bridge.on_command(np.full((6, 3), np.nan), now)
+
+
+_event = st.one_of(
+    st.tuples(st.just('command'), st.floats(-20.0, 20.0), st.integers(0, 17),
+              st.floats(0.0, 0.05)),
+    st.tuples(st.just('tick'), st.floats(0.0, 0.2)),
+    st.tuples(st.just('stop'), st.floats(0.0, 0.05)),
+    st.tuples(st.just('resume'), st.floats(0.0, 0.05)),
+    st.tuples(st.just('down'), st.floats(0.0, 0.5)),
+    st.tuples(st.just('up'), st.floats(-200.0, 200.0), st.floats(0.0, 0.5)),
+    st.tuples(st.just('held'), st.floats(-200.0, 200.0), st.floats(0.0, 0.05)),
+)
+
+
+_FAST = {'max_speed_deg_s': (1e4, 1e4, 1e4), 'ready_speed_deg_s': 1e4, 'engage_ramp_s': 0.01}
+
+
+@pytest.mark.parametrize('config', [{}, _FAST], ids=['default', 'unlimited-speed'])
+@settings(max_examples=120, deadline=None)
+@given(events=st.lists(_event, min_size=1, max_size=80), seed=st.integers(0, 2 ** 31))
+def test_no_joint_frame_ever_leaves_hexa_ranges(config, events, seed):
+    """Property: whatever the commands (wild, out of range), timing and link events, every
+    joint frame is inside HEXA's ranges and its steps respect the slew limit. With unlimited
+    speeds the commands reach the range edges at once, so the clamp alone keeps them in."""
+    rng = np.random.default_rng(seed)
+    bridge = _bridge(**config)
+    speed = np.array(bridge.config.max_speed_deg_s)
+    now, previous, prev_t = 0.0, None, None
+    bridge.on_session_up(bridge.ready_deg + rng.uniform(-0.5, 0.5, (6, 3)), now)
+    bridge.tick(now + 0.02)
+    assert bridge.mode is Mode.HELD
+    for event in events:
+        kind = event[0]
+        now += event[-1]
+        if kind == 'command':
+            q = READY + rng.normal(0.0, 0.4, (6, 3)) if event[2] % 2 else \
+                rng.uniform(-3.0, 3.0, (6, 3))
+            q.flat[event[2]] = event[1]
+            out = bridge.on_command(q, now)
+        elif kind == 'tick':
+            out = bridge.tick(now)
+        elif kind == 'stop':
+            out = bridge.on_stop(now)
+        elif kind == 'resume':
+            out = bridge.resume(now)
+        elif kind == 'down':
+            out = bridge.on_session_down(now)
+        elif kind == 'up':
+            if bridge.mode is not Mode.DISCONNECTED:
+                continue
+            previous = None
+            out = bridge.on_session_up(np.full((6, 3), 90.0) + event[1] * 0.1, now)
+        else:
+            out = bridge.on_robot_held(np.full((6, 3), 90.0) + event[1] * 0.1, 'watchdog', now)
+            previous = None
+        for msg in out:
+            decoded = proto.decode_bridge_message(proto.encode(msg))
+            if decoded['type'] != proto.JOINTS:
+                previous = None if decoded['type'] == proto.HOLD else previous
+                continue
+            deg = np.array(decoded['deg'])
+            assert np.all(deg >= LOWER) and np.all(deg <= UPPER), deg
+            proto.check_ranges(decoded['deg'])
+            assert 0 <= decoded['duration_ms'] <= proto.MAX_DURATION_MS
+            if previous is not None:
+                dt = min(now - prev_t, bridge.config.max_frame_dt_s)
+                assert np.all(np.abs(deg - previous) <= speed * dt + 2e-3)
+            previous, prev_t = deg, now
+
+
+def test_backoff_grows_caps_jitters_and_resets():
+    backoff = Backoff(0.1, 1.0, 2.0, jitter=0.0)
+    assert [round(backoff.next_delay(), 6) for _ in range(6)] == [0.1, 0.2, 0.4, 0.8, 1.0, 1.0]
+    backoff.reset()
+    assert backoff.next_delay() == pytest.approx(0.1)
+    jittery = Backoff(0.1, 10.0, 2.0, jitter=0.25, rng=np.random.default_rng(1))
+    delays = [jittery.next_delay() for _ in range(5)]
+    for i, d in enumerate(delays):
+        assert 0.75 * 0.1 * 2 ** i <= d <= 1.25 * 0.1 * 2 ** i
+    assert len(set(delays)) == 5
+    for bad in ({'initial_s': 0.0}, {'initial_s': 2.0, 'max_s': 1.0}, {'jitter': 1.0},
+                {'factor': 0.5}):
+        with pytest.raises(ValueError):
+            Backoff(**bad)
+
+
+def test_token_from_env_or_file_never_shown(tmp_path):
+    token, warning = load_token('', environ={'HEXFFT_HEXA_TOKEN': ' abc123 '})
+    assert token.reveal() == 'abc123' and warning is None
+    assert 'abc123' not in repr(token) and 'abc123' not in f'{token}' and \
+        'abc123' not in str(token)
+    path = tmp_path / 'token'
+    path.write_text('filetoken\nignored\n')
+    os.chmod(path, 0o600)
+    token, warning = load_token(str(path), environ={'HEXFFT_HEXA_TOKEN': 'env'})
+    assert token.reveal() == 'filetoken' and warning is None
+    os.chmod(path, 0o644)
+    assert 'chmod 600' in load_token(str(path))[1]
+    with pytest.raises(ValueError, match='HEXFFT_HEXA_TOKEN') as info:
+        load_token('', environ={})
+    assert 'token_file' in str(info.value)
+    (tmp_path / 'empty').write_text('\n')
+    with pytest.raises(ValueError, match='empty'):
+        load_token(str(tmp_path / 'empty'))
+    with pytest.raises(FileNotFoundError):
+        load_token(str(tmp_path / 'missing'))
+    with pytest.raises(ValueError):
+        Secret('')
+    assert Secret('a') == Secret('a') and Secret('a') != Secret('b')
