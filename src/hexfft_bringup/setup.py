@@ -22,6 +22,8 @@ setup(
     entry_points={
         'console_scripts': [
             'fake_robot_node = hexfft_bringup.fake_robot_node:main',
+            'hexa_bridge_node = hexfft_bringup.hexa_bridge_node:main',
+            'fake_hexa_peer = hexfft_bringup.fake_hexa_peer:main',
             'gait_manager_node = hexfft_bringup.gait_manager_node:main',
         ],
     },

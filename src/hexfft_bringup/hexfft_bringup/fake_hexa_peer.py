@@ -1,0 +1,604 @@
+"""A fake HEXA skill: the robot side of the hexfft-hexa protocol, on loopback (no rclpy).
+
+It implements ``docs/hexa-protocol.md`` as the Go skill on the robot must: the ``hello`` /
+``welcome`` handshake with the shared token, one controlling client at a time, every frame
+validated (schema, sequence, HEXA ranges, rate) and answered with an ``error`` when it breaks the
+protocol, moves interpolated over each frame's ``duration_ms`` (what ``hexabody.MoveLegs`` does),
+``hold`` on request, on its own watchdog (bridge silent for ``hold_timeout_ms``) and on link
+loss, joint feedback at the requested rate and JPEG camera frames.
+
+The robot is :class:`hexfft_bringup.fake_robot.FakeRobot` on the hole world
+(:func:`hexfft_bringup.simulation.build_simulation`): the joints it is sent drive the same
+kinematics, contact and footfall judging as the fake robot node, and the camera frames are
+rendered from the simulated body pose by the perception package's renderer.
+
+Faults for tests and demos: :meth:`FakeHexaPeer.drop_link`, ``delay_s``, ``refuse_token``,
+:meth:`FakeHexaPeer.send_corrupt`, :meth:`FakeHexaPeer.send_oversized`,
+:meth:`FakeHexaPeer.send_out_of_schema`, :meth:`FakeHexaPeer.send_raw`.
+
+Run: ``python -m hexfft_bringup.fake_hexa_peer --port 7590`` (token from ``HEXFFT_HEXA_TOKEN``
+or ``--token-file``; binds 127.0.0.1 unless ``--host`` says otherwise).
+"""
+
+import argparse
+import asyncio
+import collections
+import contextlib
+import dataclasses
+import hmac
+import json
+import math
+import os
+import sys
+import threading
+import time
+import uuid
+
+import cv2
+import numpy as np
+import websockets
+from websockets.asyncio.server import serve
+from websockets.exceptions import ConnectionClosed
+
+from . import hexa_protocol as proto
+from .fake_robot import FakeRobotConfig
+from .hexa_bridge import TOKEN_ENV, JointMapper, Secret, load_token
+from .simulation import build_simulation
+
+
+@dataclasses.dataclass(frozen=True)
+class PeerConfig:
+    """Robot-side settings of :class:`FakeHexaPeer`.
+
+    Attributes
+    ----------
+    host : str
+        Address to bind (loopback by default; anything else is the caller's explicit choice).
+    port : int
+        TCP port; 0 picks a free one (see :attr:`FakeHexaPeer.port`).
+    path : str
+        WebSocket path served.
+    hold_timeout_ms : int
+        The skill holds when the bridge has sent nothing for this long (the hello may ask for
+        a shorter one, never a longer one).
+    max_rate_hz : float
+        Largest joint frame rate accepted (token bucket with ``rate_burst`` frames).
+    rate_burst : int
+    physics_rate_hz : float
+        How often the simulation is advanced.
+    max_text_bytes : int
+    camera_enabled : bool
+    camera_quality : int
+        JPEG quality (1..100) unless the hello asks for another.
+    max_camera_rate_hz, max_feedback_rate_hz : float
+        Caps on what the hello may request.
+    """
+
+    host: str = '127.0.0.1'
+    port: int = 0
+    path: str = proto.DEFAULT_PATH
+    hold_timeout_ms: int = 250
+    max_rate_hz: float = 200.0
+    rate_burst: int = 10
+    physics_rate_hz: float = 100.0
+    max_text_bytes: int = proto.DEFAULT_MAX_TEXT_BYTES
+    camera_enabled: bool = True
+    camera_quality: int = 85
+    max_camera_rate_hz: float = 30.0
+    max_feedback_rate_hz: float = 100.0
+
+    def __post_init__(self):
+        if not 0 <= int(self.port) < 65536:
+            raise ValueError(f'port must be 0..65535, got {self.port}')
+        if not 20 <= int(self.hold_timeout_ms) <= proto.MAX_DURATION_MS:
+            raise ValueError('hold_timeout_ms must be 20..9999')
+        for name in ('max_rate_hz', 'physics_rate_hz', 'max_camera_rate_hz',
+                     'max_feedback_rate_hz'):
+            value = float(getattr(self, name))
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be finite and > 0, got {value!r}')
+        if int(self.rate_burst) < 1 or not 1 <= int(self.camera_quality) <= 100:
+            raise ValueError('rate_burst must be >= 1 and camera_quality 1..100')
+
+
+class _RateLimiter:
+    """Token bucket: ``rate`` frames per second with bursts of ``burst``."""
+
+    def __init__(self, rate, burst):
+        self.rate, self.burst = float(rate), float(burst)
+        self.tokens, self.t = self.burst, None
+
+    def allow(self, now):
+        if self.t is not None:
+            self.tokens = min(self.burst, self.tokens + (now - self.t) * self.rate)
+        self.t = now
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        return False
+
+
+class _Session:
+    def __init__(self, ws, hello):
+        self.ws = ws
+        self.hello = hello
+        self.id = uuid.uuid4().hex[:12]
+        self.last_seq = -1
+        self.last_heard = time.monotonic()
+        self.out_seq = 0
+        self.camera_seq = 0
+
+
+class FakeHexaPeer:
+    """The robot side of the protocol, serving on loopback.
+
+    Parameters
+    ----------
+    token : Secret
+        The shared secret clients must present.
+    config : PeerConfig, optional
+    simulation : hexfft_bringup.simulation.Simulation, optional
+        Robot, camera and world; :func:`build_simulation` with ``simulation_kwargs`` when None.
+    robot_config : hexfft_bringup.fake_robot.FakeRobotConfig, optional
+        Passed to :func:`build_simulation` when it builds the simulation.
+    **simulation_kwargs
+        More arguments of :func:`build_simulation` (``noise``, ``camera_file`` ...).
+
+    Attributes
+    ----------
+    simulation : hexfft_bringup.simulation.Simulation
+    mapper : hexfft_bringup.hexa_bridge.JointMapper
+        Conversions with the model's offsets and signs (the skill's view is degrees only).
+    counters : collections.Counter
+        ``joint_frames``, ``holds`` ..., and one ``violation_<code>`` per rejected frame.
+    receive_log : collections.deque
+        ``(seq, monotonic_ns)`` of the latest received joint frames.
+    delay_s : float
+        Fault: delay applied to every message in both directions.
+    refuse_token : bool
+        Fault: refuse every token.
+    """
+
+    def __init__(self, token, config=None, simulation=None, robot_config=None,
+                 **simulation_kwargs):
+        if not isinstance(token, Secret):
+            raise ValueError('token must be a hexa_bridge.Secret')
+        self._token = token
+        self.config = config or PeerConfig()
+        if simulation is None:
+            simulation = build_simulation(robot_config=robot_config or FakeRobotConfig(),
+                                          **simulation_kwargs)
+        self.simulation = simulation
+        model = simulation.model
+        self.mapper = JointMapper(model, margin_deg=0.0)
+        self.counters = collections.Counter()
+        self.receive_log = collections.deque(maxlen=4096)
+        self.delay_s = 0.0
+        self.refuse_token = False
+        self.held = True
+        self.hold_reason = 'startup'
+        self.last_error = None
+        self._lock = threading.Lock()
+        self._session = None
+        self._limiter = None
+        q = simulation.robot.joint_positions
+        self._move_from = q.copy()
+        self._move_to = q.copy()
+        self._move_t0 = 0.0
+        self._move_t1 = 0.0
+        self._loop = None
+        self._thread = None
+        self._server = None
+        self._stop = None
+        self._ready = threading.Event()
+        self.port = None
+
+    # ------------------------------------------------------------------ life cycle
+    @property
+    def url(self):
+        """``ws://host:port/path`` of the running server."""
+        return f'ws://{self.config.host}:{self.port}{self.config.path}'
+
+    def start(self, timeout_s=5.0):
+        """Serve in a background thread; returns once the port is bound."""
+        self._thread = threading.Thread(target=lambda: asyncio.run(self.serve()),
+                                        name='fake_hexa_peer', daemon=True)
+        self._thread.start()
+        if not self._ready.wait(timeout_s):
+            raise RuntimeError('fake HEXA peer did not start')
+        if self.last_error:
+            raise RuntimeError(self.last_error)
+        return self
+
+    def stop(self, timeout_s=3.0):
+        """Close every connection and the server, end the thread."""
+        loop = self._loop
+        if loop is not None:
+            with contextlib.suppress(RuntimeError):
+                loop.call_soon_threadsafe(self._stop.set)
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+    async def serve(self):
+        """Run the server until :meth:`stop` (or cancellation)."""
+        self._loop = asyncio.get_running_loop()
+        self._stop = asyncio.Event()
+        try:
+            server = await serve(
+                self._handle, self.config.host, self.config.port,
+                max_size=16 * proto.DEFAULT_MAX_JPEG_BYTES, compression=None,
+                ping_interval=1.0, ping_timeout=2.0, close_timeout=0.5,
+                server_header=f'hexfft-fake-hexa websockets/{websockets.__version__}')
+        except OSError as exc:
+            self.last_error = f'cannot listen on {self.config.host}:{self.config.port}: {exc}'
+            self._ready.set()
+            return
+        self._server = server
+        self.port = server.sockets[0].getsockname()[1]
+        self._ready.set()
+        tasks = [asyncio.create_task(self._physics()), asyncio.create_task(self._camera()),
+                 asyncio.create_task(self._feedback())]
+        try:
+            await self._stop.wait()
+        finally:
+            for task in tasks:
+                task.cancel()
+            server.close()
+            with contextlib.suppress(Exception):
+                async with asyncio.timeout(1.0):
+                    await server.wait_closed()
+            self._loop = None
+
+    # ------------------------------------------------------------------ faults and probes
+    def _call(self, function, *args):
+        loop = self._loop
+        if loop is None:
+            raise RuntimeError('the fake HEXA peer is not running')
+        future = asyncio.run_coroutine_threadsafe(function(*args), loop)
+        return future.result(5.0)
+
+    def drop_link(self):
+        """Fault: abort the client's TCP connection (no close handshake), as a lost Wi-Fi."""
+        async def abort():
+            if self._session is not None:
+                self._session.ws.transport.abort()
+                self.counters['links_dropped'] += 1
+        self._call(abort)
+
+    def send_raw(self, data):
+        """Send a text (str) or binary (bytes) message as is to the connected client."""
+        async def send():
+            if self._session is None:
+                raise RuntimeError('no client connected')
+            await self._session.ws.send(data)
+        self._call(send)
+
+    def send_corrupt(self):
+        """Fault: a text frame that is not JSON and a camera frame whose JPEG is truncated."""
+        self.send_raw('{"type": "joint_state", "seq": 1, "deg": [[90, 90')
+        jpeg = self._encode_jpeg(np.zeros((48, 64, 3), np.uint8))
+        frame = proto.encode_camera_frame(1, 0.0, jpeg)
+        self.send_raw(frame[:len(frame) // 2])
+        self.send_raw(b'NOPE' + frame[4:])
+
+    def send_oversized(self, text_bytes=proto.DEFAULT_MAX_TEXT_BYTES + 1,
+                       jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES + 1):
+        """Fault: a text and a camera message just over the default size limits."""
+        pad = max(0, text_bytes - 40)
+        self.send_raw('{"type":"held","reason":"stop","pad":"' + 'x' * pad + '"}')
+        body = proto.JPEG_SOI + b'\0' * max(0, jpeg_bytes - 4) + proto.JPEG_EOI
+        self.send_raw(proto.CAMERA_HEADER.pack(proto.CAMERA_MAGIC, 1, 0.0) + body)
+
+    def send_out_of_schema(self):
+        """Fault: well-formed JSON that breaks the schema in several ways."""
+        for msg in ({'type': 'joint_state', 'seq': 1, 't': 0.0, 'source': 'measured',
+                     'deg': [[90.0, 90.0]] * 6},
+                    {'type': 'joint_state', 'seq': -1, 't': 0.0, 'source': 'measured',
+                     'deg': [[90.0, 90.0, 45.0]] * 6},
+                    {'type': 'teleport', 'x': 1.0},
+                    [1, 2, 3],
+                    {'type': 'held', 'reason': 'bored', 'deg': [[90.0, 90.0, 45.0]] * 6}):
+            self.send_raw(json.dumps(msg))
+
+    def snapshot(self):
+        """Counters and robot state (thread-safe copy, plain types)."""
+        with self._lock:
+            robot = self.simulation.robot
+            return {
+                'connected': self._session is not None,
+                'held': self.held, 'hold_reason': self.hold_reason,
+                'time_s': robot.time_s,
+                'command_deg': self.mapper.to_hexa(self._move_to).tolist(),
+                'joint_deg': self.mapper.to_hexa(robot.joint_positions).tolist(),
+                'counters': dict(self.counters),
+                'summary': robot.summary(),
+            }
+
+    @property
+    def violations(self):
+        """Number of frames from the bridge that broke the protocol."""
+        return sum(v for k, v in self.counters.items() if k.startswith('violation_'))
+
+    # ------------------------------------------------------------------ protocol
+    async def _send(self, session, msg):
+        text = msg if isinstance(msg, (str, bytes)) else proto.encode(msg)
+        if self.delay_s > 0:
+            await asyncio.sleep(self.delay_s)
+        with contextlib.suppress(ConnectionClosed):
+            await session.ws.send(text)
+
+    def _send_soon(self, session, msg):
+        task = asyncio.ensure_future(self._send(session, msg))
+        task.add_done_callback(lambda t: t.exception() if not t.cancelled() else None)
+
+    async def _refuse(self, ws, code, message):
+        with contextlib.suppress(ConnectionClosed):
+            await ws.send(proto.encode(proto.error(code, message)))
+            await ws.close(proto.CLOSE_CODES.get(code, 1008), code)
+
+    async def _handle(self, ws):
+        if ws.request.path != self.config.path:
+            await self._refuse(ws, proto.EXPECTED_HELLO, f'no skill at {ws.request.path}; '
+                                                         f'use {self.config.path}')
+            return
+        try:
+            async with asyncio.timeout(2.0):
+                raw = await ws.recv()
+        except (TimeoutError, ConnectionClosed):
+            return
+        try:
+            hello = proto.decode_bridge_message(raw, self.config.max_text_bytes)
+            if hello['type'] != proto.HELLO:
+                raise proto.ProtocolError(proto.EXPECTED_HELLO, 'the first message must be '
+                                                                'hello')
+        except proto.ProtocolError as exc:
+            self.counters[f'violation_{exc.code}'] += 1
+            code = exc.code if exc.code in proto.FATAL_CODES else proto.EXPECTED_HELLO
+            await self._refuse(ws, code, exc.detail)
+            return
+        if hello['version'] != proto.PROTOCOL_VERSION:
+            self.counters['refused_version'] += 1
+            await self._refuse(ws, proto.UNSUPPORTED_VERSION,
+                               f'this skill speaks version {proto.PROTOCOL_VERSION}')
+            return
+        if self.refuse_token or not hmac.compare_digest(
+                hello['token'].encode('utf-8'), self._token.reveal().encode('utf-8')):
+            self.counters['refused_token'] += 1
+            await self._refuse(ws, proto.UNAUTHORIZED, 'wrong token')
+            return
+        if self._session is not None:
+            self.counters['refused_busy'] += 1
+            await self._refuse(ws, proto.BUSY, 'another bridge controls this robot')
+            return
+        session = _Session(ws, hello)
+        session.hold_timeout_s = min(hello['hold_timeout_ms'], self.config.hold_timeout_ms) / 1e3
+        session.camera_rate_hz = min(hello['camera']['rate_hz'], self.config.max_camera_rate_hz)
+        session.quality = int(hello['camera']['quality'])
+        session.feedback_rate_hz = min(hello['feedback_rate_hz'],
+                                       self.config.max_feedback_rate_hz)
+        self._limiter = _RateLimiter(self.config.max_rate_hz, self.config.rate_burst)
+        with self._lock:
+            self._session = session
+            self.counters['sessions'] += 1
+            deg = self.mapper.to_hexa(self.simulation.robot.joint_positions)
+        cam = self.simulation.camera.intrinsics
+        await self._send(session, proto.welcome(
+            session.id, deg, int(session.hold_timeout_s * 1e3), self.config.max_rate_hz,
+            cam.width, cam.height, session.camera_rate_hz if self.config.camera_enabled else 0,
+            self.mapper.hardware_lower_deg, self.mapper.hardware_upper_deg))
+        try:
+            async for raw in ws:
+                received_ns = time.monotonic_ns()
+                session.last_heard = received_ns * 1e-9
+                if self.delay_s > 0:
+                    self._loop.call_later(self.delay_s, self._on_message, session, raw,
+                                          received_ns)
+                else:
+                    self._on_message(session, raw, received_ns)
+        except ConnectionClosed:
+            pass
+        finally:
+            with self._lock:
+                if self._session is session:
+                    self._session = None
+                    self._hold_locked('link_lost')
+
+    def _violation(self, session, code, message, seq=None):
+        self.counters[f'violation_{code}'] += 1
+        self.last_error = f'{code}: {message}'
+        with self._lock:
+            self._hold_locked('error')
+        self._send_soon(session, proto.error(code, message, seq=seq, fatal=False))
+
+    def _on_message(self, session, raw, received_ns):
+        if self._session is not session:
+            return
+        if isinstance(raw, bytes):
+            self._violation(session, proto.SCHEMA, 'the bridge sends no binary messages')
+            return
+        try:
+            msg = proto.decode_bridge_message(raw, self.config.max_text_bytes)
+        except proto.ProtocolError as exc:
+            self._violation(session, exc.code, exc.detail)
+            return
+        kind = msg['type']
+        if kind == proto.HELLO:
+            self._violation(session, proto.SCHEMA, 'hello after the handshake')
+            return
+        seq = msg['seq']
+        if seq <= session.last_seq:
+            self._violation(session, proto.STALE, f'seq {seq} after {session.last_seq}', seq)
+            return
+        session.last_seq = seq
+        if kind == proto.HEARTBEAT:
+            self.counters['heartbeats'] += 1
+            return
+        if kind == proto.HOLD:
+            self.counters['holds'] += 1
+            with self._lock:
+                self._hold_locked(msg['reason'])
+            return
+        # joints
+        try:
+            proto.check_ranges(msg['deg'], self.mapper.hardware_lower_deg,
+                               self.mapper.hardware_upper_deg, 'joints.deg')
+        except proto.ProtocolError as exc:
+            self._violation(session, exc.code, exc.detail, seq)
+            return
+        if not self._limiter.allow(received_ns * 1e-9):
+            self.counters[f'violation_{proto.RATE_EXCEEDED}'] += 1
+            self._send_soon(session, proto.error(
+                proto.RATE_EXCEEDED, f'more than {self.config.max_rate_hz:g} joint frames/s',
+                seq=seq))
+            return
+        self.receive_log.append((seq, received_ns))
+        self.counters['joint_frames'] += 1
+        target = self.mapper.from_hexa(np.asarray(msg['deg']))
+        now = received_ns * 1e-9
+        with self._lock:
+            self._move_from = self._command_at(now)
+            self._move_to = target
+            self._move_t0 = now
+            self._move_t1 = now + msg['duration_ms'] * 1e-3
+            self.held = False
+            self.hold_reason = None
+
+    def _command_at(self, now):
+        """The interpolated command at ``now`` (what MoveLegs would be driving)."""
+        span = self._move_t1 - self._move_t0
+        if span <= 0 or now >= self._move_t1:
+            return self._move_to.copy()
+        s = max(0.0, (now - self._move_t0) / span)
+        return self._move_from + s * (self._move_to - self._move_from)
+
+    def _hold_locked(self, reason):
+        """Freeze every joint where it is (hexabody.StopLegs) and tell the bridge."""
+        q = self.simulation.robot.joint_positions
+        self._move_from = q.copy()
+        self._move_to = q.copy()
+        self._move_t0 = self._move_t1 = 0.0
+        already = self.held and self.hold_reason == reason
+        self.held = True
+        self.hold_reason = reason
+        if already:
+            return
+        self.counters[f'held_{reason}'] += 1
+        session = self._session
+        if session is not None and self._loop is not None:
+            msg = proto.held(reason, self.mapper.to_hexa(q))
+            self._loop.call_soon_threadsafe(self._send_soon, session, msg)
+
+    # ------------------------------------------------------------------ periodic tasks
+    async def _physics(self):
+        period = 1.0 / self.config.physics_rate_hz
+        last = time.monotonic()
+        while True:
+            await asyncio.sleep(period)
+            now = time.monotonic()
+            with self._lock:
+                session = self._session
+                if session is not None and not self.held and \
+                        now - session.last_heard > session.hold_timeout_s:
+                    self._hold_locked('watchdog')
+                robot = self.simulation.robot
+                robot.set_command(self._command_at(now))
+                robot.advance(min(now - last, 0.1))
+            last = now
+
+    async def _feedback(self):
+        while True:
+            session = self._session
+            rate = session.feedback_rate_hz if session is not None else 0.0
+            if rate <= 0:
+                await asyncio.sleep(0.05)
+                continue
+            await asyncio.sleep(1.0 / rate)
+            if self._session is not session:
+                continue
+            with self._lock:
+                robot = self.simulation.robot
+                deg = self.mapper.to_hexa(robot.measured_joint_positions())
+                t = robot.time_s
+            session.out_seq += 1
+            self._send_soon(session, proto.joint_state(session.out_seq, t, deg))
+
+    def _encode_jpeg(self, image, quality=None):
+        ok, jpeg = cv2.imencode('.jpg', image, [cv2.IMWRITE_JPEG_QUALITY,
+                                                int(quality or self.config.camera_quality)])
+        if not ok:
+            raise RuntimeError('JPEG encoding failed')
+        return jpeg.tobytes()
+
+    async def _camera(self):
+        while True:
+            session = self._session
+            rate = session.camera_rate_hz if session is not None else 0.0
+            if rate <= 0 or not self.config.camera_enabled:
+                await asyncio.sleep(0.05)
+                continue
+            start = time.monotonic()
+            with self._lock:
+                pose = self.simulation.robot.body_transform
+                t = self.simulation.robot.time_s
+            image = await asyncio.to_thread(self.simulation.camera.render, pose)
+            jpeg = await asyncio.to_thread(self._encode_jpeg, image, session.quality)
+            if self._session is session:
+                session.camera_seq += 1
+                self.counters['camera_frames'] += 1
+                self._send_soon(session, proto.encode_camera_frame(
+                    session.camera_seq % 2 ** 32, t, jpeg))
+            await asyncio.sleep(max(0.0, 1.0 / rate - (time.monotonic() - start)))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description='Fake HEXA skill on loopback for hexfft.')
+    parser.add_argument('--host', default='127.0.0.1',
+                        help='address to bind (default 127.0.0.1, loopback only)')
+    parser.add_argument('--port', type=int, default=proto.DEFAULT_PORT)
+    parser.add_argument('--token-file', default='',
+                        help=f'file with the shared token (default: ${TOKEN_ENV})')
+    parser.add_argument('--world-file', default=None)
+    parser.add_argument('--camera-file', default=None)
+    parser.add_argument('--no-noise', action='store_true', help='switch off world noise')
+    parser.add_argument('--no-camera', action='store_true')
+    parser.add_argument('--delay-ms', type=float, default=0.0,
+                        help='fault: delay every message by this much')
+    parser.add_argument('--drop-every-s', type=float, default=0.0,
+                        help='fault: drop the link this often (0 = never)')
+    parser.add_argument('--refuse-token', action='store_true', help='fault: refuse every token')
+    args = parser.parse_args(argv)
+    try:
+        token, warning = load_token(args.token_file)
+    except (ValueError, OSError) as exc:
+        print(f'fake_hexa_peer: {exc}', file=sys.stderr)
+        return 2
+    if warning:
+        print(f'fake_hexa_peer: warning: {warning}', file=sys.stderr)
+    if args.host not in ('127.0.0.1', 'localhost', '::1'):
+        print(f'fake_hexa_peer: warning: listening on {args.host}, beyond loopback',
+              file=sys.stderr)
+    peer = FakeHexaPeer(token, PeerConfig(host=args.host, port=args.port,
+                                          camera_enabled=not args.no_camera),
+                        world_file=args.world_file, camera_file=args.camera_file,
+                        noise=not args.no_noise)
+    peer.delay_s = args.delay_ms * 1e-3
+    peer.refuse_token = args.refuse_token
+    peer.start()
+    print(f'fake_hexa_peer: serving {peer.url} (pid {os.getpid()}); Ctrl-C to stop', flush=True)
+    try:
+        next_drop = time.monotonic() + args.drop_every_s
+        while True:
+            time.sleep(0.2)
+            if args.drop_every_s > 0 and time.monotonic() >= next_drop:
+                peer.drop_link()
+                next_drop += args.drop_every_s
+    except KeyboardInterrupt:
+        pass
+    finally:
+        peer.stop()
+        print(f'fake_hexa_peer: {peer.snapshot()["counters"]}', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,399 @@
+"""hexa_bridge_node: the real HEXA on the hexfft topics (thin wrapper of the pure core).
+
+Subscribes ``joint_commands`` and ``gait_command``; publishes ``joint_states`` (robot feedback),
+``camera/image_raw`` + ``camera/camera_info`` (JPEG frames from the robot, intrinsics from
+``config/camera.yaml``) and ``robot/link_state`` (``up``, ``down``, ``connecting``; latched).
+The decisions are :class:`hexfft_bringup.hexa_bridge.HexaBridge`'s; the WebSocket client is
+:class:`hexfft_bringup.hexa_link.HexaLink` (its own thread); JPEG decoding runs in a camera
+worker thread (newest frame wins), so neither blocks the joint stream.
+
+Stop and resume: ``stop`` on ``gait_command`` sends an immediate hold and ignores joint commands
+until ``walk``, ``stand`` or ``photograph`` arrives (or :meth:`HexaBridgeNode.resume` is called).
+After a reconnect the bridge holds the same way: it never resumes walking by itself.
+
+Run: ``HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa_bridge_node --ros-args
+--params-file config/hexa_bridge.yaml -p url:=ws://127.0.0.1:7590/hexfft``
+"""
+
+import collections
+import math
+import threading
+import time
+
+import cv2
+import numpy as np
+import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_interfaces import GaitCommand, ensure_local_discovery, frames, topics
+from hexfft_interfaces.image import camera_info, numpy_to_image
+from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
+from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_perception.camera import load_camera_config
+
+from . import hexa_protocol as proto
+from .fake_robot import standing_posture
+from .hexa_bridge import TOKEN_ENV, Backoff, BridgeConfig, HexaBridge, JointMapper, load_token
+from .hexa_link import HexaLink, LinkHandlers
+
+_PARAMETERS = {
+    'url': f'ws://127.0.0.1:{proto.DEFAULT_PORT}{proto.DEFAULT_PATH}',
+    'token_env': TOKEN_ENV,
+    'token_file': '',
+    'hexa_model_file': '',
+    'camera_file': '',
+    'watchdog_timeout_s': 0.1,
+    'robot_hold_timeout_s': 0.25,
+    'max_speed_deg_s': [360.0, 360.0, 360.0],
+    'ready_speed_deg_s': 30.0,
+    'engage_ramp_s': 1.0,
+    'engage_tolerance_deg': 1.0,
+    'range_margin_deg': 0.5,
+    'command_rate_hz': 100.0,
+    'max_send_rate_hz': 150.0,
+    'min_move_ms': 5,
+    'max_move_ms': 100,
+    'tick_rate_hz': 50.0,
+    'heartbeat_period_s': 0.05,
+    'connect_timeout_s': 2.0,
+    'link_timeout_s': 1.0,
+    'reconnect_initial_s': 0.2,
+    'reconnect_max_s': 5.0,
+    'reconnect_factor': 2.0,
+    'max_text_bytes': proto.DEFAULT_MAX_TEXT_BYTES,
+    'max_jpeg_bytes': proto.DEFAULT_MAX_JPEG_BYTES,
+    'camera_rate_hz': 10.0,
+    'camera_quality': 85,
+    'feedback_rate_hz': 50.0,
+    'warn_period_s': 2.0,
+}
+
+
+class _CameraWorker:
+    """Decodes the newest JPEG and publishes it; older undecoded frames are dropped."""
+
+    def __init__(self, process):
+        self._process = process
+        self._cond = threading.Condition()
+        self._item = None
+        self._stopped = False
+        self.replaced = 0
+        self._thread = threading.Thread(target=self._run, name='hexa_camera', daemon=True)
+        self._thread.start()
+
+    def put(self, item):
+        with self._cond:
+            if self._item is not None:
+                self.replaced += 1
+            self._item = item
+            self._cond.notify()
+
+    def stop(self):
+        with self._cond:
+            self._stopped = True
+            self._cond.notify()
+        self._thread.join(2.0)
+
+    def _run(self):
+        while True:
+            with self._cond:
+                while self._item is None and not self._stopped:
+                    self._cond.wait()
+                if self._stopped:
+                    return
+                item, self._item = self._item, None
+            self._process(*item)
+
+
+class HexaBridgeNode(Node, LinkHandlers):
+    """Runs the HEXA bridge core on ROS topics.
+
+    Parameters (``hexa_bridge: ros__parameters:``, see ``config/hexa_bridge.yaml``) are
+    validated at start; a bad value raises ValueError naming it. The token comes from the
+    environment variable ``token_env`` or the file ``token_file`` and is never logged.
+
+    Attributes
+    ----------
+    bridge : hexfft_bringup.hexa_bridge.HexaBridge
+    link : hexfft_bringup.hexa_link.HexaLink
+    link_state : str
+        Last published link state.
+    command_receipts : collections.deque of (int, int)
+        ``(seq, monotonic_ns)``: when the joint command behind each joint frame was received
+        (diagnostics and the latency benchmark).
+    camera_latencies_ns : collections.deque of (int, int)
+        ``(received_ns, published_ns)`` of the latest camera frames.
+    """
+
+    def __init__(self, start_link=True, **kwargs):
+        Node.__init__(self, 'hexa_bridge', **kwargs)
+        for name, default in _PARAMETERS.items():
+            self.declare_parameter(name, default)
+        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        try:
+            self._configure(p)
+        except (TypeError, ValueError, FileNotFoundError) as exc:
+            raise ValueError(f'hexa_bridge: bad parameter: {exc}') from exc
+        if self._token_warning:
+            self.get_logger().warning(self._token_warning)
+        self._lock = threading.Lock()
+        self.counters = collections.Counter()
+        self.command_receipts = collections.deque(maxlen=4096)
+        self.camera_latencies_ns = collections.deque(maxlen=1024)
+        self.link_state = None
+
+        self._joint_pub = create_publisher(self, topics.JOINT_STATES)
+        self._image_pub = create_publisher(self, topics.CAMERA_IMAGE)
+        self._info_pub = create_publisher(self, topics.CAMERA_INFO)
+        self._link_pub = create_publisher(self, topics.LINK_STATE)
+        create_subscription(self, topics.JOINT_COMMANDS, self._on_joint_commands)
+        create_subscription(self, topics.GAIT_COMMAND, self._on_gait_command)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(1.0 / self._tick_rate_hz, self._tick, clock=steady,
+                                        callback_group=MutuallyExclusiveCallbackGroup())
+        self._publish_link_state('down', 'starting')
+        self._camera = _CameraWorker(self._process_camera)
+        self.link = HexaLink(
+            self._url, self._token, self._hello, self, backoff=self._backoff,
+            connect_timeout_s=self._connect_timeout_s, link_timeout_s=self._link_timeout_s,
+            max_text_bytes=self._max_text_bytes, max_jpeg_bytes=self._max_jpeg_bytes)
+        self.get_logger().info(
+            f'HEXA bridge for {self._url}: watchdog {self.bridge.config.watchdog_timeout_s:g} s, '
+            f'slew {list(self.bridge.config.max_speed_deg_s)} deg/s, ready move '
+            f'{self.bridge.config.ready_speed_deg_s:g} deg/s, camera {self._intrinsics.width}x'
+            f'{self._intrinsics.height}, token from '
+            f'{self._token_source}')
+        if start_link:
+            self.link.start()
+
+    # ------------------------------------------------------------------ set-up
+    def _configure(self, p):
+        def positive(name):
+            value = float(p[name])
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be a finite number > 0, got {p[name]!r}')
+            return value
+
+        self._url = str(p['url'])
+        from .hexa_link import validate_url
+        validate_url(self._url)
+        token_file = str(p['token_file'])
+        env_var = str(p['token_env'])
+        if not env_var and not token_file:
+            raise ValueError('set token_env or token_file')
+        self._token, self._token_warning = load_token(token_file, env_var)
+        self._token_source = f'file {token_file}' if token_file else f'${env_var}'
+        model = load_hexa_model(p['hexa_model_file'] or None)
+        self._tick_rate_hz = positive('tick_rate_hz')
+        speeds = [float(v) for v in p['max_speed_deg_s']]
+        config = BridgeConfig(
+            watchdog_timeout_s=positive('watchdog_timeout_s'), max_speed_deg_s=tuple(speeds),
+            ready_speed_deg_s=positive('ready_speed_deg_s'),
+            engage_ramp_s=positive('engage_ramp_s'),
+            engage_tolerance_deg=positive('engage_tolerance_deg'),
+            command_rate_hz=positive('command_rate_hz'),
+            max_send_rate_hz=positive('max_send_rate_hz'), min_move_ms=int(p['min_move_ms']),
+            max_move_ms=int(p['max_move_ms']), tick_period_s=1.0 / self._tick_rate_hz,
+            heartbeat_period_s=positive('heartbeat_period_s'))
+        self._robot_hold_timeout_s = positive('robot_hold_timeout_s')
+        if not 0.02 <= self._robot_hold_timeout_s <= 9.999:
+            raise ValueError('robot_hold_timeout_s must lie in [0.02, 9.999] s')
+        if config.heartbeat_period_s >= self._robot_hold_timeout_s / 2:
+            raise ValueError('heartbeat_period_s must be under half of robot_hold_timeout_s, '
+                             'or the skill holds while the bridge is idle')
+        mapper = JointMapper(model, margin_deg=float(p['range_margin_deg']))
+        self.bridge = HexaBridge(mapper, standing_posture(model), config)
+        self._backoff = Backoff(positive('reconnect_initial_s'), positive('reconnect_max_s'),
+                                positive('reconnect_factor'))
+        self._connect_timeout_s = positive('connect_timeout_s')
+        self._link_timeout_s = positive('link_timeout_s')
+        self._max_text_bytes = int(p['max_text_bytes'])
+        self._max_jpeg_bytes = int(p['max_jpeg_bytes'])
+        self._camera_rate_hz = float(p['camera_rate_hz'])
+        self._feedback_rate_hz = float(p['feedback_rate_hz'])
+        if not (0 <= self._camera_rate_hz <= 100 and 0 <= self._feedback_rate_hz <= 1000):
+            raise ValueError('camera_rate_hz must be 0..100 and feedback_rate_hz 0..1000')
+        self._camera_quality = int(p['camera_quality'])
+        if not 1 <= self._camera_quality <= 100:
+            raise ValueError('camera_quality must be 1..100')
+        self._warn_period_s = positive('warn_period_s')
+        self._intrinsics, _ = load_camera_config(p['camera_file'] or None)
+
+    def _hello(self, token):
+        return proto.hello(token, self.bridge.config.command_rate_hz,
+                           int(round(self._robot_hold_timeout_s * 1e3)),
+                           self._feedback_rate_hz, self._camera_rate_hz, self._camera_quality)
+
+    # ------------------------------------------------------------------ outgoing
+    def _send(self, messages):
+        for msg in messages:
+            self.link.send(proto.encode(msg))
+
+    def _publish_link_state(self, state, detail):
+        msg = topics.LINK_STATE.msg_type(data=state)
+        self._link_pub.publish(msg)
+        if state != self.link_state:
+            if state == 'down':
+                self.get_logger().warning(f'link down: {detail}')
+            else:
+                self.get_logger().info(f'link {state}: {detail}')
+        self.link_state = state
+
+    # ------------------------------------------------------------------ ROS callbacks
+    def _on_joint_commands(self, msg):
+        received_ns = time.monotonic_ns()
+        try:
+            q = array_from_joint_state(msg)
+        except ValueError as exc:
+            self.counters['commands_rejected'] += 1
+            self.get_logger().warning(f'ignoring joint_commands: {exc}',
+                                      throttle_duration_sec=self._warn_period_s)
+            return
+        with self._lock:
+            out = self.bridge.on_command(q, received_ns * 1e-9)
+            if out:
+                self.command_receipts.append((self.bridge.seq, received_ns))
+            self._send(out)
+
+    def _on_gait_command(self, msg):
+        try:
+            command, _ = GaitCommand.parse(msg.data)
+        except ValueError:
+            return  # the CPG node reports bad commands; the bridge only needs to know stop
+        now = time.monotonic()
+        with self._lock:
+            if command is GaitCommand.STOP:
+                self._send(self.bridge.on_stop(now))
+            else:
+                self._send(self.bridge.resume(now))
+
+    def _tick(self):
+        with self._lock:
+            self._send(self.bridge.tick(time.monotonic()))
+
+    def resume(self):
+        """Allow joint commands again after a stop or a reconnect (like a ``walk``)."""
+        with self._lock:
+            self._send(self.bridge.resume(time.monotonic()))
+
+    def stop_robot(self):
+        """Hold the robot now and ignore joint commands until :meth:`resume`."""
+        with self._lock:
+            self._send(self.bridge.on_stop(time.monotonic()))
+
+    def status(self):
+        """Bridge mode and every counter (core, link, camera, node), plain types."""
+        with self._lock:
+            status = self.bridge.status()
+        status.update({f'link_{k}': v for k, v in self.link.counters.items()})
+        status.update(self.counters)
+        status['camera_frames_replaced'] = self._camera.replaced
+        status['link_state'] = self.link_state
+        status['link_refused'] = self.link.refused
+        return status
+
+    # ------------------------------------------------------------------ link handlers
+    def on_link_state(self, state, detail):
+        if state != 'up':
+            with self._lock:
+                self.bridge.on_session_down(time.monotonic())
+        self._publish_link_state(state, detail)
+        if self.link.refused:
+            self.get_logger().error(f'HEXA link refused: {self.link.refused}; not retrying '
+                                    f'(token from {self._token_source})')
+
+    def on_welcome(self, msg, now):
+        with self._lock:
+            out = self.bridge.on_session_up(np.asarray(msg['deg']), now, msg['max_rate_hz'])
+            self._send(out)
+        cam = msg['camera']
+        if cam['width'] and (cam['width'], cam['height']) != self._intrinsics.size:
+            self.get_logger().error(
+                f'the robot announces {cam["width"]}x{cam["height"]} camera frames but '
+                f'camera_file describes {self._intrinsics.width}x{self._intrinsics.height}; '
+                f'frames will be dropped until camera_file matches the robot\'s camera')
+
+    def on_robot_message(self, msg, now):
+        kind = msg['type']
+        if kind == proto.JOINT_STATE:
+            deg = np.asarray(msg['deg'])
+            with self._lock:
+                self.bridge.on_robot_joints(deg, now)
+                q = self.bridge.mapper.from_hexa(deg)
+            self._joint_pub.publish(joint_state_from_array(
+                q, stamp=self.get_clock().now().to_msg()))
+            self.counters['joint_states_published'] += 1
+        elif kind == proto.HELD:
+            with self._lock:
+                self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now)
+            self.get_logger().info(f'robot holds ({msg["reason"]})',
+                                   throttle_duration_sec=self._warn_period_s)
+        elif kind == proto.ERROR:
+            with self._lock:
+                self.bridge.on_robot_error(msg['code'])
+            self.get_logger().error(f'robot error {msg["code"]}: {msg["message"]}',
+                                    throttle_duration_sec=self._warn_period_s)
+
+    def on_camera_frame(self, frame, received_ns):
+        self._camera.put((frame, received_ns))
+
+    def on_dropped(self, code, detail):
+        self.get_logger().warning(f'dropped a frame from the robot ({code}): {detail[:200]}',
+                                  throttle_duration_sec=self._warn_period_s)
+
+    # ------------------------------------------------------------------ camera worker
+    def _process_camera(self, frame, received_ns):
+        image = cv2.imdecode(np.frombuffer(frame.jpeg, np.uint8), cv2.IMREAD_COLOR)
+        if image is None or image.ndim != 3:
+            self.counters['camera_undecodable'] += 1
+            self.get_logger().warning('dropped a camera frame that does not decode as JPEG',
+                                      throttle_duration_sec=self._warn_period_s)
+            return
+        cam = self._intrinsics
+        if (image.shape[1], image.shape[0]) != cam.size:
+            self.counters['camera_size_mismatch'] += 1
+            self.get_logger().error(
+                f'dropped a {image.shape[1]}x{image.shape[0]} camera frame: camera_file '
+                f'describes {cam.width}x{cam.height}',
+                throttle_duration_sec=self._warn_period_s)
+            return
+        stamp = self.get_clock().now().to_msg()
+        self._image_pub.publish(numpy_to_image(image, 'bgr8', stamp=stamp,
+                                               frame_id=frames.CAMERA_OPTICAL))
+        self._info_pub.publish(camera_info(cam.width, cam.height, cam.fx, cam.fy, cam.cx,
+                                           cam.cy, stamp=stamp, frame_id=frames.CAMERA_OPTICAL))
+        self.camera_latencies_ns.append((received_ns, time.monotonic_ns()))
+        self.counters['camera_published'] += 1
+
+    # ------------------------------------------------------------------ shutdown
+    def destroy_node(self):
+        """Hold the robot, close the link, stop the worker threads, then destroy the node."""
+        with self._lock:
+            if self.bridge.mode.value != 'disconnected':
+                self._send(self.bridge.on_stop(time.monotonic(), 'shutdown'))
+        self.link.stop()
+        self._camera.stop()
+        return super().destroy_node()
+
+
+def main(args=None):
+    ensure_local_discovery()
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = HexaBridgeNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

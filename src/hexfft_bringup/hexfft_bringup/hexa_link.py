@@ -1,0 +1,409 @@
+"""The bridge's WebSocket client: one asyncio loop in its own thread (no rclpy).
+
+:class:`HexaLink` connects to the configured URL only (no proxy, no redirects), sends the
+``hello`` with the token, waits for ``welcome``, then streams the text frames handed to
+:meth:`HexaLink.send` from any thread and passes every validated robot message to its handlers.
+Bad frames from the robot (corrupt, oversized, out of schema) are dropped and counted; the link
+stays up. A link that fails, or a robot that stays silent for ``link_timeout_s``, is closed and
+reopened after a :class:`~hexfft_bringup.hexa_bridge.Backoff` delay. A refused token is final:
+retrying the same secret cannot help, so the link stops and says so.
+
+Handlers run in the link thread and must be quick (the node hands camera frames to a worker).
+The token is never logged; errors name the variable or file it came from instead.
+"""
+
+import asyncio
+import collections
+import contextlib
+import threading
+import time
+
+import websockets
+from websockets.asyncio.client import connect as _ws_connect
+from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidURI
+from websockets.uri import parse_uri
+
+from . import hexa_protocol as proto
+from .hexa_bridge import Backoff, Secret
+
+UP = 'up'
+DOWN = 'down'
+CONNECTING = 'connecting'
+LINK_STATES = (UP, DOWN, CONNECTING)
+
+TRANSPORT_LIMIT_FACTOR = 8
+"""websockets closes the connection (1009) on messages above ``max_size``; we set it this many
+times our own limits so that merely oversized frames are dropped and counted instead."""
+
+
+class _Connect(_ws_connect):
+    """``websockets`` connect that never follows a redirect: we talk only to the configured URL."""
+
+    def process_redirect(self, exc):
+        return exc
+
+
+def validate_url(url):
+    """Check a bridge URL.
+
+    Parameters
+    ----------
+    url : str
+        ``ws://host:port/path`` or ``wss://...``.
+
+    Returns
+    -------
+    str
+        The URL.
+
+    Raises
+    ------
+    ValueError
+        For anything but a ws/wss URL with a host, or with user info (the token is not sent
+        in URLs).
+    """
+    if not isinstance(url, str) or not url:
+        raise ValueError('hexa url must be a non-empty ws:// or wss:// URL')
+    try:
+        parsed = parse_uri(url)
+    except InvalidURI as exc:
+        raise ValueError(f'hexa url {url!r} is not a ws:// or wss:// URL: {exc}') from None
+    if parsed.user_info is not None:
+        raise ValueError('hexa url must not carry user:password; the token comes from the '
+                         'environment or a token file')
+    if not parsed.host:
+        raise ValueError(f'hexa url {url!r} has no host')
+    return url
+
+
+class LinkHandlers:
+    """Callbacks of :class:`HexaLink` (all run in the link thread; override what you need)."""
+
+    def on_link_state(self, state, detail):
+        """The link went ``up``, ``down`` or ``connecting``; ``detail`` says why."""
+
+    def on_welcome(self, msg, now):
+        """The skill accepted us (validated ``welcome`` message, monotonic time)."""
+
+    def on_robot_message(self, msg, now):
+        """A validated ``error``, ``joint_state`` or ``held`` message."""
+
+    def on_camera_frame(self, frame, received_ns):
+        """A framed JPEG (:class:`~hexfft_bringup.hexa_protocol.CameraFrame`)."""
+
+    def on_dropped(self, code, detail):
+        """A robot frame was dropped (``code`` from :data:`hexa_protocol.ERROR_CODES`)."""
+
+
+class HexaLink:
+    """WebSocket client thread of the bridge.
+
+    Parameters
+    ----------
+    url : str
+        Where the skill listens; nothing else is ever contacted.
+    token : Secret
+    hello : callable
+        ``hello(token_str) -> dict``: builds the ``hello`` message (the token goes in at send
+        time only).
+    handlers : LinkHandlers
+    backoff : Backoff, optional
+    connect_timeout_s : float
+        Limit on TCP connect + WebSocket handshake + ``welcome``.
+    link_timeout_s : float
+        The robot silent this long (no message at all) -> the link is closed and reopened.
+    max_text_bytes, max_jpeg_bytes : int
+        Larger robot frames are dropped and counted.
+    max_outbox : int
+        Frames waiting for the socket; beyond it the oldest joint frames are dropped
+        (newest wins; holds and heartbeats are never dropped).
+    ping_interval_s : float
+        WebSocket keepalive pings.
+    ssl : ssl.SSLContext, optional
+        For ``wss://`` URLs.
+    """
+
+    def __init__(self, url, token, hello, handlers, backoff=None, connect_timeout_s=2.0,
+                 link_timeout_s=1.0, max_text_bytes=proto.DEFAULT_MAX_TEXT_BYTES,
+                 max_jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES, max_outbox=32,
+                 ping_interval_s=1.0, ssl=None):
+        self.url = validate_url(url)
+        if not isinstance(token, Secret):
+            raise ValueError('token must be a hexa_bridge.Secret')
+        for name, value in (('connect_timeout_s', connect_timeout_s),
+                            ('link_timeout_s', link_timeout_s),
+                            ('ping_interval_s', ping_interval_s)):
+            if not value > 0:
+                raise ValueError(f'{name} must be > 0, got {value!r}')
+        if max_text_bytes < 1024 or max_jpeg_bytes < 1024 or max_outbox < 1:
+            raise ValueError('max_text_bytes and max_jpeg_bytes must be >= 1024, '
+                             'max_outbox >= 1')
+        self._token = token
+        self._hello = hello
+        self.handlers = handlers
+        self.backoff = backoff or Backoff()
+        self.connect_timeout_s = connect_timeout_s
+        self.link_timeout_s = link_timeout_s
+        self.max_text_bytes = max_text_bytes
+        self.max_jpeg_bytes = max_jpeg_bytes
+        self.max_outbox = max_outbox
+        self.ping_interval_s = ping_interval_s
+        self._ssl = ssl
+        self.state = DOWN
+        self.refused = None
+        """Set to the skill's message when it refused us for good (wrong token, version)."""
+        self.last_error = None
+        self.last_handler_error = None
+        self.counters = collections.Counter()
+        self._loop = None
+        self._thread = None
+        self._stop = None
+        self._ws = None
+        self._outbox = collections.deque()
+        self._outbox_event = None
+        self._started = threading.Event()
+
+    # ------------------------------------------------------------------ public, any thread
+    def start(self):
+        """Start the link thread (returns at once; watch :meth:`LinkHandlers.on_link_state`)."""
+        if self._thread is not None:
+            raise RuntimeError('HexaLink already started')
+        self._thread = threading.Thread(target=self._run, name='hexa_link', daemon=True)
+        self._thread.start()
+        self._started.wait(5.0)
+
+    def send(self, text):
+        """Queue one text frame (str) for the robot; dropped (and counted) while not up.
+
+        Returns
+        -------
+        bool
+            Whether the frame was queued.
+        """
+        loop = self._loop
+        if loop is None or self.state != UP:
+            self.counters['sent_while_down'] += 1
+            return False
+        try:
+            loop.call_soon_threadsafe(self._enqueue, text)
+        except RuntimeError:  # the loop closed under us
+            self.counters['sent_while_down'] += 1
+            return False
+        return True
+
+    def stop(self, timeout_s=2.0):
+        """Send what is queued (within ``timeout_s``), close the connection, end the thread."""
+        loop, thread = self._loop, self._thread
+        if loop is None or thread is None:
+            return
+        with contextlib.suppress(RuntimeError):
+            loop.call_soon_threadsafe(self._stop.set)
+        thread.join(timeout_s)
+
+    def drop(self):
+        """Abort the current connection (tests, and a caller that knows the link is bad)."""
+        loop = self._loop
+        if loop is not None:
+            with contextlib.suppress(RuntimeError):
+                loop.call_soon_threadsafe(self._abort)
+
+    # ------------------------------------------------------------------ loop thread
+    def _abort(self):
+        if self._ws is not None:
+            self._ws.transport.abort()
+
+    def _enqueue(self, text):
+        if self._ws is None:
+            self.counters['sent_while_down'] += 1
+            return
+        if len(self._outbox) >= self.max_outbox:
+            for i, queued in enumerate(self._outbox):
+                if queued.startswith('{"type":"joints"'):
+                    del self._outbox[i]
+                    self.counters['frames_dropped_backpressure'] += 1
+                    break
+        self._outbox.append(text)
+        self._outbox_event.set()
+
+    def _set_state(self, state, detail):
+        if state != self.state or state == DOWN:
+            self.state = state
+            self._call('on_link_state', state, detail)
+
+    def _run(self):
+        asyncio.run(self._main())
+
+    async def _main(self):
+        self._loop = asyncio.get_running_loop()
+        self._stop = asyncio.Event()
+        self._outbox_event = asyncio.Event()
+        self._started.set()
+        try:
+            while not self._stop.is_set():
+                self._set_state(CONNECTING, f'connecting to {self.url}')
+                detail = await self._session()
+                self._set_state(DOWN, detail)
+                if self.refused is not None or self._stop.is_set():
+                    break
+                delay = self.backoff.next_delay()
+                self.counters['reconnect_waits'] += 1
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(self._stop.wait(), delay)
+        finally:
+            self._loop = None
+
+    async def _session(self):
+        """One connection, from connect to close; returns why it ended."""
+        self.counters['connect_attempts'] += 1
+        try:
+            async with asyncio.timeout(self.connect_timeout_s):
+                ws = await _Connect(
+                    self.url, proxy=None, open_timeout=self.connect_timeout_s,
+                    ping_interval=self.ping_interval_s, ping_timeout=self.link_timeout_s,
+                    close_timeout=0.5, compression=None, ssl=self._ssl,
+                    max_size=TRANSPORT_LIMIT_FACTOR * max(self.max_text_bytes,
+                                                          self.max_jpeg_bytes),
+                    user_agent_header=f'hexfft-bridge websockets/{websockets.__version__}')
+                try:
+                    await ws.send(proto.encode(self._hello(self._token.reveal())))
+                    welcome = await self._await_welcome(ws)
+                except BaseException:
+                    ws.transport.abort()
+                    raise
+        except _RefusedError as exc:
+            self.refused = exc.message
+            self.last_error = exc.message
+            return exc.message
+        except (OSError, TimeoutError, InvalidHandshake, ConnectionClosed,
+                proto.ProtocolError) as exc:
+            self.last_error = f'cannot open the link to {self.url}: {_describe(exc)}'
+            return self.last_error
+        self.backoff.reset()
+        self.counters['sessions'] += 1
+        self._ws = ws
+        self._outbox.clear()
+        self._set_state(UP, f'connected to {self.url} (session {welcome["session"]})')
+        self._call('on_welcome', welcome, time.monotonic())
+        sender = asyncio.create_task(self._sender(ws))
+        reader = asyncio.create_task(self._reader(ws))
+        stopper = asyncio.create_task(self._stop.wait())
+        try:
+            done, _ = await asyncio.wait({sender, reader, stopper},
+                                         return_when=asyncio.FIRST_COMPLETED)
+            if stopper in done:
+                await self._flush(ws)
+                detail = 'stopped'
+            else:
+                task = reader if reader in done else sender
+                detail = task.result() if task.exception() is None else _describe(
+                    task.exception())
+        finally:
+            for task in (sender, reader, stopper):
+                task.cancel()
+            self._ws = None
+            with contextlib.suppress(Exception):
+                async with asyncio.timeout(0.5):
+                    await ws.close()
+            ws.transport.abort()
+        self.last_error = None if detail == 'stopped' else detail
+        return detail
+
+    async def _await_welcome(self, ws):
+        while True:
+            raw = await ws.recv()
+            if isinstance(raw, bytes):
+                continue  # a camera frame before the welcome: ignore
+            try:
+                msg = proto.decode_robot_message(raw, self.max_text_bytes)
+            except proto.ProtocolError as exc:
+                self._drop(exc)
+                continue
+            if msg['type'] == proto.ERROR:
+                if msg['code'] == proto.UNAUTHORIZED:
+                    raise _RefusedError(f'the robot refused the token (unauthorized: '
+                                   f'{msg["message"]}); check that the bridge and the skill '
+                                   f'share the same secret')
+                if msg['fatal']:
+                    raise _RefusedError(f'the robot refused the connection ({msg["code"]}: '
+                                   f'{msg["message"]})')
+                continue
+            if msg['type'] == proto.WELCOME:
+                if msg['version'] != proto.PROTOCOL_VERSION:
+                    raise _RefusedError(f'the robot speaks protocol version {msg["version"]}, '
+                                   f'this bridge {proto.PROTOCOL_VERSION}')
+                return msg
+
+    async def _flush(self, ws):
+        with contextlib.suppress(Exception):
+            async with asyncio.timeout(0.5):
+                while self._outbox:
+                    await ws.send(self._outbox.popleft())
+
+    async def _sender(self, ws):
+        event = self._outbox_event
+        while True:
+            while self._outbox:
+                await ws.send(self._outbox.popleft())
+                self.counters['frames_sent'] += 1
+            event.clear()
+            await event.wait()
+
+    async def _reader(self, ws):
+        while True:
+            try:
+                async with asyncio.timeout(self.link_timeout_s):
+                    raw = await ws.recv()
+            except TimeoutError:
+                await ws.close(proto.CLOSE_ROBOT_SILENT, 'robot silent')
+                return f'the robot sent nothing for {self.link_timeout_s:.2f} s'
+            except ConnectionClosed as exc:
+                return f'the connection closed: {_describe(exc)}'
+            received_ns = time.monotonic_ns()
+            if isinstance(raw, bytes):
+                try:
+                    frame = proto.decode_camera_frame(raw, self.max_jpeg_bytes)
+                except proto.ProtocolError as exc:
+                    self._drop(exc, 'camera ')
+                    continue
+                self.counters['camera_frames'] += 1
+                self._call('on_camera_frame', frame, received_ns)
+                continue
+            try:
+                msg = proto.decode_robot_message(raw, self.max_text_bytes)
+            except proto.ProtocolError as exc:
+                self._drop(exc)
+                continue
+            if msg['type'] == proto.WELCOME:
+                self._drop(proto.ProtocolError(proto.SCHEMA, 'a second welcome'))
+                continue
+            self.counters['robot_messages'] += 1
+            self._call('on_robot_message', msg, received_ns * 1e-9)
+
+    def _drop(self, exc, prefix=''):
+        self.counters[f'dropped_{exc.code}'] += 1
+        self.counters['dropped'] += 1
+        self._call('on_dropped', exc.code, prefix + exc.detail)
+
+    def _call(self, name, *args):
+        """Run a handler; a failing handler is counted, never allowed to end the link."""
+        try:
+            getattr(self.handlers, name)(*args)
+        except Exception as exc:  # noqa: BLE001 - the link must outlive a handler bug
+            self.counters['handler_errors'] += 1
+            self.last_handler_error = f'{name}: {type(exc).__name__}: {exc}'
+
+
+class _RefusedError(Exception):
+    def __init__(self, message):
+        super().__init__(message)
+        self.message = message
+
+
+def _describe(exc):
+    if isinstance(exc, ConnectionClosed):
+        rcvd = exc.rcvd
+        if rcvd is not None:
+            return f'closed by the robot ({rcvd.code} {rcvd.reason})'.strip()
+        return 'connection lost'
+    text = str(exc)
+    return f'{type(exc).__name__}: {text}' if text else type(exc).__name__

@@ -1,0 +1,193 @@
+"""hexa_bridge_node with the fake HEXA peer on loopback: topics, faults, stop and resume."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from ros_helpers import Collector, spin_until, wait_for_subscribers
+
+from hexfft_bringup.fake_hexa_peer import FakeHexaPeer, PeerConfig
+from hexfft_bringup.fake_robot import FakeRobotConfig, standing_posture
+from hexfft_bringup.hexa_bridge import Mode, Secret
+from hexfft_interfaces import topics
+from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
+from hexfft_interfaces.ros import create_publisher, create_subscription
+
+pytestmark = pytest.mark.ros
+
+TOKEN_VAR = 'HEXFFT_TEST_HEXA_TOKEN'
+TOKEN = 'node-test-token'
+CAMERA_YAML = """camera: {width: 160, height: 120, fx: 171.25, fy: 171.25, cx: 79.5, cy: 59.5}
+photograph_mount: {x: 0.05, y: 0.0, z: 0.14, pitch_deg: 33.0, yaw_deg: 0.0, roll_deg: 0.0}
+"""
+
+
+@pytest.fixture
+def camera_file(tmp_path):
+    path = tmp_path / 'camera.yaml'
+    path.write_text(CAMERA_YAML)
+    return str(path)
+
+
+@pytest.fixture
+def peer(camera_file):
+    p = FakeHexaPeer(Secret(TOKEN), PeerConfig(), noise=False, camera_file=camera_file,
+                     robot_config=FakeRobotConfig(physics_dt_s=0.005))
+    p.start()
+    try:
+        yield p
+    finally:
+        p.stop()
+
+
+class Graph:
+    """The bridge node and a test node that commands it and listens to it."""
+
+    def __init__(self, executor, context, url, camera_file, token=TOKEN, monkeypatch=None):
+        from rclpy.node import Node
+
+        from hexfft_bringup.hexa_bridge_node import HexaBridgeNode
+
+        monkeypatch.setenv(TOKEN_VAR, token)
+        self.bridge = HexaBridgeNode(context=context, parameter_overrides=[
+            Parameter('url', value=url), Parameter('token_env', value=TOKEN_VAR),
+            Parameter('camera_file', value=camera_file),
+            Parameter('camera_rate_hz', value=20.0),
+            Parameter('reconnect_initial_s', value=0.05),
+            Parameter('reconnect_max_s', value=0.2)])
+        self.test = Node('hexa_bridge_test', context=context)
+        self.links, self.states, self.images, self.infos = (Collector() for _ in range(4))
+        create_subscription(self.test, topics.LINK_STATE, self.links)
+        create_subscription(self.test, topics.JOINT_STATES, self.states)
+        create_subscription(self.test, topics.CAMERA_IMAGE, self.images)
+        create_subscription(self.test, topics.CAMERA_INFO, self.infos)
+        self.commands = create_publisher(self.test, topics.JOINT_COMMANDS)
+        self.gait = create_publisher(self.test, topics.GAIT_COMMAND)
+        self.q = standing_posture(self.bridge.bridge.mapper.model)
+        self.streaming = True
+        self.t0 = time.monotonic()
+        self.test.create_timer(0.01, self._publish)
+        self.executor = executor
+        executor.add_node(self.bridge)
+        executor.add_node(self.test)
+
+    def _publish(self):
+        if self.streaming:
+            q = self.q.copy()
+            q[:, 0] += 0.05 * math.sin(2.0 * (time.monotonic() - self.t0))
+            self.commands.publish(joint_state_from_array(q))
+
+    def spin_until(self, predicate, timeout_s=5.0):
+        return spin_until(self.executor, predicate, timeout_s)
+
+    def link_is(self, state):
+        return self.links.last is not None and self.links.last.data == state
+
+    def close(self):
+        self.bridge.destroy_node()
+        self.test.destroy_node()
+
+
+@pytest.fixture
+def graph(executor, ros_context, peer, camera_file, monkeypatch):
+    g = Graph(executor, ros_context, peer.url, camera_file, monkeypatch=monkeypatch)
+    try:
+        assert wait_for_subscribers(executor, g.commands)
+        yield g
+    finally:
+        g.close()
+
+
+def _following(graph):
+    return graph.bridge.bridge.mode is Mode.FOLLOWING
+
+
+def test_streams_commands_camera_feedback_and_link_state(graph, peer):
+    assert graph.spin_until(lambda: graph.link_is('up'))
+    assert graph.spin_until(lambda: _following(graph) and peer.counters['joint_frames'] > 30)
+    # The peer moved its (simulated) servos to what the ROS side commanded.
+    snap = peer.snapshot()
+    target = graph.bridge.bridge.mapper.to_hexa(graph.q)
+    assert np.abs(np.array(snap['command_deg']) - target).max() < 4.0
+    assert graph.spin_until(lambda: len(graph.states) > 5 and len(graph.images) > 1
+                            and len(graph.infos) > 1)
+    q = array_from_joint_state(graph.states.last)
+    assert np.abs(q - graph.q).max() < 0.1
+    image = graph.images.last
+    assert (image.width, image.height, image.encoding) == (160, 120, 'bgr8')
+    assert graph.infos.last.k[0] == pytest.approx(171.25)
+    assert graph.infos.last.header.stamp == image.header.stamp
+    assert peer.violations == 0, peer.counters
+    status = graph.bridge.status()
+    assert status['frames_sent'] > 30 and status['link_state'] == 'up'
+
+
+def test_link_dropped_mid_walk_holds_reports_down_and_resumes_only_on_command(graph, peer):
+    assert graph.spin_until(lambda: _following(graph) and peer.counters['joint_frames'] > 20)
+    seen = len(graph.links)
+    peer.drop_link()
+    assert graph.spin_until(lambda: peer.held and peer.hold_reason == 'link_lost')
+    assert graph.spin_until(lambda: any(m.data == 'down' for m in graph.links.messages[seen:]))
+    assert graph.spin_until(lambda: graph.link_is('up'))
+    assert graph.bridge.bridge.resume_required
+    # Commands keep coming, but nothing moves the robot until a resume.
+    frames = peer.counters['joint_frames']
+    graph.spin_until(lambda: False, timeout_s=0.5)
+    assert peer.counters['joint_frames'] == frames and peer.held
+    assert graph.bridge.status()['commands_ignored'] > 10
+    graph.gait.publish(topics.GAIT_COMMAND.msg_type(data='walk'))
+    assert graph.spin_until(lambda: peer.counters['joint_frames'] > frames + 20
+                            and _following(graph))
+    assert not peer.held
+    assert peer.violations == 0, peer.counters
+
+
+def test_stop_on_gait_command_holds_at_once(graph, peer):
+    assert graph.spin_until(lambda: _following(graph) and peer.counters['joint_frames'] > 10)
+    graph.gait.publish(topics.GAIT_COMMAND.msg_type(data='stop'))
+    assert graph.spin_until(lambda: peer.held and peer.hold_reason == 'stop')
+    frames = peer.counters['joint_frames']
+    graph.spin_until(lambda: False, timeout_s=0.3)
+    assert peer.counters['joint_frames'] == frames
+    graph.bridge.resume()
+    assert graph.spin_until(lambda: peer.counters['joint_frames'] > frames + 5)
+
+
+def test_bridge_watchdog_holds_when_commands_stop(graph, peer):
+    assert graph.spin_until(lambda: _following(graph) and peer.counters['joint_frames'] > 10)
+    graph.streaming = False
+    assert graph.spin_until(lambda: peer.held and peer.hold_reason == 'watchdog')
+    assert peer.counters['holds'] >= 1  # the bridge's hold, not only the peer's own watchdog
+    assert graph.bridge.status()['watchdog_holds'] >= 1
+    graph.spin_until(lambda: False, timeout_s=0.4)  # heartbeats keep the link alive meanwhile
+    assert graph.link_is('up') and peer.counters['heartbeats'] > 2
+
+
+def test_wrong_token_is_refused_with_a_clear_error(executor, ros_context, peer, camera_file,
+                                                   monkeypatch):
+    g = Graph(executor, ros_context, peer.url, camera_file, token='wrong', monkeypatch=monkeypatch)
+    try:
+        assert g.spin_until(lambda: g.bridge.link.refused is not None)
+        assert 'refused the token' in g.bridge.status()['link_refused']
+        assert g.spin_until(lambda: g.link_is('down'))
+        assert peer.counters['joint_frames'] == 0
+    finally:
+        g.close()
+
+
+def test_bad_parameters_fail_loudly(ros_context, monkeypatch):
+    from hexfft_bringup.hexa_bridge_node import HexaBridgeNode
+
+    monkeypatch.delenv(TOKEN_VAR, raising=False)
+    with pytest.raises(ValueError, match=TOKEN_VAR):
+        HexaBridgeNode(context=ros_context, start_link=False, parameter_overrides=[
+            Parameter('token_env', value=TOKEN_VAR)])
+    monkeypatch.setenv(TOKEN_VAR, TOKEN)
+    for name, value, match in (('url', 'http://x', 'url'),
+                               ('watchdog_timeout_s', -1.0, 'watchdog_timeout_s'),
+                               ('heartbeat_period_s', 0.2, 'heartbeat_period_s')):
+        with pytest.raises(ValueError, match=match):
+            HexaBridgeNode(context=ros_context, start_link=False, parameter_overrides=[
+                Parameter('token_env', value=TOKEN_VAR), Parameter(name, value=value)])
