@@ -177,7 +177,8 @@ def test_peer_holds_by_itself_when_the_bridge_goes_silent(linked):
     link.send(proto.encode(proto.joints(1, deg, 10)))
     assert wait_for(lambda: peer.counters['joint_frames'] == 1)
     assert wait_for(lambda: peer.held and peer.hold_reason == 'watchdog', timeout_s=3.0)
-    assert any(m['type'] == 'held' and m['reason'] == 'watchdog' for m in rec.messages)
+    assert wait_for(lambda: any(m['type'] == 'held' and m['reason'] == 'watchdog'
+                                for m in rec.messages))
 
 
 def test_peer_rejects_frames_above_its_rate(linked):

@@ -127,6 +127,7 @@ class _Session:
         self.last_heard = time.monotonic()
         self.out_seq = 0
         self.camera_seq = 0
+        self.last_sent = time.monotonic()
 
 
 class FakeHexaPeer:
@@ -237,7 +238,7 @@ class FakeHexaPeer:
         self.port = server.sockets[0].getsockname()[1]
         self._ready.set()
         tasks = [asyncio.create_task(self._physics()), asyncio.create_task(self._camera()),
-                 asyncio.create_task(self._feedback())]
+                 asyncio.create_task(self._feedback()), asyncio.create_task(self._keepalive())]
         try:
             await self._stop.wait()
         finally:
@@ -324,6 +325,7 @@ class FakeHexaPeer:
         text = msg if isinstance(msg, (str, bytes)) else proto.encode(msg)
         if self.delay_s > 0:
             await asyncio.sleep(self.delay_s)
+        session.last_sent = time.monotonic()
         with contextlib.suppress(ConnectionClosed):
             await session.ws.send(text)
 
@@ -521,6 +523,17 @@ class FakeHexaPeer:
                 t = robot.time_s
             session.out_seq += 1
             self._send_soon(session, proto.joint_state(session.out_seq, t, deg))
+
+    async def _keepalive(self):
+        """A heartbeat whenever nothing else went out for ROBOT_HEARTBEAT_S."""
+        period = proto.ROBOT_HEARTBEAT_S
+        while True:
+            await asyncio.sleep(period / 4)
+            session = self._session
+            if session is not None and time.monotonic() - session.last_sent >= period:
+                session.out_seq += 1
+                self._send_soon(session, proto.heartbeat(session.out_seq))
+                session.last_sent = time.monotonic()
 
     def _encode_jpeg(self, image, quality=None):
         ok, jpeg = cv2.imencode('.jpg', image, [cv2.IMWRITE_JPEG_QUALITY,

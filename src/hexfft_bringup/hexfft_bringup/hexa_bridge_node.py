@@ -236,7 +236,7 @@ class HexaBridgeNode(Node, LinkHandlers):
     def _publish_link_state(self, state, detail):
         msg = topics.LINK_STATE.msg_type(data=state)
         self._link_pub.publish(msg)
-        if state != self.link_state:
+        if state != self.link_state and self.link_state is not None:
             if state == 'down':
                 self.get_logger().warning(f'link down: {detail}')
             else:

@@ -80,7 +80,10 @@ ERROR = 'error'
 JOINT_STATE = 'joint_state'
 HELD = 'held'
 BRIDGE_TYPES = (HELLO, JOINTS, HOLD, HEARTBEAT)
-ROBOT_TYPES = (WELCOME, ERROR, JOINT_STATE, HELD)
+ROBOT_TYPES = (WELCOME, ERROR, JOINT_STATE, HELD, HEARTBEAT)
+"""The skill sends a ``heartbeat`` too whenever it has sent nothing else for
+:data:`ROBOT_HEARTBEAT_S`, so the bridge can tell a quiet robot from a dead link."""
+ROBOT_HEARTBEAT_S = 0.1
 
 
 class ProtocolError(ValueError):
@@ -351,7 +354,8 @@ def _reject_constant(name):
 
 
 def decode_robot_message(text, max_bytes=DEFAULT_MAX_TEXT_BYTES):
-    """:func:`decode` for the bridge: accepts ``welcome``, ``error``, ``joint_state``, ``held``."""
+    """:func:`decode` for the bridge: ``welcome``, ``error``, ``joint_state``, ``held``,
+    ``heartbeat``."""
     return decode(text, ROBOT_TYPES, max_bytes)
 
 
