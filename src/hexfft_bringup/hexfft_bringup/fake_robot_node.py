@@ -19,18 +19,17 @@ Run: ``python -m hexfft_bringup.fake_robot_node --ros-args --params-file config/
 """
 
 import math
+import sys
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hexfft_interfaces import ensure_local_discovery, frames, topics
+from hexfft_interfaces import frames, topics
 from hexfft_interfaces.footfalls import footfalls_to_msg
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
-from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import seconds_to_stamp
 
 from .fake_robot import FakeRobotConfig
@@ -265,19 +264,8 @@ class FakeRobotNode(Node):
 
 
 def main(args=None):
-    ensure_local_discovery()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = FakeRobotNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(FakeRobotNode, args, config_errors=(ValueError,), multithreaded=False)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -5,16 +5,15 @@ boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes 
 """
 
 import math
+import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64, String
 
-from hexfft_interfaces import ensure_local_discovery, topics
+from hexfft_interfaces import topics
 from hexfft_interfaces.holes import pose_array_to_holes
 from hexfft_interfaces.joints import array_from_joint_state
-from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import stamp_to_seconds
 
 from .footfall_planner import FootfallPlanner, HolesObservation, PlannerConfig
@@ -169,19 +168,8 @@ class GaitManagerNode(Node):
 
 
 def main(args=None):
-    ensure_local_discovery()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = GaitManagerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(GaitManagerNode, args, config_errors=(ValueError,), multithreaded=False)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -17,22 +17,21 @@ Run: ``HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa_bridge_node --ros-arg
 
 import collections
 import math
+import sys
 import threading
 import time
 
 import cv2
 import numpy as np
-import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from hexfft_cpg.kinematics import load_hexa_model
-from hexfft_interfaces import GaitCommand, ensure_local_discovery, frames, topics
+from hexfft_interfaces import GaitCommand, frames, topics
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
-from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_perception.camera import load_camera_config
 
 from . import hexa_protocol as proto
@@ -381,19 +380,8 @@ class HexaBridgeNode(Node, LinkHandlers):
 
 
 def main(args=None):
-    ensure_local_discovery()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = HexaBridgeNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(HexaBridgeNode, args, config_errors=(ValueError,), multithreaded=False)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

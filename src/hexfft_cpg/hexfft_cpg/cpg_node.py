@@ -29,16 +29,14 @@ import sys
 import threading
 import time
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import String, UInt32
 
-from hexfft_interfaces import GaitCommand, ensure_local_discovery, topics
+from hexfft_interfaces import GaitCommand, topics
 from hexfft_interfaces.joints import joint_state_from_array
-from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
 from .controller import ControllerConfig, GaitController
 from .kinematics import load_hexa_model
@@ -269,25 +267,7 @@ class CpgNode(Node):
 
 
 def main(args=None):
-    ensure_local_discovery()
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = CpgNode()
-        executor = MultiThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except CpgConfigError as exc:
-        print(f'cpg_node: {exc}', file=sys.stderr)
-        status = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_node(CpgNode, args, config_errors=(CpgConfigError,), multithreaded=True)
 
 
 if __name__ == '__main__':

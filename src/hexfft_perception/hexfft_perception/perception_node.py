@@ -28,14 +28,13 @@ import cv2
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
-from hexfft_interfaces import ensure_local_discovery, topics
+from hexfft_interfaces import topics
 from hexfft_interfaces.holes import holes_to_pose_array
 from hexfft_interfaces.image import image_to_numpy, numpy_to_image
-from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
 from .birdseye import CalibrationError, load_calibration
 from .debug_view import annotate_crop
@@ -254,25 +253,8 @@ class PerceptionNode(Node):
 
 
 def main(args=None):
-    ensure_local_discovery()
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = PerceptionNode()
-        executor = MultiThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except PerceptionConfigError as exc:
-        print(f'perception_node: {exc}', file=sys.stderr)
-        status = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_node(PerceptionNode, args, config_errors=(PerceptionConfigError,),
+                    multithreaded=True)
 
 
 if __name__ == '__main__':
