@@ -25,16 +25,19 @@ import math
 
 import numpy as np
 
+from hexfft_interfaces import GaitState
+
 from .cpg import CpgNetwork, CpgParameters, coupling_matrix, nominal_phase_offsets
 from .gait import GaitKinematics
 from .posture import PhotographPosture, min_jerk, photograph_body_pose
 
-STANDING = 'standing'
-WALKING = 'walking'
-TO_PHOTOGRAPH = 'to_photograph'
-PHOTOGRAPH = 'photograph'
-FROM_PHOTOGRAPH = 'from_photograph'
-STOPPED = 'stopped'
+# The state names are the contract's gait_state vocabulary (hexfft_interfaces.GaitState).
+STANDING = GaitState.STANDING.value
+WALKING = GaitState.WALKING.value
+TO_PHOTOGRAPH = GaitState.TO_PHOTOGRAPH.value
+PHOTOGRAPH = GaitState.PHOTOGRAPH.value
+FROM_PHOTOGRAPH = GaitState.FROM_PHOTOGRAPH.value
+STOPPED = GaitState.STOPPED.value
 
 REFERENCE_PHASE = 1.5 * math.pi  # lf at mid-stance
 LOCK_CYCLES = 5  # cycles simulated from the nominal phases to find the locked start state
