@@ -71,6 +71,10 @@ PERCEPTION_DEBUG_IMAGE = TopicSpec(
 STEP_LENGTH = TopicSpec(
     'step_length', Float64, qos.COMMAND, 'm',
     'Requested body advance per gait cycle (= touchdown-to-touchdown foot displacement).')
+STROKE_OFFSETS = TopicSpec(
+    'stroke_offsets', Float64MultiArray, qos.COMMAND, 'm, 6 values in canonical leg order',
+    "Shift of each leg's stroke centre along the heading (+ forward), so each foot lands in "
+    'a gap; applied during that leg\'s swing.')
 GAIT_COMMAND = TopicSpec(
     'gait_command', String, qos.COMMAND, 'walk [N], stop, photograph, stand',
     'Command to the CPG node.')
@@ -109,7 +113,8 @@ CLOCK = TopicSpec(
 
 TOPICS = (
     CAMERA_IMAGE, CAMERA_INFO, HOLE_PERIOD, HOLE_SPACING, HOLE_CONFIDENCE, HOLES,
-    PERCEPTION_DEBUG_IMAGE, STEP_LENGTH, GAIT_COMMAND, GAIT_STATE, STEP_COUNT, CPG_STATUS,
+    PERCEPTION_DEBUG_IMAGE, STEP_LENGTH, STROKE_OFFSETS, GAIT_COMMAND, GAIT_STATE, STEP_COUNT,
+    CPG_STATUS,
     JOINT_COMMANDS, JOINT_STATES, FOOTFALLS, BODY_POSE, GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
 )
 """All topics of the contract, in the order of the README table."""
