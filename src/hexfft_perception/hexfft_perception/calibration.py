@@ -159,7 +159,7 @@ def find_board_corners(image, cols, rows):
 
 
 def calibrate_birdseye(images, board=None, region=None, max_reprojection_error_px=1.0,
-                       image_names=None):
+                       image_names=None, require_in_view=True):
     """Bird's-eye calibration from one or more images of the same board placement.
 
     Parameters
@@ -175,6 +175,10 @@ def calibrate_birdseye(images, board=None, region=None, max_reprojection_error_p
         Largest accepted RMS re-projection error in camera pixels.
     image_names : sequence of str, optional
         Recorded in the provenance.
+    require_in_view : bool
+        Refuse a region that the camera does not see entirely. Out-of-view parts of the
+        bird's-eye image are blank, so a hole cut by the edge of the view looks complete and
+        biases the period (measured: +6.7 mm on one hole centre, 2 % on the period).
 
     Returns
     -------
@@ -183,7 +187,9 @@ def calibrate_birdseye(images, board=None, region=None, max_reprojection_error_p
     Raises
     ------
     CalibrationError
-        When a board is not found, the images differ in size, or the error exceeds the bound.
+        When a board is not found, the images differ in size, the error exceeds the bound, or
+        (``require_in_view``) the region is not entirely in view; the message then gives the
+        forward range the camera does see.
     """
     board = BoardPlacement() if board is None else board
     region = DEFAULT_REGION if region is None else region
@@ -232,6 +238,15 @@ def calibrate_birdseye(images, board=None, region=None, max_reprojection_error_p
             f'--board-y say, the lens distorts strongly (rectify the images first), or the '
             f'images show different placements. Fix that and recalibrate.')
     in_view = _region_in_view(inverse, region, size)
+    if require_in_view and not in_view:
+        seen = visible_x_range(inverse, region, size)
+        hint = ('the camera sees no full-width strip of it' if seen is None else
+                f'the camera sees its full width only for x in {seen[0]:.3f}..{seen[1]:.3f} m; '
+                f'use --x-range {math.ceil(seen[0] * 100) / 100:.2f} '
+                f'{math.floor(seen[1] * 100) / 100:.2f} (or a narrower --y-range)')
+        raise CalibrationError(
+            f"the bird's-eye region x {region.x_min:g}..{region.x_max:g} m, "
+            f'y {region.y_min:g}..{region.y_max:g} m is not entirely in the camera view: {hint}')
     provenance = {
         'tool': 'hexfft_perception.calibrate',
         'created': datetime.datetime.now(datetime.UTC).isoformat(timespec='seconds'),
@@ -255,6 +270,36 @@ def _region_in_view(inverse, region, size):
     corners = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
     cam = cv2.perspectiveTransform(corners.reshape(-1, 1, 2), inverse).reshape(-1, 2)
     return bool(np.all((cam >= -0.5) & (cam <= np.array(size) - 0.5)))
+
+
+def visible_x_range(inverse, region, size, step_m=0.0005):
+    """Forward range of ``region`` whose full width lies inside the camera image.
+
+    Parameters
+    ----------
+    inverse : numpy.ndarray, shape (3, 3)
+        Bird's-eye pixels -> camera pixels.
+    region : BirdseyeRegion
+    size : tuple of int
+        Camera image ``(width, height)``.
+    step_m : float
+        Sampling step along x (m).
+
+    Returns
+    -------
+    tuple of float or None
+        ``(x_min, x_max)`` in metres, or None when no full-width line is in view.
+    """
+    xs = np.arange(region.x_min, region.x_max + step_m / 2, step_m)
+    ends = np.concatenate([np.column_stack([xs, np.full_like(xs, region.y_min)]),
+                           np.column_stack([xs, np.full_like(xs, region.y_max)])])
+    cam = cv2.perspectiveTransform(region.metric_to_pixel(ends).reshape(-1, 1, 2),
+                                   inverse).reshape(-1, 2)
+    inside = np.all((cam >= -0.5) & (cam <= np.array(size) - 0.5), axis=1)
+    ok = inside[:xs.size] & inside[xs.size:]
+    if not ok.any():
+        return None
+    return float(xs[ok].min()), float(xs[ok].max())
 
 
 @dataclasses.dataclass(frozen=True)
