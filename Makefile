@@ -33,7 +33,10 @@ lint: $(STAMP)
 test: lint
 	$(PY) -m pytest
 
+# The paper's experiment (9.5 cm holes) in closed loop with the fake robot.
+DEMO_ARGS ?= --steps 30 --summary out/demo_summary.json --plot out/demo_footfalls.png
 demo: $(STAMP)
+	mkdir -p out
 	$(PY) -m hexfft_bringup.run $(DEMO_ARGS)
 
 bench: $(STAMP)

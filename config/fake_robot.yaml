@@ -44,3 +44,6 @@ fake_robot:
     camera_encoding: "bgr8"
     # Seconds between repeated warnings of the same kind.
     warn_period_s: 2.0
+    # Joint angles (rad, 18, canonical order) to start in; [0.0] = the core's standing posture.
+    # hexfft_bringup.run passes the CPG's ready posture so the first command drags no foot.
+    initial_joint_positions: [0.0]

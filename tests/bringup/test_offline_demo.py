@@ -8,7 +8,8 @@ from hexfft_bringup import run
 
 def test_offline_demo_estimates_within_a_millimetre_and_walks(tmp_path, capsys):
     summary_file = tmp_path / 'summary.json'
-    assert run.main(['--steps', '2', '--spacing', '0.105', '--summary', str(summary_file)]) == 0
+    assert run.main(['--offline', '--steps', '2', '--spacing', '0.105', '--summary',
+                     str(summary_file)]) == 0
     summary = json.loads(summary_file.read_text())
     assert summary['steps'] == 2
     assert summary['footfalls'] >= 6

@@ -60,6 +60,10 @@ _PARAMETERS = {
     'camera_always': False,
     'camera_encoding': 'bgr8',
     'warn_period_s': 2.0,
+    # Joint angles (rad, 18 in canonical order) the robot starts in; empty = the standing
+    # posture of the fake robot core. Bringup passes the CPG's first command so the first
+    # command does not drag the feet.
+    'initial_joint_positions': [0.0],
 }
 
 
@@ -171,7 +175,18 @@ class FakeRobotNode(Node):
             camera_file=p['camera_file'] or None, robot_config=robot_config,
             period_override_m=override('override_hole_period_m'),
             width_override_m=override('override_hole_width_m'),
-            noise=bool(p['noise']), seed=None if seed == -1 else seed)
+            noise=bool(p['noise']), seed=None if seed == -1 else seed,
+            initial_q=self._initial_q(p['initial_joint_positions']))
+
+    @staticmethod
+    def _initial_q(values):
+        values = [float(v) for v in values]
+        if values == [0.0] or not values:
+            return None
+        if len(values) != 18 or not all(math.isfinite(v) for v in values):
+            raise ValueError('initial_joint_positions must be 18 finite joint angles (rad) in '
+                             f'canonical order, or [0.0] for the standing posture; got {values}')
+        return [values[i:i + 3] for i in range(0, 18, 3)]
 
     # ------------------------------------------------------------------ time
     def _clock_now_s(self):

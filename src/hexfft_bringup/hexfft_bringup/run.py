@@ -1,91 +1,359 @@
 """Start the hexfft graph from plain Python: ``python -m hexfft_bringup.run``.
 
-Interim version. By default it runs what exists of the closed loop in plain Python
-(:mod:`hexfft_bringup.offline_demo`: calibration in the loop, period estimate from a rendered
-camera frame, the CPG walking the fake robot) and prints a summary. ``--graph`` instead starts
-whichever hexfft nodes are installed, in one process, for ``--duration`` seconds, and says which
-are missing. The closed-loop ROS bringup (issue 5) is unfinished.
+Launch is not needed: this module builds the nodes in one process (each in its own
+single-threaded executor and thread, so perception never delays a CPG tick), waits for the gait
+manager to finish, and prints a progress line per step and a summary.
+
+With the fake robot (default) the fake robot owns simulated time and publishes ``/clock``; every
+other node runs with ``use_sim_time``. Before the graph starts, the bird's-eye view is
+calibrated from the simulated camera's picture of a chessboard through the real calibration
+code (:mod:`hexfft_bringup.calibration_loop`, cached in ``config/calibration/``).
+
+Examples::
+
+    python -m hexfft_bringup.run --steps 30 --summary out.json --plot out.png
+    python -m hexfft_bringup.run --open-loop --steps 10        # the paper's fixed 10 cm step
+    python -m hexfft_bringup.run --spacing 0.11 --hole-width 0.035
+    python -m hexfft_bringup.run --nodes perception             # one part, over DDS
+    python -m hexfft_bringup.run --robot hexa --hexa-url ws://127.0.0.1:7590/hexfft \\
+        --calibration my_hexa_calibration.yaml
+    python -m hexfft_bringup.run --offline                      # no ROS graph: the pieces only
+
+Exit status: 0 when the run completed (the gait manager walked its steps), 1 when the robot
+stopped safely before that (the reason is printed), 2 for bad arguments or configuration.
 """
 
 import argparse
-import importlib
 import json
+import math
+import signal
 import sys
+import threading
+import time
 
 from hexfft_interfaces import ensure_local_discovery
 
-# (module, class) of each node of the graph, in start order.
-NODES = (
-    ('fake_robot', 'hexfft_bringup.fake_robot_node', 'FakeRobotNode'),
-    ('cpg', 'hexfft_cpg.cpg_node', 'CpgNode'),
-    ('perception', 'hexfft_perception.perception_node', 'PerceptionNode'),
-    ('gait_manager', 'hexfft_bringup.gait_manager_node', 'GaitManagerNode'),
-)
+NODE_KEYS = ('fake_robot', 'hexa_bridge', 'cpg', 'perception', 'gait_manager')
+OPEN_LOOP_STEP_M = 0.10  # the paper's open-loop step (section 4.4)
 
 
-def available_nodes():
-    """(key, class) of the nodes that exist in this installation, and the keys missing."""
-    found, missing = [], []
-    for key, module_name, class_name in NODES:
+def parse_args(argv=None):
+    parser = argparse.ArgumentParser(
+        prog='python -m hexfft_bringup.run',
+        description='Start the hexfft graph (fake robot or HEXA bridge, CPG, perception, gait '
+                    'manager) in one process.')
+    parser.add_argument('--robot', choices=('fake', 'hexa'), default='fake')
+    parser.add_argument('--hexa-url', help='ws://HOST:PORT/PATH of the HEXA skill (--robot hexa)')
+    parser.add_argument('--params', nargs='+', default=[], metavar='FILE',
+                        help='ROS 2 parameter files (ros__parameters), applied by node name')
+    parser.add_argument('--namespace', default='', help='ROS namespace for every node')
+    parser.add_argument('--nodes', nargs='+', choices=NODE_KEYS,
+                        help='start only these nodes (the others may run in another process)')
+    parser.add_argument('--steps', type=int, default=30, help='steps to walk (default 30)')
+    parser.add_argument('--duration', type=float, default=0.0,
+                        help='stop after this many seconds of robot time (0: no limit)')
+    parser.add_argument('--spacing', type=float, help='hole period of the fake world (m)')
+    parser.add_argument('--hole-width', type=float, help='hole width of the fake world (m)')
+    parser.add_argument('--open-loop', action='store_true',
+                        help=f'paper baseline: fixed {OPEN_LOOP_STEP_M} m step, no photographs')
+    parser.add_argument('--no-phase-correction', action='store_true',
+                        help='step = estimated period, no correction from the hole positions')
+    parser.add_argument('--no-noise', action='store_true', help='fake robot without noise')
+    parser.add_argument('--calibration', help="bird's-eye calibration YAML (default for the "
+                                              'fake robot: calibrated in the loop)')
+    parser.add_argument('--real-time-factor', type=float, default=1.0,
+                        help='simulated seconds per wall second (fake robot; as fast as the '
+                             'machine allows)')
+    parser.add_argument('--summary', metavar='FILE', help='write a JSON summary')
+    parser.add_argument('--plot', metavar='FILE.png', help='write the footfall map')
+    parser.add_argument('--quiet', action='store_true', help='no progress lines')
+    parser.add_argument('--offline', action='store_true',
+                        help='run the pieces in plain Python without a ROS graph')
+    args = parser.parse_args(argv)
+    if args.steps < 1:
+        parser.error('--steps must be >= 1')
+    for name in ('spacing', 'hole_width'):
+        value = getattr(args, name)
+        if value is not None and not (math.isfinite(value) and value > 0):
+            parser.error(f'--{name.replace("_", "-")} must be a positive length in metres')
+    if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0):
+        parser.error('--real-time-factor must be positive')
+    if args.robot == 'hexa' and not args.hexa_url:
+        parser.error('--robot hexa needs --hexa-url ws://HOST:PORT/PATH')
+    args.nodes = tuple(args.nodes) if args.nodes else tuple(
+        k for k in NODE_KEYS if k != ('hexa_bridge' if args.robot == 'fake' else 'fake_robot'))
+    return args
+
+
+class ExecutorThreads:
+    """One SingleThreadedExecutor per node, each spinning in its own thread.
+
+    A node's callbacks then never wait behind another node's (a 100 ms perception frame or a
+    camera render does not delay a CPG tick more than the GIL forces).
+    """
+
+    def __init__(self, context):
+        self._context = context
+        self._executors = []
+        self._threads = []
+
+    def add(self, node):
+        from rclpy.executors import SingleThreadedExecutor
+
+        executor = SingleThreadedExecutor(context=self._context)
+        executor.add_node(node)
+        thread = threading.Thread(target=self._spin, args=(executor,), daemon=True,
+                                  name=f'spin-{node.get_name()}')
+        self._executors.append(executor)
+        self._threads.append(thread)
+        thread.start()
+
+    def _spin(self, executor):
+        from rclpy.executors import ExternalShutdownException
+
         try:
-            module = importlib.import_module(module_name)
-            found.append((key, getattr(module, class_name)))
-        except (ImportError, AttributeError):
-            missing.append(key)
-    return found, missing
+            while self._context.ok():
+                executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            pass
+        except Exception as exc:  # a node's callback raised: report it, keep the rest up
+            print(f'hexfft: executor thread stopped: {exc!r}', file=sys.stderr)
+
+    def shutdown(self):
+        for executor in self._executors:
+            executor.shutdown(timeout_sec=1.0)
+        for thread in self._threads:
+            thread.join(timeout=2.0)
+
+
+def build_nodes(args, context, calibration_file, initial_q):
+    """Construct the requested nodes with their parameter overrides."""
+    from rclpy.parameter import Parameter
+
+    sim = args.robot == 'fake'
+    common = dict(context=context, namespace=args.namespace)
+    use_sim_time = [Parameter('use_sim_time', value=sim)]
+    nodes = {}
+    if 'fake_robot' in args.nodes:
+        from .fake_robot_node import FakeRobotNode
+
+        overrides = [Parameter('publish_clock', value=True),
+                     Parameter('real_time_factor', value=float(args.real_time_factor)),
+                     Parameter('noise', value=not args.no_noise),
+                     Parameter('camera_always', value=True)]
+        if initial_q is not None:
+            overrides.append(Parameter('initial_joint_positions',
+                                       value=[float(v) for v in initial_q.ravel()]))
+        if args.spacing:
+            overrides.append(Parameter('override_hole_period_m', value=float(args.spacing)))
+        if args.hole_width:
+            overrides.append(Parameter('override_hole_width_m', value=float(args.hole_width)))
+        nodes['fake_robot'] = FakeRobotNode(parameter_overrides=overrides, **common)
+    if 'hexa_bridge' in args.nodes:
+        from .hexa_bridge_node import HexaBridgeNode
+
+        nodes['hexa_bridge'] = HexaBridgeNode(
+            parameter_overrides=[Parameter('url', value=args.hexa_url)], **common)
+    if 'cpg' in args.nodes:
+        from hexfft_cpg.cpg_node import CpgNode
+
+        nodes['cpg'] = CpgNode(parameter_overrides=list(use_sim_time), **common)
+    if 'perception' in args.nodes:
+        from hexfft_perception.perception_node import PerceptionNode
+
+        nodes['perception'] = PerceptionNode(parameter_overrides=use_sim_time + [
+            Parameter('calibration_file', value=str(calibration_file))], **common)
+    if 'gait_manager' in args.nodes:
+        from .gait_manager_node import GaitManagerNode
+
+        overrides = use_sim_time + [
+            Parameter('total_steps', value=int(args.steps)),
+            Parameter('phase_correction', value=not args.no_phase_correction)]
+        if args.open_loop:
+            overrides.append(Parameter('open_loop_step_m', value=OPEN_LOOP_STEP_M))
+        nodes['gait_manager'] = GaitManagerNode(parameter_overrides=overrides, **common)
+    return nodes
+
+
+def _world_for(args):
+    from hexfft_cpg.config import config_path
+
+    from .world import load_world_config
+
+    world = load_world_config(config_path('world.yaml')).world
+    return world.with_overrides(period_m=args.spacing, width_m=args.hole_width)
+
+
+def summarise(args, nodes, monitor, world):
+    """The run's summary (JSON-able dict)."""
+    import numpy as np
+
+    footfalls = monitor.footfall_rows()
+    manager = nodes['gait_manager'].manager if 'gait_manager' in nodes else None
+    pauses = manager.photograph_pauses if manager else []
+    in_hole = footfalls[:, 5] > 0.5 if len(footfalls) else np.zeros(0, bool)
+    return {
+        'steps': int(monitor.step_count or 0),
+        'footfalls': int(len(footfalls)),
+        'footfalls_in_holes': int(np.count_nonzero(in_hole)),
+        'min_margin_m': float(footfalls[:, 6].min()) if len(footfalls) else None,
+        'estimated_periods_m': [float(p) for p in (
+            manager.accepted_periods if manager else monitor.periods)],
+        'step_lengths_m': [float(s) for s in (manager.step_lengths if manager else [])],
+        'true_period_m': float(world.segments[0].period_m) if world is not None else None,
+        'mean_photograph_pause_s': float(np.mean(pauses)) if pauses else None,
+        'photograph_pauses_s': [float(p) for p in pauses],
+        'outcome': manager.phase.value if manager else 'no gait manager in this process',
+        'reason': manager.reason if manager else '',
+        'robot_time_s': monitor.robot_time_s(),
+        'robot': args.robot,
+        'open_loop': bool(args.open_loop),
+        'phase_correction': not args.no_phase_correction,
+    }
+
+
+def plot_footfalls(path, world, footfalls, body_path, title=''):
+    """Footfall map: holes, every footfall safe (green) or in a hole (red), the body path."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.patches as patches
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(12, 3.6))
+    xs = [0.0]
+    if len(footfalls):
+        xs += list(footfalls[:, 2])
+    if len(body_path):
+        xs += list(body_path[:, 0])
+    x_lo, x_hi = min(xs) - 0.15, max(xs) + 0.25
+    half = world.lateral_extent_m / 2
+    for centre, width in zip(world.centres_x, world.widths, strict=True):
+        if x_lo - width < centre < x_hi + width:
+            ax.add_patch(patches.Rectangle((centre - width / 2, -half), width, 2 * half,
+                                           color=(1.0, 0.55, 0.1), alpha=0.55, lw=0))
+    if len(body_path):
+        ax.plot(body_path[:, 0], body_path[:, 1], 'k-', lw=1.2, label='body path')
+    if len(footfalls):
+        bad = footfalls[:, 5] > 0.5
+        ax.scatter(footfalls[~bad, 2], footfalls[~bad, 3], s=14, c='tab:green',
+                   label=f'safe footfall ({np.count_nonzero(~bad)})', zorder=3)
+        ax.scatter(footfalls[bad, 2], footfalls[bad, 3], s=30, c='tab:red', marker='x',
+                   label=f'in a hole ({np.count_nonzero(bad)})', zorder=4)
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_ylim(-0.3, 0.3)
+    ax.set_aspect('equal')
+    ax.set_xlabel('x, walking direction (m, world)')
+    ax.set_ylabel('y (m)')
+    ax.set_title(title or 'hexfft footfall map (orange: holes)')
+    ax.legend(loc='upper left', fontsize=8, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_graph(args):
+    """Build, spin and tear down the graph; returns (exit status, summary)."""
+    import rclpy
+    from rclpy.context import Context
+
+    from .run_monitor import RunMonitor
+
+    ensure_local_discovery()  # run_graph may be called without main()
+    world = _world_for(args) if args.robot == 'fake' else None
+    calibration_file = args.calibration
+    initial_q = None
+    if 'perception' in args.nodes and not calibration_file:
+        if args.robot != 'fake':
+            print('hexfft: --robot hexa needs --calibration FILE (python -m '
+                  'hexfft_perception.calibrate on a photograph of the board)', file=sys.stderr)
+            return 2, None
+        from .calibration_loop import calibrate_fake_robot_camera
+
+        calibration_file = calibrate_fake_robot_camera(noise=not args.no_noise,
+                                                       log=lambda t: print(f'hexfft: {t}'))
+    if 'fake_robot' in args.nodes:
+        from hexfft_cpg.controller import GaitController
+        from hexfft_cpg.kinematics import load_hexa_model
+
+        from .calibration_loop import controller_config_from_file
+
+        initial_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
+
+    context = Context()
+    ros_args = ['--ros-args'] + [a for f in args.params for a in ('--params-file', f)]
+    rclpy.init(args=ros_args if args.params else None, context=context)
+    nodes, spinners, monitor = {}, None, None
+    stop = threading.Event()
+
+    def on_signal(signum, frame):
+        stop.set()
+
+    previous = signal.signal(signal.SIGTERM, on_signal)
+    status = 0
+    try:
+        nodes = build_nodes(args, context, calibration_file, initial_q)
+        monitor = RunMonitor(context=context, namespace=args.namespace,
+                             use_sim_time=args.robot == 'fake',
+                             total_steps=args.steps, quiet=args.quiet)
+        spinners = ExecutorThreads(context)
+        for node in list(nodes.values()) + [monitor]:
+            spinners.add(node)
+        print(f'hexfft: running {", ".join(nodes)} ({args.robot} robot'
+              + (', open loop' if args.open_loop else '') + ')')
+        manager = nodes.get('gait_manager')
+        while not stop.is_set():
+            if manager is not None and manager.finished:
+                break
+            if args.duration and monitor.robot_time_s() >= args.duration:
+                break
+            time.sleep(0.05)
+        if manager is not None:
+            phase = manager.manager.phase.value
+            status = 0 if phase == 'done' else 1
+            print(f'hexfft: {phase}: {manager.manager.reason}')
+        time.sleep(0.2)  # let the last footfalls and states arrive
+    except KeyboardInterrupt:
+        print('hexfft: interrupted')
+    except ValueError as exc:
+        print(f'hexfft: {exc}', file=sys.stderr)
+        status = 2
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        summary = summarise(args, nodes, monitor, world) if monitor is not None else None
+        body_path = monitor.body_path() if monitor is not None else None
+        footfalls = monitor.footfall_rows() if monitor is not None else None
+        if spinners is not None:
+            spinners.shutdown()
+        for node in list(nodes.values()) + ([monitor] if monitor else []):
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    if summary is not None and args.plot and world is not None:
+        plot_footfalls(args.plot, world, footfalls, body_path,
+                       title=f'{summary["footfalls_in_holes"]} of {summary["footfalls"]} '
+                             f'footfalls in holes, {summary["steps"]} steps, period '
+                             f'{summary["true_period_m"] * 100:.1f} cm'
+                             + (' (open loop)' if args.open_loop else ''))
+    return status, summary
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description='Start the hexfft graph in one process.')
-    parser.add_argument('--graph', action='store_true',
-                        help='start the installed ROS nodes instead of the offline demo')
-    parser.add_argument('--duration', type=float, default=3.0,
-                        help='with --graph: seconds to run (default 3; 0 = until Ctrl-C)')
-    parser.add_argument('--spacing', type=float, default=0.095,
-                        help='hole period of the world (m, default the paper\'s 0.095)')
-    parser.add_argument('--steps', type=int, default=10, help='steps to walk (default 10)')
-    parser.add_argument('--summary', help='write the summary JSON here')
-    args = parser.parse_args(argv)
+    args = parse_args(argv)
     ensure_local_discovery()
-    if not args.graph:
+    if args.offline:
         from .offline_demo import run
 
-        print('hexfft: the ROS closed loop is unfinished; running what exists, in plain Python')
-        summary = run(period_m=args.spacing, steps=args.steps)
+        summary = run(period_m=args.spacing or 0.095, steps=args.steps)
+        status = 0
+    else:
+        status, summary = run_graph(args)
+    if summary is not None:
         print(json.dumps(summary, indent=2))
         if args.summary:
             with open(args.summary, 'w') as handle:
                 json.dump(summary, handle, indent=2)
-        return 0
-    found, missing = available_nodes()
-    print(f'hexfft: nodes available: {[k for k, _ in found] or "none"}')
-    if missing:
-        print(f'hexfft: not built yet (the closed loop is unfinished): {missing}')
-    if not found:
-        return 0
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
-
-    rclpy.init()
-    nodes = []
-    executor = MultiThreadedExecutor()
-    try:
-        for _key, cls in found:
-            nodes.append(cls())
-            executor.add_node(nodes[-1])
-        if args.duration > 0:
-            end = nodes[0].get_clock().now().nanoseconds + int(args.duration * 1e9)
-            while rclpy.ok() and nodes[0].get_clock().now().nanoseconds < end:
-                executor.spin_once(timeout_sec=0.1)
-        else:
-            executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return status
 
 
 if __name__ == '__main__':

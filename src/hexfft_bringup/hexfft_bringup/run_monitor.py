@@ -1,0 +1,99 @@
+"""run_monitor: watches the graph for ``hexfft_bringup.run`` (progress lines, summary, plot).
+
+It only listens, so it works the same when the other nodes run in other processes.
+"""
+
+import threading
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from hexfft_interfaces import topics
+from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS, footfalls_from_msg
+from hexfft_interfaces.ros import create_subscription
+
+
+class RunMonitor(Node):
+    """Collects step counts, footfalls, the body path and estimates; prints a line per step."""
+
+    def __init__(self, total_steps=0, quiet=False, use_sim_time=True, **kwargs):
+        super().__init__('hexfft_run', parameter_overrides=[
+            Parameter('use_sim_time', value=bool(use_sim_time))], **kwargs)
+        self._lock = threading.Lock()
+        self._total = int(total_steps)
+        self._quiet = bool(quiet)
+        self.step_count = None
+        self.periods = []
+        self.step_lengths = []
+        self._footfalls = []
+        self._path = []
+        self._manager_state = ''
+        self._last_period = None
+        create_subscription(self, topics.STEP_COUNT, self._on_step_count)
+        create_subscription(self, topics.FOOTFALLS, self._on_footfalls)
+        create_subscription(self, topics.BODY_POSE, self._on_body_pose)
+        create_subscription(self, topics.HOLE_PERIOD, self._on_period)
+        create_subscription(self, topics.STEP_LENGTH, self._on_step_length)
+        create_subscription(self, topics.GAIT_MANAGER_STATE, self._on_manager_state)
+
+    def robot_time_s(self):
+        """Robot time (s) on this node's clock."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_step_count(self, msg):
+        with self._lock:
+            first = self.step_count is None
+            changed = self.step_count != msg.data
+            self.step_count = int(msg.data)
+        if changed and not first and not self._quiet:
+            self._progress()
+
+    def _progress(self):
+        rows = self.footfall_rows()
+        bad = int(np.count_nonzero(rows[:, 5] > 0.5)) if len(rows) else 0
+        x = self._path[-1][0] if self._path else float('nan')
+        period = f'{self._last_period * 100:.2f} cm' if self._last_period else '-'
+        step = f'{self.step_lengths[-1] * 100:.2f} cm' if self.step_lengths else '-'
+        total = f'/{self._total}' if self._total else ''
+        print(f'step {self.step_count}{total}  t={self.robot_time_s():7.2f} s  x={x:6.3f} m  '
+              f'period {period}  step {step}  footfalls {len(rows)} ({bad} in holes)',
+              flush=True)
+
+    def _on_footfalls(self, msg):
+        try:
+            rows = footfalls_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'ignoring footfalls: {exc}', throttle_duration_sec=5.0)
+            return
+        with self._lock:
+            self._footfalls.extend(rows)
+
+    def _on_body_pose(self, msg):
+        p = msg.pose.position
+        with self._lock:
+            self._path.append((p.x, p.y, p.z))
+
+    def _on_period(self, msg):
+        self._last_period = float(msg.data)
+        self.periods.append(float(msg.data))
+
+    def _on_step_length(self, msg):
+        self.step_lengths.append(float(msg.data))
+
+    def _on_manager_state(self, msg):
+        self._manager_state = msg.data
+        if not self._quiet and (msg.data.startswith('stopped') or msg.data.startswith('done')):
+            print(f'gait manager: {msg.data}', flush=True)
+
+    def footfall_rows(self):
+        """numpy.ndarray (N, 7): every footfall received (columns ``FOOTFALL_COLUMNS``)."""
+        with self._lock:
+            if not self._footfalls:
+                return np.zeros((0, len(FOOTFALL_COLUMNS)))
+            return np.array(self._footfalls)
+
+    def body_path(self):
+        """numpy.ndarray (M, 3): body positions received (m, world)."""
+        with self._lock:
+            return np.array(self._path) if self._path else np.zeros((0, 3))
