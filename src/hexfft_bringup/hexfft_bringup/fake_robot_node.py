@@ -114,6 +114,7 @@ class FakeRobotNode(Node):
             self._last_clock_s = self._time_origin_s
             self._timer = self.create_timer(self._update_period_s, self._tick)
         self._publish_state()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         world = robot.world
         self.get_logger().info(
             f'fake robot ready: {world!r}; start body x {robot.body_position[0]:.4f} m; '
@@ -123,6 +124,25 @@ class FakeRobotNode(Node):
             + (f', camera {self._camera_rate_hz:g} Hz '
                f'({"always" if self._camera_always else "when subscribed"})'
                if self._camera_enabled else ', camera off'))
+
+    def _on_set_parameters(self, parameters):
+        """Only ``camera_enabled`` changes at run time (``ros2 param set``: a lost camera)."""
+        from rcl_interfaces.msg import SetParametersResult
+
+        for parameter in parameters:
+            if parameter.name == 'camera_enabled':
+                if not isinstance(parameter.value, bool):
+                    return SetParametersResult(successful=False,
+                                               reason='camera_enabled must be true or false')
+            elif parameter.name != 'use_sim_time':
+                return SetParametersResult(
+                    successful=False, reason=f'{parameter.name} cannot change at run time')
+        for parameter in parameters:
+            if parameter.name == 'camera_enabled':
+                self._camera_enabled = parameter.value
+                self.get_logger().warning(
+                    f'camera {"enabled" if parameter.value else "disabled"} at run time')
+        return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ set-up
     def _configure(self, p):

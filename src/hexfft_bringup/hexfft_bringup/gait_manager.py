@@ -174,6 +174,7 @@ class GaitManager:
         self._link_up = True
         self._walk_target = None
         self._walk_count = 0
+        self._seen_walking = False
         self._pause_started = None
         self._posture_reached = None
         self._holes = None
@@ -184,6 +185,8 @@ class GaitManager:
     def on_gait_state(self, state, now):
         """The CPG node's ``gait_state``."""
         self.gait_state = str(state)
+        if self.phase is Phase.WALK and self.gait_state == GaitState.WALKING.value:
+            self._seen_walking = True
 
     def on_step_count(self, count, now):
         """The CPG node's completed-step counter."""
@@ -372,6 +375,7 @@ class GaitManager:
             count = min(self.config.steps_per_photograph, remaining)
             self._walk_target = self.step_count + count
             self._walk_count = count
+            self._seen_walking = False
             self.photograph_pauses.append(now - self._pause_started)
             self._emit('gait_command', f'{GaitCommand.WALK.value} {count}')
             self._enter(Phase.WALK, now, f'walking {count} step(s)')
@@ -379,8 +383,9 @@ class GaitManager:
             self._stop(now, 'the CPG did not return to standing in time')
 
     def _do_walk(self, now):
-        if self.step_count is not None and self.step_count >= self._walk_target and \
-                self.gait_state == GaitState.STANDING.value:
+        # Done when the CPG has been seen walking and stands again: the step counter may be
+        # published a moment before or after the state, so it is not the criterion.
+        if self._seen_walking and self.gait_state == GaitState.STANDING.value:
             self.steps_done += self._walk_count
             if self.config.total_steps and self.steps_done >= self.config.total_steps:
                 self._enter(Phase.DONE, now, f'walked {self.steps_done} steps')

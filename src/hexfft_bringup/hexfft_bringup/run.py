@@ -253,84 +253,132 @@ def plot_footfalls(path, world, footfalls, body_path, title=''):
     plt.close(fig)
 
 
-def run_graph(args):
-    """Build, spin and tear down the graph; returns (exit status, summary)."""
-    import rclpy
-    from rclpy.context import Context
+class Graph:
+    """The hexfft graph of one process: build, spin, watch, tear down.
 
-    from .run_monitor import RunMonitor
+    ``python -m hexfft_bringup.run`` uses it, and so do the integration tests, which can reach
+    the nodes (``graph.nodes['fake_robot']``) to inject faults while it runs.
 
-    ensure_local_discovery()  # run_graph may be called without main()
-    world = _world_for(args) if args.robot == 'fake' else None
-    calibration_file = args.calibration
-    initial_q = None
-    if 'perception' in args.nodes and not calibration_file:
-        if args.robot != 'fake':
-            print('hexfft: --robot hexa needs --calibration FILE (python -m '
-                  'hexfft_perception.calibrate on a photograph of the board)', file=sys.stderr)
-            return 2, None
-        from .calibration_loop import calibrate_fake_robot_camera
+    Parameters
+    ----------
+    args : argparse.Namespace
+        From :func:`parse_args`.
+    """
 
-        calibration_file = calibrate_fake_robot_camera(noise=not args.no_noise,
-                                                       log=lambda t: print(f'hexfft: {t}'))
-    if 'fake_robot' in args.nodes:
-        from hexfft_cpg.controller import GaitController
-        from hexfft_cpg.kinematics import load_hexa_model
+    def __init__(self, args):
+        self.args = args
+        self.nodes = {}
+        self.monitor = None
+        self.context = None
+        self._spinners = None
+        self.world = _world_for(args) if args.robot == 'fake' else None
+        self.calibration_file = args.calibration
 
-        from .calibration_loop import controller_config_from_file
+    def start(self):
+        """Calibrate if needed, then build and spin the nodes."""
+        import rclpy
+        from rclpy.context import Context
 
-        initial_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
+        from .run_monitor import RunMonitor
 
-    context = Context()
-    ros_args = ['--ros-args'] + [a for f in args.params for a in ('--params-file', f)]
-    rclpy.init(args=ros_args if args.params else None, context=context)
-    nodes, spinners, monitor = {}, None, None
-    stop = threading.Event()
+        args = self.args
+        ensure_local_discovery()
+        if 'perception' in args.nodes and not self.calibration_file:
+            if args.robot != 'fake':
+                raise ValueError('--robot hexa needs --calibration FILE (python -m '
+                                 'hexfft_perception.calibrate on a photograph of the board)')
+            from .calibration_loop import calibrate_fake_robot_camera
 
-    def on_signal(signum, frame):
-        stop.set()
+            self.calibration_file = calibrate_fake_robot_camera(
+                noise=not args.no_noise, log=lambda t: print(f'hexfft: {t}'))
+        initial_q = None
+        if 'fake_robot' in args.nodes:
+            from hexfft_cpg.controller import GaitController
+            from hexfft_cpg.kinematics import load_hexa_model
 
-    previous = signal.signal(signal.SIGTERM, on_signal)
-    status = 0
-    try:
-        nodes = build_nodes(args, context, calibration_file, initial_q)
-        monitor = RunMonitor(context=context, namespace=args.namespace,
-                             use_sim_time=args.robot == 'fake',
-                             total_steps=args.steps, quiet=args.quiet)
-        spinners = ExecutorThreads(context)
-        for node in list(nodes.values()) + [monitor]:
-            spinners.add(node)
-        print(f'hexfft: running {", ".join(nodes)} ({args.robot} robot'
-              + (', open loop' if args.open_loop else '') + ')')
-        manager = nodes.get('gait_manager')
-        while not stop.is_set():
-            if manager is not None and manager.finished:
-                break
-            if args.duration and monitor.robot_time_s() >= args.duration:
-                break
-            time.sleep(0.05)
-        if manager is not None:
-            phase = manager.manager.phase.value
-            status = 0 if phase == 'done' else 1
-            print(f'hexfft: {phase}: {manager.manager.reason}')
+            from .calibration_loop import controller_config_from_file
+
+            initial_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
+        self.context = Context()
+        ros_args = ['--ros-args'] + [a for f in args.params for a in ('--params-file', f)]
+        rclpy.init(args=ros_args if args.params else None, context=self.context)
+        self.nodes = build_nodes(args, self.context, self.calibration_file, initial_q)
+        self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
+                                  use_sim_time=args.robot == 'fake', total_steps=args.steps,
+                                  quiet=args.quiet)
+        self._spinners = ExecutorThreads(self.context)
+        for node in list(self.nodes.values()) + [self.monitor]:
+            self._spinners.add(node)
+        print(f'hexfft: running {", ".join(self.nodes)} ({args.robot} robot'
+              + (', open loop' if args.open_loop else '') + ')', flush=True)
+        return self
+
+    @property
+    def manager(self):
+        """The in-process gait manager core, or None."""
+        node = self.nodes.get('gait_manager')
+        return node.manager if node is not None else None
+
+    def wait(self, stop=None, until=None, wall_timeout_s=None):
+        """Block until the gait manager finishes, ``until()`` is true, ``--duration`` of robot
+        time passed, ``stop`` is set, or ``wall_timeout_s`` passed. Returns True if finished."""
+        deadline = None if wall_timeout_s is None else time.monotonic() + wall_timeout_s
+        node = self.nodes.get('gait_manager')
+        while not (stop is not None and stop.is_set()):
+            if node is not None and node.finished:
+                return True
+            if until is not None and until():
+                return True
+            if self.args.duration and self.monitor.robot_time_s() >= self.args.duration:
+                return True
+            if deadline is not None and time.monotonic() > deadline:
+                return False
+            time.sleep(0.02)
+        return False
+
+    def finish(self):
+        """Stop spinning, destroy every node, shut the context down; returns the summary."""
         time.sleep(0.2)  # let the last footfalls and states arrive
+        summary = summarise(self.args, self.nodes, self.monitor, self.world) \
+            if self.monitor is not None else None
+        self.footfalls = self.monitor.footfall_rows() if self.monitor is not None else None
+        self.body_path = self.monitor.body_path() if self.monitor is not None else None
+        if self._spinners is not None:
+            self._spinners.shutdown()
+        for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []):
+            node.destroy_node()
+        self.nodes, self.monitor, self._spinners = {}, None, None
+        if self.context is not None:
+            import rclpy
+
+            rclpy.try_shutdown(context=self.context)
+        return summary
+
+
+def run_graph(args):
+    """Run the graph until done, Ctrl-C or SIGTERM; returns (exit status, summary)."""
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
+    graph = Graph(args)
+    status, summary = 0, None
+    try:
+        graph.start()
+        graph.wait(stop=stop)
+        manager = graph.manager
+        if manager is not None:
+            status = 0 if manager.phase.value == 'done' else 1
+            print(f'hexfft: {manager.phase.value}: {manager.reason}', flush=True)
     except KeyboardInterrupt:
         print('hexfft: interrupted')
+        status = 1
     except ValueError as exc:
         print(f'hexfft: {exc}', file=sys.stderr)
         status = 2
     finally:
         signal.signal(signal.SIGTERM, previous)
-        summary = summarise(args, nodes, monitor, world) if monitor is not None else None
-        body_path = monitor.body_path() if monitor is not None else None
-        footfalls = monitor.footfall_rows() if monitor is not None else None
-        if spinners is not None:
-            spinners.shutdown()
-        for node in list(nodes.values()) + ([monitor] if monitor else []):
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
-    if summary is not None and args.plot and world is not None:
-        plot_footfalls(args.plot, world, footfalls, body_path,
+        summary = graph.finish()
+    if summary is not None and args.plot and graph.world is not None:
+        plot_footfalls(args.plot, graph.world, graph.footfalls, graph.body_path,
                        title=f'{summary["footfalls_in_holes"]} of {summary["footfalls"]} '
                              f'footfalls in holes, {summary["steps"]} steps, period '
                              f'{summary["true_period_m"] * 100:.1f} cm'
