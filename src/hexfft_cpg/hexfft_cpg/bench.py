@@ -1,0 +1,351 @@
+"""``python -m hexfft_cpg.bench``: timing of cpg_node's 100 Hz joint commands.
+
+Prints, per configuration (each in its own rclpy Context on loopback, spun with
+:class:`hexfft_interfaces.ros.ExecutorSet`, one thread per callback group):
+
+- ``bare``: a bare rclpy 100 Hz timer publishing an 18-joint JointState (the baseline,
+  measured in the same run);
+- ``cpg``: CpgNode walking, nothing else in the process;
+- ``cpg+perception``: CpgNode walking while a PerceptionNode in the same process processes
+  30 rendered 640x480 frames per second (frames rendered once up front and published from a
+  separate process, so the publisher's cost does not count against the CPG).
+
+Figures: publish rate over the message stamps (Hz), stamp interval p50 / p99 / max (ms), CPU
+per tick of the timer callback (thread time, ms) and the process CPU (% of one core). Targets
+(issue 4): 100 +/- 0.2 Hz, p99 <= 10.5 ms, max <= 12 ms. Nothing here asserts; it prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import json
+import multiprocessing
+import os
+import sys
+import tempfile
+import threading
+import time
+
+import numpy as np
+
+TARGETS = {'rate_hz': (99.8, 100.2), 'p99_ms': 10.5, 'max_ms': 12.0}
+FRAME_RATE_HZ = 30.0
+_DOMAIN_LOCK_DIR = os.path.join(tempfile.gettempdir(), 'hexfft-ros-domains')
+
+
+def reserve_domain_id():
+    """A ROS_DOMAIN_ID in 1..200 no other hexfft process holds (lock kept until exit).
+
+    Returns
+    -------
+    (int, file)
+        The domain and the open lock file (keep a reference).
+    """
+    os.makedirs(_DOMAIN_LOCK_DIR, exist_ok=True)
+    start = (os.getpid() + 101) % 200
+    for offset in range(200):
+        domain = 1 + (start + offset) % 200
+        handle = open(os.path.join(_DOMAIN_LOCK_DIR, f'{domain}.lock'), 'w')  # noqa: SIM115
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        return domain, handle
+    raise RuntimeError(f'no free ROS_DOMAIN_ID in 1..200 (locks in {_DOMAIN_LOCK_DIR})')
+
+
+def interval_stats(stamps_s):
+    """Rate and interval percentiles of a stamp sequence.
+
+    Parameters
+    ----------
+    stamps_s : array_like, shape (n,)
+        Message stamps (s), in arrival order.
+
+    Returns
+    -------
+    dict
+        ``messages``, ``rate_hz``, ``p50_ms``, ``p99_ms``, ``max_ms`` (NaN with < 3 stamps).
+    """
+    stamps = np.asarray(stamps_s, dtype=float)
+    if stamps.size < 3:
+        nan = float('nan')
+        return {'messages': int(stamps.size), 'rate_hz': nan, 'p50_ms': nan, 'p99_ms': nan,
+                'max_ms': nan}
+    intervals = np.diff(stamps) * 1e3
+    return {'messages': int(stamps.size),
+            'rate_hz': float((stamps.size - 1) / (stamps[-1] - stamps[0])),
+            'p50_ms': float(np.percentile(intervals, 50)),
+            'p99_ms': float(np.percentile(intervals, 99)),
+            'max_ms': float(intervals.max())}
+
+
+def _frame_publisher(domain_id, stop, ready, rate_hz, n_frames):
+    """Child process: render frames once, then publish them on CAMERA_IMAGE at ``rate_hz``."""
+    from hexfft_interfaces import ensure_local_discovery
+
+    ensure_local_discovery()
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+
+    from hexfft_interfaces import topics
+    from hexfft_interfaces.image import numpy_to_image
+    from hexfft_interfaces.ros import create_publisher
+    from hexfft_perception import render, scenes
+    from hexfft_perception.camera import DEFAULT_MOUNT, CameraIntrinsics
+
+    intrinsics = CameraIntrinsics.centred(640, 480)
+    messages = []
+    for seed in range(n_frames):
+        rng = np.random.default_rng(900 + seed)
+        scene = scenes.random_hole_scene(rng)
+        frame = render.render(intrinsics, DEFAULT_MOUNT.pose(), scene.scene,
+                              scenes.HARD_EFFECTS, rng=rng)
+        messages.append(numpy_to_image(frame, 'bgr8'))
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = Node('cpg_bench_camera', context=context)
+    pub = create_publisher(node, topics.CAMERA_IMAGE)
+    ready.set()
+    try:
+        next_time = time.monotonic()
+        i = 0
+        while not stop.is_set():
+            msg = messages[i % len(messages)]
+            msg.header.stamp = node.get_clock().now().to_msg()
+            pub.publish(msg)
+            i += 1
+            next_time += 1.0 / rate_hz
+            stop.wait(max(0.0, next_time - time.monotonic()))
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+class _BareTimerNode:
+    """Baseline: a bare 100 Hz timer publishing the 18-joint JointState (built lazily)."""
+
+    @staticmethod
+    def make(context):
+        from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+        from rclpy.node import Node
+
+        from hexfft_interfaces import topics
+        from hexfft_interfaces.joints import joint_state_from_array
+        from hexfft_interfaces.ros import create_publisher
+
+        node = Node('cpg_bench_bare_timer', context=context)
+        pub = create_publisher(node, topics.JOINT_COMMANDS)
+        q = np.zeros((6, 3))
+        cpu = {'ticks': 0, 'cpu_s': 0.0}
+
+        def tick():
+            start = time.thread_time()
+            pub.publish(joint_state_from_array(q, node.get_clock().now().to_msg()))
+            cpu['ticks'] += 1
+            cpu['cpu_s'] += time.thread_time() - start
+
+        node.create_timer(0.01, tick, callback_group=MutuallyExclusiveCallbackGroup())
+        node.bench_cpu = cpu
+        return node
+
+
+def run_configuration(name, seconds, domain_id, calibration_file=None):
+    """Measure one configuration in a fresh Context.
+
+    Parameters
+    ----------
+    name : {'bare', 'cpg', 'cpg+perception'}
+    seconds : float
+        Measured time after warm-up (walking, frames flowing).
+    domain_id : int
+    calibration_file : str, optional
+        Bird's-eye calibration for the perception node (needed for ``cpg+perception``).
+
+    Returns
+    -------
+    dict
+        :func:`interval_stats` plus ``cpu_per_tick_ms``, ``process_cpu_pct`` and, with
+        perception, ``frames_processed_hz``.
+    """
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from std_msgs.msg import String
+
+    from hexfft_interfaces import GaitCommand, topics
+    from hexfft_interfaces.ros import ExecutorSet, create_publisher, create_subscription
+    from hexfft_interfaces.stamps import stamp_to_seconds
+
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    nodes, spinners, camera, stop = [], None, None, None
+    stamps = []
+    recording = threading.Event()
+    result = {'name': name}
+    try:
+        probe = Node('cpg_bench_probe', context=context)
+        nodes.append(probe)
+
+        def on_joints(msg):
+            if recording.is_set():
+                stamps.append(stamp_to_seconds(msg.header.stamp))
+
+        create_subscription(probe, topics.JOINT_COMMANDS, on_joints)
+        command_pub = create_publisher(probe, topics.GAIT_COMMAND)
+        if name == 'bare':
+            subject = _BareTimerNode.make(context)
+        else:
+            from .cpg_node import CpgNode
+
+            subject = CpgNode(context=context)
+        nodes.append(subject)
+        perception = None
+        if name == 'cpg+perception':
+            from hexfft_perception.perception_node import PerceptionNode
+
+            perception = PerceptionNode(context=context, parameter_overrides=[
+                Parameter('calibration_file', value=calibration_file),
+                Parameter('max_rate_hz', value=FRAME_RATE_HZ * 2)])
+            nodes.append(perception)
+        spinners = ExecutorSet(context=context)
+        for node in nodes:
+            spinners.add_node(node)
+        spinners.start()
+        deadline = time.monotonic() + 20.0
+        while probe.count_publishers(topics.JOINT_COMMANDS.name) < 1 or (
+                name != 'bare' and command_pub.get_subscription_count() < 1):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'{name}: discovery did not complete in 20 s')
+            time.sleep(0.01)
+        if name != 'bare':
+            command_pub.publish(String(data=str(GaitCommand.WALK)))
+            while subject.status()['state'] != 'walking':
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f'{name}: cpg_node did not start walking')
+                time.sleep(0.01)
+        if perception is not None:
+            ctx = multiprocessing.get_context('spawn')
+            stop, ready = ctx.Event(), ctx.Event()
+            camera = ctx.Process(target=_frame_publisher, name='cpg_bench_camera',
+                                 args=(domain_id, stop, ready, FRAME_RATE_HZ, 8), daemon=True)
+            camera.start()
+            if not ready.wait(120.0):
+                raise RuntimeError('camera process did not start')
+            while perception._stats['processed'] < 3:
+                if time.monotonic() > deadline + 120.0:
+                    raise RuntimeError('perception_node processed no frames')
+                time.sleep(0.01)
+        time.sleep(0.5)  # warm-up
+        cpu_before = _tick_cpu(subject)
+        frames_before = perception._stats['processed'] if perception is not None else 0
+        process_before, wall_before = time.process_time(), time.monotonic()
+        recording.set()
+        time.sleep(seconds)
+        recording.clear()
+        process_cpu = time.process_time() - process_before
+        wall = time.monotonic() - wall_before
+        cpu_after = _tick_cpu(subject)
+        result.update(interval_stats(stamps))
+        ticks = max(cpu_after[0] - cpu_before[0], 1)
+        result['cpu_per_tick_ms'] = (cpu_after[1] - cpu_before[1]) * 1e3 / ticks
+        result['process_cpu_pct'] = 100.0 * process_cpu / wall
+        if perception is not None:
+            result['frames_processed_hz'] = (perception._stats['processed'] - frames_before) / wall
+        result['executor_errors'] = [repr(e) for e in spinners.errors]
+    finally:
+        if stop is not None:
+            stop.set()
+        if camera is not None:
+            camera.join(timeout=10.0)
+            if camera.is_alive():
+                camera.terminate()
+        if spinners is not None:
+            spinners.shutdown(timeout_sec=5.0)
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return result
+
+
+def _tick_cpu(node):
+    """(ticks, timer-callback CPU seconds) so far."""
+    if hasattr(node, 'bench_cpu'):
+        return node.bench_cpu['ticks'], node.bench_cpu['cpu_s']
+    status = node.status()
+    return status['ticks'], status['cpu_per_tick_ms'] * 1e-3 * status['ticks']
+
+
+def format_table(results):
+    """The printed table (one row per configuration)."""
+    lines = [f"{'configuration':16s} {'rate Hz':>8s} {'p50 ms':>7s} {'p99 ms':>7s} "
+             f"{'max ms':>7s} {'CPU/tick ms':>11s} {'process CPU':>11s}  notes"]
+    for r in results:
+        notes = []
+        if 'frames_processed_hz' in r:
+            notes.append(f"{r['frames_processed_hz']:.1f} frames/s processed")
+        if r.get('executor_errors'):
+            notes.append('errors: ' + '; '.join(r['executor_errors']))
+        lines.append(f"{r['name']:16s} {r['rate_hz']:8.3f} {r['p50_ms']:7.3f} {r['p99_ms']:7.3f} "
+                     f"{r['max_ms']:7.3f} {r['cpu_per_tick_ms']:11.4f} "
+                     f"{r['process_cpu_pct']:10.1f}%  {', '.join(notes)}")
+    lo, hi = TARGETS['rate_hz']
+    lines.append(f"targets: rate {lo:g}-{hi:g} Hz, p99 <= {TARGETS['p99_ms']:g} ms, "
+                 f"max <= {TARGETS['max_ms']:g} ms")
+    return '\n'.join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='python -m hexfft_cpg.bench',
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument('--seconds', type=float, default=30.0,
+                        help='measured seconds per configuration (default 30)')
+    parser.add_argument('--only', choices=('bare', 'cpg', 'cpg+perception'), action='append',
+                        help='run only these configurations (repeatable)')
+    parser.add_argument('--json', action='store_true', help='also print one JSON object')
+    args = parser.parse_args(argv)
+    if not args.seconds > 0:
+        parser.error('--seconds must be positive')
+    from hexfft_interfaces import ensure_local_discovery
+
+    ensure_local_discovery()
+    import cv2
+
+    cv2.setNumThreads(1)
+    domain_id, _lock = reserve_domain_id()
+    names = args.only or ['bare', 'cpg', 'cpg+perception']
+    print(f'hexfft_cpg.bench: {args.seconds:g} s per configuration, ROS_DOMAIN_ID {domain_id}, '
+          f'loadavg {_loadavg()}', flush=True)
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        calibration_file = None
+        if 'cpg+perception' in names:
+            from hexfft_perception import scenes
+            from hexfft_perception.camera import CameraIntrinsics
+
+            calibration_file = os.path.join(tmp, 'calibration.yaml')
+            scenes.calibrate_in_the_loop(
+                intrinsics=CameraIntrinsics.centred(640, 480)).save(calibration_file)
+        for name in names:
+            results.append(run_configuration(name, args.seconds, domain_id, calibration_file))
+    print(format_table(results))
+    print(f'loadavg after: {_loadavg()}')
+    if args.json:
+        print(json.dumps(results))
+    return 0
+
+
+def _loadavg():
+    try:
+        with open('/proc/loadavg') as handle:
+            return ' '.join(handle.read().split()[:3])
+    except OSError:
+        return 'n/a'
+
+
+if __name__ == '__main__':
+    sys.exit(main())
