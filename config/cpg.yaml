@@ -17,6 +17,9 @@ cpg_node:
     coupling_strength: 0.3
     # Scale omega per leg so end and middle legs share one period.
     equalise_periods: true
+    # Common limit-cycle half-width of the six oscillators (rad); each leg's own a (from the
+    # step length) scales its coxa output, so the tripods stay exactly in phase.
+    network_a: 0.25
     # Femur lift (rad) per rad of y - c_y during swing.
     lift_gain: 1.0
     # Initial step length (m): body advance per gait cycle. Feasible on the default
@@ -24,9 +27,10 @@ cpg_node:
     step_length_m: 0.10
     min_step_length_m: 0.06
     min_leg_clearance_m: 0.02
-    # Minimum-jerk blends: ready posture <-> gait, and a new step length while walking (s).
+    # Largest stroke offset of a leg along its stance line (m, topic stroke_offsets).
+    max_stroke_offset_m: 0.035
+    # Each tripod's step from the ready posture into the gait and back (s).
     start_time_s: 0.3
-    step_change_time_s: 0.25
     # Photograph posture (paper 4.3): nose-down pitch (rad, 25 deg), body shifts (m), time (s).
     photograph_pitch_rad: 0.4363323129985824
     photograph_dz_m: 0.0

@@ -76,7 +76,10 @@ def body_advance_per_cycle(model, q, dt=0.01):
     on_ground = stance_mask(model, feet)
     velocity = np.diff(feet[..., 0], axis=0) / dt
     both = on_ground[1:] & on_ground[:-1]
-    body_speed = -np.array([v[m].mean() for v, m in zip(velocity, both, strict=True)])
+    # At a handover tick one tripod lands and the other lifts: no foot is down at both ends
+    # (the axial velocity is zero there, so the body does not move).
+    body_speed = -np.array([v[m].mean() if m.any() else 0.0
+                            for v, m in zip(velocity, both, strict=True)])
     return body_speed.sum() * dt
 
 
@@ -98,13 +101,11 @@ def test_body_advance_per_step_matches_request(model, controller_factory, fracti
     request = low + fraction * (high - low)
     controller = controller_factory(step_length=request)
     q = one_cycle(controller, cycle=3, cycles=4)
-    # Issue target: 1 mm. Achieved so far: within 2 mm at the ends of the range (about 0.5 mm in
-    # the middle); the calibration in GaitController._set_amplitude measures stroke / duty,
-    # not this mean-stance-speed figure. Tracked as unfinished, not hidden.
-    assert abs(body_advance_per_cycle(model, q) / 4 - request) <= 2e-3
+    # Issue target: 1 mm (the tripods are exactly in phase and a is in closed form).
+    assert abs(body_advance_per_cycle(model, q) / 4 - request) <= 1e-3
     q = one_cycle(controller, cycle=controller.step_count + 1)
-    # Touchdown-to-touchdown displacement of each foot if it does not slip (the two tripods
-    # differ slightly: the coupled oscillators' duty factors are not exactly 1/2).
+    # Touchdown-to-touchdown displacement of each foot if it does not slip (the duty factor
+    # seen on ticks is off by up to a tick).
     assert np.all(np.abs(per_leg_step(model, q) - request) <= 3e-3)
 
 
@@ -114,7 +115,8 @@ def test_paper_amplitudes_give_equal_steps_on_end_and_middle_legs(controller_fac
     assert 0.15 < steps.mean() < 0.17
 
 
-def test_walk_n_counts_steps_and_returns_to_identical_ready_posture(controller_factory):
+def test_walk_n_pauses_at_the_handover_and_stand_steps_back_to_identical_ready(model,
+                                                                              controller_factory):
     controller = controller_factory()
     ready = controller.ready_q.copy()
     controller.command('walk', 3)
@@ -123,9 +125,22 @@ def test_walk_n_counts_steps_and_returns_to_identical_ready_posture(controller_f
         controller.tick()
         states.append(controller.state_name)
     assert controller.step_count == 3
-    assert controller.state_name == 'standing'
-    assert np.array_equal(controller.q, ready)
+    assert controller.state_name == 'standing' and controller.pose == 'paused'
     assert states.count('walking') >= 300
+    # Paused at the handover: all six feet on the ground, tripod A at the front of its stroke.
+    feet = model.forward_kinematics(controller.q)
+    assert np.all(np.abs(feet[:, 2] - model.ground_z) < 1e-6)
+    held = run(controller, 20)
+    assert np.all(held == held[0])
+    controller.command('stand')
+    q = run(controller, 100)
+    assert controller.state_name == 'standing' and controller.pose == 'ready'
+    assert np.array_equal(controller.q, ready)
+    # Stepping back: every foot is either fixed or off the ground (none slides on it).
+    feet = model.forward_kinematics(np.concatenate([held[-1:], q]))
+    down = stance_mask(model, feet[1:]) & stance_mask(model, feet[:-1])
+    moved = np.linalg.norm(np.diff(feet, axis=0), axis=-1)
+    assert moved[down].max(initial=0.0) < 1e-9
 
 
 def test_step_length_change_while_walking_has_no_joint_jump(controller_factory):

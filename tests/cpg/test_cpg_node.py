@@ -11,7 +11,7 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from ros_helpers import Collector
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, Float64MultiArray, String
 
 from hexfft_cpg.config import config_path
 from hexfft_cpg.cpg_node import CpgConfigError, CpgNode
@@ -53,6 +53,7 @@ class Harness:
                      create_subscription(self.peer, topics.CPG_STATUS, self.status)]
         self.step_pub = create_publisher(self.peer, topics.STEP_LENGTH)
         self.command_pub = create_publisher(self.peer, topics.GAIT_COMMAND)
+        self.offsets_pub = create_publisher(self.peer, topics.STROKE_OFFSETS)
         # The executor spins in its own thread, as in a real process (driving a
         # MultiThreadedExecutor with spin_once cannot keep up with 100 Hz on a loaded machine);
         # the test waits on deadlines for discovery and for messages.
@@ -60,7 +61,7 @@ class Harness:
         self._thread.start()
         for sub in self.subs:
             assert self.spin_until(lambda sub=sub: sub.get_publisher_count() >= 1)
-        for pub in (self.step_pub, self.command_pub):
+        for pub in (self.step_pub, self.command_pub, self.offsets_pub):
             assert self.spin_until(lambda pub=pub: pub.get_subscription_count() >= 1)
 
     def spin_until(self, predicate, timeout_s=10.0):
@@ -152,7 +153,7 @@ def test_refuses_bad_step_lengths_and_unknown_commands(harness_factory):
     h.command_pub.publish(String(data='dance'))
     h.command_pub.publish(String(data='stand 3'))
     assert h.spin_until(lambda: h.node.status()['rejected'] ==
-                        {'step_length': 2, 'gait_command': 2})
+                        {'step_length': 2, 'gait_command': 2, 'stroke_offsets': 0})
     after = h.node.status()
     assert after['step_length_m'] == before['step_length_m'] == pytest.approx(0.10)
     assert after['state'] == 'standing'
@@ -166,6 +167,32 @@ def test_refuses_bad_step_lengths_and_unknown_commands(harness_factory):
     # The node kept publishing throughout.
     count = len(h.joints)
     assert h.spin_until(lambda: len(h.joints) >= count + 10)
+
+
+def test_stroke_offsets_are_applied_refused_and_reported(harness_factory):
+    h = harness_factory()
+    assert h.spin_until(lambda: len(h.joints) >= 3)
+    good = [0.01, -0.01, 0.0, 0.005, 0.0, -0.02]
+    h.offsets_pub.publish(Float64MultiArray(data=good))
+    assert h.spin_until(lambda: h.node.status()['stroke_offsets_m'] == pytest.approx(good))
+    # Bad messages: wrong length, NaN, beyond max_stroke_offset_m; the last valid is kept.
+    for bad in ([0.01, 0.02], [0.0, 0.0, math.nan, 0.0, 0.0, 0.0], [0.2, 0, 0, 0, 0, 0]):
+        h.offsets_pub.publish(Float64MultiArray(data=bad))
+    assert h.spin_until(lambda: h.node.status()['rejected']['stroke_offsets'] == 3)
+    assert h.node.status()['stroke_offsets_m'] == pytest.approx(good)
+    assert h.spin_until(lambda: h.status.last is not None and
+                        json.loads(h.status.last.data)['stroke_offsets_m'] ==
+                        pytest.approx(good))
+    # The legs take the offsets up in their swings: walk one step, it pauses at the handover
+    # with the offsets in effect.
+    h.command_pub.publish(String(data='walk 1'))
+    assert h.spin_until(lambda: h.node.status()['state'] == 'walking'), h.node.status()
+    assert h.spin_until(lambda: h.node.status()['step_count'] == 1 and
+                        h.node.status()['state'] == 'standing', timeout_s=20.0), \
+        h.node.status()
+    status = h.node.status()
+    assert status['pose'] == 'paused'
+    assert status['stance_offsets_m'] == pytest.approx(good)
 
 
 def test_parameters_from_yaml_and_bad_configuration_fails_loudly(ros_context):

@@ -1,34 +1,79 @@
 """Gait controller: CPG state, commands and 18 joint angles per tick (pure, no rclpy).
 
 One :meth:`GaitController.tick` advances the nominal period ``1 / rate_hz`` and returns the
-(6, 3) joint command. Behaviour:
+(6, 3) joint command.
 
-- ``standing``: the ready posture (every foot mid-stroke on its stance line).
-- ``walk [N]``: a minimum-jerk blend (``start_time``) from the ready posture to the locked CPG
-  state at the *reference boundary* (lf at mid-stance, so tripod A mid-stance and tripod B
-  mid-swing), then the CPG runs. Every time lf passes mid-stance again one step (gait cycle) is
-  complete. After N steps, on ``stand``, or before a photograph, the CPG is frozen at that
-  boundary and the legs blend back to the ready posture (``start_time``), so the body has advanced
-  exactly N step lengths.
-- ``stop``: freeze at once and hold the joints (``stopped``); ``walk`` resumes, ``stand`` walks
-  on to the next boundary and settles.
-- ``photograph``: from the ready posture, a feet-fixed minimum-jerk pitch into the photograph
-  posture and hold; ``walk`` or ``stand`` comes back to the identical ready posture first.
-- A new step length changes ``a`` at once while standing; while walking it is applied at the next
-  boundary with the state rescaled onto the new cycle and the axial output blended from the old
-  scale to the new one over ``step_change_time`` (no joint jumps).
-- Every output is clamped to the joint limits; clamps are counted.
+The network and the legs
+------------------------
+The six oscillators (:mod:`hexfft_cpg.cpg`) run with one common limit-cycle width
+``network_a``; each leg's coxa output is its oscillator's point on the nominal cycle rescaled to
+the leg's own half-width: ``x_i = c_x,i + a_i u_i`` with ``u_i = (x - c_x) / network_a``. With
+per-leg widths inside Eq. 12 the radial term (``1 / a_i**2``) differs between end and middle
+legs and the coupling pulls the middle legs 0.2 rad (0.10 m step) to 0.5 rad (0.06 m) out of
+phase with their own tripod, so a "tripod" never has three feet down together. With one width
+the tripods are exactly in phase and exactly in antiphase, the duty factor is exactly 1/2, and a
+step length maps to ``a`` in closed form (:meth:`GaitKinematics.amplitude_for`, microseconds).
+
+Each leg's stroke is ``(a_i, o_i)``: its half-width and its *stroke offset* ``o_i`` (m, + forward),
+a shift of the foot along its stance line after the leg direction has placed it
+(:meth:`GaitKinematics.stance_feet`). The offset moves the touchdown and lift-off points by
+``o_i`` and keeps the stance path (straight, constant height), the stroke length and its speed
+profile, so the body advance does not change. A new stroke (step length or offsets) is taken up
+by each leg during its next swing only: at lift-off the leg latches ``from`` = its stance stroke
+and ``to`` = the requested one and blends ``a`` and ``o`` with a minimum-jerk profile of its swing
+phase; at touchdown the new stroke is in effect. Stance feet never move relative to the ground
+because of a change, and no joint jumps.
+
+Steps, handovers and pauses (tripod)
+------------------------------------
+One step is one gait cycle between two *handovers*: the instant lf's oscillator passes phase pi,
+when tripod A (lf, rm, lr) has just touched down at the front of its stroke and tripod B
+(rf, lm, rr) stands at the back of its stroke about to lift. All six feet are on the ground
+there and the axial velocity of every leg is zero. In one step from a handover tripod B swings
+and touches down (half a cycle in), then A strokes, swings and touches down at the end.
+
+- ``walk N``: after N steps the CPG freezes exactly at the handover (the state is snapped to the
+  precomputed *canonical* handover state, less than one tick of motion away), state
+  ``standing``, all feet where they are. Every pause is the same CPG state, so a walk from a
+  pause depends only on the strokes before and after (see :meth:`GaitController.predict_walk`).
+  ``walk M`` resumes the oscillators from there (no blend, no foot motion on the ground).
+- From the ready posture (every foot mid-stroke, ``x = c_x``, zero offsets) the first ``walk``
+  begins with an *entry*: tripod A steps from mid-stroke to the front of its (offset) stroke,
+  then tripod B steps to the back of its stroke, each step a lifted minimum-jerk swing of
+  ``start_time`` while the other tripod stands. The body does not move and no stance foot moves;
+  the entry ends in the handover pose, and the N counted steps follow. (In the first ``walk 1``
+  tripod A touches down twice: in the entry and at the end of the step.)
+- ``photograph``: from the ready posture or a pause, pitch the body with all six feet fixed
+  (full 3-joint IK, :class:`PhotographPosture` built from the current joints) and hold; ``walk``
+  or ``stand`` first returns to exactly the joints it left. While walking, the controller walks
+  on to the next handover, pauses, then photographs. Feet at the ends of their strokes reach
+  less far than mid-stroke feet: when the configured pitch is infeasible from the pause (the
+  default 25 degrees is, for a rear leg at the back of its stroke) the controller first steps
+  to the ready posture (as ``stand``; counted in ``photograph_fallbacks``) and photographs from
+  there; the next ``walk`` then starts with the entry.
+- ``stand``: from a pause, return to the ready posture by stepping: tripod B steps to mid-stroke
+  with zero offset, then tripod A (the body does not move, no foot slides). While walking it
+  walks on to the next handover first.
+- ``stop``: freeze at once (``stopped``) whatever is happening; ``walk`` resumes it, ``stand`` and
+  ``photograph`` continue it to the next handover and act from there.
+
+The wave and ripple gaits use the same machinery with lf's touchdown as the pause point; some
+feet are in the air there, and the photograph posture then holds them in the air.
+
+Every output is clamped to the joint limits; clamps are counted.
 """
 
+import copy
 import dataclasses
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
 from hexfft_interfaces import GaitState
 
 from .cpg import CpgNetwork, CpgParameters, coupling_matrix, nominal_phase_offsets
-from .gait import GaitKinematics
+from .gait import LEG_NAMES, GaitKinematics
 from .posture import PhotographPosture, min_jerk, photograph_body_pose
 
 # The state names are the contract's gait_state vocabulary (hexfft_interfaces.GaitState).
@@ -39,8 +84,19 @@ PHOTOGRAPH = GaitState.PHOTOGRAPH.value
 FROM_PHOTOGRAPH = GaitState.FROM_PHOTOGRAPH.value
 STOPPED = GaitState.STOPPED.value
 
-REFERENCE_PHASE = 1.5 * math.pi  # lf at mid-stance
-LOCK_CYCLES = 5  # cycles simulated from the nominal phases to find the locked start state
+READY = 'ready'
+"""Pose kind: the ready posture (all feet mid-stroke, zero offsets)."""
+PAUSED = 'paused'
+"""Pose kind: frozen at the canonical handover."""
+MOVING = 'moving'
+"""Pose kind: neither (walking, stepping in or out, stopped on the way)."""
+
+HANDOVER_PHASE = math.pi  # lf touchdown: tripod A at the front, tripod B at the back
+LOCK_CYCLES = 6  # cycles simulated once, at start, to find the locked handover state
+TRIPOD_A = (0, 3, 4)
+TRIPOD_B = (1, 2, 5)
+_CONTACT_TOL = 1e-6  # m: a commanded foot this close to the ground is on it (prediction)
+_ARM_HEIGHT = 5e-4   # m: a foot must rise this high before its next touchdown counts
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,20 +117,22 @@ class ControllerConfig:
         Eq. 12 parameters.
     equalise_periods : bool
         See :mod:`hexfft_cpg.cpg`.
+    network_a : float
+        Common limit-cycle half-width of the six oscillators (rad); the legs' own ``a`` scale
+        the outputs (module docstring).
     lift_gain : float
         Femur lift per radian of ``y - c_y`` in swing.
     step_length : float
         Initial step length (m).
     min_step_length : float
-        Floor of the feasible range (m). Below about 0.045 m (end-leg ``a`` < 0.065 rad) Eq. 12
-        with gamma = 1 and lambda = 0.3 stops oscillating (its radial stiffness grows as
-        ``1 / a**2`` while the coupling does not shrink), so the default keeps a margin.
+        Floor of the feasible range (m).
     min_leg_clearance : float
         Smallest allowed distance between neighbouring legs (m).
+    max_stroke_offset : float
+        Largest accepted ``|o_i|`` (m).
     start_time : float
-        Blend between the ready posture and the gait at start and stop (s).
-    step_change_time : float
-        Blend of a new step length while walking (s).
+        Duration of each tripod's step in the entry from, and the exit to, the ready
+        posture (s).
     photograph_pitch : float
         Nose-down body pitch of the photograph posture (rad).
     photograph_dz, photograph_dx : float
@@ -91,59 +149,95 @@ class ControllerConfig:
     gamma: float = 1.0
     coupling_strength: float = 0.3
     equalise_periods: bool = True
+    network_a: float = 0.25
     lift_gain: float = 1.0
     step_length: float = 0.10
     min_step_length: float = 0.06
     min_leg_clearance: float = 0.02
+    max_stroke_offset: float = 0.035
     start_time: float = 0.3
-    step_change_time: float = 0.25
     photograph_pitch: float = math.radians(25.0)
     photograph_dz: float = 0.0
     photograph_dx: float = -0.015
     photograph_time: float = 1.0
 
     def __post_init__(self):
-        positive = ('rate_hz', 'omega', 'b', 'lift_gain', 'step_length', 'min_step_length',
-                    'min_leg_clearance', 'start_time', 'step_change_time', 'photograph_time')
+        positive = ('rate_hz', 'omega', 'b', 'network_a', 'lift_gain', 'step_length',
+                    'min_step_length', 'min_leg_clearance', 'start_time', 'photograph_time')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number, got {value!r}')
         for name in ('photograph_pitch', 'photograph_dz', 'photograph_dx', 'gamma',
-                     'coupling_strength', 'd'):
+                     'coupling_strength', 'd', 'max_stroke_offset'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
                 raise ValueError(f'{name} must be a finite number, got {value!r}')
+        if self.max_stroke_offset < 0:
+            raise ValueError(f'max_stroke_offset must be >= 0 m, got {self.max_stroke_offset}')
         coupling_matrix(self.gait)  # raises on an unknown gait
 
 
 @dataclasses.dataclass(frozen=True)
-class AmplitudeSolution:
-    """Result of :meth:`GaitController.solve_amplitude` for one step length.
+class PausedState:
+    """Description of a pause for :meth:`GaitController.predict_walk`.
 
     Attributes
     ----------
     step_length : float
-        Step length (m) it was solved for.
-    a : numpy.ndarray, shape (6,)
-        Limit-cycle half-width per leg (rad).
-    network : CpgNetwork
-        Network with that ``a``.
-    start_state : numpy.ndarray, shape (6, 2)
-        Locked state at the reference boundary.
-    advance : numpy.ndarray, shape (6,)
-        Body advance per cycle measured per leg (m).
+        Step length (m) the legs stand in (the stroke of the last step).
+    offsets : tuple of float, length 6
+        Stroke offsets (m) the legs stand in.
     """
 
     step_length: float
-    a: np.ndarray
-    network: object
-    start_state: np.ndarray
-    advance: np.ndarray
+    offsets: tuple = (0.0,) * 6
+
+
+@dataclasses.dataclass(frozen=True)
+class Touchdown:
+    """One predicted touchdown.
+
+    Attributes
+    ----------
+    leg : int
+        Canonical leg index.
+    time_s : float
+        Time after the ``walk`` command (s).
+    displacement : numpy.ndarray, shape (2,)
+        World x, y of the touchdown relative to where the foot stood before the walk (m).
+    """
+
+    leg: int
+    time_s: float
+    displacement: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class WalkPrediction:
+    """Result of :meth:`GaitController.predict_walk` (no slip, body on its stance feet).
+
+    Attributes
+    ----------
+    next_touchdowns : numpy.ndarray, shape (6,)
+        World x displacement (m, + forward) of each leg's first touchdown in the walk relative
+        to where that foot stands before it.
+    body_advance : float
+        World x displacement of the body over the walk (m).
+    touchdowns : tuple of Touchdown
+        Every touchdown of the walk, in time order.
+    duration_s : float
+        Time until the controller stands again (s).
+    """
+
+    next_touchdowns: np.ndarray
+    body_advance: float
+    touchdowns: tuple
+    duration_s: float
 
 
 class GaitController:
-    """Tick-by-tick gait generator for HEXA.
+    """Tick-by-tick gait generator for HEXA (see the module docstring).
 
     Parameters
     ----------
@@ -163,122 +257,148 @@ class GaitController:
         self.dt = 1.0 / cfg.rate_hz
         base = CpgParameters.for_gait(cfg.gait, omega=cfg.omega, d=cfg.d, gamma=cfg.gamma,
                                       coupling_strength=cfg.coupling_strength,
-                                      b=np.full(6, cfg.b), equalise_periods=cfg.equalise_periods)
+                                      a=np.full(6, cfg.network_a), b=np.full(6, cfg.b),
+                                      equalise_periods=cfg.equalise_periods)
+        self.network = CpgNetwork(base)
         self.kinematics = GaitKinematics(model, c_x=base.c_x, c_y=base.c_y,
                                          lift_gain=cfg.lift_gain)
         self.phase_offsets = nominal_phase_offsets(cfg.gait)
         self.step_range = self.kinematics.feasible_step_range(
             base.b, self.phase_offsets, cfg.min_step_length, cfg.min_leg_clearance)
-        self._base_params = base
         self.ready_q = self.kinematics.ready_posture()
-        self.photograph = PhotographPosture(
-            model, self.ready_q,
-            photograph_body_pose(model, cfg.photograph_pitch, cfg.photograph_dz,
-                                 cfg.photograph_dx))
+        self._photograph_target = photograph_body_pose(model, cfg.photograph_pitch,
+                                                       cfg.photograph_dz, cfg.photograph_dx)
+        self.ready_photograph = PhotographPosture(model, self.ready_q, self._photograph_target)
+        self.photograph = self.ready_photograph
         self.step_length = self.step_range.clamp(cfg.step_length)
         if self.step_length != cfg.step_length:
             raise ValueError(f'step_length {cfg.step_length} m is outside the feasible range '
                              f'{self.step_range.describe()}')
-        self._set_amplitude(self.step_length)
+        self.a = self.kinematics.amplitude_for(self.step_length)
+        self.stroke_offsets = np.zeros(6)
+        # Eq. 12's coupling slows the locked cycle (about 10 % with Eq. 13); rescale the
+        # network's omega so that the gait really has the period 2 pi / omega.
+        nominal_period = 2.0 * math.pi / cfg.omega
+        params = self.network.params
+        self._handover_state, self.cycle_time = self._locked_handover_state()
+        tried = [(params.omega, self.cycle_time)]
+        while abs(self.cycle_time - nominal_period) > 1e-6 * nominal_period and len(tried) < 5:
+            if len(tried) == 1:
+                omega = params.omega * self.cycle_time / nominal_period
+            else:  # secant on the period as a function of omega
+                (w0, t0), (w1, t1) = tried[-2:]
+                omega = w1 + (nominal_period - t1) * (w1 - w0) / (t1 - t0)
+            self.network = CpgNetwork(params.replace(omega=omega))
+            self._handover_state, self.cycle_time = self._locked_handover_state(
+                self._handover_state, cycles=3)
+            tried.append((omega, self.cycle_time))
+        self._groups = (TRIPOD_A, TRIPOD_B)
+        # Per-leg stroke in effect (stance) and the swing blend (see the module docstring).
+        self._a_cur = self.a.copy()
+        self._o_cur = np.zeros(6)
+        self._a_from, self._a_to = self.a.copy(), self.a.copy()
+        self._o_from, self._o_to = np.zeros(6), np.zeros(6)
+        self._latched = np.zeros(6, dtype=bool)
         self.state_name = STANDING
+        self.pose = READY
         self.q = self.ready_q.copy()
         self.step_count = 0
         self.clamp_count = 0
         self.ticks = 0
-        self._pending_step_length = None
-        self._pending_solution = None
+        self.last_error = None
+        self.photograph_fallbacks = 0
         self._steps_left = None
-        self._after_settle = None       # STANDING or TO_PHOTOGRAPH or WALKING
-        self._blend = None              # (q_from, q_to, elapsed, duration, on_done)
-        self._scale_blend = None        # (ratio, elapsed)
+        self._pause_requested = False
+        self._after_pause = None        # None (stay), STANDING (exit to ready) or TO_PHOTOGRAPH
+        self._after_photograph = None   # None or WALKING or STANDING
+        self._stopped_from = None
+        self._script = None             # entry/exit steps: dict, see _start_script
         self._cpg_state = None
-        self._settle_requested = False
+        self._cycle_ticks = 0
+        self._previous_phase = None
+        self._photo_elapsed = 0.0
+        self._photo_direction = 1.0
+        self._prediction_cache = {}
 
     # ------------------------------------------------------------------ set-up helpers
-    def _set_amplitude(self, step_length, solution=None):
-        """Set ``a`` for a step length and the locked start state (see :meth:`solve_amplitude`)."""
-        if solution is None or solution.step_length != step_length:
-            solution = self.solve_amplitude(step_length)
-        self.network = solution.network
-        self.a = solution.a
-        self._start_state, self.measured_advance = solution.start_state, solution.advance
+    def _locked_handover_state(self, start=None, cycles=LOCK_CYCLES):
+        """The locked CPG state at the handover, and the cycle time (s).
 
-    def solve_amplitude(self, step_length):
-        """``a`` per leg for a step length, and the locked start state (does not modify self).
-
-        ``a`` starts from the kinematic solution (:meth:`GaitKinematics.amplitude_for`); the
-        coupled network's phase does not advance uniformly (Eq. 12's coupling reshapes the
-        cycle), which changes the duty factor a little, so the body advance per cycle is
-        measured on the simulated locked gait and ``a`` rescaled (twice at most). This
-        simulates a few cycles (0.1-0.6 s of compute): a node calls it outside its timer and
-        passes the result to :meth:`set_step_length`.
-
-        Parameters
-        ----------
-        step_length : float
-            Feasible step length (m).
-
-        Returns
-        -------
-        AmplitudeSolution
+        Simulates ``cycles`` cycles from ``start`` (default: the nominal phases) and solves for
+        the instant lf passes :data:`HANDOVER_PHASE` (Brent's method on the last sub-tick).
         """
-        a = self.kinematics.amplitude_for(step_length)
-        for _ in range(3):
-            network = CpgNetwork(self._base_params.replace(a=a))
-            start, advance = self._locked_start_state(network)
-            ratio = step_length / float(np.mean(advance))
-            if abs(ratio - 1.0) < 2e-3:
-                break
-            a = a * ratio
-        return AmplitudeSolution(float(step_length), a, network, start, advance)
-
-    def _locked_start_state(self, net):
-        """Locked CPG state at the reference boundary, and each leg's body advance per cycle (m).
-
-        Simulates :data:`LOCK_CYCLES` cycles from the nominal phases.
-        """
-        state = net.state_at_phase(REFERENCE_PHASE - 0.5 + self.phase_offsets)
+        net, dt = self.network, self.dt
+        if start is None:
+            start = net.state_at_phase(HANDOVER_PHASE + 0.5 + self.phase_offsets)
+        state = start
         previous = net.phase(state)[0]
-        cycles, steps = 0, 0
-        substeps = net.substeps_for(self.dt, state)
-        c_y = net.params.c_y
-        max_steps = 3 * LOCK_CYCLES * int(math.ceil(2 * math.pi / self.config.omega / self.dt))
-        last_cycle = []
-        while cycles < LOCK_CYCLES and steps < max_steps:
-            new = net.step(state, self.dt, substeps)
+        crossings, steps, crossing_state = [], 0, None
+        max_steps = 3 * cycles * int(math.ceil(2 * math.pi / self.config.omega / dt))
+        while len(crossings) < max(cycles, 2) and steps < max_steps:
+            new = net.step(state, dt)
             phase = net.phase(new)[0]
             steps += 1
-            if cycles == LOCK_CYCLES - 1:
-                last_cycle.append(new)
-            if _crossed(previous, phase, REFERENCE_PHASE):
-                cycles += 1
-                if cycles == LOCK_CYCLES:
-                    frac = _crossing_fraction(previous, phase, REFERENCE_PHASE)
-                    samples = net.state_at_phase(net.phase(np.array(last_cycle)))
-                    foot_x = self.kinematics.stance_feet(samples[..., 0])[..., 0]
-                    stance = samples[..., 1] <= c_y
-                    stroke = np.array([np.ptp(foot_x[stance[:, i], i]) for i in range(6)])
-                    # Body advance per cycle = stroke / duty factor (1/2 on the nominal cycle).
-                    duty = stance.mean(axis=0)
-                    return state + frac * (new - state), stroke / duty
-            state, previous = new, phase
-        raise ValueError('the CPG did not settle into a periodic gait; check omega, gamma, '
-                         'coupling_strength and the step length')
+            quarter = 0.5 * math.pi / self.config.omega
+            if _crossed(previous, phase, HANDOVER_PHASE) and \
+                    steps * dt - (crossings[-1] if crossings else 0.0) > quarter:
+                def residual(tau, state=state):
+                    moved = net.phase(net.step(state, tau))[0]
+                    return (moved - HANDOVER_PHASE + math.pi) % (2 * math.pi) - math.pi
 
-    # ------------------------------------------------------------------ outputs
-    def _joints_from_state(self, state, scale=1.0):
-        # Outputs follow each oscillator's phase on its nominal cycle H_c = 1: Eq. 12's coupling
-        # makes the coupled cycle taller and, for small a, skews its duty factor per tripod, which
-        # would make stance strokes and step lengths drift from the kinematic mapping.
-        nominal = self.network.state_at_phase(self.network.phase(state))
-        c_x = self.kinematics.c_x
-        x_eff = c_x + (nominal[:, 0] - c_x) * scale
-        targets = self.kinematics.joint_angles(x_eff, nominal[:, 1])
-        q = targets.q
+                tau = brentq(residual, 1e-12, dt, xtol=1e-13) if residual(dt) > 0 else dt
+                crossing_state = net.step(state, tau)
+                crossings.append((steps - 1) * dt + tau)
+            state, previous = new, phase
+        if len(crossings) < max(cycles, 2):
+            raise ValueError('the CPG did not settle into a periodic gait; check omega, gamma, '
+                             'coupling_strength and network_a')
+        return crossing_state, float(crossings[-1] - crossings[-2])
+
+    # ------------------------------------------------------------------ mapping
+    def _unit(self, state):
+        """Phase and the nominal-cycle point ``(u, v)`` of each oscillator (normalised)."""
+        net = self.network
+        phase = net.phase(state)
+        nominal = net.state_at_phase(phase)
+        p = net.params
+        return phase, (nominal[:, 0] - p.c_x) / p.a, (nominal[:, 1] - p.c_y) / p.b
+
+    def _pose_joints(self, u, v, a, o):
+        """Joints for per-leg normalised points ``(u, v)``, half-widths ``a``, offsets ``o``."""
+        kin = self.kinematics
+        x = kin.c_x + a * u
+        y = kin.c_y + self.network.params.b * v
+        q = kin.joint_angles(x, y, o).q
         if not np.all(np.isfinite(q)):
-            # Should not happen inside the feasible range; keep the last command (safe hold).
+            # Should not happen inside the checked strokes; keep the last command (safe hold).
             q = np.where(np.isfinite(q), q, self.q)
         return q
+
+    def _update_latches(self, phase, v):
+        """Latch a new stroke at lift-off and make it current at touchdown."""
+        swing = v > 0
+        start = swing & ~self._latched
+        if np.any(start):
+            self._a_from[start], self._o_from[start] = self._a_cur[start], self._o_cur[start]
+            self._a_to[start], self._o_to[start] = self.a[start], self.stroke_offsets[start]
+            self._latched |= start
+        land = ~swing & self._latched
+        if np.any(land):
+            self._a_cur[land], self._o_cur[land] = self._a_to[land], self._o_to[land]
+            self._latched &= ~land
+
+    def _leg_strokes(self, phase):
+        """Half-widths and offsets in effect at the given phases (the swing blends)."""
+        s = np.where(self._latched, min_jerk(np.clip(phase / math.pi, 0.0, 1.0)), 0.0)
+        a = np.where(self._latched, self._a_from + (self._a_to - self._a_from) * s, self._a_cur)
+        o = np.where(self._latched, self._o_from + (self._o_to - self._o_from) * s, self._o_cur)
+        return a, o
+
+    def _cpg_pose(self, state):
+        """Per-leg ``(u, v, a, o)`` of a CPG state with the current latches."""
+        phase, u, v = self._unit(state)
+        a, o = self._leg_strokes(phase)
+        return u, v, a, o
 
     def _finish(self, q):
         clamped, was = self.model.clamp(q)
@@ -286,7 +406,7 @@ class GaitController:
         self.q = clamped
         return clamped.copy()
 
-    # ------------------------------------------------------------------ commands
+    # ------------------------------------------------------------------ strokes
     def check_step_length(self, step_length):
         """Validate and clamp a step length request without applying it.
 
@@ -313,16 +433,83 @@ class GaitController:
                        f'{self.step_range.describe()}; using {applied:.4f} m')
         return applied, warning
 
-    def set_step_length(self, step_length, solution=None):
-        """Request a step length.
+    def check_stroke_offsets(self, offsets, step_length=None):
+        """Validate stroke offsets against the limits and the kinematics.
+
+        Parameters
+        ----------
+        offsets : array_like, shape (6,)
+            Stroke offsets (m, + forward), canonical leg order.
+        step_length : float, optional
+            Step length to check them with (default: the requested one, :attr:`step_length`).
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            The offsets as floats.
+
+        Raises
+        ------
+        ValueError
+            Naming the leg and the limit: wrong shape, not finite, ``|o| >`` the configured
+            ``max_stroke_offset``, or the shifted stroke leaves the reach, the joint limits or
+            the neighbour-leg clearance.
+        """
+        o = np.asarray(offsets, dtype=np.float64)
+        if o.shape != (6,):
+            raise ValueError(f'stroke offsets need 6 values (lf, rf, lm, rm, lr, rr), got shape '
+                             f'{o.shape}')
+        for leg in range(6):
+            if not math.isfinite(o[leg]):
+                raise ValueError(f'stroke offset of {LEG_NAMES[leg]} is not finite ({o[leg]})')
+            if abs(o[leg]) > self.config.max_stroke_offset:
+                raise ValueError(f'stroke offset of {LEG_NAMES[leg]} {o[leg]:+.4f} m exceeds '
+                                 f'max_stroke_offset {self.config.max_stroke_offset:.4f} m')
+        length = self.step_length if step_length is None else float(step_length)
+        self._check_stroke(self.kinematics.amplitude_for(length), o, length)
+        return o
+
+    def _check_stroke(self, a, o, length):
+        if not np.any(o):
+            return  # the zero-offset strokes of the feasible range are checked at start
+        problem = self.kinematics.stroke_problem(
+            a, self.network.params.b, self.phase_offsets, o, self.config.min_leg_clearance)
+        if problem is not None:
+            raise ValueError(f'stroke offsets {np.round(o, 4).tolist()} m infeasible with step '
+                             f'length {length:.4f} m: {problem}')
+
+    def set_stroke_offsets(self, offsets):
+        """Request per-leg stroke offsets; each leg takes them up during its next swing.
+
+        Parameters
+        ----------
+        offsets : array_like, shape (6,)
+            Shift of each leg's stroke along its stance line (m, + forward).
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            The accepted offsets.
+
+        Raises
+        ------
+        ValueError
+            See :meth:`check_stroke_offsets`; the previous offsets are kept.
+        """
+        o = self.check_stroke_offsets(offsets)
+        self.stroke_offsets = o.copy()
+        return o.copy()
+
+    def set_step_length(self, step_length):
+        """Request a step length; each leg takes it up during its next swing.
+
+        The half-widths come in closed form (:meth:`GaitKinematics.amplitude_for`); with
+        non-zero stroke offsets the shifted strokes are checked too (a few ms).
 
         Parameters
         ----------
         step_length : float
             Body advance per gait cycle (m).
-        solution : AmplitudeSolution, optional
-            Precomputed :meth:`solve_amplitude` of the clamped value (keeps the expensive solve
-            out of :meth:`tick`); solved here when missing or for another value.
 
         Returns
         -------
@@ -334,26 +521,36 @@ class GaitController:
         Raises
         ------
         ValueError
-            For NaN, infinite, zero or negative requests (the last valid value is kept).
+            For NaN, infinite, zero or negative requests, or a length the current offsets make
+            infeasible (the last valid value is kept).
         """
         applied, warning = self.check_step_length(step_length)
-        if solution is None or solution.step_length != applied:
-            solution = self.solve_amplitude(applied)
-        if self.state_name == WALKING and self._cpg_state is not None:
-            self._pending_step_length = applied
-            self._pending_solution = solution
-        else:
-            self._pending_step_length = None
-            self._pending_solution = None
-            self._apply_step_length(applied, solution)
+        a = self.kinematics.amplitude_for(applied)
+        self._check_stroke(a, self.stroke_offsets, applied)
+        self.step_length, self.a = applied, a
         return applied, warning
 
-    def _apply_step_length(self, step_length, solution=None):
-        old_a = self.a
-        self.step_length = step_length
-        self._set_amplitude(step_length, solution)
-        return old_a
+    def set_stroke(self, step_length, offsets):
+        """Set step length and offsets together, checked as one stroke (atomic).
 
+        Returns
+        -------
+        applied : float
+        warning : str or None
+        offsets : numpy.ndarray, shape (6,)
+
+        Raises
+        ------
+        ValueError
+            As :meth:`set_step_length` and :meth:`check_stroke_offsets`; nothing changes.
+        """
+        applied, warning = self.check_step_length(step_length)
+        o = self.check_stroke_offsets(offsets, applied)
+        self.step_length, self.a = applied, self.kinematics.amplitude_for(applied)
+        self.stroke_offsets = o.copy()
+        return applied, warning, o.copy()
+
+    # ------------------------------------------------------------------ commands
     def command(self, command, count=None):
         """Apply a gait command.
 
@@ -367,89 +564,173 @@ class GaitController:
         Raises
         ------
         ValueError
-            For an unknown command or a non-positive count.
+            For an unknown command, a non-positive count, or a photograph posture the
+            current pose cannot take (the message says why).
         """
         command = str(command)
         if count is not None and (command != 'walk' or int(count) <= 0):
             raise ValueError(f'a count is only valid as "walk N" with N > 0, got {command} '
                              f'{count}')
-        if command == 'walk':
-            self._steps_left = None if count is None else int(count)
-            self._settle_requested = False
-            if self.state_name == STANDING:
-                self._begin_walk()
-            elif self.state_name == STOPPED:
-                self.state_name = WALKING
-            elif self.state_name in (PHOTOGRAPH, TO_PHOTOGRAPH):
-                self._leave_photograph(then=WALKING)
-            elif self.state_name == FROM_PHOTOGRAPH:
-                self._after_settle = WALKING
-            elif self.state_name == WALKING:
-                self._after_settle = None
-        elif command == 'stop':
-            self._blend = None
-            self._settle_requested = False
-            self._after_settle = None
-            self.state_name = STOPPED
-        elif command == 'stand':
-            self._request_settle(STANDING)
-        elif command == 'photograph':
-            self._request_settle(TO_PHOTOGRAPH)
-        else:
+        if command not in ('walk', 'stop', 'photograph', 'stand'):
             raise ValueError(f'unknown gait command {command!r}; expected walk [N], stop, '
                              f'photograph or stand')
+        if command == 'stop':
+            if self.state_name != STOPPED:
+                self._stopped_from = self.state_name
+                self.state_name = STOPPED
+            return
+        if self.state_name == STOPPED:  # resume what was stopped, then apply the command
+            self.state_name, self._stopped_from = self._stopped_from, None
+        if command == 'walk':
+            self._walk(None if count is None else int(count))
+        elif command == 'stand':
+            self._stand()
+        else:
+            self._photograph()
 
-    def _request_settle(self, then):
-        if self.state_name == STANDING:
-            if then == TO_PHOTOGRAPH:
-                self._enter_photograph()
-        elif self.state_name in (WALKING, STOPPED):
-            if self._cpg_state is None:  # still blending in: reverse to the ready posture
-                self._blend_to(self.ready_q, self.config.start_time, self._settled)
-                self._after_settle = then
-                self.state_name = WALKING
+    def _walk(self, count):
+        self._steps_left = count
+        self._pause_requested = False
+        self._after_pause = None
+        state = self.state_name
+        if state == STANDING:
+            if self.pose == READY:
+                self._start_entry()
+            else:
+                self._resume_cpg()
+        elif state in (PHOTOGRAPH, TO_PHOTOGRAPH):
+            self._leave_photograph(then=WALKING)
+        elif state == FROM_PHOTOGRAPH:
+            self._after_photograph = WALKING
+        elif state == WALKING and self._script is not None and self._script['kind'] == 'exit':
+            self._script['then'] = WALKING  # finish stepping to ready, then walk
+
+    def _stand(self):
+        state = self.state_name
+        if state == STANDING:
+            if self.pose == PAUSED:
+                self._start_exit()
+        elif state == WALKING:
+            if self._script is not None and self._script['kind'] == 'exit':
+                self._script['then'] = None
                 return
-            self._settle_requested = True
-            self._after_settle = then
-            self.state_name = WALKING
-        elif self.state_name in (PHOTOGRAPH, TO_PHOTOGRAPH):
-            if then == STANDING:
-                self._leave_photograph(then=STANDING)
-        elif self.state_name == FROM_PHOTOGRAPH:
-            self._after_settle = then
+            self._pause_requested = True
+            self._after_pause = STANDING
+        elif state in (PHOTOGRAPH, TO_PHOTOGRAPH):
+            self._leave_photograph(then=STANDING)
+        elif state == FROM_PHOTOGRAPH:
+            self._after_photograph = STANDING
+
+    def _photograph(self):
+        state = self.state_name
+        if state == STANDING:
+            self._enter_photograph()
+        elif state == WALKING:
+            if self._script is not None and self._script['kind'] == 'exit':
+                self._script['then'] = TO_PHOTOGRAPH
+                return
+            self._pause_requested = True
+            self._after_pause = TO_PHOTOGRAPH
+        elif state == FROM_PHOTOGRAPH:
+            self._after_photograph = TO_PHOTOGRAPH
 
     # ------------------------------------------------------------------ transitions
-    def _blend_to(self, q_to, duration, on_done):
-        self._blend = [self.q.copy(), np.array(q_to), 0.0, float(duration), on_done]
-
-    def _begin_walk(self):
+    def _start_script(self, kind, start, end, order, on_done, then=None):
+        """Step the tripods of ``order`` in turn from pose ``start`` to ``end`` (u, v, a, o)."""
         self.state_name = WALKING
-        self._cpg_state = None
-        target = self._joints_from_state(self._start_state)
-        self._blend_to(target, self.config.start_time, self._start_cpg)
+        self.pose = MOVING
+        self._script = {'kind': kind, 'start': start, 'end': end, 'order': order,
+                        'index': 0, 'elapsed': 0.0, 'on_done': on_done, 'then': then}
 
-    def _start_cpg(self):
-        self._cpg_state = self._start_state.copy()
+    def _start_entry(self):
+        _, u, v = self._unit(self._handover_state)
+        end = (u, v, self.a.copy(), self.stroke_offsets.copy())
+        start = (np.zeros(6), np.zeros(6), self.a.copy(), np.zeros(6))
+        self._start_script('entry', start, end, self._groups, self._entry_done)
+
+    def _entry_done(self, script):
+        end = script['end']
+        self._a_cur, self._o_cur = end[2].copy(), end[3].copy()
+        self._latched[:] = False
+        self._cpg_state = self._handover_state.copy()
+        self._set_paused()
+        if self._pause_requested:
+            self._pause_requested = False
+            self._on_paused(self._after_pause)
+        else:
+            self._resume_cpg()
+
+    def _start_exit(self):
+        u, v, a, o = self._cpg_pose(self._cpg_state)
+        start = (u, v, a, o)
+        end = (np.zeros(6), np.zeros(6), a.copy(), np.zeros(6))
+        self._start_script('exit', start, end, self._groups[::-1], self._exit_done)
+
+    def _exit_done(self, script):
+        then = script['then']
+        self._cpg_state = None
+        self._latched[:] = False
+        self._a_cur, self._o_cur = self.a.copy(), np.zeros(6)
+        self.state_name, self.pose = STANDING, READY
+        self.q = self.ready_q.copy()
+        self._steps_left = None
+        if then == WALKING:
+            self._start_entry()
+        elif then == TO_PHOTOGRAPH:
+            self._enter_photograph()
+
+    def _resume_cpg(self):
+        self.state_name = WALKING
+        self.pose = MOVING
+        self._cycle_ticks = 0
         self._previous_phase = self.network.phase(self._cpg_state)[0]
 
-    def _settled(self):
-        self._cpg_state = None
-        self.q = self.ready_q.copy()
-        then, self._after_settle = self._after_settle, None
+    def _set_paused(self):
+        self.state_name, self.pose = STANDING, PAUSED
+
+    def _pause_at_handover(self):
+        """Snap the CPG to the canonical handover, freeze, and settle the swing latches."""
+        state = self._handover_state.copy()
+        phase, u, v = self._unit(state)
+        near_touchdown = self._latched & (phase > 0.5 * math.pi)
+        self._a_cur[near_touchdown] = self._a_to[near_touchdown]
+        self._o_cur[near_touchdown] = self._o_to[near_touchdown]
+        # Legs at lift-off have not started their swing: they latch the stroke on resume.
+        self._latched[:] = False
+        self._cpg_state = state
+        q = self._pose_joints(u, v, self._a_cur, self._o_cur)
+        self._set_paused()
         self._steps_left = None
-        self.state_name = STANDING
-        if self._pending_step_length is not None:
-            self._apply_step_length(self._pending_step_length, self._pending_solution)
-            self._pending_step_length = None
-            self._pending_solution = None
-        if then == TO_PHOTOGRAPH:
+        then, self._after_pause = self._after_pause, None
+        self._pause_requested = False
+        return q, then
+
+    def _on_paused(self, then):
+        if then == STANDING:
+            self._start_exit()
+        elif then == TO_PHOTOGRAPH:
             self._enter_photograph()
 
     def _enter_photograph(self):
+        if self.pose == READY:
+            posture = self.ready_photograph
+        else:
+            try:
+                posture = PhotographPosture(self.model, self.q, self._photograph_target)
+            except ValueError as exc:
+                # Feet at the ends of their strokes reach less far than mid-stroke feet: step
+                # to the ready posture (body still, no foot slides) and photograph from there.
+                self.photograph_fallbacks += 1
+                self.last_error = (f'photograph from the paused pose infeasible, stepped to the '
+                                   f'ready posture first: {exc}')
+                self._start_exit()
+                self._script['then'] = TO_PHOTOGRAPH
+                return
+        self.photograph = posture
         self.state_name = TO_PHOTOGRAPH
         self._photo_elapsed = 0.0
         self._photo_direction = 1.0
-        self._photo_then = None
+        self._after_photograph = None
 
     def _leave_photograph(self, then):
         if self.state_name == PHOTOGRAPH:
@@ -458,7 +739,7 @@ class GaitController:
             self._photo_elapsed = self.config.photograph_time - self._photo_elapsed
         self.state_name = FROM_PHOTOGRAPH
         self._photo_direction = -1.0
-        self._after_settle = then
+        self._after_photograph = then
 
     # ------------------------------------------------------------------ tick
     def tick(self):
@@ -470,26 +751,43 @@ class GaitController:
             Joint angles (rad), within the joint limits.
         """
         self.ticks += 1
-        if self._blend is not None:
-            return self._tick_blend()
         if self.state_name in (TO_PHOTOGRAPH, FROM_PHOTOGRAPH):
             return self._tick_photograph()
-        if self.state_name == WALKING and self._cpg_state is not None:
-            return self._tick_walk()
+        if self.state_name == WALKING:
+            if self._script is not None:
+                return self._tick_script()
+            if self._cpg_state is not None:
+                return self._tick_walk()
         return self._finish(self.q)
 
-    def _tick_blend(self):
-        q_from, q_to, elapsed, duration, on_done = self._blend
-        elapsed = min(elapsed + self.dt, duration)
-        self._blend[2] = elapsed
-        s = float(min_jerk(elapsed / duration))
-        q = q_from + s * (q_to - q_from)
-        if elapsed >= duration - 1e-12:
-            self._blend = None
-            out = self._finish(q_to)
-            on_done()
-            return out if self.state_name != STANDING else self._finish(self.ready_q)
-        return self._finish(q)
+    def _tick_script(self):
+        script = self._script
+        duration = self.config.start_time
+        script['elapsed'] = min(script['elapsed'] + self.dt, duration)
+        tau = script['elapsed'] / duration
+        s = float(min_jerk(tau))
+        start, end = script['start'], script['end']
+        pose = [np.array(x, dtype=np.float64) for x in start]
+        for done in script['order'][:script['index']]:
+            for k in range(4):
+                pose[k][list(done)] = end[k][list(done)]
+        legs = list(script['order'][script['index']])
+        for k in (0, 2, 3):
+            pose[k][legs] = start[k][legs] + s * (end[k][legs] - start[k][legs])
+        lift = math.sin(math.pi * tau) ** 2
+        linear = np.maximum(start[1][legs], 0) + s * (np.maximum(end[1][legs], 0) -
+                                                      np.maximum(start[1][legs], 0))
+        pose[1][legs] = np.maximum(linear, lift)
+        q = self._finish(self._pose_joints(*pose))
+        if script['elapsed'] >= duration - 1e-12:
+            script['index'] += 1
+            script['elapsed'] = 0.0
+            if script['index'] >= len(script['order']):
+                self._script = None
+                script['on_done'](script)
+                if self.pose == READY:
+                    return self._finish(self.ready_q)
+        return q
 
     def _tick_photograph(self):
         duration = self.config.photograph_time
@@ -501,63 +799,205 @@ class GaitController:
             if self._photo_direction > 0:
                 self.state_name = PHOTOGRAPH
             else:
-                then = self._after_settle
-                self._after_settle = None
+                then, self._after_photograph = self._after_photograph, None
                 self.state_name = STANDING
-                q = self.ready_q
+                q = self.photograph.ready_q
+                out = self._finish(q)
                 if then == WALKING:
-                    out = self._finish(q)
-                    self._begin_walk()
-                    return out
+                    self._walk(self._steps_left)
+                elif then == STANDING:
+                    self._stand()
+                elif then == TO_PHOTOGRAPH:
+                    self._enter_photograph()
+                return out
         return self._finish(q)
 
     def _tick_walk(self):
         state = self.network.step(self._cpg_state, self.dt)
-        phase = self.network.phase(state)[0]
-        crossed = _crossed(self._previous_phase, phase, REFERENCE_PHASE)
-        self._previous_phase = phase
-        self._cpg_state = state
-        scale = 1.0
-        if self._scale_blend is not None:
-            ratio, elapsed = self._scale_blend
-            elapsed += self.dt
-            s = float(min_jerk(elapsed / self.config.step_change_time))
-            scale = ratio + (1.0 - ratio) * s
-            self._scale_blend = None if s >= 1.0 else (ratio, elapsed)
-        q = self._joints_from_state(state, scale)
+        phase, u, v = self._unit(state)
+        self._cycle_ticks += 1
+        # A handover needs most of a cycle since the last one (guards the resume instant).
+        crossed = (_crossed(self._previous_phase, phase[0], HANDOVER_PHASE) and
+                   self._cycle_ticks * self.dt > 0.25 * self.cycle_time)
+        self._previous_phase = phase[0]
         if crossed:
+            self._cycle_ticks = 0
             self.step_count += 1
             if self._steps_left is not None:
                 self._steps_left -= 1
                 if self._steps_left <= 0:
-                    self._settle_requested = True
-                    self._after_settle = self._after_settle or STANDING
-            if self._settle_requested:
-                self._settle_requested = False
+                    self._pause_requested = True
+            if self._pause_requested:
+                q, then = self._pause_at_handover()
                 out = self._finish(q)
-                self._blend_to(self.ready_q, self.config.start_time, self._settled)
+                self._on_paused(then)
                 return out
-            if self._pending_step_length is not None:
-                old_a = self._apply_step_length(self._pending_step_length,
-                                                self._pending_solution)
-                self._pending_step_length = None
-                self._pending_solution = None
-                ratio = old_a / self.a
-                c_x = self.kinematics.c_x
-                state = state.copy()
-                state[:, 0] = c_x + (state[:, 0] - c_x) / ratio
-                self._cpg_state = state
-                self._scale_blend = (ratio * scale, 0.0)
-        return self._finish(q)
+        self._cpg_state = state
+        self._update_latches(phase, v)
+        a, o = self._leg_strokes(phase)
+        return self._finish(self._pose_joints(u, v, a, o))
+
+    # ------------------------------------------------------------------ prediction
+    def _clone(self):
+        twin = copy.copy(self)
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                setattr(twin, name, value.copy())
+        if self._script is not None:
+            twin._script = dict(self._script)
+        twin._prediction_cache = {}
+        return twin
+
+    def predict_walk(self, step_length=None, offsets=None, state=None, steps=1):
+        """Simulate ``walk steps`` on a copy of the controller: touchdowns and body advance.
+
+        Pure and deterministic. The copy is ticked exactly as the node ticks it; the feet come
+        from forward kinematics of the commanded joints, and the body moves with its stance
+        feet (no slip): each tick it moves by minus the mean displacement of the feet that are
+        on the ground at both ends of the tick (the least-squares translation). Results are
+        cached per (state, stroke).
+
+        Parameters
+        ----------
+        step_length : float, optional
+            Step length (m) set before the walk (default: the one requested now).
+        offsets : array_like, shape (6,), optional
+            Stroke offsets (m) set before the walk (default: the ones requested now).
+        state : None, 'ready' or PausedState
+            Where the walk starts: the controller's own state (it must be standing), the ready
+            posture, or a pause after steps of ``PausedState.step_length`` with
+            ``PausedState.offsets``.
+        steps : int
+            Steps to walk (>= 1).
+
+        Returns
+        -------
+        WalkPrediction
+
+        Raises
+        ------
+        ValueError
+            For an infeasible stroke, or when the controller is not standing (``state=None``).
+        """
+        step_length = self.step_length if step_length is None else float(step_length)
+        offsets = self.stroke_offsets if offsets is None else offsets
+        twin = self._clone()
+        if state is None:
+            if self.state_name != STANDING or self.pose not in (READY, PAUSED):
+                raise ValueError(f'predict_walk needs a standing controller (ready or paused), '
+                                 f'it is {self.state_name}; pass state=')
+            key_state = (self.pose, tuple(np.round(self._a_cur, 12)),
+                         tuple(np.round(self._o_cur, 12)))
+        elif isinstance(state, str) and state == READY:
+            twin._reset_to_ready()
+            key_state = (READY,)
+        elif isinstance(state, PausedState):
+            twin._reset_to_pause(state.step_length, state.offsets)
+            key_state = (PAUSED, tuple(np.round(twin._a_cur, 12)),
+                         tuple(np.round(twin._o_cur, 12)))
+        else:
+            raise ValueError(f"state must be None, 'ready' or a PausedState, got {state!r}")
+        applied, _, o = twin.set_stroke(step_length, offsets)
+        key = key_state + (round(applied, 12), tuple(np.round(o, 12)), int(steps))
+        cached = self._prediction_cache.get(key)
+        if cached is not None:
+            return cached
+        result = twin._simulate_walk(int(steps))
+        if len(self._prediction_cache) > 256:
+            self._prediction_cache.clear()
+        self._prediction_cache[key] = result
+        return result
+
+    def predict_next_touchdowns(self, step_length, offsets, state=None):
+        """Where each leg's next touchdown lands in the next ``walk 1``, and the body advance.
+
+        Parameters
+        ----------
+        step_length : float
+            Step length (m) for the walk.
+        offsets : array_like, shape (6,)
+            Stroke offsets (m) for the walk.
+        state : None, 'ready' or PausedState
+            See :meth:`predict_walk`.
+
+        Returns
+        -------
+        displacements : numpy.ndarray, shape (6,)
+            World x (m, + forward) of each leg's next touchdown relative to where that foot
+            stands now.
+        body_advance : float
+            World x advance of the body over the walk (m).
+        """
+        result = self.predict_walk(step_length, offsets, state, steps=1)
+        return result.next_touchdowns.copy(), result.body_advance
+
+    def _reset_to_ready(self):
+        self.state_name, self.pose = STANDING, READY
+        self.q = self.ready_q.copy()
+        self._cpg_state, self._script = None, None
+        self._latched[:] = False
+        self._o_cur = np.zeros(6)
+
+    def _reset_to_pause(self, step_length, offsets):
+        applied, _, o = self.set_stroke(step_length, offsets)
+        if applied != float(step_length):
+            raise ValueError(f'paused step length {step_length} m is outside the feasible range '
+                             f'{self.step_range.describe()}')
+        self._a_cur, self._o_cur = self.a.copy(), o.copy()
+        self._latched[:] = False
+        self._script = None
+        self._cpg_state = self._handover_state.copy()
+        phase, u, v = self._unit(self._cpg_state)
+        self.q = self._pose_joints(u, v, self._a_cur, self._o_cur)
+        self._set_paused()
+
+    def _simulate_walk(self, steps):
+        model = self.model
+        feet = model.forward_kinematics(self.q)
+        ground = model.ground_z
+        body = np.zeros(2)
+        start_world = feet[:, :2].copy()
+        contact = feet[:, 2] < ground + _CONTACT_TOL
+        armed = ~contact
+        touchdowns, first = [], np.full(6, np.nan)
+        self.command('walk', steps)
+        limit = int(math.ceil((steps + 3) * self.cycle_time / self.dt +
+                              4 * self.config.start_time / self.dt))
+        ticks = 0
+        while self.state_name != STANDING or self.pose == MOVING:
+            if ticks > limit:
+                raise ValueError('prediction did not come back to standing')
+            new_feet = model.forward_kinematics(self.tick())
+            ticks += 1
+            new_contact = new_feet[:, 2] < ground + _CONTACT_TOL
+            both = contact & new_contact
+            if np.any(both):
+                body -= (new_feet[both, :2] - feet[both, :2]).mean(axis=0)
+            armed |= new_feet[:, 2] > ground + _ARM_HEIGHT
+            for leg in np.flatnonzero(new_contact & ~contact & armed):
+                displacement = body + new_feet[leg, :2] - start_world[leg]
+                touchdowns.append(Touchdown(int(leg), ticks * self.dt, displacement))
+                if np.isnan(first[leg]):
+                    first[leg] = displacement[0]
+                armed[leg] = False
+            feet, contact = new_feet, new_contact
+        if np.any(np.isnan(first)):
+            missing = [LEG_NAMES[i] for i in np.flatnonzero(np.isnan(first))]
+            raise ValueError(f'legs {missing} did not touch down in the predicted walk')
+        return WalkPrediction(next_touchdowns=first, body_advance=float(body[0]),
+                              touchdowns=tuple(touchdowns), duration_s=ticks * self.dt)
 
     # ------------------------------------------------------------------ status
     def status(self):
-        """Diagnostics as a JSON-ready dict (step length m, a rad, feasible range m, counts)."""
+        """Diagnostics as a JSON-ready dict (step length m, a rad, offsets m, range, counts)."""
         return {
             'state': self.state_name,
+            'pose': self.pose,
             'step_length_m': round(self.step_length, 6),
-            'pending_step_length_m': self._pending_step_length,
             'a_rad': [round(float(v), 6) for v in self.a],
+            'stroke_offsets_m': [round(float(v), 6) for v in self.stroke_offsets],
+            'stance_offsets_m': [round(float(v), 6) for v in self._o_cur],
+            'max_stroke_offset_m': self.config.max_stroke_offset,
             'feasible_step_length_m': [round(self.step_range.minimum, 4),
                                        round(self.step_range.maximum, 4)],
             'feasible_upper_bound_reason': self.step_range.upper_reason,
@@ -565,7 +1005,9 @@ class GaitController:
             'steps_left': self._steps_left,
             'clamp_count': self.clamp_count,
             'gait': self.config.gait,
-            'period_s': 2.0 * math.pi / self.config.omega,
+            'period_s': round(self.cycle_time, 6),
+            'photograph_fallbacks': self.photograph_fallbacks,
+            'last_error': self.last_error,
         }
 
 
@@ -576,8 +1018,3 @@ def _crossed(previous, current, target):
         return False
     to_target = (target - previous) % (2.0 * math.pi)
     return 0.0 < to_target <= step
-
-
-def _crossing_fraction(previous, current, target):
-    step = (current - previous) % (2.0 * math.pi)
-    return ((target - previous) % (2.0 * math.pi)) / step if step > 0 else 0.0

@@ -2,23 +2,26 @@
 
 Publishes ``JOINT_COMMANDS`` (the stamped 18-joint JointState) once per timer period,
 ``GAIT_STATE`` and ``STEP_COUNT`` whenever they change, and ``CPG_STATUS`` (JSON diagnostics:
-step length, ``a``, feasible range, overruns, clamp counts, tick timing) about once a second.
-Subscribes ``STEP_LENGTH`` and ``GAIT_COMMAND`` (see :mod:`hexfft_interfaces.topics`).
+step length, ``a``, stroke offsets, pose, feasible range, overruns, clamp counts, tick timing)
+about once a second and after every accepted input. Subscribes ``STEP_LENGTH``,
+``STROKE_OFFSETS`` (6 values, m, canonical leg order) and ``GAIT_COMMAND`` (see
+:mod:`hexfft_interfaces.topics`). Gait semantics (pause at the tripod handover after ``walk N``,
+strokes taken up in each leg's swing) are those of :mod:`hexfft_cpg.controller`.
 
 Threading: the timer runs in its own MutuallyExclusiveCallbackGroup and only ticks the pure
-:class:`~hexfft_cpg.controller.GaitController` (under a millisecond). A new step length
-re-simulates a few CPG cycles to find ``a`` (0.1-0.6 s); that solve runs in the subscription
-callback group, outside the controller lock, and the controller applies the result at the next
-phase boundary. Use a MultiThreadedExecutor so the timer never waits for that solve.
+:class:`~hexfft_cpg.controller.GaitController` (under a millisecond). A new step length is a
+closed-form solve (tens of microseconds); offsets are checked against the kinematics (a few
+ms) outside the controller lock, in the subscription callback group.
 
 Each tick integrates exactly one nominal period ``1 / rate_hz``; a timer callback that comes
 more than one period late (interval above two periods) counts as an overrun.
 
 Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``, ``omega``,
 ``b``, ``d``, ``gamma``, ``coupling_strength``, ``equalise_periods``, ``lift_gain``,
-``step_length_m``, ``min_step_length_m``, ``min_leg_clearance_m``, ``start_time_s``,
-``step_change_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``, ``photograph_dx_m``,
-``photograph_time_s``, ``hexa_model_file``, ``status_period_s``, ``warn_period_s``.
+``step_length_m``, ``min_step_length_m``, ``min_leg_clearance_m``, ``max_stroke_offset_m``,
+``network_a``, ``start_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``,
+``photograph_dx_m``, ``photograph_time_s``, ``hexa_model_file``, ``status_period_s``,
+``warn_period_s``.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
@@ -54,6 +58,8 @@ _PARAMETERS = {
                           'lambda of Eq. 12'),
     'equalise_periods': ('equalise_periods', _DEFAULTS.equalise_periods,
                          'scale omega per leg so every leg has the same period'),
+    'network_a': ('network_a', _DEFAULTS.network_a,
+                  'common limit-cycle half-width of the oscillators (rad)'),
     'lift_gain': ('lift_gain', _DEFAULTS.lift_gain, 'femur lift per rad of y - c_y in swing'),
     'step_length_m': ('step_length', _DEFAULTS.step_length,
                       'initial body advance per gait cycle (m)'),
@@ -61,10 +67,10 @@ _PARAMETERS = {
                           'floor of the feasible step length range (m)'),
     'min_leg_clearance_m': ('min_leg_clearance', _DEFAULTS.min_leg_clearance,
                             'smallest distance between neighbouring legs (m)'),
+    'max_stroke_offset_m': ('max_stroke_offset', _DEFAULTS.max_stroke_offset,
+                            'largest accepted stroke offset of a leg (m)'),
     'start_time_s': ('start_time', _DEFAULTS.start_time,
-                     'blend between ready posture and gait (s)'),
-    'step_change_time_s': ('step_change_time', _DEFAULTS.step_change_time,
-                           'blend of a new step length while walking (s)'),
+                     'each tripod step into and out of the ready posture (s)'),
     'photograph_pitch_rad': ('photograph_pitch', _DEFAULTS.photograph_pitch,
                              'nose-down body pitch of the photograph posture (rad)'),
     'photograph_dz_m': ('photograph_dz', _DEFAULTS.photograph_dz,
@@ -108,7 +114,7 @@ class CpgNode(Node):
         self._tick_cpu_s = 0.0
         self._last_callback = None
         self._last_status = None
-        self._rejected = {'step_length': 0, 'gait_command': 0}
+        self._rejected = {'step_length': 0, 'gait_command': 0, 'stroke_offsets': 0}
         self._step_clamps = 0
         self._timer_group = MutuallyExclusiveCallbackGroup()
         self._input_group = MutuallyExclusiveCallbackGroup()
@@ -117,6 +123,8 @@ class CpgNode(Node):
         self._step_sub = create_subscription(self, topics.STEP_LENGTH, self._on_step_length,
                                              callback_group=self._input_group)
         self._command_sub = create_subscription(self, topics.GAIT_COMMAND, self._on_command,
+                                                callback_group=self._input_group)
+        self._offsets_sub = create_subscription(self, topics.STROKE_OFFSETS, self._on_offsets,
                                                 callback_group=self._input_group)
         self._publish_changes()
         self._publish_status()
@@ -242,15 +250,33 @@ class CpgNode(Node):
         if warning:
             self._step_clamps += 1
             self.get_logger().warning(warning, throttle_duration_sec=self._warn_period)
-        if applied == controller.step_length and controller.status()['pending_step_length_m'] \
-                is None:
+        try:
+            with self._lock:
+                controller.set_step_length(applied)
+        except ValueError as exc:  # infeasible with the current stroke offsets
+            self._rejected['step_length'] += 1
+            self.get_logger().warning(f'step_length refused: {exc}',
+                                      throttle_duration_sec=self._warn_period)
             return
-        # The expensive solve runs here, outside the lock, so the timer keeps ticking.
-        solution = controller.solve_amplitude(applied)
-        with self._lock:
-            controller.set_step_length(applied, solution=solution)
-        self.get_logger().info(f'step length {applied:.4f} m requested '
-                               f'(a = {solution.a[0]:.4f}/{solution.a[2]:.4f} rad end/middle)')
+        self.get_logger().info(f'step length {applied:.4f} m requested (a = '
+                               f'{controller.a[0]:.4f}/{controller.a[2]:.4f} rad end/middle)')
+        self._publish_status()
+
+    def _on_offsets(self, msg):
+        controller = self._controller
+        try:
+            values = np.asarray(list(msg.data), dtype=np.float64)
+            # The kinematic check runs outside the lock, so the timer keeps ticking.
+            offsets = controller.check_stroke_offsets(values)
+            with self._lock:
+                controller.set_stroke_offsets(offsets)
+        except (TypeError, ValueError) as exc:
+            self._rejected['stroke_offsets'] += 1
+            self.get_logger().warning(f'stroke_offsets refused, keeping '
+                                      f'{controller.stroke_offsets.round(4).tolist()} m: {exc}',
+                                      throttle_duration_sec=self._warn_period)
+            return
+        self.get_logger().info(f'stroke offsets {offsets.round(4).tolist()} m requested')
         self._publish_status()
 
     def _on_command(self, msg):

@@ -29,10 +29,11 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .cpg import NUM_LEGS, PAPER_CX, PAPER_CY
 from .kinematics import LEG_SIDE
+
+LEG_NAMES = ('lf', 'rf', 'lm', 'rm', 'lr', 'rr')
 
 # Neighbouring legs whose segments may meet: along each side, and across the front and rear.
 NEIGHBOUR_PAIRS = ((0, 2), (2, 4), (1, 3), (3, 5), (0, 1), (4, 5))
@@ -112,13 +113,17 @@ class GaitKinematics:
         """Leg direction in ``base_link`` (rad) for CPG outputs ``x`` (..., 6)."""
         return self.side * (0.5 * math.pi + np.asarray(x, dtype=np.float64))
 
-    def stance_feet(self, x):
+    def stance_feet(self, x, offsets=None):
         """Foot on its stance line for CPG outputs ``x``.
 
         Parameters
         ----------
         x : array_like, shape (..., 6)
             Axial CPG output (rad).
+        offsets : array_like, shape (..., 6), optional
+            Stroke offsets (m): each foot is moved along its stance line by this much (+
+            forward) after the leg direction has placed it, so the stroke keeps its length and
+            its speed profile and only its position on the line changes.
 
         Returns
         -------
@@ -134,15 +139,19 @@ class GaitKinematics:
         fx = self._hip_xy[:, 0] + t * np.cos(phi)
         fy = np.where(np.isfinite(t), self.line_y + 0.0 * t, np.nan)
         fz = np.where(np.isfinite(t), self.model.ground_z, np.nan)
+        if offsets is not None:
+            fx = fx + np.asarray(offsets, dtype=np.float64)
         return np.stack([fx, fy, fz], axis=-1)
 
-    def joint_angles(self, x, y):
+    def joint_angles(self, x, y, offsets=None):
         """Joint angles for CPG outputs.
 
         Parameters
         ----------
         x, y : array_like, shape (..., 6)
             CPG state (rad).
+        offsets : array_like, shape (..., 6), optional
+            Stroke offsets along the stance lines (m, + forward), see :meth:`stance_feet`.
 
         Returns
         -------
@@ -151,7 +160,7 @@ class GaitKinematics:
         """
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
-        feet = self.stance_feet(x)
+        feet = self.stance_feet(x, offsets)
         finite = np.all(np.isfinite(feet), axis=-1)
         safe_feet = np.where(finite[..., None], feet, self.model.hip_positions + [0.1, 0, 0])
         solution = self.model.inverse_kinematics(safe_feet)
@@ -198,7 +207,12 @@ class GaitKinematics:
         return 2.0 * self.stroke(a)
 
     def amplitude_for(self, step_length):
-        """Half-width ``a`` per leg that gives a step length.
+        """Half-width ``a`` per leg that gives a step length (closed form, microseconds).
+
+        With ``k = cot(phi_c)`` and ``r = stroke / D`` (stroke = step_length / 2), the stroke
+        relation ``r = cot(phi_c - a) - cot(phi_c + a) = 2 u (1 + k^2) / (1 - k^2 u^2)`` with
+        ``u = tan a`` is a quadratic in ``u``; its positive root, written without
+        cancellation, is ``u = r / ((1 + k^2) + sqrt((1 + k^2)^2 + r^2 k^2))``.
 
         Parameters
         ----------
@@ -218,23 +232,19 @@ class GaitKinematics:
         step_length = float(step_length)
         if not (math.isfinite(step_length) and step_length > 0):
             raise ValueError(f'step_length must be positive (m), got {step_length}')
-        out = np.empty(NUM_LEGS)
-        for leg in range(NUM_LEGS):
-            ang = self.neutral_angle[leg]
-            a_max = min(ang, math.pi - ang) * (1.0 - 1e-9)
-
-            def residual(a, leg=leg):
-                amps = np.full(NUM_LEGS, a)
-                return self.step_length_of(amps)[leg] - step_length
-
-            if residual(a_max) < 0:
-                raise ValueError(f'step length {step_length} m is geometrically impossible for '
-                                 f'leg {leg}')
-            out[leg] = brentq(residual, 1e-12, a_max, xtol=1e-15, rtol=1e-15, maxiter=200)
-        return out
+        r = 0.5 * step_length / self.line_distance
+        k = 1.0 / np.tan(self.neutral_angle)
+        k2 = k * k
+        a = np.arctan(r / ((1.0 + k2) + np.sqrt((1.0 + k2) ** 2 + r * r * k2)))
+        limit = np.minimum(self.neutral_angle, math.pi - self.neutral_angle)
+        bad = np.flatnonzero(~(a < limit))
+        if bad.size:
+            raise ValueError(f'step length {step_length} m is geometrically impossible for '
+                             f'leg {int(bad[0])}')
+        return a
 
     # ------------------------------------------------------------------ feasibility
-    def cycle_joint_angles(self, a, b, samples=181):
+    def cycle_joint_angles(self, a, b, samples=181, offsets=None):
         """Joint angles over the nominal cycle ``x = c_x + a cos t, y = c_y + b sin t``.
 
         Parameters
@@ -243,6 +253,8 @@ class GaitKinematics:
             Half-widths and half-heights (rad).
         samples : int
             Phases sampled in [0, 2 pi).
+        offsets : array_like, shape (6,), optional
+            Stroke offsets (m).
 
         Returns
         -------
@@ -252,9 +264,10 @@ class GaitKinematics:
         t = np.linspace(0.0, 2.0 * math.pi, samples, endpoint=False)[:, None]
         x = self.c_x + np.asarray(a) * np.cos(t)
         y = self.c_y + np.asarray(b) * np.sin(t)
-        return self.joint_angles(x, y)
+        return self.joint_angles(x, y, offsets)
 
-    def min_neighbour_clearance(self, a, b, phase_offsets, samples=181):
+    def min_neighbour_clearance(self, a, b, phase_offsets, samples=181, offsets=None,
+                                return_pair=False):
         """Smallest distance between the leg segments of neighbouring legs over one cycle.
 
         Parameters
@@ -264,30 +277,74 @@ class GaitKinematics:
         phase_offsets : array_like, shape (6,)
             Gait phases of the legs (rad), e.g. :func:`hexfft_cpg.cpg.nominal_phase_offsets`.
         samples : int
+        offsets : array_like, shape (6,), optional
+            Stroke offsets (m).
+        return_pair : bool
+            Also return the closest pair of legs.
 
         Returns
         -------
-        float
-            Minimum distance (m) between femur-tibia polylines of :data:`NEIGHBOUR_PAIRS`.
+        float or (float, (int, int))
+            Minimum distance (m) between femur-tibia polylines of :data:`NEIGHBOUR_PAIRS`
+            (and the pair, with ``return_pair``).
         """
         t = np.linspace(0.0, 2.0 * math.pi, samples, endpoint=False)[:, None]
         phase = t + np.asarray(phase_offsets)
         x = self.c_x + np.asarray(a) * np.cos(phase)
         y = self.c_y + np.asarray(b) * np.sin(phase)
-        q = self.joint_angles(x, y).q
+        q = self.joint_angles(x, y, offsets).q
         if not np.all(np.isfinite(q)):
-            return float('nan')
+            return (float('nan'), None) if return_pair else float('nan')
         pts = self.model.leg_points(q)[..., 1:, :]  # femur axis, knee, foot: (samples, 6, 3, 3)
         # Sample points along the femur and tibia segments.
         w = np.linspace(0.0, 1.0, 9)[:, None]
         femur = pts[..., 0:1, :] + w * (pts[..., 1:2, :] - pts[..., 0:1, :])
         tibia = pts[..., 1:2, :] + w * (pts[..., 2:3, :] - pts[..., 1:2, :])
         poly = np.concatenate([femur, tibia], axis=-2)  # (samples, 6, 18, 3)
-        best = np.inf
+        best, pair = np.inf, None
         for i, j in NEIGHBOUR_PAIRS:
             diff = poly[:, i, :, None, :] - poly[:, j, None, :, :]
-            best = min(best, float(np.sqrt((diff ** 2).sum(-1)).min()))
-        return best
+            distance = float(np.sqrt((diff ** 2).sum(-1)).min())
+            if distance < best:
+                best, pair = distance, (i, j)
+        return (best, pair) if return_pair else best
+
+    def stroke_problem(self, a, b, phase_offsets, offsets, min_clearance, lift_margin=1.0):
+        """Why a stroke (``a`` and offsets) is infeasible, or None.
+
+        Checks every phase of the nominal cycle of every leg with its stroke shifted by its
+        offset: the foot on its line (reach), the joint limits (``b`` scaled by
+        ``lift_margin``) and the clearance between neighbouring legs.
+
+        Parameters
+        ----------
+        a, b : array_like, shape (6,)
+            Half-widths and half-heights (rad).
+        phase_offsets : array_like, shape (6,)
+            Gait phases (rad).
+        offsets : array_like, shape (6,)
+            Stroke offsets (m, + forward).
+        min_clearance : float
+            Smallest allowed distance between neighbouring legs (m).
+        lift_margin : float
+            Scale of ``b`` for the limit check.
+
+        Returns
+        -------
+        str or None
+            The first problem, naming the leg (or the pair of legs) and the limit.
+        """
+        b = np.asarray(b, dtype=np.float64) * lift_margin
+        cycle = self.cycle_joint_angles(a, b, offsets=offsets)
+        if not cycle.ok:
+            return cycle.problems[0]
+        clearance, pair = self.min_neighbour_clearance(a, b, phase_offsets, offsets=offsets,
+                                                       return_pair=True)
+        if not clearance >= min_clearance:
+            names = '/'.join(LEG_NAMES[i] for i in pair) if pair else 'legs'
+            return (f'{names} leg-to-leg clearance {clearance * 1000:.1f} mm below '
+                    f'{min_clearance * 1000:.0f} mm')
+        return None
 
     def feasible_step_range(self, b, phase_offsets, min_step_length, min_clearance,
                             lift_margin=1.15, resolution=1e-4, upper_search=0.4):
@@ -384,7 +441,7 @@ class JointTargets:
     @property
     def problems(self):
         """list of str: the first few infeasible legs/joints, readable."""
-        legs = ('lf', 'rf', 'lm', 'rm', 'lr', 'rr')
+        legs = LEG_NAMES
         joints = ('coxa', 'femur', 'tibia')
         out = [f'{legs[i[-1]]} cannot reach its stance line' for i in np.argwhere(~self.reachable)]
         bad = np.argwhere(self.reachable[..., None] & ~self.within_limits)

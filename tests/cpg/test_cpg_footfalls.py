@@ -1,0 +1,195 @@
+"""Footfall semantics for the planner: stroke offsets, pauses at the handover, prediction."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hexfft_cpg.controller import ControllerConfig, GaitController, PausedState
+from hexfft_cpg.kinematics import load_hexa_model
+
+PERIOD = 0.095
+
+
+@pytest.fixture(scope='module')
+def model():
+    return load_hexa_model()
+
+
+@pytest.fixture(scope='module')
+def controller(model):
+    return GaitController(model, ControllerConfig(step_length=PERIOD))
+
+
+def walk_until_paused(controller, steps):
+    controller.command('walk', steps)
+    out = []
+    for _ in range(int((steps + 2) * 1.5 / controller.dt)):
+        out.append(controller.tick())
+        if controller.state_name == 'standing' and controller.pose == 'paused':
+            return np.array(out)
+    raise AssertionError('did not pause')
+
+
+def fake_robot_walk(model, controller, steps):
+    """Walk the fake robot (no noise, near-ideal servos); its footfalls are judged in world."""
+    from hexfft_bringup.fake_robot import FakeRobotConfig
+    from hexfft_bringup.simulation import build_simulation
+
+    sim = build_simulation(noise=False, initial_q=controller.q, period_override_m=PERIOD,
+                           robot_config=FakeRobotConfig(servo_time_constant_s=1e-4,
+                                                        servo_slew_rate_rad_s=1e3))
+    robot = sim.robot
+    start_feet = robot.feet_world.copy()
+    start_body = robot.body_position.copy()
+    controller.command('walk', steps)
+    for _ in range(int((steps + 2) * 1.5 / controller.dt)):
+        robot.set_command(controller.tick())
+        robot.advance(controller.dt)
+        if controller.state_name == 'standing' and controller.pose == 'paused':
+            break
+    robot.advance(0.05)
+    return robot, start_feet, start_body
+
+
+def test_prediction_matches_the_fake_robot_walk(model):
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD))
+    walk_until_paused(controller, 1)
+    offsets = np.array([0.012, -0.01, 0.0, 0.02, -0.005, 0.0])
+    controller.set_step_length(0.11)
+    controller.set_stroke_offsets(offsets)
+    prediction = controller.predict_walk()
+    robot, start_feet, start_body = fake_robot_walk(model, controller, 1)
+    footfalls = robot.footfalls
+    measured = np.full(6, np.nan)
+    for row in footfalls:
+        leg = int(row[1])
+        if np.isnan(measured[leg]):
+            measured[leg] = row[2] - start_feet[leg, 0]
+    np.testing.assert_allclose(measured, prediction.next_touchdowns, atol=5e-4)
+    advance = robot.body_position[0] - start_body[0]
+    assert abs(advance - prediction.body_advance) <= 5e-4
+    # And the controller's own copy, ticked, agrees with itself exactly (determinism).
+    again = controller.predict_walk(0.11, offsets)
+    assert abs(again.body_advance - controller.predict_walk(0.11, offsets).body_advance) == 0
+
+
+def test_constant_step_touchdowns_are_one_step_apart(controller):
+    displacement, advance = controller.predict_next_touchdowns(
+        PERIOD, np.zeros(6), state=PausedState(PERIOD))
+    np.testing.assert_allclose(displacement, PERIOD, atol=1e-3)
+    assert abs(advance - PERIOD) <= 1e-3
+    # Successive steps of one walk: every leg's touchdowns are PERIOD apart.
+    walk = controller.predict_walk(PERIOD, np.zeros(6), state=PausedState(PERIOD), steps=3)
+    for leg in range(6):
+        xs = [t.displacement[0] for t in walk.touchdowns if t.leg == leg]
+        assert len(xs) == 3
+        np.testing.assert_allclose(np.diff(xs), PERIOD, atol=1e-3)
+
+
+@pytest.mark.parametrize('leg', range(6))
+def test_an_offset_shifts_only_that_legs_touchdown(controller, leg):
+    base, base_advance = controller.predict_next_touchdowns(
+        PERIOD, np.zeros(6), state=PausedState(PERIOD))
+    offsets = np.zeros(6)
+    offsets[leg] = 0.02 if leg % 2 else -0.02
+    moved, advance = controller.predict_next_touchdowns(PERIOD, offsets,
+                                                        state=PausedState(PERIOD))
+    expected = base.copy()
+    expected[leg] += offsets[leg]
+    np.testing.assert_allclose(moved, expected, atol=1e-3)
+    assert abs(advance - base_advance) <= 1e-3
+
+
+def test_walk_from_ready_is_predictable_and_enters_the_handover(model):
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD))
+    offsets = np.array([0.01, -0.01, 0.0, 0.0, 0.0, 0.0])
+    controller.set_stroke_offsets(offsets)
+    prediction = controller.predict_walk(state='ready')
+    # The controller is ready, so predicting from its own state gives the same walk.
+    np.testing.assert_array_equal(prediction.next_touchdowns,
+                                  controller.predict_walk().next_touchdowns)
+    legs = [t.leg for t in prediction.touchdowns]
+    # Entry: tripod A steps, then B, then the step: B lands, A lands.
+    assert legs[:3] == [0, 3, 4] and sorted(legs[3:6]) == [1, 2, 5]
+    assert sorted(legs[6:9]) == [1, 2, 5] and sorted(legs[9:]) == [0, 3, 4]
+    # The entry does not move the body: the advance is one step.
+    assert abs(prediction.body_advance - PERIOD) <= 1e-3
+    # Mirrored legs lf/rf with opposite offsets: their first touchdowns differ accordingly.
+    q = walk_until_paused(controller, 1)
+    feet = model.forward_kinematics(q[-1])
+    assert np.all(np.abs(feet[:, 2] - model.ground_z) < 1e-6)
+    assert controller.status()['stance_offsets_m'] == pytest.approx(offsets.tolist())
+
+
+def test_resume_from_pause_has_no_jump_and_feet_stay_put(model):
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD))
+    first = walk_until_paused(controller, 2)
+    paused = controller.q.copy()
+    held = np.array([controller.tick() for _ in range(30)])
+    assert np.all(held == paused)
+    controller.set_stroke_offsets([0.02, -0.02, 0.01, -0.01, 0.0, 0.03])
+    second = walk_until_paused(controller, 1)
+    seam = np.concatenate([first[-5:], held, second])
+    steady = np.abs(np.diff(first[-100:], axis=0)).max()
+    assert np.abs(np.diff(seam, axis=0)).max() <= 1.25 * steady
+    # Stance feet do not move on the ground when the offsets change: during the step, a foot
+    # on the ground at both ends of a tick moves only as the body does (the same x velocity
+    # for all stance feet of a tripod up to the geometry's non-rigidity, no jump).
+    feet = model.forward_kinematics(second)
+    assert np.abs(np.diff(feet[..., 0], axis=0)).max() < 0.01
+
+
+def test_photograph_from_the_pause_keeps_feet_and_returns_exactly(model):
+    # A pitch the handover pose can take (the default 25 degrees falls back to ready).
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD,
+                                                        photograph_pitch=math.radians(8.0)))
+    walk_until_paused(controller, 1)
+    paused = controller.q.copy()
+    controller.command('photograph')
+    q = np.array([controller.tick() for _ in range(110)])
+    assert controller.state_name == 'photograph'
+    posture = controller.photograph
+    slip = max(posture.slippage(qk, s).max() for qk, s in
+               zip(q[:100], [posture.fraction((k + 1) * controller.dt, 1.0) for k in range(100)],
+                   strict=True))
+    assert slip <= 1e-3
+    controller.command('walk', 1)
+    back = []
+    while controller.state_name != 'walking':
+        back.append(controller.tick())
+    assert np.array_equal(back[-1], paused)
+    walk_until_paused(controller, 1)
+    assert controller.step_count == 2
+
+
+def test_photograph_fallback_steps_to_ready_when_the_pause_cannot_pitch(model):
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD))
+    walk_until_paused(controller, 1)
+    controller.command('photograph')
+    for _ in range(200):
+        controller.tick()
+    assert controller.state_name == 'photograph'
+    assert controller.status()['photograph_fallbacks'] == 1
+    walk_until_paused(controller, 1)  # back down, entry into the handover, one step
+    assert controller.step_count == 2
+
+
+def test_bad_offsets_are_refused_naming_the_leg(controller):
+    before = controller.stroke_offsets.copy()
+    with pytest.raises(ValueError, match='lm'):
+        controller.set_stroke_offsets([0, 0, 0.05, 0, 0, 0])
+    with pytest.raises(ValueError, match='rr'):
+        controller.set_stroke_offsets([0, 0, 0, 0, 0, math.nan])
+    with pytest.raises(ValueError, match='6 values'):
+        controller.set_stroke_offsets([0.0, 0.0])
+    with pytest.raises(ValueError, match='infeasible'):
+        GaitController(controller.model, ControllerConfig(
+            step_length=0.18, max_stroke_offset=0.1)).set_stroke_offsets([0.08] * 6)
+    np.testing.assert_array_equal(controller.stroke_offsets, before)
+
+
+def test_step_length_solve_is_closed_form(controller):
+    for length in (0.06, 0.1, 0.18):
+        a = controller.kinematics.amplitude_for(length)
+        np.testing.assert_allclose(controller.kinematics.step_length_of(a), length, atol=1e-12)
