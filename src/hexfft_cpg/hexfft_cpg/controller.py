@@ -319,6 +319,7 @@ class GaitController:
         self._photo_elapsed = 0.0
         self._photo_direction = 1.0
         self._prediction_cache = {}
+        self._stroke_checks = {}
 
     # ------------------------------------------------------------------ set-up helpers
     def _locked_handover_state(self, start=None, cycles=LOCK_CYCLES):
@@ -472,8 +473,15 @@ class GaitController:
     def _check_stroke(self, a, o, length):
         if not np.any(o):
             return  # the zero-offset strokes of the feasible range are checked at start
-        problem = self.kinematics.stroke_problem(
-            a, self.network.params.b, self.phase_offsets, o, self.config.min_leg_clearance)
+        key = (round(float(length), 12), tuple(np.round(o, 12)))
+        problem = self._stroke_checks.get(key, False)
+        if problem is False:  # not checked yet (a few ms; cached, so a node can pre-check)
+            problem = self.kinematics.stroke_problem(
+                a, self.network.params.b, self.phase_offsets, o, self.config.min_leg_clearance,
+                samples=73)
+            if len(self._stroke_checks) > 1024:
+                self._stroke_checks.clear()
+            self._stroke_checks[key] = problem
         if problem is not None:
             raise ValueError(f'stroke offsets {np.round(o, 4).tolist()} m infeasible with step '
                              f'length {length:.4f} m: {problem}')
@@ -846,6 +854,7 @@ class GaitController:
         if self._script is not None:
             twin._script = dict(self._script)
         twin._prediction_cache = {}
+        twin._stroke_checks = dict(self._stroke_checks)
         return twin
 
     def predict_walk(self, step_length=None, offsets=None, state=None, steps=1):

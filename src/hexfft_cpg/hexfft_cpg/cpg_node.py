@@ -251,6 +251,9 @@ class CpgNode(Node):
             self._step_clamps += 1
             self.get_logger().warning(warning, throttle_duration_sec=self._warn_period)
         try:
+            # The kinematic check of the current offsets (a few ms, cached) runs outside the
+            # lock, so the timer keeps ticking; the locked call then only looks it up.
+            controller.check_stroke_offsets(controller.stroke_offsets, applied)
             with self._lock:
                 controller.set_step_length(applied)
         except ValueError as exc:  # infeasible with the current stroke offsets

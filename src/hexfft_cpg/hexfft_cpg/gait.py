@@ -309,7 +309,8 @@ class GaitKinematics:
                 best, pair = distance, (i, j)
         return (best, pair) if return_pair else best
 
-    def stroke_problem(self, a, b, phase_offsets, offsets, min_clearance, lift_margin=1.0):
+    def stroke_problem(self, a, b, phase_offsets, offsets, min_clearance, lift_margin=1.0,
+                       samples=181):
         """Why a stroke (``a`` and offsets) is infeasible, or None.
 
         Checks every phase of the nominal cycle of every leg with its stroke shifted by its
@@ -328,6 +329,8 @@ class GaitKinematics:
             Smallest allowed distance between neighbouring legs (m).
         lift_margin : float
             Scale of ``b`` for the limit check.
+        samples : int
+            Phases sampled per cycle.
 
         Returns
         -------
@@ -335,11 +338,11 @@ class GaitKinematics:
             The first problem, naming the leg (or the pair of legs) and the limit.
         """
         b = np.asarray(b, dtype=np.float64) * lift_margin
-        cycle = self.cycle_joint_angles(a, b, offsets=offsets)
+        cycle = self.cycle_joint_angles(a, b, samples, offsets=offsets)
         if not cycle.ok:
             return cycle.problems[0]
-        clearance, pair = self.min_neighbour_clearance(a, b, phase_offsets, offsets=offsets,
-                                                       return_pair=True)
+        clearance, pair = self.min_neighbour_clearance(a, b, phase_offsets, samples,
+                                                       offsets=offsets, return_pair=True)
         if not clearance >= min_clearance:
             names = '/'.join(LEG_NAMES[i] for i in pair) if pair else 'legs'
             return (f'{names} leg-to-leg clearance {clearance * 1000:.1f} mm below '
