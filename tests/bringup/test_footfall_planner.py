@@ -1,4 +1,4 @@
-"""Footfall planner: phase of the feet against the hole lattice, bounded step correction."""
+"""Footfall planner: every next touchdown centred in a gap, refusal when impossible."""
 
 import numpy as np
 import numpy.testing as npt
@@ -8,47 +8,90 @@ from hexfft_bringup.footfall_planner import (
     FootfallPlanner,
     HolesObservation,
     PlannerConfig,
-    phase_errors,
-    wrap_phase,
+    hole_margins,
 )
 
+PERIOD, WIDTH = 0.095, 0.04
+# Feet at a tripod handover (lf, rm, lr just landed at the front of their stroke; rf, lm, rr
+# at the back): x in base_footprint (m).
+FEET = np.array([0.185, 0.135, -0.025, 0.025, -0.135, -0.185])
 
-def test_wrap_phase_range():
-    npt.assert_allclose(wrap_phase([0.0, 0.05, 0.094, -0.06], 0.1), [0.0, -0.05, -0.006, 0.04])
+
+def ideal_predictor(step, offsets_from, offsets_to):
+    """No-slip steady tripod: each foot lands one step ahead, shifted by its offset change."""
+    return step + (np.asarray(offsets_to) - np.asarray(offsets_from)), step
 
 
-def test_phase_error_is_zero_in_gap_centres_whatever_holes_are_seen():
-    period = 0.095
-    holes = 0.30 + period * np.arange(4)
-    feet = holes[:3] + period / 2 + np.array([0.0, 0.003, -0.002])
-    npt.assert_allclose(phase_errors(feet, holes, period), [0.0, 0.003, -0.002], atol=1e-12)
-    # Noisy hole centres: the fitted lattice averages the noise.
-    noisy = holes + np.random.default_rng(0).normal(0, 0.0005, holes.size)
-    npt.assert_allclose(phase_errors(feet, noisy, period), [0.0, 0.003, -0.002], atol=0.0006)
+def holes_from(first, count=4):
+    return HolesObservation(centres_x=first + PERIOD * np.arange(count), stamp_s=0.0)
+
+
+def test_hole_margins():
+    npt.assert_allclose(hole_margins([0.0, 0.05, 0.1], [0.02], [0.06], 0.01),
+                        [0.01, -0.02, 0.03])
+    assert np.isinf(hole_margins([0.0], [], [], 0.01)).all()
+
+
+def test_every_touchdown_is_centred_in_a_gap():
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
+    gap_half = (PERIOD - WIDTH) / 2 - 0.01
+    # Centred (or further from any hole, for feet still behind the field).
+    assert np.all(plan.margins_m >= gap_half - 0.0006)
+    npt.assert_allclose(plan.margins_m[:2], gap_half, atol=0.0006)
+    assert plan.step_length_m == PERIOD
+    # The mirrored front feet, half a step apart at the handover, now land in the same gap.
+    assert abs(plan.touchdowns_x_m[0] - plan.touchdowns_x_m[1]) < 0.0015
+
+
+WORLD_HOLES = 0.2215 + PERIOD * np.arange(-1, 60)
+
+
+def walk(planner, steps, slip):
+    """Walk a world of fixed holes; returns the true margins of every touchdown and the steps."""
+    body, feet_world, true_margins, step_lengths = 0.0, FEET.copy(), [], []
+    for k in range(steps):
+        rel = WORLD_HOLES - body
+        seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k))
+        plan = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet_world - body)
+        feet_world = body + plan.touchdowns_x_m + slip(k)
+        true_margins.append(hole_margins(feet_world, WORLD_HOLES - WIDTH / 2,
+                                         WORLD_HOLES + WIDTH / 2, 0.01))
+        body += plan.body_advance_m
+        step_lengths.append(plan.step_length_m)
+    return np.array(true_margins), np.array(step_lengths)
+
+
+def test_small_errors_are_corrected_step_after_step():
+    rng = np.random.default_rng(4)
+    margins, steps = walk(FootfallPlanner(PlannerConfig(), ideal_predictor), 30,
+                          lambda k: rng.normal(-0.002, 0.002, 6))
+    assert margins.min() > 0.005
+    # The shared part of the correction (the 2 mm backward slip bias) goes into the step.
+    assert abs(np.mean(steps[5:]) - (PERIOD + 0.002)) < 0.001
+
+
+def test_without_phase_correction_offsets_are_held_and_slip_accumulates():
+    planner = FootfallPlanner(PlannerConfig(phase_correction=False), ideal_predictor)
+    margins, steps = walk(planner, 20, lambda k: np.full(6, -0.002))
+    assert np.all(steps == PERIOD)
+    assert margins[0].min() > 0.014 and margins[-1].min() < 0
+
+
+def test_refuses_when_the_offsets_cannot_reach_a_gap():
+    planner = FootfallPlanner(PlannerConfig(max_offset_m=0.003, max_offset_change_m=0.003),
+                              ideal_predictor)
+    with pytest.raises(ValueError, match='no footfall with'):
+        planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
+
+
+def test_bad_inputs_are_refused():
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
     with pytest.raises(ValueError):
-        phase_errors(feet, [], period)
-
-
-def _planner(feet_x, **config):
-    feet = np.zeros((6, 3))
-    feet[:, 0] = feet_x
-    planner = FootfallPlanner(PlannerConfig(**config), forward_kinematics=lambda q: feet)
-    planner.observe_joints(np.zeros((6, 3)))
-    return planner
-
-
-def test_step_is_shortened_when_feet_are_ahead_and_bounded():
-    period = 0.1
-    holes = HolesObservation(centres_x=np.array([0.2, 0.3, 0.4]), stamp_s=0.0)
-    ahead = _planner(0.25 + np.full(6, 0.004))
-    assert ahead.plan(period, 0.06, holes) == pytest.approx(period - 0.004)
-    far = _planner(0.25 + np.full(6, 0.03), max_phase_correction_m=0.01)
-    assert far.plan(period, 0.06, holes) == pytest.approx(period - 0.01)
-
-
-def test_without_correction_or_holes_the_step_is_the_period():
-    holes = HolesObservation(centres_x=np.array([0.2, 0.3]), stamp_s=0.0)
-    assert _planner(np.full(6, 0.27), phase_correction=False).plan(0.1, 0.06, holes) == 0.1
-    assert _planner(np.full(6, 0.27)).plan(0.1, 0.06, None) == 0.1
+        planner.plan(float('nan'), 0.05, holes_from(0.22), FEET)
     with pytest.raises(ValueError):
-        _planner(np.zeros(6)).plan(float('nan'), 0.06, holes)
+        planner.plan(PERIOD, PERIOD + 0.01, holes_from(0.22), FEET)
+    with pytest.raises(ValueError):
+        planner.plan(PERIOD, 0.05, holes_from(0.22), FEET[:5])
+    with pytest.raises(ValueError):
+        PlannerConfig(min_margin_m=-1.0)

@@ -76,7 +76,7 @@ def test_full_cycle_walks_the_requested_steps_with_step_equal_to_period():
     assert manager.phase is Phase.DONE, manager.reason
     assert robot.steps == 5
     assert robot.step_lengths == pytest.approx([0.095] * 5)
-    assert robot.commands[:4] == ['photograph', 'stand', 'walk 1', 'photograph']
+    assert robot.commands[:3] == ['photograph', 'walk 1', 'photograph']
     assert len(manager.photograph_pauses) == 5
     assert all(p < 1.0 for p in manager.photograph_pauses)
 

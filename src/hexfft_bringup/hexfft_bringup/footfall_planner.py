@@ -1,23 +1,37 @@
-"""Footfall planning: the step length for the next walk, from the holes and the feet (no rclpy).
+"""Footfall planning: step length and per-leg stroke offsets for the next step (no rclpy).
 
-The paper sets the step length to the measured hole period. That keeps every foot at the same
-place relative to the holes from one step to the next, but only if the feet start centred in
-their gaps, and errors (slip, estimate error) accumulate. This planner also measures where the
-feet stand relative to the holes (the hole centres in ``base_footprint`` from perception, the
-feet from forward kinematics of the measured joints) and corrects the step by the mean phase
-error of the feet, bounded by ``max_phase_correction_m``: the paper's future work ("correct the
-accumulated error from where the holes sit in the image").
+Why the paper's rule is not enough
+----------------------------------
+The paper sets the step length (body advance per gait cycle) to the measured hole period P.
+That keeps every foot at the same place relative to the holes from one step to the next, but
+with a tripod gait the two tripods touch down half a cycle apart, so their footfalls sit half a
+period apart relative to the holes: the mirrored front feet (``lf``, ``rf``, same body x) cannot
+both land in gaps, however accurate the estimate (measured: about half the footfalls in holes).
+And any error (slip, estimate) accumulates.
 
-Known limitation (see README, "What is unfinished"): with a tripod gait the two tripods touch
-down half a cycle apart, so with ``step = period`` their footfalls sit half a period apart
-relative to the holes; mirrored legs (``lf``/``rf``) cannot both be centred in gaps by the step
-length alone. Per-leg stroke offsets in the CPG are the planned fix.
+What this planner does
+----------------------
+Before each step all six feet stand on the ground (the CPG pauses at a tripod handover), at
+positions known from forward kinematics of the measured joints. The holes are known in the same
+frame (``base_footprint``) from the photograph, and from earlier photographs carried along by
+the predicted body advance (the camera does not see the ground under the robot). The CPG's own
+model predicts, for a step length L and stroke offsets o (each leg's stroke shifted along its
+stance line), where each foot's next touchdown lands. The planner keeps L equal to the period
+(so the pattern repeats) and chooses, per leg, the offset change that puts the next touchdown
+as far from every hole edge as it can within the offset limits. With ``phase_correction`` off,
+offsets are chosen once, from the first photograph, and then held (the paper's open-ended
+``step = period``, plus the initial tripod pattern): slip then accumulates.
+
+If some leg cannot land with at least ``min_margin_m`` of solid ground around its foot, the
+planner refuses (ValueError) and the gait manager stops the robot before the holes.
 """
 
 import dataclasses
 import math
 
 import numpy as np
+
+from hexfft_interfaces.joints import LEGS, NUM_LEGS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,100 +57,320 @@ class PlannerConfig:
     Attributes
     ----------
     phase_correction : bool
-        Correct the step by the feet's phase error (off: the paper's ``step = period``).
+        Re-plan the offsets before every step (off: plan them once, then hold them).
     foot_radius_m : float
-        Radius of a foot, for margins.
-    max_phase_correction_m : float
-        Largest change of one step for phase correction.
+        Radius of a foot.
+    min_margin_m : float
+        Least solid ground between the foot's edge and a hole edge; below it the planner
+        refuses to step.
+    max_offset_m : float
+        Largest stroke offset of a leg (the CPG's limit).
+    max_offset_change_m : float
+        Largest change of one leg's offset in one step.
+    max_step_correction_m : float
+        Largest difference between the step length and the period: the part of the
+        correction that all legs share (a slip bias, say) goes into the step length, so the
+        offsets do not creep to their limits.
+    resolution_m : float
+        Search step of the offsets.
     """
 
     phase_correction: bool = True
     foot_radius_m: float = 0.01
-    max_phase_correction_m: float = 0.01
+    min_margin_m: float = 0.002
+    max_offset_m: float = 0.06
+    max_offset_change_m: float = 0.06
+    max_step_correction_m: float = 0.01
+    resolution_m: float = 0.0005
 
     def __post_init__(self):
-        for name in ('foot_radius_m', 'max_phase_correction_m'):
+        for name in ('foot_radius_m', 'min_margin_m', 'max_offset_m', 'max_offset_change_m',
+                     'max_step_correction_m', 'resolution_m'):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f'{name} must be a non-negative length, got {value!r}')
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f'{name} must be a non-negative length in metres, got '
+                                 f'{value!r}')
+        if self.resolution_m <= 0:
+            raise ValueError('resolution_m must be positive')
 
 
-def wrap_phase(offset, period):
-    """Wrap distances to ``[-period/2, period/2)``."""
-    return (np.asarray(offset, dtype=float) + period / 2) % period - period / 2
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """The next step.
+
+    Attributes
+    ----------
+    step_length_m : float
+    offsets_m : numpy.ndarray, shape (6,)
+        Stroke offsets per leg (canonical order, + forward).
+    touchdowns_x_m : numpy.ndarray, shape (6,)
+        Predicted touchdown x of each foot in the current ``base_footprint``.
+    margins_m : numpy.ndarray, shape (6,)
+        Predicted solid ground from each foot's edge to the nearest hole edge (inf: no hole
+        known near).
+    body_advance_m : float
+    """
+
+    step_length_m: float
+    offsets_m: np.ndarray
+    touchdowns_x_m: np.ndarray
+    margins_m: np.ndarray
+    body_advance_m: float
 
 
-def phase_errors(feet_x, hole_centres_x, period):
-    """Signed distance of each foot from the centre of its gap (m).
+def hole_margins(x, hole_lo, hole_hi, radius):
+    """Solid ground (m) from a round foot's edge to the nearest hole edge, along x.
 
     Parameters
     ----------
-    feet_x : array_like, shape (M,)
-        Foot x positions in the frame of the holes (m).
-    hole_centres_x : array_like, shape (N,), N >= 1
-        Hole centres (m); the lattice is fitted to all of them.
-    period : float
-        Hole period (m).
+    x : array_like, shape (M,)
+        Foot centres (m).
+    hole_lo, hole_hi : array_like, shape (N,)
+        Hole extents along x (m).
+    radius : float
+        Foot radius (m).
 
     Returns
     -------
     numpy.ndarray, shape (M,)
-        Positive when the foot is ahead of its gap centre.
+        Negative when the footprint overlaps a hole; ``inf`` with no holes.
     """
-    centres = np.asarray(hole_centres_x, dtype=float)
-    if centres.size == 0:
-        raise ValueError('no hole centres to measure the phase against')
-    # Least-squares lattice origin: the circular mean of the centres' phases.
-    angles = 2 * np.pi * centres / period
-    origin = period * math.atan2(np.sin(angles).mean(), np.cos(angles).mean()) / (2 * np.pi)
-    gap_centre = origin + period / 2
-    return wrap_phase(np.asarray(feet_x, dtype=float) - gap_centre, period)
+    x = np.asarray(x, dtype=float)[:, None]
+    lo, hi = np.asarray(hole_lo, float)[None, :], np.asarray(hole_hi, float)[None, :]
+    if lo.size == 0:
+        return np.full(x.shape[0], np.inf)
+    # Signed distance from the centre to each hole interval: negative inside.
+    outside = np.maximum(lo - x, x - hi)
+    return outside.min(axis=1) - radius
 
 
 class FootfallPlanner:
-    """Step length from the period, corrected by where the feet stand relative to the holes.
+    """Plans each step from the holes, the feet and the CPG's touchdown prediction.
 
     Parameters
     ----------
     config : PlannerConfig
-    forward_kinematics : callable, optional
-        ``q (6, 3) -> feet (6, 3)`` in ``base_link``; defaults to the HEXA model of
-        ``config/hexa.yaml``.
+    predictor : callable
+        ``predictor(step_length, offsets_from, offsets_to) -> (displacements (6,), advance)``:
+        the world displacement of each foot's next touchdown from where it stands now, and the
+        body advance, for the next step (see ``hexfft_cpg``).
     """
 
-    def __init__(self, config, forward_kinematics=None):
+    def __init__(self, config, predictor, offset_limits=None, offset_check=None):
         self.config = config
-        if forward_kinematics is None:
-            from hexfft_cpg.kinematics import load_hexa_model
+        self._predict = predictor
+        self._offset_limits = offset_limits
+        self._offset_check = offset_check
+        self._offsets = np.zeros(NUM_LEGS)
+        self._map_lo = np.zeros(0)
+        self._map_hi = np.zeros(0)
+        self._planned_once = False
+        self.last_plan = None
 
-            forward_kinematics = load_hexa_model().forward_kinematics
-        self._fk = forward_kinematics
-        self._q = None
-        self.last_phase_errors = None
+    @property
+    def offsets(self):
+        """numpy.ndarray (6,): the offsets of the last plan (m)."""
+        return self._offsets.copy()
 
-    def observe_joints(self, q):
-        """Latest measured joint angles, shape (6, 3), rad."""
-        self._q = np.asarray(q, dtype=float)
+    def _update_map(self, holes, width, period):
+        """Merge the photograph's holes with earlier ones carried into this frame: a hole seen
+        now replaces any earlier one within half a period of it; the rest are kept (the
+        camera does not see the ground under and just ahead of the robot)."""
+        seen = np.sort(np.asarray(holes.centres_x, dtype=float))
+        old = 0.5 * (self._map_lo + self._map_hi)
+        if seen.size:
+            keep = np.min(np.abs(old[:, None] - seen[None, :]), axis=1) > period / 2 \
+                if old.size else np.zeros(0, bool)
+        else:
+            keep = np.ones(old.size, bool)
+        lo = np.concatenate([self._map_lo[keep], seen - width / 2])
+        hi = np.concatenate([self._map_hi[keep], seen + width / 2])
+        if not keep.any() and seen.size >= 1:
+            # Nothing known behind the view: a hole may hide between the feet and the view's
+            # near edge, so extend the seen pattern by one period towards the robot.
+            lo = np.concatenate([[seen[0] - period - width / 2], lo])
+            hi = np.concatenate([[seen[0] - period + width / 2], hi])
+        order = np.argsort(lo)
+        self._map_lo, self._map_hi = lo[order], hi[order]
 
-    def plan(self, period_m, spacing_m, holes):
-        """Step length (m) for the next walk.
+    def advance_map(self, body_advance_m):
+        """Carry the hole map into the next footprint after the body moved forward (done by
+        :meth:`plan` itself for the step it planned last)."""
+        self._map_lo = self._map_lo - body_advance_m
+        self._map_hi = self._map_hi - body_advance_m
+
+    def plan(self, period_m, spacing_m, holes, feet_x):
+        """Plan the next step.
+
+        Parameters
+        ----------
+        period_m, spacing_m : float
+            Estimated hole period and clear spacing (m); the hole width is their difference.
+        holes : HolesObservation
+            Hole centres from the photograph (``base_footprint``).
+        feet_x : array_like, shape (6,)
+            Where each foot stands now (``base_footprint`` x, m).
+
+        Returns
+        -------
+        Plan
 
         Raises
         ------
         ValueError
-            For a non-positive or non-finite period.
+            For bad estimates, or when a leg cannot land with ``min_margin_m`` to spare.
         """
+        cfg = self.config
         if not (math.isfinite(period_m) and period_m > 0):
             raise ValueError(f'cannot plan with hole period {period_m!r}')
-        if not self.config.phase_correction or holes is None or self._q is None or \
-                len(holes.centres_x) == 0:
-            return float(period_m)
-        feet_x = self._fk(self._q)[:, 0]
-        errors = phase_errors(feet_x, holes.centres_x, period_m)
-        self.last_phase_errors = errors
-        # Circular mean: feet a whole period apart are at the same phase.
-        angles = 2 * np.pi * errors / period_m
-        mean_error = period_m * math.atan2(np.sin(angles).mean(), np.cos(angles).mean()) / (
-            2 * np.pi)
-        limit = self.config.max_phase_correction_m
-        return float(period_m - np.clip(mean_error, -limit, limit))
+        width = period_m - spacing_m
+        if not (math.isfinite(width) and 0 < width < period_m):
+            raise ValueError(f'hole width {width!r} from period {period_m!r} and spacing '
+                             f'{spacing_m!r} is not plausible')
+        feet_x = np.asarray(feet_x, dtype=float)
+        if feet_x.shape != (NUM_LEGS,) or not np.all(np.isfinite(feet_x)):
+            raise ValueError(f'feet_x must be 6 finite positions, got {feet_x!r}')
+        if self.last_plan is not None:
+            # The previous plan was walked: carry the hole map into this footprint.
+            self.advance_map(self.last_plan.body_advance_m)
+            self.last_plan = None
+        if holes is not None and len(holes.centres_x):
+            self._update_map(holes, width, period_m)
+        step = float(period_m)
+        centred = (period_m - width) / 2 - cfg.foot_radius_m
+        base, advance = self._predict(step, self._offsets, self._offsets)
+        base = np.asarray(base, dtype=float)
+        if cfg.phase_correction and self._planned_once:
+            shared = self._shared_correction(feet_x + base, period_m, centred)
+            corrected = step + float(np.clip(shared, -cfg.max_step_correction_m,
+                                             cfg.max_step_correction_m))
+            try:
+                moved, moved_advance = self._predict(corrected, self._offsets, self._offsets)
+            except ValueError:
+                pass  # the held offsets do not fit that step: correct with offsets alone
+            else:
+                step, base, advance = corrected, np.asarray(moved, float), moved_advance
+        if cfg.phase_correction or not self._planned_once:
+            lower, upper = (np.full(NUM_LEGS, -cfg.max_offset_m), np.full(NUM_LEGS,
+                                                                        cfg.max_offset_m))
+            if self._offset_limits is not None:
+                lo, hi = self._offset_limits(step)
+                lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
+            offsets = self._feasible(step, self._choose_offsets(feet_x + base, centred, lower,
+                                                                upper))
+            moved, advance = self._predict(step, self._offsets, offsets)
+            touchdowns = feet_x + np.asarray(moved, dtype=float)
+        else:
+            offsets = self._offsets.copy()
+            touchdowns = feet_x + base
+        margins = hole_margins(touchdowns, self._map_lo, self._map_hi, cfg.foot_radius_m)
+        bad = np.flatnonzero(margins < cfg.min_margin_m)
+        plan = Plan(step_length_m=step, offsets_m=offsets, touchdowns_x_m=touchdowns,
+                    margins_m=margins, body_advance_m=float(advance))
+        if bad.size and (cfg.phase_correction or not self._planned_once):
+            legs = ', '.join(f'{LEGS[i]} ({margins[i] * 1e3:+.1f} mm)' for i in bad)
+            raise ValueError(f'no footfall with {cfg.min_margin_m * 1e3:.1f} mm of solid ground '
+                             f'for {legs} within the stroke-offset limits')
+        self._offsets = offsets
+        self._planned_once = True
+        self.last_plan = plan
+        return plan
+
+    def _feasible(self, step, offsets):
+        """The offsets, pulled towards the previous ones until the CPG accepts them."""
+        if self._offset_check is None:
+            return offsets
+        error = None
+        for fraction in np.linspace(1.0, 0.0, 11):
+            trial = self._offsets + fraction * (offsets - self._offsets)
+            try:
+                self._offset_check(step, trial)
+                return trial
+            except ValueError as exc:
+                error = exc
+        raise ValueError(f'no feasible stroke offsets: {error}')
+
+    def _shared_correction(self, landing_x, period, centred_margin):
+        """Median over the legs near holes of the move that would centre each landing."""
+        res = self.config.resolution_m
+        deltas = np.arange(-period / 2, period / 2 + res / 2, res)
+        moves = []
+        for leg in range(NUM_LEGS):
+            margins = hole_margins(landing_x[leg] + deltas, self._map_lo, self._map_hi,
+                                   self.config.foot_radius_m)
+            if np.min(margins) > centred_margin:
+                continue  # no hole within half a period: this leg does not care
+            margins = np.minimum(margins, centred_margin)
+            good = margins >= margins.max() - res
+            moves.append(deltas[good][np.argmin(np.abs(deltas[good]))])
+        return float(np.median(moves)) if moves else 0.0
+
+    def _choose_offsets(self, landing_x, centred_margin, lower, upper):
+        """Per leg, the smallest offset change (within limits) that lands the foot as far from
+        the holes as it can be, up to ``centred_margin`` (a foot centred in its gap)."""
+        cfg = self.config
+        res = cfg.resolution_m
+        span = cfg.max_offset_change_m
+        deltas = np.arange(-span, span + res / 2, res)
+        chosen = self._offsets.copy()
+        for leg in range(NUM_LEGS):
+            candidates = self._offsets[leg] + deltas
+            candidates = candidates[(candidates >= lower[leg] - 1e-12) &
+                                    (candidates <= upper[leg] + 1e-12)]
+            if candidates.size == 0:
+                candidates = np.array([float(np.clip(0.0, lower[leg], upper[leg]))])
+            margins = np.minimum(hole_margins(landing_x[leg] + candidates - self._offsets[leg],
+                                              self._map_lo, self._map_hi, cfg.foot_radius_m),
+                                 centred_margin)
+            # More ground than a centred foot has is no better: among the landings within a
+            # resolution step of the best, take the smallest move.
+            best = margins.max()
+            good = margins >= min(best, best - res)
+            moves = np.abs(candidates - self._offsets[leg])
+            moves[~good] = np.inf
+            chosen[leg] = candidates[int(np.argmin(moves))]
+        return chosen
+
+
+def offset_limits_by_bisection(check, step_length, max_offset, tolerance=0.0005):
+    """Per-leg offset range the CPG accepts at a step length, found by bisection.
+
+    Parameters
+    ----------
+    check : callable
+        ``check(step_length, offsets (6,))`` raising ValueError for an infeasible stroke
+        (``hexfft_cpg.controller.GaitController.check_stroke_offsets`` with the arguments
+        swapped).
+    step_length : float
+    max_offset : float
+        Search no further than this (m).
+    tolerance : float
+        Bisection tolerance (m).
+
+    Returns
+    -------
+    lower, upper : numpy.ndarray, shape (6,)
+        Each leg alone shifted within ``[lower, upper]`` is feasible (legs interact only
+        through clearance, which the final check covers).
+    """
+    def ok(leg, value):
+        offsets = np.zeros(NUM_LEGS)
+        offsets[leg] = value
+        try:
+            check(step_length, offsets)
+        except ValueError:
+            return False
+        return True
+
+    bounds = np.zeros((2, NUM_LEGS))
+    for leg in range(NUM_LEGS):
+        for side, sign in enumerate((-1.0, 1.0)):
+            if ok(leg, sign * max_offset):
+                bounds[side, leg] = sign * max_offset
+                continue
+            good, bad = 0.0, sign * max_offset
+            while abs(bad - good) > tolerance:
+                middle = 0.5 * (good + bad)
+                good, bad = (middle, bad) if ok(leg, middle) else (good, middle)
+            bounds[side, leg] = good
+    return bounds[0], bounds[1]

@@ -7,7 +7,7 @@ every branch testable without a ROS graph and independent of how fast the simula
 
 The cycle (paper section 4.4, with the guards the paper lacked)::
 
-    WAIT_READY -> PHOTOGRAPH -> ESTIMATE -> RETURN -> WALK -> PHOTOGRAPH -> ... -> DONE
+    WAIT_READY -> PHOTOGRAPH -> ESTIMATE -> COMMIT -> WALK -> PHOTOGRAPH -> ... -> DONE
                         \\__________________\\____________\\__> STOPPED (with a reason)
 
 - PHOTOGRAPH: command the photograph posture and wait until the CPG reports it.
@@ -17,8 +17,9 @@ The cycle (paper section 4.4, with the guards the paper lacked)::
 - A period outside the feasible range stops the robot before the holes. A sudden change of
   the period (beyond ``change_threshold_m`` from the last accepted one) is re-estimated from a
   fresh batch before it is believed.
-- The step length comes from a planner (:mod:`.footfall_planner`), which may also correct the
-  phase of the feet relative to the holes.
+- The step length and the per-leg stroke offsets come from a planner
+  (:mod:`.footfall_planner`); the walk then starts straight from the photograph posture.
+- Open loop (the paper's baseline): a fixed step, no photographs (RETURN is its start).
 - At any time: a camera or robot that goes silent for longer than its timeout, or a robot link
   that goes down, stops the robot and says why.
 """
@@ -38,6 +39,7 @@ class Phase(enum.StrEnum):
     PHOTOGRAPH = 'photograph'
     ESTIMATE = 'estimate'
     RETURN = 'return'
+    COMMIT = 'commit'
     WALK = 'walk'
     DONE = 'done'
     STOPPED = 'stopped'
@@ -50,8 +52,9 @@ class Action:
     Attributes
     ----------
     kind : str
-        ``'gait_command'`` (value: str), ``'step_length'`` (value: float, m) or
-        ``'state'`` (value: str, the manager's state line).
+        ``'gait_command'`` (value: str), ``'step_length'`` (value: float, m),
+        ``'stroke_offsets'`` (value: list of 6 float, m) or ``'state'`` (value: str, the
+        manager's state line).
     value : object
     """
 
@@ -100,6 +103,8 @@ class ManagerConfig:
         Longest wait for the CPG to reach a commanded posture or finish a walk, per step.
     open_loop_step_m : float or None
         When set, the paper's open-loop baseline: this fixed step, no photographs, no estimates.
+    command_settle_s : float
+        Delay between sending the step length and offsets and sending ``walk``.
     """
 
     steps_per_photograph: int = 1
@@ -115,11 +120,12 @@ class ManagerConfig:
     robot_timeout_s: float = 0.5
     transition_timeout_s: float = 5.0
     open_loop_step_m: float | None = None
+    command_settle_s: float = 0.05
 
     def __post_init__(self):
         positive = ('settle_time_s', 'estimate_timeout_s', 'max_estimate_spread_m',
                     'change_threshold_m', 'camera_timeout_s', 'robot_timeout_s',
-                    'transition_timeout_s')
+                    'transition_timeout_s', 'command_settle_s')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -150,13 +156,18 @@ class GaitManager:
     ----------
     config : ManagerConfig
     planner : callable
-        ``planner(period_m, spacing_m, holes) -> step_length_m``; ``holes`` is the latest
-        :class:`HolesObservation` (or None). Raise ValueError to refuse (the robot stops).
+        ``planner(period_m, spacing_m, holes)`` returning the step length (m) or a plan with
+        ``step_length_m`` and ``offsets_m`` (:class:`~.footfall_planner.Plan`); ``holes`` is
+        the latest ``HolesObservation`` (or None). Raise ValueError to refuse (the robot
+        stops).
+    on_standing : callable, optional
+        Called when the robot stands still before a photograph (the node records the feet).
     """
 
-    def __init__(self, config, planner):
+    def __init__(self, config, planner, on_standing=None):
         self.config = config
         self._planner = planner
+        self.on_standing = on_standing
         self.phase = Phase.WAIT_READY
         self.reason = 'waiting for the CPG to stand'
         self.gait_state = None
@@ -164,6 +175,7 @@ class GaitManager:
         self.steps_done = 0
         self.accepted_periods = []
         self.step_lengths = []
+        self.plans = []
         self.photograph_pauses = []
         self.rejected_low_confidence = 0
         self._phase_since = None
@@ -185,8 +197,13 @@ class GaitManager:
     def on_gait_state(self, state, now):
         """The CPG node's ``gait_state``."""
         self.gait_state = str(state)
-        if self.phase is Phase.WALK and self.gait_state == GaitState.WALKING.value:
+        if self.phase is Phase.WALK and self.gait_state == GaitState.WALKING.value and \
+                not self._seen_walking:
             self._seen_walking = True
+            if self._pause_started is not None:
+                # The pause: from standing still after a walk to walking again.
+                self.photograph_pauses.append(now - self._pause_started)
+                self._pause_started = None
 
     def on_step_count(self, count, now):
         """The CPG node's completed-step counter."""
@@ -243,6 +260,7 @@ class GaitManager:
             Phase.PHOTOGRAPH: self._do_photograph,
             Phase.ESTIMATE: self._do_estimate,
             Phase.RETURN: self._do_return,
+            Phase.COMMIT: self._do_commit,
             Phase.WALK: self._do_walk,
         }[self.phase]
         handler(now)
@@ -297,7 +315,6 @@ class GaitManager:
         if self.gait_state == GaitState.STANDING.value and self.config.open_loop_step_m:
             self.step_lengths.append(self.config.open_loop_step_m)
             self._emit('step_length', self.config.open_loop_step_m)
-            self._pause_started = now
             self._enter(Phase.RETURN, now, f'open loop, fixed step '
                                            f'{self.config.open_loop_step_m:.4f} m')
         elif self.gait_state == GaitState.STANDING.value:
@@ -307,6 +324,8 @@ class GaitManager:
 
     def _begin_photograph(self, now):
         self._pause_started = now
+        if self.on_standing is not None:
+            self.on_standing()
         self._posture_reached = None
         self._emit('gait_command', GaitCommand.PHOTOGRAPH.value)
         self._enter(Phase.PHOTOGRAPH, now, 'taking the photograph posture')
@@ -358,29 +377,40 @@ class GaitManager:
             return
         self._pending_change = None
         try:
-            step = float(self._planner(period, spacing, self._holes))
+            plan = self._planner(period, spacing, self._holes)
         except ValueError as exc:
             self._stop(now, f'no safe step: {exc}')
             return
+        step = float(getattr(plan, 'step_length_m', plan))
         self.accepted_periods.append(period)
         self.step_lengths.append(step)
-        self._emit('gait_command', GaitCommand.STAND.value)
+        self.plans.append(plan)
         self._emit('step_length', step)
-        self._enter(Phase.RETURN, now, f'period {period:.4f} m, step {step:.4f} m')
+        offsets = getattr(plan, 'offsets_m', None)
+        if offsets is not None:
+            self._emit('stroke_offsets', [float(o) for o in offsets])
+        # The CPG leaves the photograph posture by itself on ``walk``. Topics are not ordered
+        # against each other, so the walk follows the step and offsets after a short delay.
+        self._enter(Phase.COMMIT, now, f'period {period:.4f} m, step {step:.4f} m')
+
+    def _do_commit(self, now):
+        if self._timed_out(now, self.config.command_settle_s):
+            self._start_walk(now)
+
+    def _start_walk(self, now, why=''):
+        remaining = (self.config.total_steps - self.steps_done
+                     if self.config.total_steps else self.config.steps_per_photograph)
+        count = min(self.config.steps_per_photograph, remaining)
+        self._walk_count = count
+        self._seen_walking = False
+        self._emit('gait_command', f'{GaitCommand.WALK.value} {count}')
+        self._enter(Phase.WALK, now, f'{why}walking {count} step(s)')
 
     def _do_return(self, now):
-        if self.gait_state == GaitState.STANDING.value and self.step_count is not None:
-            remaining = (self.config.total_steps - self.steps_done
-                         if self.config.total_steps else self.config.steps_per_photograph)
-            count = min(self.config.steps_per_photograph, remaining)
-            self._walk_target = self.step_count + count
-            self._walk_count = count
-            self._seen_walking = False
-            self.photograph_pauses.append(now - self._pause_started)
-            self._emit('gait_command', f'{GaitCommand.WALK.value} {count}')
-            self._enter(Phase.WALK, now, f'walking {count} step(s)')
+        if self.gait_state == GaitState.STANDING.value:
+            self._start_walk(now)
         elif self._timed_out(now, self.config.transition_timeout_s):
-            self._stop(now, 'the CPG did not return to standing in time')
+            self._stop(now, 'the CPG did not stand in time')
 
     def _do_walk(self, now):
         # Done when the CPG has been seen walking and stands again: the step counter may be
@@ -391,8 +421,7 @@ class GaitManager:
                 self._enter(Phase.DONE, now, f'walked {self.steps_done} steps')
                 return
             if self.config.open_loop_step_m:
-                self._pause_started = now
-                self._enter(Phase.RETURN, now, 'open loop, walking on')
+                self._start_walk(now, 'open loop: ')
                 return
             self._begin_photograph(now)
         elif self._timed_out(now, self.config.transition_timeout_s * self._walk_count):

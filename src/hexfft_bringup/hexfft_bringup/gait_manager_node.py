@@ -7,15 +7,19 @@ boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes 
 import math
 import sys
 
+import numpy as np
 from rclpy.node import Node
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, Float64MultiArray, String
 
+from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_interfaces import topics
 from hexfft_interfaces.holes import pose_array_to_holes
 from hexfft_interfaces.joints import array_from_joint_state
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import stamp_to_seconds
 
+from .calibration_loop import controller_config_from_file
 from .footfall_planner import FootfallPlanner, HolesObservation, PlannerConfig
 from .gait_manager import Estimate, GaitManager, ManagerConfig, Phase
 
@@ -37,7 +41,11 @@ _PARAMETERS = {
     'phase_correction': True,
     'open_loop_step_m': 0.0,
     'foot_radius_m': 0.01,
-    'max_phase_correction_m': 0.01,
+    'min_margin_m': 0.002,
+    'max_step_correction_m': 0.01,
+    # The CPG parameters the touchdown prediction uses (must match the CPG node's).
+    'cpg_params_file': '',
+    'hexa_model_file': '',
 }
 
 
@@ -71,20 +79,30 @@ class GaitManagerNode(Node):
                 transition_timeout_s=float(p['transition_timeout_s']),
                 open_loop_step_m=float(p['open_loop_step_m']) or None,
             )
+            self._twin = GaitController(
+                load_hexa_model(p['hexa_model_file'] or None),
+                controller_config_from_file(p['cpg_params_file'] or None))
+            limit = self._twin.config.max_stroke_offset
             self._planner = FootfallPlanner(PlannerConfig(
                 phase_correction=bool(p['phase_correction']),
                 foot_radius_m=float(p['foot_radius_m']),
-                max_phase_correction_m=float(p['max_phase_correction_m']),
-            ))
+                min_margin_m=float(p['min_margin_m']),
+                max_offset_m=limit, max_offset_change_m=limit,
+                max_step_correction_m=float(p['max_step_correction_m']),
+            ), self._predict)
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
                 raise ValueError(f'update_rate_hz must be positive, got {rate}')
         except (TypeError, ValueError) as exc:
             raise ValueError(f'gait_manager: bad parameter: {exc}') from exc
-        self.manager = GaitManager(self._config, self._planner.plan)
+        self._pause_state = 'ready'  # where the next walk starts, for the prediction
+        self._q = None
+        self._feet_x = None
+        self.manager = GaitManager(self._config, self._plan, on_standing=self._record_feet)
 
         self._command_pub = create_publisher(self, topics.GAIT_COMMAND)
         self._step_pub = create_publisher(self, topics.STEP_LENGTH)
+        self._offsets_pub = create_publisher(self, topics.STROKE_OFFSETS)
         self._state_pub = create_publisher(self, topics.GAIT_MANAGER_STATE)
         self._latest = {'period': None, 'spacing': None, 'confidence': 1.0, 'holes': None}
         create_subscription(self, topics.GAIT_STATE, self._on_gait_state)
@@ -100,6 +118,26 @@ class GaitManagerNode(Node):
         self.get_logger().info('gait manager ready: ' + (
             f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
             if self._config.open_loop_step_m else 'closed loop'))
+
+    # ------------------------------------------------------------------ planning
+    def _predict(self, step_length, offsets_from, offsets_to):
+        return self._twin.predict_next_touchdowns(step_length, offsets_to, self._pause_state)
+
+    def _record_feet(self):
+        """Where the feet stand, before the photograph (FK of the measured joints)."""
+        if self._q is not None:
+            self._feet_x = self._twin.model.forward_kinematics(self._q)[:, 0].copy()
+
+    def _plan(self, period, spacing, holes):
+        if self._feet_x is None:
+            raise ValueError('no joint feedback from the robot: the feet are not known')
+        plan = self._planner.plan(period, spacing, holes, self._feet_x)
+        self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m))
+        margins = ', '.join(f'{m * 1e3:.0f}' if np.isfinite(m) else '-' for m in plan.margins_m)
+        self.get_logger().info(f'plan: step {plan.step_length_m:.4f} m, offsets '
+                               f'{np.round(plan.offsets_m * 1e3, 1).tolist()} mm, margins '
+                               f'[{margins}] mm')
+        return plan
 
     # ------------------------------------------------------------------ boundary
     def _now(self):
@@ -121,7 +159,7 @@ class GaitManagerNode(Node):
             self.get_logger().warning(f'ignoring joint_states: {exc}', throttle_duration_sec=2.0)
             return
         self.manager.on_robot_alive(self._now())
-        self._planner.observe_joints(q)
+        self._q = q
 
     def _on_holes(self, msg):
         centres, yaw = pose_array_to_holes(msg)
@@ -155,11 +193,15 @@ class GaitManagerNode(Node):
                 self._command_pub.publish(String(data=action.value))
             elif action.kind == 'step_length':
                 self._step_pub.publish(Float64(data=float(action.value)))
+            elif action.kind == 'stroke_offsets':
+                self._offsets_pub.publish(Float64MultiArray(data=list(action.value)))
             elif action.kind == 'state':
                 self._state_pub.publish(String(data=action.value))
-                log = self.get_logger().warning if self.manager.phase is Phase.STOPPED \
-                    else self.get_logger().info
-                log(action.value)
+                # One call site per severity: rclpy refuses to change it at a call site.
+                if self.manager.phase is Phase.STOPPED:
+                    self.get_logger().warning(action.value)
+                else:
+                    self.get_logger().info(action.value)
 
     @property
     def finished(self):
