@@ -20,7 +20,12 @@ from hexfft_interfaces.ros import create_publisher, create_subscription, run_nod
 from hexfft_interfaces.stamps import stamp_to_seconds
 
 from .calibration_loop import controller_config_from_file
-from .footfall_planner import FootfallPlanner, HolesObservation, PlannerConfig
+from .footfall_planner import (
+    FootfallPlanner,
+    HolesObservation,
+    PlannerConfig,
+    offset_limits_by_bisection,
+)
 from .gait_manager import Estimate, GaitManager, ManagerConfig, Phase
 
 _PARAMETERS = {
@@ -89,7 +94,9 @@ class GaitManagerNode(Node):
                 min_margin_m=float(p['min_margin_m']),
                 max_offset_m=limit, max_offset_change_m=limit,
                 max_step_correction_m=float(p['max_step_correction_m']),
-            ), self._predict)
+            ), self._predict, offset_limits=self._offset_limits,
+                offset_check=lambda step, offsets: self._twin.check_stroke_offsets(offsets, step))
+            self._limits_cache = {}
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
                 raise ValueError(f'update_rate_hz must be positive, got {rate}')
@@ -122,6 +129,14 @@ class GaitManagerNode(Node):
     # ------------------------------------------------------------------ planning
     def _predict(self, step_length, offsets_from, offsets_to):
         return self._twin.predict_next_touchdowns(step_length, offsets_to, self._pause_state)
+
+    def _offset_limits(self, step_length):
+        key = round(step_length, 4)
+        if key not in self._limits_cache:
+            self._limits_cache[key] = offset_limits_by_bisection(
+                lambda step, offsets: self._twin.check_stroke_offsets(offsets, step),
+                step_length, self._twin.config.max_stroke_offset)
+        return self._limits_cache[key]
 
     def _record_feet(self):
         """Where the feet stand, before the photograph (FK of the measured joints)."""
