@@ -69,6 +69,9 @@ _PARAMETERS = {
     'camera_quality': 85,
     'feedback_rate_hz': 50.0,
     'warn_period_s': 2.0,
+    # Where the start-up move goes (18 rad, canonical order); [0.0] = the model's standing
+    # posture. Bringup passes the CPG's ready posture, so the first commands drag no foot.
+    'ready_joint_positions': [0.0],
 }
 
 
@@ -205,7 +208,9 @@ class HexaBridgeNode(Node, LinkHandlers):
             raise ValueError('heartbeat_period_s must be under half of robot_hold_timeout_s, '
                              'or the skill holds while the bridge is idle')
         mapper = JointMapper(model, margin_deg=float(p['range_margin_deg']))
-        self.bridge = HexaBridge(mapper, standing_posture(model), config)
+        ready_q = self._ready_q(p['ready_joint_positions'])
+        self.bridge = HexaBridge(mapper, standing_posture(model) if ready_q is None else ready_q,
+                                 config)
         self._backoff = Backoff(positive('reconnect_initial_s'), positive('reconnect_max_s'),
                                 positive('reconnect_factor'))
         self._connect_timeout_s = positive('connect_timeout_s')
@@ -221,6 +226,16 @@ class HexaBridgeNode(Node, LinkHandlers):
             raise ValueError('camera_quality must be 1..100')
         self._warn_period_s = positive('warn_period_s')
         self._intrinsics, _ = load_camera_config(p['camera_file'] or None)
+
+    @staticmethod
+    def _ready_q(values):
+        values = [float(v) for v in values]
+        if values == [0.0] or not values:
+            return None
+        if len(values) != 18 or not all(math.isfinite(v) for v in values):
+            raise ValueError('ready_joint_positions must be 18 finite joint angles (rad) in '
+                             f'canonical order, or [0.0] for the standing posture; got {values}')
+        return np.asarray(values, dtype=np.float64).reshape(6, 3)
 
     def _hello(self, token):
         return proto.hello(token, self.bridge.config.command_rate_hz,
@@ -273,6 +288,20 @@ class HexaBridgeNode(Node, LinkHandlers):
     def _tick(self):
         with self._lock:
             self._send(self.bridge.tick(time.monotonic()))
+
+    def wait_for_link(self, timeout_s):
+        """Block until the link is up (True), refused for good or ``timeout_s`` passed (False).
+
+        The link runs in its own thread, so this works whether or not the node spins yet.
+        """
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if self.link_state == 'up':
+                return True
+            if self.link.refused:
+                return False
+            time.sleep(0.01)
+        return self.link_state == 'up'
 
     def resume(self):
         """Allow joint commands again after a stop or a reconnect (like a ``walk``)."""

@@ -44,6 +44,12 @@ def parse_args(argv=None):
                     'manager) in one process.')
     parser.add_argument('--robot', choices=('fake', 'hexa'), default='fake')
     parser.add_argument('--hexa-url', help='ws://HOST:PORT/PATH of the HEXA skill (--robot hexa)')
+    parser.add_argument('--hexa-token-file', metavar='FILE',
+                        help='file holding the shared HEXA token (default: the environment '
+                             'variable HEXFFT_HEXA_TOKEN)')
+    parser.add_argument('--hexa-link-timeout', type=float, default=10.0, metavar='S',
+                        help='wall seconds to wait for the HEXA link before giving up '
+                             '(default 10)')
     parser.add_argument('--params', nargs='+', default=[], metavar='FILE',
                         help='ROS 2 parameter files (ros__parameters), applied by node name')
     parser.add_argument('--namespace', default='', help='ROS namespace for every node')
@@ -80,6 +86,8 @@ def parse_args(argv=None):
         parser.error('--real-time-factor must be positive')
     if args.robot == 'hexa' and not args.hexa_url:
         parser.error('--robot hexa needs --hexa-url ws://HOST:PORT/PATH')
+    if not (math.isfinite(args.hexa_link_timeout) and args.hexa_link_timeout > 0):
+        parser.error('--hexa-link-timeout must be positive')
     args.nodes = tuple(args.nodes) if args.nodes else tuple(
         k for k in NODE_KEYS if k != ('hexa_bridge' if args.robot == 'fake' else 'fake_robot'))
     return args
@@ -152,8 +160,28 @@ def build_nodes(args, context, calibration_file, initial_q):
     if 'hexa_bridge' in args.nodes:
         from .hexa_bridge_node import HexaBridgeNode
 
-        nodes['hexa_bridge'] = HexaBridgeNode(
-            parameter_overrides=[Parameter('url', value=args.hexa_url)], **common)
+        overrides = [Parameter('url', value=args.hexa_url)]
+        if args.hexa_token_file:
+            overrides.append(Parameter('token_file', value=str(args.hexa_token_file)))
+        ready_q = initial_q
+        if ready_q is None:  # start-up move to the CPG's ready posture: no dragged feet after
+            from hexfft_cpg.controller import GaitController
+            from hexfft_cpg.kinematics import load_hexa_model
+
+            from .calibration_loop import controller_config_from_file
+
+            ready_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
+        overrides.append(Parameter('ready_joint_positions',
+                                   value=[float(v) for v in ready_q.ravel()]))
+        bridge = HexaBridgeNode(parameter_overrides=overrides, **common)
+        # The gait manager stops for good on a link that is not up, so it must not start
+        # before the first session (wall time: the HEXA side has no /clock).
+        if not bridge.wait_for_link(args.hexa_link_timeout):
+            why = bridge.link.refused or bridge.link.last_error or bridge.link_state
+            bridge.destroy_node()
+            raise ValueError(f'the HEXA link to {args.hexa_url} did not come up within '
+                             f'{args.hexa_link_timeout:g} s: {why}')
+        nodes['hexa_bridge'] = bridge
     if 'cpg' in args.nodes:
         from hexfft_cpg.cpg_node import CpgNode
 

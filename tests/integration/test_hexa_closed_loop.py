@@ -1,0 +1,202 @@
+"""The closed loop through the HEXA bridge: ``run --robot hexa`` against the fake HEXA peer.
+
+The whole graph (bridge, CPG, perception, gait manager) runs in this process on wall time, as
+``python -m hexfft_bringup.run --robot hexa --hexa-url ... --calibration ...`` runs it; the
+robot is the fake HEXA peer on 127.0.0.1 in a child process (as on a robot, its physics and
+renderer do not share this interpreter), the fake robot's simulation and renderer behind the
+WebSocket protocol. The calibration is the fake robot's own
+(:func:`calibrate_fake_robot_camera`): the peer's camera is the fake robot's camera, started in
+the same posture with the same noise. Footfalls are judged by the peer's simulation.
+"""
+
+import os
+import time
+
+import pytest
+from rclpy.node import Node
+
+from hexfft_bringup.calibration_loop import calibrate_fake_robot_camera
+from hexfft_bringup.fake_hexa_peer import FakeHexaPeerProcess, ready_posture
+from hexfft_bringup.gait_manager import Phase
+from hexfft_bringup.hexa_bridge import TOKEN_ENV, Secret
+from hexfft_bringup.run import Graph, parse_args
+from hexfft_bringup.world import load_world_config
+from hexfft_cpg.config import config_path
+from hexfft_interfaces import GaitCommand, topics
+from hexfft_interfaces.ros import create_publisher
+
+pytestmark = pytest.mark.ros
+
+STEPS = 3
+TRUE_PERIOD_M = 0.095
+
+
+def _peer(token):
+    """The fake HEXA on a free loopback port, in the CPG's ready posture (as run.py starts the
+    fake robot, so the fake robot's calibration holds for its camera)."""
+    return FakeHexaPeerProcess(Secret(token), initial_q=ready_posture()).start()
+
+
+# Workaround, to go when the gait manager stays responsive while it plans: the footfall planner
+# runs inside the gait manager's timer callback and takes about 2.5 s of wall time per
+# photograph (offset limits by bisection), so camera_info and joint_states callbacks queue
+# behind it and its 0.5 s camera/robot watchdogs trip on its own backlog ("the camera has been
+# silent for 1.9 s") although frames kept arriving. On wall time (a real HEXA) this stops every
+# run at the first plan. Also: the bridge stamps camera frames when they arrive, about 0.1 s
+# after the robot took them (render, JPEG, transport), so the default 0.05 s settle time admits
+# frames taken while the body was still pitching into the photograph posture.
+SLOW_PLANNER_PARAMS = """gait_manager:
+  ros__parameters:
+    camera_timeout_s: 4.0
+    robot_timeout_s: 4.0
+    settle_time_s: 0.3
+"""
+
+
+def _slow_planner_params(directory):
+    path = directory / 'gait_manager_slow_planner.yaml'
+    path.write_text(SLOW_PLANNER_PARAMS)
+    return str(path)
+
+
+def _wait(predicate, timeout_s, poll_s=0.02):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return predicate()
+
+
+@pytest.fixture(scope='module')
+def closed_loop_run(tmp_path_factory):
+    """One closed-loop run of STEPS steps through the bridge (token from the environment)."""
+    token = os.urandom(16).hex()
+    saved = os.environ.get(TOKEN_ENV)
+    os.environ[TOKEN_ENV] = token
+    peer = _peer(token)
+    try:
+        calibration = calibrate_fake_robot_camera()
+        start = peer.snapshot()['summary']
+        graph = Graph(parse_args(['--quiet', '--robot', 'hexa', '--hexa-url', peer.url,
+                                  '--calibration', str(calibration),
+                                  '--steps', str(STEPS), '--params',
+                                  _slow_planner_params(tmp_path_factory.mktemp('hexa'))])).start()
+        try:
+            finished = graph.wait(wall_timeout_s=90)
+            manager = graph.manager
+            result = {'finished': finished, 'phase': manager.phase, 'reason': manager.reason,
+                      'steps_done': manager.steps_done,
+                      'periods': list(manager.accepted_periods),
+                      'steps': list(manager.step_lengths),
+                      'bridge': graph.nodes['hexa_bridge'].status()}
+        finally:
+            result['summary'] = graph.finish()
+        snapshot = peer.snapshot()
+        result.update(peer=snapshot, start=start, violations=peer.violations)
+    finally:
+        peer.stop()
+        if saved is None:
+            os.environ.pop(TOKEN_ENV, None)
+        else:
+            os.environ[TOKEN_ENV] = saved
+    feet = result['peer']['summary']
+    print(f'\nclosed loop through the bridge: {result["steps_done"]} steps, periods '
+          f'{[round(p, 5) for p in result["periods"]]}, steps '
+          f'{[round(s, 4) for s in result["steps"]]}; peer: {feet["footfalls"]} footfalls, '
+          f'{feet["footfalls_in_holes"]} in holes, body x {start["body_x_m"]:.3f} -> '
+          f'{feet["body_x_m"]:.3f} m, {result["peer"]["counters"].get("joint_frames", 0)} '
+          f'joint frames, {result["peer"]["counters"].get("camera_frames", 0)} camera frames')
+    return result
+
+
+def test_the_closed_loop_runs_through_the_bridge(closed_loop_run):
+    run = closed_loop_run
+    world = load_world_config(config_path('world.yaml')).world  # what the peer walks on
+    assert world.segments[0].period_m == pytest.approx(TRUE_PERIOD_M)
+    assert run['finished'], 'the gait manager did not finish within 90 s'
+    assert run['phase'] is Phase.DONE, run['reason']
+    assert run['steps_done'] == STEPS
+    assert run['summary']['robot'] == 'hexa'
+    assert len(run['periods']) == STEPS
+    # Within 1 mm from the first two photographs. The body turns while it walks (README,
+    # unfinished: about 8 cm of drift in 4 steps on the fake robot too), so later photographs
+    # see the holes obliquely and the estimate grows (the fake robot: 96.18 mm at the third).
+    for period in run['periods'][:2]:
+        assert abs(period - TRUE_PERIOD_M) <= 1e-3, run['periods']
+    assert all(abs(period - TRUE_PERIOD_M) <= 2e-3 for period in run['periods']), run['periods']
+    # The robot really walked: the peer's body moved about as far as the steps asked.
+    walked = run['peer']['summary']['body_x_m'] - run['start']['body_x_m']
+    assert walked == pytest.approx(sum(run['steps']), rel=0.3), (walked, run['steps'])
+    assert run['peer']['summary']['footfalls'] >= 6 * STEPS
+    # Every frame the bridge sent was valid for the skill (schema, sequence, ranges, rate).
+    assert run['violations'] == 0, run['peer']['counters']
+    assert run['peer']['counters']['sessions'] == 1
+    assert run['bridge']['resume_required'] is False
+
+
+@pytest.mark.xfail(strict=True, reason='needs the footfall planner (lead, in progress): the '
+                                       'fake-robot closed loop lands feet in holes too')
+def test_no_footfall_in_a_hole_through_the_bridge(closed_loop_run):
+    summary = closed_loop_run['peer']['summary']
+    assert summary['footfalls'] > 0
+    assert summary['footfalls_in_holes'] == 0, summary
+
+
+def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
+    token = os.urandom(16).hex()
+    token_file = tmp_path / 'hexa-token'
+    token_file.write_text(token + '\n')
+    token_file.chmod(0o600)
+    peer = _peer(token)
+    try:
+        graph = Graph(parse_args([
+            '--quiet', '--robot', 'hexa', '--hexa-url', peer.url, '--hexa-token-file',
+            str(token_file), '--calibration', str(calibrate_fake_robot_camera()),
+            '--steps', '20', '--params', _slow_planner_params(tmp_path)])).start()
+        commander = None
+        try:
+            bridge = graph.nodes['hexa_bridge']
+            manager = graph.manager
+            assert _wait(lambda: manager.phase is Phase.WALK and
+                         manager.gait_state == 'walking', 60), manager.reason
+            time.sleep(0.3)  # mid-stride
+            frames_before = peer.snapshot()['counters']['joint_frames']
+            peer.drop_link()
+            # The link goes down, the gait manager stops, naming the link.
+            assert graph.wait(wall_timeout_s=10), 'the gait manager did not stop'
+            assert manager.phase is Phase.STOPPED
+            assert 'link' in manager.reason, manager.reason
+            # The bridge reconnects by itself, and holds the robot there.
+            assert _wait(lambda: bridge.link_state == 'up' and
+                         bridge.status()['sessions'] == 2, 10), bridge.status()
+            assert _wait(lambda: peer.snapshot()['held'], 2)
+            status = bridge.status()
+            assert status['resume_required'] and status['mode'] == 'held', status
+            # Nothing walks again by itself: commands keep coming from the CPG and are ignored,
+            # no joint frame reaches the robot, the body stays put, the manager stays stopped.
+            held = peer.snapshot()
+            ignored = status['commands_ignored']
+            time.sleep(2.0)
+            later = peer.snapshot()
+            assert later['held'], later['hold_reason']
+            assert later['counters']['joint_frames'] == held['counters']['joint_frames']
+            assert abs(later['summary']['body_x_m'] - held['summary']['body_x_m']) < 1e-3
+            assert bridge.status()['commands_ignored'] > ignored
+            assert manager.phase is Phase.STOPPED
+            assert held['counters']['joint_frames'] >= frames_before
+            # A command resumes: the next joint commands reach the robot again.
+            commander = Node('hexa_test_commander', context=graph.context)
+            publisher = create_publisher(commander, topics.GAIT_COMMAND)
+            assert _wait(lambda: publisher.get_subscription_count() >= 2, 10)
+            publisher.publish(topics.GAIT_COMMAND.msg_type(data=GaitCommand.STAND.value))
+            assert _wait(lambda: peer.snapshot()['counters']['joint_frames'] >
+                         later['counters']['joint_frames'], 5), bridge.status()
+            assert not bridge.status()['resume_required']
+            assert peer.violations == 0, peer.snapshot()['counters']
+        finally:
+            if commander is not None:
+                commander.destroy_node()
+            graph.finish()
+    finally:
+        peer.stop()
