@@ -29,6 +29,7 @@ import hmac
 import json
 import math
 import os
+import signal
 import sys
 import threading
 import time
@@ -682,6 +683,10 @@ class FakeHexaPeerProcess:
         self._conn.close()
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def ready_posture(cpg_file=None):
     """The CPG controller's ready posture (6, 3) rad: where ``hexfft_bringup.run`` starts the
     fake robot, and where the bridge's start-up move goes."""
@@ -732,6 +737,7 @@ def main(argv=None):
                         noise=not args.no_noise, initial_q=initial_q)
     peer.delay_s = args.delay_ms * 1e-3
     peer.refuse_token = args.refuse_token
+    signal.signal(signal.SIGTERM, _interrupt)  # a clean stop and the summary on kill, too
     peer.start()
     print(f'fake_hexa_peer: serving {peer.url} (pid {os.getpid()}); Ctrl-C to stop', flush=True)
     try:
@@ -745,7 +751,10 @@ def main(argv=None):
         pass
     finally:
         peer.stop()
-        print(f'fake_hexa_peer: {peer.snapshot()["counters"]}', flush=True)
+        snapshot = peer.snapshot()
+        print(f'fake_hexa_peer: {snapshot["counters"]}', flush=True)
+        # The footfalls are judged here, on the robot side (the ROS graph never sees them).
+        print(f'fake_hexa_peer: robot summary {json.dumps(snapshot["summary"])}', flush=True)
     return 0
 
 
