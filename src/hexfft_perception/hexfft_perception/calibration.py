@@ -134,7 +134,12 @@ def find_board_corners(image, cols, rows):
             f'Check that the whole board with its white margin is in view, evenly lit and in '
             f'focus, and that --pattern counts inner corners (squares minus one).')
     pts = corners.reshape(-1, 2).astype(np.float64)
-    spacing = np.min(np.linalg.norm(np.diff(pts.reshape(rows, cols, 2), axis=1), axis=2))
+    # The refinement window must stay inside one square in both image directions: seen at a
+    # shallow angle the squares are much shorter than wide (a window sized from the width
+    # alone reached into the neighbouring corners: 2 px re-projection error at 13 degrees).
+    grid_pts = pts.reshape(rows, cols, 2)
+    spacing = min(np.min(np.linalg.norm(np.diff(grid_pts, axis=1), axis=2)),
+                  np.min(np.linalg.norm(np.diff(grid_pts, axis=0), axis=2)))
     half = int(np.clip(math.floor(spacing * 0.4), 2, 11))
     criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 60, 1e-4)
     refined = cv2.cornerSubPix(gray, corners.astype(np.float32), (half, half), (-1, -1),
