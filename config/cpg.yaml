@@ -31,11 +31,14 @@ cpg_node:
     max_stroke_offset_m: 0.035
     # Each tripod's step from the ready posture into the gait and back (s).
     start_time_s: 0.3
-    # Photograph posture (paper 4.3): nose-down pitch (rad, 25 deg), body shifts (m), time (s).
+    # Photograph posture (paper 4.3): nose-down pitch (rad, 25 deg), body shifts (m), time of
+    # each transition (s). From the paused handover pose the legs allow only about 9 deg with
+    # stroke offsets, so at 25 deg the CPG steps back to the ready posture first; at 8 deg the
+    # bird's-eye period comes out about 1 % long (blur grows with distance at shallow angles).
     photograph_pitch_rad: 0.4363323129985824
     photograph_dz_m: 0.0
     photograph_dx_m: -0.015
-    photograph_time_s: 1.0
+    photograph_time_s: 0.25
     # HEXA model YAML; empty: config/hexa.yaml.
     hexa_model_file: ""
     # Period of cpg/status (s) and of repeated warnings of one kind (s).

@@ -39,7 +39,7 @@ fake_robot:
     # Camera: rendered at camera_rate_hz of simulated time, only while someone subscribes to
     # camera/image_raw or camera/camera_info unless camera_always is true.
     camera_enabled: true
-    camera_rate_hz: 10.0
+    camera_rate_hz: 15.0
     camera_always: false
     camera_encoding: "bgr8"
     # Seconds between repeated warnings of the same kind.

@@ -24,6 +24,13 @@ import numpy as np
 from hexfft_cpg.config import config_path, node_parameters
 
 CACHE_DIR_NAME = 'calibration'
+SETTLE_S = 0.5
+"""Time the robot stands still in the posture before the calibration picture (s)."""
+BOARD_CENTRES_X_M = (0.33, 0.40, 0.45, 0.50)
+"""Board placements tried, nearest first (m ahead of base_footprint)."""
+MAX_REGION_X_M = 0.57
+"""Farthest bird's-eye row (m), perception's default: farther, blur that grows with distance
+biases the period (about 1 % with the camera at 13 degrees down and rows to 0.75 m)."""
 
 
 def controller_config_from_file(cpg_file=None):
@@ -99,6 +106,7 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     from hexfft_perception.calibration import (
         BoardPlacement,
         calibrate_birdseye,
+        find_board_corners,
         visible_x_range,
     )
 
@@ -134,26 +142,44 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
             break
     else:
         raise RuntimeError('the CPG controller did not reach the photograph posture')
-    placement = BoardPlacement()
-    # The board lies where the user is told to put it: centred placement.centre_x ahead of
-    # base_footprint (the standing robot's footprint; the feet do not move for the photograph).
-    ahead = footprint[:3, :3] @ np.array([placement.centre_x, placement.centre_y, 0.0])
-    board = render.Chessboard(cols=placement.cols, rows=placement.rows, square=placement.square,
-                              centre_x=float(footprint[0, 3] + ahead[0]),
-                              centre_y=float(footprint[1, 3] + ahead[1]))
-    scene = render.Scene(objects=(board,), ground_bgr=sim.world.ground_bgr)
-    image = render.render(sim.camera.intrinsics, sim.camera.pose_in_world(robot.body_transform),
-                          scene, sim.camera.effects, rng=0)
-    # The default region may reach nearer than this camera sees: shrink it to the forward
-    # range the camera sees at full width, as the calibrate CLI's message tells a user to.
+    for _ in range(int(SETTLE_S / dt)):  # let the servos catch up: photograph a still robot
+        robot.set_command(controller.tick())
+        robot.advance(dt)
+    image, placement = None, None
+    camera_pose = sim.camera.pose_in_world(robot.body_transform)
+    # The board lies where the user is told to put it, centred ahead of base_footprint (the
+    # standing robot's footprint; the feet do not move for the photograph). Nearer placements
+    # first; one the camera sees whole is used.
+    for centre_x in BOARD_CENTRES_X_M:
+        candidate = BoardPlacement(centre_x=centre_x)
+        ahead = footprint[:3, :3] @ np.array([candidate.centre_x, candidate.centre_y, 0.0])
+        board = render.Chessboard(cols=candidate.cols, rows=candidate.rows,
+                                  square=candidate.square,
+                                  centre_x=float(footprint[0, 3] + ahead[0]),
+                                  centre_y=float(footprint[1, 3] + ahead[1]))
+        scene = render.Scene(objects=(board,), ground_bgr=sim.world.ground_bgr)
+        picture = render.render(sim.camera.intrinsics, camera_pose, scene, sim.camera.effects,
+                                rng=0)
+        try:
+            find_board_corners(picture, candidate.cols, candidate.rows)
+        except CalibrationError:
+            continue
+        image, placement = picture, candidate
+        break
+    if image is None:
+        raise CalibrationError("the fake robot's camera sees no whole chessboard at x = "
+                               f'{BOARD_CENTRES_X_M} m ahead')
+    # Cover what this camera sees at full width, up to MAX_REGION_X_M: the default region may
+    # reach nearer than it sees (the calibrate CLI's message tells a user the same).
     probe = calibrate_birdseye([image], placement, image_names=['fake robot camera'],
                                require_in_view=False)
-    region = probe.region
-    seen = visible_x_range(np.linalg.inv(probe.homography), region, probe.image_size)
+    region = dataclasses.replace(probe.region, x_max=MAX_REGION_X_M)
+    seen = visible_x_range(np.linalg.inv(region_homography(probe, region)), region,
+                           probe.image_size)
     if seen is None:
         raise CalibrationError("the fake robot's camera sees none of the bird's-eye region")
-    region = dataclasses.replace(region, x_min=max(region.x_min, math.ceil(seen[0] * 100) / 100),
-                                 x_max=min(region.x_max, math.floor(seen[1] * 100) / 100))
+    region = dataclasses.replace(region, x_min=math.ceil(seen[0] * 100) / 100,
+                                 x_max=math.floor(seen[1] * 100) / 100)
     calibration = calibrate_birdseye([image], placement, region,
                                      image_names=['fake robot camera'])
     cache.mkdir(parents=True, exist_ok=True)
@@ -161,3 +187,17 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     log(f'calibration: made {target} from a rendered chessboard '
         f'(re-projection error {calibration.reprojection_rms_px:.3f} px RMS)')
     return target
+
+
+def _pixel_from_metric(region):
+    """3x3 matrix: ground (x, y, 1) in metres -> bird's-eye pixel (u, v, 1) of ``region``
+    (the same map as ``BirdseyeRegion.metric_to_pixel``)."""
+    s = region.scale
+    return np.array([[0.0, -s, region.y_max * s - 0.5], [-s, 0.0, region.x_max * s - 0.5],
+                     [0.0, 0.0, 1.0]])
+
+
+def region_homography(calibration, region):
+    """The calibration's camera -> bird's-eye homography re-targeted to another region."""
+    metric_from_old = np.linalg.inv(_pixel_from_metric(calibration.region))
+    return _pixel_from_metric(region) @ metric_from_old @ calibration.homography

@@ -109,7 +109,7 @@ class ManagerConfig:
 
     steps_per_photograph: int = 1
     total_steps: int = 0
-    settle_time_s: float = 0.05
+    settle_time_s: float = 0.1
     estimate_timeout_s: float = 1.5
     min_estimates: int = 3
     min_confidence: float = 0.5

@@ -31,7 +31,7 @@ from .gait_manager import Estimate, GaitManager, ManagerConfig, Phase
 _PARAMETERS = {
     'steps_per_photograph': 1,
     'total_steps': 0,
-    'settle_time_s': 0.05,
+    'settle_time_s': 0.1,
     'estimate_timeout_s': 1.5,
     'min_estimates': 3,
     'min_confidence': 0.5,

@@ -1,8 +1,9 @@
 """Start the hexfft graph from plain Python: ``python -m hexfft_bringup.run``.
 
-Launch is not needed: this module builds the nodes in one process (each in its own
-single-threaded executor and thread, so perception never delays a CPG tick), waits for the gait
-manager to finish, and prints a progress line per step and a summary.
+Launch is not needed: this module builds the nodes in one process (each callback group in its
+own single-threaded executor and thread, :class:`hexfft_interfaces.ros.ExecutorSet`, so
+perception never delays a CPG tick), waits for the gait manager to finish, and prints a progress
+line per step and a summary.
 
 With the fake robot (default) the fake robot owns simulated time and publishes ``/clock``; every
 other node runs with ``use_sim_time``. Before the graph starts, the bird's-eye view is
@@ -32,6 +33,7 @@ import threading
 import time
 
 from hexfft_interfaces import ensure_local_discovery
+from hexfft_interfaces.ros import ExecutorSet
 
 NODE_KEYS = ('fake_robot', 'hexa_bridge', 'cpg', 'perception', 'gait_manager')
 OPEN_LOOP_STEP_M = 0.10  # the paper's open-loop step (section 4.4)
@@ -51,7 +53,8 @@ def parse_args(argv=None):
                         help='wall seconds to wait for the HEXA link before giving up '
                              '(default 10)')
     parser.add_argument('--params', nargs='+', default=[], metavar='FILE',
-                        help='ROS 2 parameter files (ros__parameters), applied by node name')
+                        help='ROS 2 parameter files (ros__parameters), applied by node name '
+                             'after the defaults of config/ (later files win)')
     parser.add_argument('--namespace', default='', help='ROS namespace for every node')
     parser.add_argument('--nodes', nargs='+', choices=NODE_KEYS,
                         help='start only these nodes (the others may run in another process)')
@@ -91,47 +94,6 @@ def parse_args(argv=None):
     args.nodes = tuple(args.nodes) if args.nodes else tuple(
         k for k in NODE_KEYS if k != ('hexa_bridge' if args.robot == 'fake' else 'fake_robot'))
     return args
-
-
-class ExecutorThreads:
-    """One SingleThreadedExecutor per node, each spinning in its own thread.
-
-    A node's callbacks then never wait behind another node's (a 100 ms perception frame or a
-    camera render does not delay a CPG tick more than the GIL forces).
-    """
-
-    def __init__(self, context):
-        self._context = context
-        self._executors = []
-        self._threads = []
-
-    def add(self, node):
-        from rclpy.executors import SingleThreadedExecutor
-
-        executor = SingleThreadedExecutor(context=self._context)
-        executor.add_node(node)
-        thread = threading.Thread(target=self._spin, args=(executor,), daemon=True,
-                                  name=f'spin-{node.get_name()}')
-        self._executors.append(executor)
-        self._threads.append(thread)
-        thread.start()
-
-    def _spin(self, executor):
-        from rclpy.executors import ExternalShutdownException
-
-        try:
-            while self._context.ok():
-                executor.spin_once(timeout_sec=0.1)
-        except ExternalShutdownException:
-            pass
-        except Exception as exc:  # a node's callback raised: report it, keep the rest up
-            print(f'hexfft: executor thread stopped: {exc!r}', file=sys.stderr)
-
-    def shutdown(self):
-        for executor in self._executors:
-            executor.shutdown(timeout_sec=1.0)
-        for thread in self._threads:
-            thread.join(timeout=2.0)
 
 
 def build_nodes(args, context, calibration_file, initial_q):
@@ -201,6 +163,23 @@ def build_nodes(args, context, calibration_file, initial_q):
             overrides.append(Parameter('open_loop_step_m', value=OPEN_LOOP_STEP_M))
         nodes['gait_manager'] = GaitManagerNode(parameter_overrides=overrides, **common)
     return nodes
+
+
+DEFAULT_PARAMETER_FILES = ('fake_robot.yaml', 'hexa_bridge.yaml', 'cpg.yaml', 'perception.yaml',
+                           'gait_manager.yaml')
+
+
+def default_parameter_files():
+    """The node parameter files of ``config/`` that exist (what ``ros2 run`` users pass)."""
+    from hexfft_cpg.config import config_path
+
+    found = []
+    for name in DEFAULT_PARAMETER_FILES:
+        try:
+            found.append(config_path(name))
+        except (FileNotFoundError, ValueError):
+            continue
+    return found
 
 
 def _world_for(args):
@@ -328,15 +307,19 @@ class Graph:
 
             initial_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
         self.context = Context()
-        ros_args = ['--ros-args'] + [a for f in args.params for a in ('--params-file', f)]
-        rclpy.init(args=ros_args if args.params else None, context=self.context)
+        files = [str(f) for f in default_parameter_files()] + list(args.params)
+        ros_args = ['--ros-args'] + [a for f in files for a in ('--params-file', f)]
+        rclpy.init(args=ros_args, context=self.context)
         self.nodes = build_nodes(args, self.context, self.calibration_file, initial_q)
         self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
                                   use_sim_time=args.robot == 'fake', total_steps=args.steps,
                                   quiet=args.quiet)
-        self._spinners = ExecutorThreads(self.context)
+        # Every callback group of every node gets its own executor and thread, so a CPG tick
+        # never waits behind a camera render, a perception frame or a step-length solve.
+        self._spinners = ExecutorSet(context=self.context)
         for node in list(self.nodes.values()) + [self.monitor]:
-            self._spinners.add(node)
+            self._spinners.add_node(node)
+        self._spinners.start()
         print(f'hexfft: running {", ".join(self.nodes)} ({args.robot} robot'
               + (', open loop' if args.open_loop else '') + ')', flush=True)
         return self
@@ -372,7 +355,9 @@ class Graph:
         self.footfalls = self.monitor.footfall_rows() if self.monitor is not None else None
         self.body_path = self.monitor.body_path() if self.monitor is not None else None
         if self._spinners is not None:
-            self._spinners.shutdown()
+            self._spinners.shutdown(timeout_sec=5.0)
+            for error in self._spinners.errors:
+                print(f'hexfft: a callback raised: {error!r}', file=sys.stderr)
         for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []):
             node.destroy_node()
         self.nodes, self.monitor, self._spinners = {}, None, None

@@ -1,0 +1,35 @@
+# gait_manager_node parameters (hexfft_bringup.gait_manager_node; robot time in seconds, metres).
+gait_manager:
+  ros__parameters:
+    # Gait cycles between photographs (the paper: 1) and steps before done (0: no limit).
+    steps_per_photograph: 1
+    total_steps: 0
+    # Frames stamped less than this after the photograph posture is reached are ignored (the
+    # servos are still catching up: 0.05 s gave 0.4 mm of period error, 0.1 s none).
+    settle_time_s: 0.1
+    # Estimates: how long to wait, how many, how good, how close to each other.
+    estimate_timeout_s: 1.5
+    min_estimates: 3
+    min_confidence: 0.5
+    max_estimate_spread_m: 0.003
+    # A period this far from the last accepted one is a sudden change, confirmed by a new batch.
+    change_threshold_m: 0.004
+    # Periods the robot can walk; outside, it stops before the holes.
+    feasible_period_min_m: 0.09
+    feasible_period_max_m: 0.13
+    # Silence after which the camera or the robot counts as lost (the robot is stopped).
+    camera_timeout_s: 0.5
+    robot_timeout_s: 0.5
+    transition_timeout_s: 5.0
+    update_rate_hz: 50.0
+    # Footfall planning (hexfft_bringup.footfall_planner).
+    phase_correction: true
+    foot_radius_m: 0.01
+    min_margin_m: 0.002
+    max_step_correction_m: 0.01
+    # > 0: the paper's open-loop baseline with this fixed step, no photographs.
+    open_loop_step_m: 0.0
+    # CPG parameters and HEXA model the touchdown prediction uses (empty: config/cpg.yaml and
+    # config/hexa.yaml); they must match the CPG node's.
+    cpg_params_file: ""
+    hexa_model_file: ""
