@@ -133,12 +133,19 @@ def test_planner_refusal_stops():
     assert 'no safe step' in manager.reason
 
 
-def test_link_down_stops():
+def test_link_down_stops_and_is_latched():
     manager, robot = make(total_steps=0)
     robot.apply(manager.start(0.0), 0.0)
-    manager.on_link_state(False, 0.1)
-    actions = manager.update(0.1)
+    manager.on_link_state(False, 0.05)  # down before the first up: wait, do not walk
+    robot.tick(0.05)
+    assert not [a for a in manager.update(0.05) if a.kind == 'gait_command']
+    assert manager.phase is Phase.WAIT_READY
+    manager.on_link_state(True, 0.1)
+    manager.on_link_state(False, 0.11)  # a drop and a reconnect between two updates
+    manager.on_link_state(True, 0.12)
+    actions = manager.update(0.13)
     assert manager.phase is Phase.STOPPED
+    assert 'link' in manager.reason
     assert any(a.kind == 'gait_command' and a.value == 'stop' for a in actions)
 
 

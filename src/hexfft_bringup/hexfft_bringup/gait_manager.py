@@ -184,6 +184,9 @@ class GaitManager:
         self._last_camera = None
         self._last_robot = None
         self._link_up = True
+        self._link_reported = False
+        self._link_seen_up = False
+        self._link_lost = False
         self._walk_target = None
         self._walk_count = 0
         self._seen_walking = False
@@ -218,7 +221,18 @@ class GaitManager:
         self._last_robot = now
 
     def on_link_state(self, up, now):
-        """Link to the robot up or down (HEXA bridge)."""
+        """Link to the robot up or down (HEXA bridge).
+
+        Latched: once the link was up, any report of it down stops the robot for good, even if
+        it is up again by the next update (the bridge resumes only on a command, and a walk
+        after a reconnect must be a person's decision). Before the first ``up`` the manager
+        waits rather than walks.
+        """
+        self._link_reported = True
+        if up:
+            self._link_seen_up = True
+        elif self._link_seen_up:
+            self._link_lost = True
         self._link_up = bool(up)
 
     def on_estimate(self, estimate):
@@ -295,8 +309,8 @@ class GaitManager:
 
     def _check_safety(self, now):
         cfg = self.config
-        if not self._link_up:
-            self._stop(now, 'the link to the robot is down')
+        if self._link_lost:
+            self._stop(now, 'the link to the robot went down')
             return True
         since_start = now - self._started
         camera_ref = self._last_camera if self._last_camera is not None else self._started
@@ -312,6 +326,10 @@ class GaitManager:
         return False
 
     def _do_wait_ready(self, now):
+        if self._link_reported and not self._link_seen_up:
+            if self._timed_out(now, self.config.transition_timeout_s):
+                self._stop(now, 'the link to the robot never came up')
+            return
         if self.gait_state == GaitState.STANDING.value and self.config.open_loop_step_m:
             self.step_lengths.append(self.config.open_loop_step_m)
             self._emit('step_length', self.config.open_loop_step_m)

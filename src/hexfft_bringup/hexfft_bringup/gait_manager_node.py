@@ -4,10 +4,12 @@ All decisions are in :mod:`hexfft_bringup.gait_manager`; this node converts mess
 boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes its actions.
 """
 
+import collections
 import math
 import sys
 
 import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, String
 
@@ -112,16 +114,23 @@ class GaitManagerNode(Node):
         self._offsets_pub = create_publisher(self, topics.STROKE_OFFSETS)
         self._state_pub = create_publisher(self, topics.GAIT_MANAGER_STATE)
         self._latest = {'period': None, 'spacing': None, 'confidence': 1.0, 'holes': None}
-        create_subscription(self, topics.GAIT_STATE, self._on_gait_state)
-        create_subscription(self, topics.STEP_COUNT, self._on_step_count)
-        create_subscription(self, topics.CAMERA_INFO, self._on_camera_info)
-        create_subscription(self, topics.JOINT_STATES, self._on_joint_states)
-        create_subscription(self, topics.HOLES, self._on_holes)
-        create_subscription(self, topics.HOLE_SPACING, self._on_spacing)
-        create_subscription(self, topics.HOLE_CONFIDENCE, self._on_confidence)
-        create_subscription(self, topics.HOLE_PERIOD, self._on_period)
-        create_subscription(self, topics.LINK_STATE, self._on_link_state)
-        self._timer = self.create_timer(1.0 / rate, self._tick)
+        # Inputs run in their own callback group (their own thread under ExecutorSet) and only
+        # hand events over, stamped on arrival: a planning step that takes a while in the timer
+        # then delays no input, and the silence watchdogs see when frames really arrived.
+        self._events = collections.deque()
+        inputs = MutuallyExclusiveCallbackGroup()
+        for spec, callback in ((topics.GAIT_STATE, self._on_gait_state),
+                               (topics.STEP_COUNT, self._on_step_count),
+                               (topics.CAMERA_INFO, self._on_camera_info),
+                               (topics.JOINT_STATES, self._on_joint_states),
+                               (topics.HOLES, self._on_holes),
+                               (topics.HOLE_SPACING, self._on_spacing),
+                               (topics.HOLE_CONFIDENCE, self._on_confidence),
+                               (topics.HOLE_PERIOD, self._on_period),
+                               (topics.LINK_STATE, self._on_link_state)):
+            create_subscription(self, spec, callback, callback_group=inputs)
+        self._timer = self.create_timer(1.0 / rate, self._tick,
+                                        callback_group=MutuallyExclusiveCallbackGroup())
         self.get_logger().info('gait manager ready: ' + (
             f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
             if self._config.open_loop_step_m else 'closed loop'))
@@ -131,11 +140,11 @@ class GaitManagerNode(Node):
         return self._twin.predict_next_touchdowns(step_length, offsets_to, self._pause_state)
 
     def _offset_limits(self, step_length):
-        key = round(step_length, 4)
+        key = round(step_length, 3)  # 1 mm: the bisection costs ~0.7 s, the limits vary slowly
         if key not in self._limits_cache:
             self._limits_cache[key] = offset_limits_by_bisection(
                 lambda step, offsets: self._twin.check_stroke_offsets(offsets, step),
-                step_length, self._twin.config.max_stroke_offset)
+                key, self._twin.config.max_stroke_offset)
         return self._limits_cache[key]
 
     def _record_feet(self):
@@ -158,14 +167,18 @@ class GaitManagerNode(Node):
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _post(self, method, *args):
+        """Hand an observation to the timer thread (deque appends are thread-safe)."""
+        self._events.append((method, args))
+
     def _on_gait_state(self, msg):
-        self.manager.on_gait_state(msg.data, self._now())
+        self._post(self.manager.on_gait_state, msg.data, self._now())
 
     def _on_step_count(self, msg):
-        self.manager.on_step_count(msg.data, self._now())
+        self._post(self.manager.on_step_count, msg.data, self._now())
 
     def _on_camera_info(self, msg):
-        self.manager.on_camera_frame(self._now())
+        self._post(self.manager.on_camera_frame, self._now())
 
     def _on_joint_states(self, msg):
         try:
@@ -173,14 +186,14 @@ class GaitManagerNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f'ignoring joint_states: {exc}', throttle_duration_sec=2.0)
             return
-        self.manager.on_robot_alive(self._now())
+        self._post(self.manager.on_robot_alive, self._now())
         self._q = q
 
     def _on_holes(self, msg):
         centres, yaw = pose_array_to_holes(msg)
         self._latest['holes'] = HolesObservation(
             centres_x=centres[:, 0].copy(), stamp_s=stamp_to_seconds(msg.header.stamp))
-        self.manager.on_holes(self._latest['holes'])
+        self._post(self.manager.on_holes, self._latest['holes'])
 
     def _on_spacing(self, msg):
         self._latest['spacing'] = msg.data
@@ -193,16 +206,19 @@ class GaitManagerNode(Node):
         if holes is None:
             return
         spacing = self._latest['spacing']
-        self.manager.on_estimate(Estimate(
+        self._post(self.manager.on_estimate, Estimate(
             period_m=float(msg.data),
             spacing_m=float(spacing) if spacing is not None else float('nan'),
             confidence=float(self._latest['confidence']),
             stamp_s=holes.stamp_s))
 
     def _on_link_state(self, msg):
-        self.manager.on_link_state(msg.data == 'up', self._now())
+        self._post(self.manager.on_link_state, msg.data == 'up', self._now())
 
     def _tick(self):
+        while self._events:
+            method, args = self._events.popleft()
+            method(*args)
         for action in self.manager.update(self._now()):
             if action.kind == 'gait_command':
                 self._command_pub.publish(String(data=action.value))
@@ -225,7 +241,7 @@ class GaitManagerNode(Node):
 
 
 def main(args=None):
-    return run_node(GaitManagerNode, args, config_errors=(ValueError,), multithreaded=False)
+    return run_node(GaitManagerNode, args, config_errors=(ValueError,), multithreaded=True)
 
 
 if __name__ == '__main__':
