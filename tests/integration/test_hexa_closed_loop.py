@@ -45,17 +45,15 @@ def _peer(token):
 # run at the first plan. Also: the bridge stamps camera frames when they arrive, about 0.1 s
 # after the robot took them (render, JPEG, transport), so the default 0.05 s settle time admits
 # frames taken while the body was still pitching into the photograph posture.
-SLOW_PLANNER_PARAMS = """gait_manager:
+BRIDGE_CAMERA_PARAMS = """gait_manager:
   ros__parameters:
-    camera_timeout_s: 4.0
-    robot_timeout_s: 4.0
     settle_time_s: 0.3
 """
 
 
-def _slow_planner_params(directory):
+def _bridge_camera_params(directory):
     path = directory / 'gait_manager_slow_planner.yaml'
-    path.write_text(SLOW_PLANNER_PARAMS)
+    path.write_text(BRIDGE_CAMERA_PARAMS)
     return str(path)
 
 
@@ -81,7 +79,7 @@ def closed_loop_run(tmp_path_factory):
         graph = Graph(parse_args(['--quiet', '--robot', 'hexa', '--hexa-url', peer.url,
                                   '--calibration', str(calibration),
                                   '--steps', str(STEPS), '--params',
-                                  _slow_planner_params(tmp_path_factory.mktemp('hexa'))])).start()
+                                  _bridge_camera_params(tmp_path_factory.mktemp('hexa'))])).start()
         try:
             finished = graph.wait(wall_timeout_s=90)
             manager = graph.manager
@@ -153,7 +151,7 @@ def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
         graph = Graph(parse_args([
             '--quiet', '--robot', 'hexa', '--hexa-url', peer.url, '--hexa-token-file',
             str(token_file), '--calibration', str(calibrate_fake_robot_camera()),
-            '--steps', '20', '--params', _slow_planner_params(tmp_path)])).start()
+            '--steps', '20', '--params', _bridge_camera_params(tmp_path)])).start()
         commander = None
         try:
             bridge = graph.nodes['hexa_bridge']
