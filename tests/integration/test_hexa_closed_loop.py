@@ -37,14 +37,9 @@ def _peer(token):
     return FakeHexaPeerProcess(Secret(token), initial_q=ready_posture()).start()
 
 
-# Workaround, to go when the gait manager stays responsive while it plans: the footfall planner
-# runs inside the gait manager's timer callback and takes about 2.5 s of wall time per
-# photograph (offset limits by bisection), so camera_info and joint_states callbacks queue
-# behind it and its 0.5 s camera/robot watchdogs trip on its own backlog ("the camera has been
-# silent for 1.9 s") although frames kept arriving. On wall time (a real HEXA) this stops every
-# run at the first plan. Also: the bridge stamps camera frames when they arrive, about 0.1 s
-# after the robot took them (render, JPEG, transport), so the default 0.05 s settle time admits
-# frames taken while the body was still pitching into the photograph posture.
+# The bridge stamps camera frames when they arrive, about 0.1 s after the robot took them
+# (render, JPEG, transport), so a longer settle time keeps frames taken while the body was still
+# pitching into the photograph posture out (to go when the bridge maps the robot's frame time).
 BRIDGE_CAMERA_PARAMS = """gait_manager:
   ros__parameters:
     settle_time_s: 0.3
@@ -52,7 +47,7 @@ BRIDGE_CAMERA_PARAMS = """gait_manager:
 
 
 def _bridge_camera_params(directory):
-    path = directory / 'gait_manager_slow_planner.yaml'
+    path = directory / 'gait_manager_bridge_camera.yaml'
     path.write_text(BRIDGE_CAMERA_PARAMS)
     return str(path)
 
