@@ -84,13 +84,17 @@ def body_advance_per_cycle(model, q, dt=0.01):
 
 
 def per_leg_step(model, q):
-    """Each foot's stance travel relative to the body over its duty factor, from one cycle."""
+    """Each foot's touchdown-to-touchdown displacement if it does not slip, from one cycle.
+
+    The body advances one stroke in each half cycle (one tripod strokes while the other swings;
+    in the double-support dwells nothing moves), so the step is twice each foot's stroke.
+    """
     feet = model.forward_kinematics(q)
     on_ground = stance_mask(model, feet)
     out = []
     for leg in range(6):
         x = feet[on_ground[:, leg], leg, 0]
-        out.append((x.max() - x.min()) / on_ground[:, leg].mean())
+        out.append(2.0 * (x.max() - x.min()))
     return np.array(out)
 
 
@@ -104,8 +108,7 @@ def test_body_advance_per_step_matches_request(model, controller_factory, fracti
     # Issue target: 1 mm (the tripods are exactly in phase and a is in closed form).
     assert abs(body_advance_per_cycle(model, q) / 4 - request) <= 1e-3
     q = one_cycle(controller, cycle=controller.step_count + 1)
-    # Touchdown-to-touchdown displacement of each foot if it does not slip (the duty factor
-    # seen on ticks is off by up to a tick).
+    # Touchdown-to-touchdown displacement of each foot if it does not slip.
     assert np.all(np.abs(per_leg_step(model, q) - request) <= 3e-3)
 
 

@@ -11,8 +11,11 @@ the leg's own half-width: ``x_i = c_x,i + a_i u_i`` with ``u_i = (x - c_x) / net
 per-leg widths inside Eq. 12 the radial term (``1 / a_i**2``) differs between end and middle
 legs and the coupling pulls the middle legs 0.2 rad (0.10 m step) to 0.5 rad (0.06 m) out of
 phase with their own tripod, so a "tripod" never has three feet down together. With one width
-the tripods are exactly in phase and exactly in antiphase, the duty factor is exactly 1/2, and a
-step length maps to ``a`` in closed form (:meth:`GaitKinematics.amplitude_for`, microseconds).
+the tripods are exactly in phase and exactly in antiphase, the oscillators' duty factor is
+exactly 1/2, and a step length maps to ``a`` in closed form (:meth:`GaitKinematics.amplitude_for`,
+microseconds). The legs follow the oscillator phase through :func:`hexfft_cpg.gait.support_phase`:
+in the tripod all six feet stand still on the ground for a short dwell around each handover
+(double support), so lagging servos land the new tripod before the old one lifts.
 
 Each leg's stroke is ``(a_i, o_i)``: its half-width and its *stroke offset* ``o_i`` (m, + forward),
 a shift of the foot along its stance line after the leg direction has placed it
@@ -73,7 +76,7 @@ from scipy.optimize import brentq
 from hexfft_interfaces import GaitState
 
 from .cpg import CpgNetwork, CpgParameters, coupling_matrix, nominal_phase_offsets
-from .gait import LEG_NAMES, GaitKinematics
+from .gait import LEG_NAMES, GaitKinematics, support_dwell_for, support_phase
 from .posture import PhotographPosture, min_jerk, photograph_body_pose
 
 # The state names are the contract's gait_state vocabulary (hexfft_interfaces.GaitState).
@@ -262,6 +265,8 @@ class GaitController:
         self.network = CpgNetwork(base)
         self.kinematics = GaitKinematics(model, c_x=base.c_x, c_y=base.c_y,
                                          lift_gain=cfg.lift_gain)
+        # Double support around each handover (hexfft_cpg.gait.support_phase).
+        self._support_dwell = support_dwell_for(cfg.gait)
         self.phase_offsets = nominal_phase_offsets(cfg.gait)
         self.step_range = self.kinematics.feasible_step_range(
             base.b, self.phase_offsets, cfg.min_step_length, cfg.min_leg_clearance)
@@ -360,9 +365,12 @@ class GaitController:
         """Phase and the nominal-cycle point ``(u, v)`` of each oscillator (normalised)."""
         net = self.network
         phase = net.phase(state)
-        nominal = net.state_at_phase(phase)
+        nominal = net.state_at_phase(support_phase(phase, self._support_dwell))
         p = net.params
-        return phase, (nominal[:, 0] - p.c_x) / p.a, (nominal[:, 1] - p.c_y) / p.b
+        v = (nominal[:, 1] - p.c_y) / p.b
+        # The touchdown dwell sits at exactly pi, where sin gives +1e-16: not swing.
+        v = np.where(np.abs(v) < 1e-12, 0.0, v)
+        return phase, (nominal[:, 0] - p.c_x) / p.a, v
 
     def _pose_joints(self, u, v, a, o):
         """Joints for per-leg normalised points ``(u, v)``, half-widths ``a``, offsets ``o``."""
@@ -390,7 +398,8 @@ class GaitController:
 
     def _leg_strokes(self, phase):
         """Half-widths and offsets in effect at the given phases (the swing blends)."""
-        s = np.where(self._latched, min_jerk(np.clip(phase / math.pi, 0.0, 1.0)), 0.0)
+        leg_phase = support_phase(phase, self._support_dwell)
+        s = np.where(self._latched, min_jerk(np.clip(leg_phase / math.pi, 0.0, 1.0)), 0.0)
         a = np.where(self._latched, self._a_from + (self._a_to - self._a_from) * s, self._a_cur)
         o = np.where(self._latched, self._o_from + (self._o_to - self._o_from) * s, self._o_cur)
         return a, o

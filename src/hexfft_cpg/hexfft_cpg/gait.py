@@ -23,6 +23,23 @@ cycle the body advances one stroke per half cycle, so ``step_length = 2 * stroke
 per leg gives each leg's ``a``. End legs sit 45 degrees off lateral, where a coxa swing moves the
 foot further, so they need a smaller ``a`` than the middle legs for the same distance: the
 reason Eq. 15 has 0.22 and 0.32.
+
+Double support (tripod)
+-----------------------
+Read literally, Eq. 12's cycle hands the body from one tripod to the other in zero time: at
+the handover one tripod is commanded onto the ground at full vertical speed in the same tick as
+the other is commanded up at full speed. Any lag between command and foot (servos, compliance)
+then lifts the old tripod before the new one bears weight: the body drops and tips onto the
+wrong feet and the swinging legs drag them along the ground. With HEXA-like servos (20 ms
+first-order lag) the fake robot yawed 10.7 degrees in 4 steps that way. :func:`support_phase`
+therefore maps the oscillator's phase to the leg's phase with a *dwell* of ``+-dwell`` around
+lift-off (0) and touchdown (pi): there every leg holds its pose, so all six feet stand still on
+the ground together while the servos catch up; swing and stance are traversed correspondingly
+faster between the dwells. The map satisfies ``W(theta + pi) = W(theta) + pi``, so the tripods
+stay in exact antiphase, visit the same leg poses as before (same stroke, step length,
+feasibility and clearance) and the stance feet of both tripods stay rigid in the dwell (none of
+them moves). The duty factor becomes ``(pi + 2 dwell) / (2 pi)``. Only the tripod gets it:
+in the wave and ripple gaits other legs are moving at any leg's touchdown.
 """
 
 import dataclasses
@@ -37,6 +54,55 @@ LEG_NAMES = ('lf', 'rf', 'lm', 'rm', 'lr', 'rr')
 
 # Neighbouring legs whose segments may meet: along each side, and across the front and rear.
 NEIGHBOUR_PAIRS = ((0, 2), (2, 4), (1, 3), (3, 5), (0, 1), (4, 5))
+
+TRIPOD_SUPPORT_DWELL = 0.25
+"""Half-width (rad of oscillator phase) of the tripod's double-support dwell around each
+handover: 2 x 0.25 rad = 80 ms of every 1 s cycle with all feet down, four time constants of a
+20 ms servo lag (duty factor 0.58). Half of it (0.15 rad) already removed the yaw in the fake
+robot; the rest is margin for slower or unequal servos."""
+
+
+def support_dwell_for(gait):
+    """Double-support dwell (rad) of :func:`support_phase` for a gait: tripod only."""
+    return TRIPOD_SUPPORT_DWELL if gait == 'tripod' else 0.0
+
+
+def support_phase(theta, dwell):
+    """Leg phase for an oscillator phase, with a dwell around lift-off and touchdown.
+
+    The leg phase stays at 0 for ``theta`` within ``dwell`` of 0 (mod 2 pi) and at pi within
+    ``dwell`` of pi, and runs linearly (faster by ``pi / (pi - 2 dwell)``) in between. See the
+    module docstring.
+
+    Parameters
+    ----------
+    theta : float or array_like
+        Oscillator phases (rad).
+    dwell : float
+        Half-width of each dwell (rad), ``0 <= dwell < pi / 2``; 0 returns ``theta`` mod 2 pi.
+
+    Returns
+    -------
+    numpy.ndarray
+        Leg phases in [0, 2 pi) (rad), same shape as ``theta``.
+
+    Raises
+    ------
+    ValueError
+        For a dwell outside [0, pi / 2).
+    """
+    dwell = float(dwell)
+    if not 0.0 <= dwell < 0.5 * math.pi:
+        raise ValueError(f'support dwell must be in [0, pi/2) rad, got {dwell}')
+    theta = np.mod(np.asarray(theta, dtype=np.float64), 2.0 * math.pi)
+    if dwell == 0.0:
+        return theta
+    # Around lift-off the dwell straddles 0: shift by dwell so each half is one interval.
+    shifted = np.mod(theta + dwell, 2.0 * math.pi)
+    half = np.minimum(np.floor(shifted / math.pi), 1.0)
+    within = shifted - half * math.pi  # [0, pi): dwell, motion, dwell
+    s = np.clip((within - 2.0 * dwell) / (math.pi - 2.0 * dwell), 0.0, 1.0)
+    return np.mod(half * math.pi + math.pi * s, 2.0 * math.pi)
 
 
 @dataclasses.dataclass(frozen=True)
