@@ -31,13 +31,18 @@ cpg_node:
     max_stroke_offset_m: 0.035
     # Each tripod's step from the ready posture into the gait and back (s).
     start_time_s: 0.3
-    # Photograph posture (paper 4.3): nose-down pitch (rad, 25 deg), body shifts (m), time of
-    # each transition (s). From the paused handover pose the legs allow only about 9 deg with
-    # stroke offsets, so at 25 deg the CPG steps back to the ready posture first; at 8 deg the
-    # bird's-eye period comes out about 1 % long (blur grows with distance at shallow angles).
-    photograph_pitch_rad: 0.4363323129985824
-    photograph_dz_m: 0.0
-    photograph_dx_m: -0.015
+    # Photograph posture (paper 4.3): the pose of base_link in base_footprint of the pose the robot
+    # stands in (ready or paused at the handover), so the camera pose is the same for every
+    # photograph and one calibration serves them all. Nose-down pitch (rad, 12 deg), body shifts
+    # (m), time of each transition (s). Chosen by measurement: 25 deg is feasible from no paused
+    # handover pose (feet at the ends of their strokes); 12 deg with dx -0.0175, dz +0.005 is
+    # feasible from every zero-offset pause at steps 0.09-0.13 m and with per-leg offsets lf, lr
+    # <= +0.0125, rf >= -0.015, rr >= -0.005 (lm, rm any), about half of all the offsets the CPG
+    # accepts; the bird's-eye period stays within 0.1 mm at 9.5-13 cm (rows to 0.57 m). Where a
+    # pause still cannot pitch, the CPG steps to ready first (photograph_fallbacks, cpg/status).
+    photograph_pitch_rad: 0.20943951023931956
+    photograph_dz_m: 0.005
+    photograph_dx_m: -0.0175
     photograph_time_s: 0.25
     # HEXA model YAML; empty: config/hexa.yaml.
     hexa_model_file: ""

@@ -1,10 +1,14 @@
 """Photograph posture (paper section 4.3): pitch the body down with every foot fixed (no rclpy).
 
-The body turns about the ``base_link`` origin by ``pitch`` (positive = nose down, a positive
-rotation about +y, REP 103) and its origin moves by ``(dx, 0, dz)`` in ``base_footprint`` of the
-ready posture. Every foot keeps its ready-posture ground position, so each intermediate pose
-is solved by full 3-joint inverse kinematics; the slippage of a foot is the distance between
-where the commanded joints put it (forward kinematics at that body pose) and where it stood.
+The photograph posture is an absolute pose of ``base_link`` in ``base_footprint`` of the pose
+the robot stands in (the ready posture or the paused handover: the body is level at standing
+height in both), so the camera pose in ``base_footprint`` is the same for every photograph
+whatever the feet do, and one bird's-eye calibration serves them all. The body turns about the
+``base_link`` origin by ``yaw`` (about +z), ``pitch`` (positive = nose down, about +y, REP 103)
+and ``roll`` (about +x), in that order (``R = Rz(yaw) Ry(pitch) Rx(roll)``), and its origin
+moves by ``(dx, dy, dz)``. Every foot keeps its ground position, so each intermediate pose is
+solved by full 3-joint inverse kinematics; the slippage of a foot is the distance between where
+the commanded joints put it (forward kinematics at that body pose) and where it stood.
 The transition follows a minimum-jerk profile in time, and the return ends exactly in the
 ready posture it started from.
 """
@@ -38,6 +42,15 @@ def rotation_y(angle):
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
+def rotation_zyx(yaw, pitch, roll):
+    """numpy.ndarray, shape (3, 3): ``Rz(yaw) Ry(pitch) Rx(roll)`` (rad)."""
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    cr, sr = math.cos(roll), math.sin(roll)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return rz @ rotation_y(pitch) @ rx
+
+
 @dataclasses.dataclass(frozen=True)
 class BodyPose:
     """Pose of ``base_link`` in the ready posture's ``base_footprint``.
@@ -50,19 +63,28 @@ class BodyPose:
         Height of the ``base_link`` origin above the ground (m).
     x : float
         Forward shift of the ``base_link`` origin (m).
+    y : float
+        Leftward shift of the ``base_link`` origin (m).
+    roll, yaw : float
+        Body roll (about +x) and yaw (about +z) (rad); ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
     """
 
     pitch: float
     height: float
     x: float = 0.0
+    y: float = 0.0
+    roll: float = 0.0
+    yaw: float = 0.0
 
     def rotation(self):
         """numpy.ndarray, shape (3, 3): ``base_link`` axes in ``base_footprint``."""
-        return rotation_y(self.pitch)
+        if self.roll == 0.0 and self.yaw == 0.0:
+            return rotation_y(self.pitch)
+        return rotation_zyx(self.yaw, self.pitch, self.roll)
 
     def translation(self):
         """numpy.ndarray, shape (3,): ``base_link`` origin in ``base_footprint`` (m)."""
-        return np.array([self.x, 0.0, self.height])
+        return np.array([self.x, self.y, self.height])
 
     def to_body(self, points):
         """Points (..., 3) from ``base_footprint`` into this ``base_link`` (m)."""
@@ -74,9 +96,9 @@ class BodyPose:
 
     def blend(self, other, s):
         """The pose a fraction ``s`` in [0, 1] of the way to ``other`` (linear in each field)."""
-        return BodyPose(pitch=self.pitch + s * (other.pitch - self.pitch),
-                        height=self.height + s * (other.height - self.height),
-                        x=self.x + s * (other.x - self.x))
+        return BodyPose(**{field.name: getattr(self, field.name) + s * (
+            getattr(other, field.name) - getattr(self, field.name))
+            for field in dataclasses.fields(self)})
 
 
 def photograph_body_pose(model, pitch, dz=0.0, dx=0.0):

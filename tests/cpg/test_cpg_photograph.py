@@ -1,0 +1,80 @@
+"""Photograph posture from the paused handover: the shipped posture needs no step to ready.
+
+Per-leg offsets (m) from which the shipped posture is feasible at step lengths 0.09-0.13 (each
+leg's feasibility depends on its own foot only): lf and lr up to +0.0125, rf from -0.015, rr from
+-0.005, lm and rm the whole +/-0.035; the other side of each is free.
+"""
+
+import math
+
+import numpy as np
+import numpy.testing as npt
+import pytest
+
+from hexfft_bringup.calibration_loop import controller_config_from_file
+from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_cpg.posture import BodyPose
+
+
+@pytest.fixture(scope='module')
+def shipped():
+    model = load_hexa_model()
+    return GaitController(model, controller_config_from_file())
+
+
+@pytest.mark.parametrize('step_length', [0.09, 0.11, 0.13])
+@pytest.mark.parametrize('offsets', [(0.0,) * 6, (0.012, -0.015, 0.02, -0.02, 0.012, -0.005),
+                                     (-0.02, 0.02, -0.02, 0.02, -0.02, 0.02)])
+def test_shipped_photograph_is_feasible_from_the_pause(shipped, step_length, offsets):
+    twin = shipped._clone()
+    twin._reset_to_pause(step_length, offsets)
+    paused = twin.q.copy()
+    twin.command('photograph')
+    ticks = int(math.ceil(twin.config.photograph_time / twin.dt)) + 2
+    q = np.array([twin.tick() for _ in range(ticks)])
+    assert twin.state_name == 'photograph'
+    assert twin.photograph_fallbacks == 0
+    posture = twin.photograph
+    # Same body (so camera) pose in base_footprint as the photograph from ready.
+    assert posture.target == shipped.ready_photograph.target
+    assert posture.slippage(q[-1], 1.0).max() <= 1e-9
+    twin.command('walk', 1)
+    back = []
+    while twin.state_name != 'walking':
+        back.append(twin.tick())
+    assert np.array_equal(back[-1], paused)
+
+
+def test_prediction_from_a_photographed_pause_is_unchanged(shipped):
+    state = PausedState(0.11, (0.01, -0.01, 0.0, 0.0, 0.01, 0.02))
+    twin = shipped._clone()
+    twin._reset_to_pause(state.step_length, state.offsets)
+    predicted = twin.predict_walk(state=state)
+    twin.command('photograph')
+    while twin.state_name != 'photograph':
+        twin.tick()
+    twin.command('walk', 1)
+    while twin.state_name != 'walking':
+        twin.tick()
+    touchdowns = 0
+    feet = twin.model.forward_kinematics(twin.q)
+    while not (twin.state_name == 'standing' and twin.pose == 'paused'):
+        new = twin.model.forward_kinematics(twin.tick())
+        ground = twin.model.ground_z + 1e-6
+        touchdowns += int(np.sum((new[:, 2] < ground) & (feet[:, 2] >= ground)))
+        feet = new
+    assert touchdowns == len(predicted.touchdowns) == 6
+
+
+def test_body_pose_with_roll_and_yaw_round_trips():
+    pose = BodyPose(pitch=0.2, height=0.085, x=-0.02, y=0.01, roll=-0.08, yaw=-0.17)
+    rotation = pose.rotation()
+    npt.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
+    points = np.random.default_rng(0).normal(size=(6, 3))
+    npt.assert_allclose(pose.to_body(pose.to_footprint(points)), points, atol=1e-12)
+    level = BodyPose(pitch=0.0, height=0.08)
+    assert level.blend(pose, 1.0) == pose
+    assert level.blend(pose, 0.5).yaw == pytest.approx(-0.085)
+    npt.assert_allclose(BodyPose(0.3, 0.08).rotation(),
+                        BodyPose(0.3, 0.08, roll=1e-300).rotation(), atol=1e-12)
