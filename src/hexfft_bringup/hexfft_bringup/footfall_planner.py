@@ -172,7 +172,7 @@ class FootfallPlanner:
         """numpy.ndarray (6,): the offsets of the last plan (m)."""
         return self._offsets.copy()
 
-    def _update_map(self, holes, width, period):
+    def _update_map(self, holes, width, period, reach_x=None):
         """Merge the photograph's holes with earlier ones carried into this frame: a hole seen
         now replaces any earlier one within half a period of it; the rest are kept (the
         camera does not see the ground under and just ahead of the robot)."""
@@ -185,11 +185,13 @@ class FootfallPlanner:
             keep = np.ones(old.size, bool)
         lo = np.concatenate([self._map_lo[keep], seen - width / 2])
         hi = np.concatenate([self._map_hi[keep], seen + width / 2])
-        if not keep.any() and seen.size >= 1:
-            # Nothing known behind the view: a hole may hide between the feet and the view's
-            # near edge, so extend the seen pattern by one period towards the robot.
-            lo = np.concatenate([[seen[0] - period - width / 2], lo])
-            hi = np.concatenate([[seen[0] - period + width / 2], hi])
+        if not keep.any() and seen.size >= 1 and reach_x is not None:
+            # Nothing known nearer than the view: holes may hide between the feet and the
+            # view's near edge, so extend the seen pattern towards the robot, past the
+            # rearmost foot (conservative: behind the field this only forbids ground).
+            back = np.arange(seen[0] - period, reach_x - period, -period)
+            lo = np.concatenate([back - width / 2, lo])
+            hi = np.concatenate([back + width / 2, hi])
         order = np.argsort(lo)
         self._map_lo, self._map_hi = lo[order], hi[order]
 
@@ -235,7 +237,7 @@ class FootfallPlanner:
             self.advance_map(self.last_plan.body_advance_m)
             self.last_plan = None
         if holes is not None and len(holes.centres_x):
-            self._update_map(holes, width, period_m)
+            self._update_map(holes, width, period_m, reach_x=float(feet_x.min()))
         step = float(period_m)
         centred = (period_m - width) / 2 - cfg.foot_radius_m
         base, advance = self._predict(step, self._offsets, self._offsets)
