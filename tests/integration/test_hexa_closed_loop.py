@@ -128,8 +128,6 @@ def test_the_closed_loop_runs_through_the_bridge(closed_loop_run):
     assert run['bridge']['resume_required'] is False
 
 
-@pytest.mark.xfail(strict=True, reason='needs the footfall planner (lead, in progress): the '
-                                       'fake-robot closed loop lands feet in holes too')
 def test_no_footfall_in_a_hole_through_the_bridge(closed_loop_run):
     summary = closed_loop_run['peer']['summary']
     assert summary['footfalls'] > 0

@@ -61,6 +61,8 @@ def parse_args(argv=None):
     parser.add_argument('--steps', type=int, default=30, help='steps to walk (default 30)')
     parser.add_argument('--duration', type=float, default=0.0,
                         help='stop after this many seconds of robot time (0: no limit)')
+    parser.add_argument('--world', metavar='FILE', help='world YAML of the fake robot (default '
+                                                         'config/world.yaml)')
     parser.add_argument('--spacing', type=float, help='hole period of the fake world (m)')
     parser.add_argument('--hole-width', type=float, help='hole width of the fake world (m)')
     parser.add_argument('--open-loop', action='store_true',
@@ -114,6 +116,8 @@ def build_nodes(args, context, calibration_file, initial_q):
         if initial_q is not None:
             overrides.append(Parameter('initial_joint_positions',
                                        value=[float(v) for v in initial_q.ravel()]))
+        if args.world:
+            overrides.append(Parameter('world_file', value=str(args.world)))
         if args.spacing:
             overrides.append(Parameter('override_hole_period_m', value=float(args.spacing)))
         if args.hole_width:
@@ -187,7 +191,7 @@ def _world_for(args):
 
     from .world import load_world_config
 
-    world = load_world_config(config_path('world.yaml')).world
+    world = load_world_config(args.world or config_path('world.yaml')).world
     return world.with_overrides(period_m=args.spacing, width_m=args.hole_width)
 
 
@@ -297,7 +301,8 @@ class Graph:
             from .calibration_loop import calibrate_fake_robot_camera
 
             self.calibration_file = calibrate_fake_robot_camera(
-                noise=not args.no_noise, log=lambda t: print(f'hexfft: {t}'))
+                noise=not args.no_noise, world_file=args.world,
+                log=lambda t: print(f'hexfft: {t}'))
         initial_q = None
         if 'fake_robot' in args.nodes:
             from hexfft_cpg.controller import GaitController

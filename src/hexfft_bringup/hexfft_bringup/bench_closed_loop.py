@@ -1,0 +1,65 @@
+"""Closed-loop sweep: unsafe footfalls closed loop vs open loop across hole periods.
+
+``python -m hexfft_bringup.bench_closed_loop [--spacings 0.09 0.10 ...] [--steps 50]`` runs the
+whole graph with the fake robot (noise on) once closed loop and once open loop (the paper's
+fixed 10 cm step) per period, each on a fresh graph in its own ROS domain, and prints the table:
+spacing, unsafe footfalls closed/open, mean estimate error, mean photograph pause (robot time).
+"""
+
+import argparse
+import os
+import statistics
+import sys
+
+from hexfft_interfaces import ensure_local_discovery
+
+from .run import Graph, parse_args
+
+
+def run_once(argv, wall_timeout_s):
+    graph = Graph(parse_args(['--quiet', *argv])).start()
+    try:
+        graph.wait(wall_timeout_s=wall_timeout_s)
+    finally:
+        summary = graph.finish()
+    return summary
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--spacings', type=float, nargs='+',
+                        default=[0.09, 0.10, 0.11, 0.12, 0.13])
+    parser.add_argument('--steps', type=int, default=50)
+    parser.add_argument('--open-steps', type=int, default=10,
+                        help='steps of the open-loop baseline (it needs few to fail)')
+    parser.add_argument('--domain', type=int, default=87, help='ROS_DOMAIN_ID to use')
+    args = parser.parse_args(argv)
+    ensure_local_discovery()
+    os.environ.setdefault('ROS_DOMAIN_ID', str(args.domain))
+    rows = []
+    for spacing in args.spacings:
+        common = ['--spacing', str(spacing)]
+        closed = run_once(common + ['--steps', str(args.steps)], 60 + 6 * args.steps)
+        opened = run_once(common + ['--steps', str(args.open_steps), '--open-loop'],
+                          60 + 6 * args.open_steps)
+        errors = [abs(p - spacing) for p in closed['estimated_periods_m']]
+        rows.append((spacing, closed, opened, statistics.mean(errors) if errors else float('nan')))
+        print(f'{spacing:.3f} m: closed {closed["footfalls_in_holes"]}/{closed["footfalls"]} '
+              f'in holes over {closed["steps"]} steps ({closed["outcome"]}: {closed["reason"]}); '
+              f'open {opened["footfalls_in_holes"]}/{opened["footfalls"]} over '
+              f'{opened["steps"]} steps', flush=True)
+    print()
+    print('| spacing (m) | steps closed | unsafe closed | steps open | unsafe open | '
+          'mean estimate error (mm) | mean photograph pause (s) | closed-loop outcome |')
+    print('|---|---|---|---|---|---|---|---|')
+    for spacing, closed, opened, error in rows:
+        pause = closed['mean_photograph_pause_s']
+        print(f'| {spacing:.3f} | {closed["steps"]} | {closed["footfalls_in_holes"]} of '
+              f'{closed["footfalls"]} | {opened["steps"]} | {opened["footfalls_in_holes"]} of '
+              f'{opened["footfalls"]} | {error * 1e3:.2f} | '
+              f'{pause if pause is None else round(pause, 2)} | {closed["outcome"]} |')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

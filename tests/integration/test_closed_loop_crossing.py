@@ -1,0 +1,47 @@
+"""The product's main job, through the whole graph on loopback DDS and simulated time: the
+paper's experiment (9.5 cm holes, noise on) crossed with no foot in a hole, and a sudden change
+of spacing crossed safely or stopped before."""
+
+import pytest
+import yaml
+
+from hexfft_bringup.run import Graph, parse_args
+
+pytestmark = pytest.mark.ros
+
+
+def _run(*argv, wall_timeout_s=400):
+    graph = Graph(parse_args(['--quiet', *argv])).start()
+    try:
+        assert graph.wait(wall_timeout_s=wall_timeout_s), 'the run did not finish in time'
+        footfalls = graph.monitor.footfall_rows()
+    finally:
+        summary = graph.finish()
+    return summary, footfalls
+
+
+def test_paper_experiment_thirty_steps_no_footfall_in_a_hole():
+    summary, _ = _run('--steps', '30')
+    assert summary['outcome'] == 'done', summary['reason']
+    assert summary['steps'] >= 30
+    assert summary['footfalls'] >= 6 * 30
+    assert summary['footfalls_in_holes'] == 0
+    assert len(summary['estimated_periods_m']) == 30
+    assert all(abs(p - 0.095) <= 1e-3 for p in summary['estimated_periods_m'])
+
+
+def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path):
+    from hexfft_cpg.config import config_path
+
+    world = yaml.safe_load(config_path('world.yaml').read_text())
+    world['world']['segments'] = [{'period_m': 0.095, 'holes': 8}, {'period_m': 0.12,
+                                                                    'holes': 20}]
+    world_file = tmp_path / 'world_change.yaml'
+    world_file.write_text(yaml.safe_dump(world))
+    summary, footfalls = _run('--world', str(world_file), '--steps', '18')
+    assert summary['footfalls_in_holes'] == 0, summary
+    if summary['outcome'] == 'done':
+        # Crossed: it re-estimated the new spacing and walked on it.
+        assert any(abs(p - 0.12) <= 1e-3 for p in summary['estimated_periods_m'])
+    else:
+        assert summary['outcome'] == 'stopped' and summary['reason']
