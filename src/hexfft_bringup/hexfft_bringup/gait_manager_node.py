@@ -96,8 +96,7 @@ class GaitManagerNode(Node):
                 min_margin_m=float(p['min_margin_m']),
                 max_offset_m=limit, max_offset_change_m=limit,
                 max_step_correction_m=float(p['max_step_correction_m']),
-            ), self._predict, offset_limits=self._offset_limits,
-                offset_check=lambda step, offsets: self._twin.check_stroke_offsets(offsets, step))
+            ), self._predict, offset_limits=self._offset_limits, offset_check=self._check_stroke)
             self._limits_cache = {}
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
@@ -139,12 +138,17 @@ class GaitManagerNode(Node):
     def _predict(self, step_length, offsets_from, offsets_to):
         return self._twin.predict_next_touchdowns(step_length, offsets_to, self._pause_state)
 
+    def _check_stroke(self, step_length, offsets):
+        """The CPG accepts the stroke, and the pause it ends in can take the photograph posture
+        (else the CPG steps to the ready posture first, with touchdowns nobody planned)."""
+        self._twin.check_stroke_offsets(offsets, step_length)
+        self._twin.check_photograph_from_pause(step_length, offsets)
+
     def _offset_limits(self, step_length):
         key = round(step_length, 3)  # 1 mm: the bisection costs ~0.7 s, the limits vary slowly
         if key not in self._limits_cache:
             self._limits_cache[key] = offset_limits_by_bisection(
-                lambda step, offsets: self._twin.check_stroke_offsets(offsets, step),
-                key, self._twin.config.max_stroke_offset)
+                self._check_stroke, key, self._twin.config.max_stroke_offset)
         return self._limits_cache[key]
 
     def _record_feet(self):

@@ -495,6 +495,21 @@ class GaitController:
             raise ValueError(f'stroke offsets {np.round(o, 4).tolist()} m infeasible with step '
                              f'length {length:.4f} m: {problem}')
 
+    def check_photograph_from_pause(self, step_length, offsets):
+        """Raise ValueError unless the photograph posture can be taken from the pause that
+        ``walk`` with this step length and these offsets ends in (feet at the ends of their
+        strokes reach less far than at mid-stroke; an infeasible pause makes the controller
+        step to the ready posture first, with touchdowns nobody planned).
+
+        Parameters
+        ----------
+        step_length : float
+        offsets : array_like, shape (6,)
+        """
+        twin = self._clone()
+        twin._reset_to_pause(float(step_length), tuple(np.asarray(offsets, dtype=float)))
+        PhotographPosture(self.model, twin.q, self._photograph_target)
+
     def set_stroke_offsets(self, offsets):
         """Request per-leg stroke offsets; each leg takes them up during its next swing.
 
