@@ -27,6 +27,11 @@ gait_manager:
     foot_radius_m: 0.01
     min_margin_m: 0.002
     max_step_correction_m: 0.01
+    # Offsets that leave a pause able to take the photograph posture are preferred while every
+    # foot keeps preferred_margin_m of ground; otherwise the next step is planned blind (from
+    # the carried hole map, no photograph), at most max_blind_steps in a row.
+    max_blind_steps: 2
+    preferred_margin_m: 0.006
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0
     # CPG parameters and HEXA model the touchdown prediction uses (empty: config/cpg.yaml and

@@ -95,3 +95,38 @@ def test_bad_inputs_are_refused():
         planner.plan(PERIOD, 0.05, holes_from(0.22), FEET[:5])
     with pytest.raises(ValueError):
         PlannerConfig(min_margin_m=-1.0)
+
+
+def test_photograph_restriction_is_preferred_and_blind_steps_are_bounded():
+    # A pause can photograph only with every offset within +-5 mm: too little room for the
+    # mirrored front feet, so the planner walks with more and plans the next steps blind.
+    def limits(step):
+        return np.full(6, -0.005), np.full(6, 0.005)
+
+    def can_photograph(step, offsets):
+        return bool(np.all(np.abs(offsets) <= 0.005 + 1e-9))
+
+    planner = FootfallPlanner(PlannerConfig(max_blind_steps=2), ideal_predictor,
+                              photograph_limits=limits, photograph_check=can_photograph)
+    first = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
+    assert not first.photograph_next and not first.blind
+    assert first.margins_m.min() > 0.01
+    feet = first.touchdowns_x_m - first.body_advance_m
+    second = planner.plan(PERIOD, PERIOD - WIDTH, None, feet, blind=True)
+    assert second.blind and second.margins_m.min() > 0.01
+    feet = second.touchdowns_x_m - second.body_advance_m
+    # The second blind step in a row is the last the budget allows: it must photograph next,
+    # which these holes do not allow.
+    with pytest.raises(ValueError, match='photograph'):
+        planner.plan(PERIOD, PERIOD - WIDTH, None, feet, blind=True)
+
+
+def test_photograph_feasible_offsets_are_kept_when_they_leave_enough_ground():
+    def limits(step):
+        return np.full(6, -0.06), np.full(6, 0.06)
+
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor, photograph_limits=limits,
+                              photograph_check=lambda step, offsets: True)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
+    assert plan.photograph_next
+    assert plan.margins_m.min() > 0.01

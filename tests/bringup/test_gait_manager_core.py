@@ -164,3 +164,28 @@ def test_open_loop_walks_a_fixed_step_without_photographs():
     assert robot.steps == 4
     assert robot.step_lengths == [0.10]
     assert 'photograph' not in robot.commands
+
+
+def test_a_pause_that_cannot_photograph_is_followed_by_a_blind_step():
+    import types
+
+    calls = []
+
+    def planner(period, spacing, holes, blind=False):
+        calls.append(blind)
+        # Every second plan ends in a pause that cannot take the photograph posture.
+        return types.SimpleNamespace(step_length_m=period, offsets_m=[0.0] * 6,
+                                     photograph_next=len(calls) % 2 == 0)
+
+    manager = GaitManager(ManagerConfig(total_steps=4), planner)
+    robot = ScriptedRobot(manager)
+    run(manager, robot, lambda t: 0.095, until=60)
+    assert manager.phase is Phase.DONE, manager.reason
+    assert robot.steps == 4
+    assert calls == [False, True, False, True]
+    assert robot.commands == ['photograph', 'walk 1', 'walk 1', 'photograph', 'walk 1', 'walk 1']
+    assert manager.blind_steps == 2 and len(manager.blind_pauses) == 2
+    assert len(manager.photograph_pauses) == 2
+    assert set(manager.pause_breakdowns[0]) == {'posture_s', 'estimate_s', 'commit_s', 'leave_s'}
+    assert sum(manager.pause_breakdowns[0].values()) == pytest.approx(
+        manager.photograph_pauses[0])

@@ -24,6 +24,17 @@ offsets are chosen once, from the first photograph, and then held (the paper's o
 
 If some leg cannot land with at least ``min_margin_m`` of solid ground around its foot, the
 planner refuses (ValueError) and the gait manager stops the robot before the holes.
+
+Photographs and blind steps
+---------------------------
+The photograph posture (a nose-down pitch with every foot fixed) can be taken from a pause only
+when the feet stand where the legs can still pitch the body: about half of the offsets the CPG
+walks with. Restricting every step to those offsets leaves too little room at some periods (at
+11 cm no offsets gave every foot solid ground). So the planner prefers offsets from which the
+next photograph can be taken, and otherwise uses the CPG's whole offset range and marks the plan
+``photograph_next = False``: the next step is planned *blind*, from the hole map carried by the
+predicted body advance, without a photograph. At most ``max_blind_steps`` blind steps follow
+each other; after that the step must end in a pause that can photograph, or the planner refuses.
 """
 
 import dataclasses
@@ -73,6 +84,12 @@ class PlannerConfig:
         offsets do not creep to their limits.
     resolution_m : float
         Search step of the offsets.
+    max_blind_steps : int
+        Most consecutive steps planned without a new photograph (see the module text); 0 makes
+        every step end in a pause that can take the photograph posture.
+    preferred_margin_m : float
+        A plan whose next pause can photograph is preferred when each foot keeps at least this
+        much solid ground (or as much as without the photograph restriction).
     """
 
     phase_correction: bool = True
@@ -82,10 +99,15 @@ class PlannerConfig:
     max_offset_change_m: float = 0.06
     max_step_correction_m: float = 0.01
     resolution_m: float = 0.0005
+    max_blind_steps: int = 2
+    preferred_margin_m: float = 0.006
 
     def __post_init__(self):
+        if int(self.max_blind_steps) != self.max_blind_steps or self.max_blind_steps < 0:
+            raise ValueError(f'max_blind_steps must be an integer >= 0, got '
+                             f'{self.max_blind_steps!r}')
         for name in ('foot_radius_m', 'min_margin_m', 'max_offset_m', 'max_offset_change_m',
-                     'max_step_correction_m', 'resolution_m'):
+                     'max_step_correction_m', 'resolution_m', 'preferred_margin_m'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be a non-negative length in metres, got '
@@ -109,6 +131,11 @@ class Plan:
         Predicted solid ground from each foot's edge to the nearest hole edge (inf: no hole
         known near).
     body_advance_m : float
+    photograph_next : bool
+        Whether the pause this step ends in can take the photograph posture (False: plan the
+        next step blind, from the carried hole map).
+    blind : bool
+        Whether this plan was made without a new photograph.
     """
 
     step_length_m: float
@@ -116,6 +143,8 @@ class Plan:
     touchdowns_x_m: np.ndarray
     margins_m: np.ndarray
     body_advance_m: float
+    photograph_next: bool = True
+    blind: bool = False
 
 
 def hole_margins(x, hole_lo, hole_hi, radius):
@@ -154,13 +183,26 @@ class FootfallPlanner:
         ``predictor(step_length, offsets_from, offsets_to) -> (displacements (6,), advance)``:
         the world displacement of each foot's next touchdown from where it stands now, and the
         body advance, for the next step (see ``hexfft_cpg``).
+    offset_limits : callable, optional
+        ``offset_limits(step_length) -> (lower (6,), upper (6,))``: offsets the CPG walks with.
+    offset_check : callable, optional
+        ``offset_check(step_length, offsets)`` raising ValueError for offsets the CPG refuses.
+    photograph_limits : callable, optional
+        As ``offset_limits``, for offsets whose pause can take the photograph posture.
+    photograph_check : callable, optional
+        ``photograph_check(step_length, offsets) -> bool``: the pause can photograph. Without
+        it every pause is taken to be able to.
     """
 
-    def __init__(self, config, predictor, offset_limits=None, offset_check=None):
+    def __init__(self, config, predictor, offset_limits=None, offset_check=None,
+                 photograph_limits=None, photograph_check=None):
         self.config = config
         self._predict = predictor
         self._offset_limits = offset_limits
         self._offset_check = offset_check
+        self._photograph_limits = photograph_limits
+        self._photograph_check = photograph_check
+        self._blind_steps = 0
         self._offsets = np.zeros(NUM_LEGS)
         self._map_lo = np.zeros(0)
         self._map_hi = np.zeros(0)
@@ -201,17 +243,20 @@ class FootfallPlanner:
         self._map_lo = self._map_lo - body_advance_m
         self._map_hi = self._map_hi - body_advance_m
 
-    def plan(self, period_m, spacing_m, holes, feet_x):
+    def plan(self, period_m, spacing_m, holes, feet_x, blind=False):
         """Plan the next step.
 
         Parameters
         ----------
         period_m, spacing_m : float
             Estimated hole period and clear spacing (m); the hole width is their difference.
-        holes : HolesObservation
+        holes : HolesObservation or None
             Hole centres from the photograph (``base_footprint``).
         feet_x : array_like, shape (6,)
             Where each foot stands now (``base_footprint`` x, m).
+        blind : bool
+            No photograph was taken in this pause (the last plan's ``photograph_next`` was
+            False): plan from the carried map alone.
 
         Returns
         -------
@@ -220,7 +265,8 @@ class FootfallPlanner:
         Raises
         ------
         ValueError
-            For bad estimates, or when a leg cannot land with ``min_margin_m`` to spare.
+            For bad estimates, when a leg cannot land with ``min_margin_m`` to spare, or when
+            the blind steps are used up and no safe step ends in a pause that can photograph.
         """
         cfg = self.config
         if not (math.isfinite(period_m) and period_m > 0):
@@ -236,7 +282,7 @@ class FootfallPlanner:
             # The previous plan was walked: carry the hole map into this footprint.
             self.advance_map(self.last_plan.body_advance_m)
             self.last_plan = None
-        if holes is not None and len(holes.centres_x):
+        if holes is not None and len(holes.centres_x) and not blind:
             self._update_map(holes, width, period_m, reach_x=float(feet_x.min()))
         step = float(period_m)
         centred = (period_m - width) / 2 - cfg.foot_radius_m
@@ -252,31 +298,79 @@ class FootfallPlanner:
                 pass  # the held offsets do not fit that step: correct with offsets alone
             else:
                 step, base, advance = corrected, np.asarray(moved, float), moved_advance
+        blind = bool(blind)
+        if blind and self._blind_steps >= cfg.max_blind_steps:
+            raise ValueError(f'{self._blind_steps} steps without a photograph already (limit '
+                             f'max_blind_steps = {cfg.max_blind_steps})')
+        # Without phase correction the offsets are held for good: every pause must photograph.
+        allow_blind = cfg.phase_correction and \
+            self._blind_steps + (1 if blind else 0) < cfg.max_blind_steps
         if cfg.phase_correction or not self._planned_once:
-            lower, upper = (np.full(NUM_LEGS, -cfg.max_offset_m), np.full(NUM_LEGS,
-                                                                        cfg.max_offset_m))
-            if self._offset_limits is not None:
-                lo, hi = self._offset_limits(step)
-                lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
-            offsets = self._feasible(step, self._choose_offsets(feet_x + base, centred, lower,
-                                                                upper))
-            moved, advance = self._predict(step, self._offsets, offsets)
-            touchdowns = feet_x + np.asarray(moved, dtype=float)
+            plan = self._best_plan(step, feet_x, base, centred, allow_blind)
         else:
-            offsets = self._offsets.copy()
-            touchdowns = feet_x + base
-        margins = hole_margins(touchdowns, self._map_lo, self._map_hi, cfg.foot_radius_m)
-        bad = np.flatnonzero(margins < cfg.min_margin_m)
-        plan = Plan(step_length_m=step, offsets_m=offsets, touchdowns_x_m=touchdowns,
-                    margins_m=margins, body_advance_m=float(advance))
+            plan = self._evaluate(step, self._offsets.copy(), feet_x + base, advance)
+        plan = dataclasses.replace(plan, blind=blind)
+        bad = np.flatnonzero(plan.margins_m < cfg.min_margin_m)
         if bad.size and (cfg.phase_correction or not self._planned_once):
-            legs = ', '.join(f'{LEGS[i]} ({margins[i] * 1e3:+.1f} mm)' for i in bad)
+            legs = ', '.join(f'{LEGS[i]} ({plan.margins_m[i] * 1e3:+.1f} mm)' for i in bad)
+            restricted = not allow_blind and (self._photograph_limits is not None or
+                                              self._photograph_check is not None)
             raise ValueError(f'no footfall with {cfg.min_margin_m * 1e3:.1f} mm of solid ground '
-                             f'for {legs} within the stroke-offset limits')
+                             f'for {legs} within the stroke-offset limits' + (
+                                 ' that leave a pause able to take the photograph posture'
+                                 if restricted else ''))
+        if not plan.photograph_next and not allow_blind:
+            raise ValueError('no footfall with solid ground leaves a pause that can take the '
+                             'photograph posture, and no blind step is left')
+        offsets = plan.offsets_m
+        self._blind_steps = self._blind_steps + 1 if blind else 0
         self._offsets = offsets
         self._planned_once = True
         self.last_plan = plan
         return plan
+
+    def _limits(self, source, step):
+        cfg = self.config
+        lower, upper = np.full(NUM_LEGS, -cfg.max_offset_m), np.full(NUM_LEGS, cfg.max_offset_m)
+        for limits in (self._offset_limits, source):
+            if limits is not None:
+                lo, hi = limits(step)
+                lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
+        return lower, upper
+
+    def _evaluate(self, step, offsets, touchdowns, advance):
+        margins = hole_margins(touchdowns, self._map_lo, self._map_hi, self.config.foot_radius_m)
+        photograph = True if self._photograph_check is None else \
+            bool(self._photograph_check(step, offsets))
+        return Plan(step_length_m=step, offsets_m=offsets, touchdowns_x_m=touchdowns,
+                    margins_m=margins, body_advance_m=float(advance), photograph_next=photograph)
+
+    def _plan_within(self, step, feet_x, base, centred, lower, upper):
+        offsets = self._feasible(step, self._choose_offsets(feet_x + base, centred, lower, upper))
+        moved, advance = self._predict(step, self._offsets, offsets)
+        return self._evaluate(step, offsets, feet_x + np.asarray(moved, dtype=float), advance)
+
+    def _best_plan(self, step, feet_x, base, centred, allow_blind):
+        """The best offsets whose pause can photograph; if they leave a foot less than the
+        preferred ground and a blind step is allowed, the best within the CPG's whole range."""
+        cfg = self.config
+        restricted = None
+        if self._photograph_limits is not None or self._photograph_check is not None:
+            try:
+                restricted = self._plan_within(step, feet_x, base, centred,
+                                               *self._limits(self._photograph_limits, step))
+            except ValueError:
+                restricted = None
+            if restricted is not None and not restricted.photograph_next:
+                restricted = None  # per-leg limits; together the legs may still not pitch
+        if restricted is not None and (
+                not allow_blind or restricted.margins_m.min() >= cfg.preferred_margin_m):
+            return restricted
+        free = self._plan_within(step, feet_x, base, centred, *self._limits(None, step))
+        if restricted is not None and \
+                restricted.margins_m.min() >= min(free.margins_m.min(), cfg.preferred_margin_m):
+            return restricted
+        return free
 
     def _feasible(self, step, offsets):
         """The offsets, pulled towards the previous ones until the CPG accepts them."""

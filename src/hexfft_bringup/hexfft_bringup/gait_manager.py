@@ -19,6 +19,9 @@ The cycle (paper section 4.4, with the guards the paper lacked)::
   fresh batch before it is believed.
 - The step length and the per-leg stroke offsets come from a planner
   (:mod:`.footfall_planner`); the walk then starts straight from the photograph posture.
+- A plan whose ``photograph_next`` is False ends in a pause that cannot take the photograph
+  posture: the next step is planned blind (``planner(..., blind=True)``, from the last accepted
+  period and the planner's carried hole map) and walked without a photograph.
 - Open loop (the paper's baseline): a fixed step, no photographs (RETURN is its start).
 - At any time: a camera or robot that goes silent for longer than its timeout, or a robot link
   that goes down, stops the robot and says why.
@@ -174,9 +177,13 @@ class GaitManager:
         self.step_count = None
         self.steps_done = 0
         self.accepted_periods = []
+        self.accepted_spacings = []
+        self.blind_steps = 0
+        self.blind_pauses = []
         self.step_lengths = []
         self.plans = []
         self.photograph_pauses = []
+        self.pause_breakdowns = []
         self.rejected_low_confidence = 0
         self._phase_since = None
         self._estimates = []
@@ -191,6 +198,8 @@ class GaitManager:
         self._walk_count = 0
         self._seen_walking = False
         self._pause_started = None
+        self._pause_marks = {}
+        self._blind_started = None
         self._posture_reached = None
         self._holes = None
         self._actions = []
@@ -206,6 +215,7 @@ class GaitManager:
             if self._pause_started is not None:
                 # The pause: from standing still after a walk to walking again.
                 self.photograph_pauses.append(now - self._pause_started)
+                self._close_breakdown(now)
                 self._pause_started = None
 
     def on_step_count(self, count, now):
@@ -340,8 +350,25 @@ class GaitManager:
         elif self._timed_out(now, self.config.transition_timeout_s):
             self._stop(now, 'the CPG did not report standing in time')
 
+    def _mark(self, name, now):
+        if self._pause_started is not None:
+            self._pause_marks.setdefault(name, now)
+
+    def _close_breakdown(self, now):
+        """Split the pause just ended into its parts (robot time, s)."""
+        marks = [('posture_s', 'posture'), ('estimate_s', 'accepted'), ('commit_s', 'walk')]
+        parts, last = {}, self._pause_started
+        for key, mark in marks:
+            at = self._pause_marks.get(mark, last)
+            parts[key] = at - last
+            last = at
+        parts['leave_s'] = now - last
+        self.pause_breakdowns.append(parts)
+        self._pause_marks = {}
+
     def _begin_photograph(self, now):
         self._pause_started = now
+        self._pause_marks = {}
         if self.on_standing is not None:
             self.on_standing()
         self._posture_reached = None
@@ -351,6 +378,7 @@ class GaitManager:
     def _do_photograph(self, now):
         if self.gait_state == GaitState.PHOTOGRAPH.value:
             self._posture_reached = now
+            self._mark('posture', now)
             self._estimates = []
             self._enter(Phase.ESTIMATE, now, 'collecting estimates')
         elif self._timed_out(now, self.config.transition_timeout_s):
@@ -394,13 +422,18 @@ class GaitManager:
                                              f' -> {period:.4f} m; re-estimating')
             return
         self._pending_change = None
+        self._mark('accepted', now)
         try:
             plan = self._planner(period, spacing, self._holes)
         except ValueError as exc:
             self._stop(now, f'no safe step: {exc}')
             return
-        step = float(getattr(plan, 'step_length_m', plan))
         self.accepted_periods.append(period)
+        self.accepted_spacings.append(spacing)
+        self._commit(plan, now, f'period {period:.4f} m')
+
+    def _commit(self, plan, now, why):
+        step = float(getattr(plan, 'step_length_m', plan))
         self.step_lengths.append(step)
         self.plans.append(plan)
         self._emit('step_length', step)
@@ -409,7 +442,21 @@ class GaitManager:
             self._emit('stroke_offsets', [float(o) for o in offsets])
         # The CPG leaves the photograph posture by itself on ``walk``. Topics are not ordered
         # against each other, so the walk follows the step and offsets after a short delay.
-        self._enter(Phase.COMMIT, now, f'period {period:.4f} m, step {step:.4f} m')
+        self._enter(Phase.COMMIT, now, f'{why}, step {step:.4f} m')
+
+    def _plan_blind(self, now):
+        """Plan the next step without a photograph (the pause cannot take the posture)."""
+        self._blind_started = now
+        if self.on_standing is not None:
+            self.on_standing()
+        try:
+            plan = self._planner(self.accepted_periods[-1], self.accepted_spacings[-1], None,
+                                 blind=True)
+        except ValueError as exc:
+            self._stop(now, f'no safe step: {exc}')
+            return
+        self.blind_steps += 1
+        self._commit(plan, now, 'blind (this pause cannot photograph)')
 
     def _do_commit(self, now):
         if self._timed_out(now, self.config.command_settle_s):
@@ -421,6 +468,10 @@ class GaitManager:
         count = min(self.config.steps_per_photograph, remaining)
         self._walk_count = count
         self._seen_walking = False
+        self._mark('walk', now)
+        if self._blind_started is not None:
+            self.blind_pauses.append(now - self._blind_started)
+            self._blind_started = None
         self._emit('gait_command', f'{GaitCommand.WALK.value} {count}')
         self._enter(Phase.WALK, now, f'{why}walking {count} step(s)')
 
@@ -440,6 +491,9 @@ class GaitManager:
                 return
             if self.config.open_loop_step_m:
                 self._start_walk(now, 'open loop: ')
+                return
+            if self.plans and getattr(self.plans[-1], 'photograph_next', True) is False:
+                self._plan_blind(now)
                 return
             self._begin_photograph(now)
         elif self._timed_out(now, self.config.transition_timeout_s * self._walk_count):

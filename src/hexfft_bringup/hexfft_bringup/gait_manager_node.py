@@ -50,6 +50,8 @@ _PARAMETERS = {
     'foot_radius_m': 0.01,
     'min_margin_m': 0.002,
     'max_step_correction_m': 0.01,
+    'max_blind_steps': 2,
+    'preferred_margin_m': 0.006,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
     'hexa_model_file': '',
@@ -96,7 +98,11 @@ class GaitManagerNode(Node):
                 min_margin_m=float(p['min_margin_m']),
                 max_offset_m=limit, max_offset_change_m=limit,
                 max_step_correction_m=float(p['max_step_correction_m']),
-            ), self._predict, offset_limits=self._offset_limits, offset_check=self._check_stroke)
+                max_blind_steps=int(p['max_blind_steps']),
+                preferred_margin_m=float(p['preferred_margin_m']),
+            ), self._predict, offset_limits=self._offset_limits, offset_check=self._check_stroke,
+                photograph_limits=self._photograph_limits,
+                photograph_check=self._can_photograph)
             self._limits_cache = {}
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
@@ -139,32 +145,53 @@ class GaitManagerNode(Node):
         return self._twin.predict_next_touchdowns(step_length, offsets_to, self._pause_state)
 
     def _check_stroke(self, step_length, offsets):
+        """The CPG accepts the stroke (ValueError if not)."""
+        self._twin.check_stroke_offsets(offsets, step_length)
+
+    def _check_photograph(self, step_length, offsets):
         """The CPG accepts the stroke, and the pause it ends in can take the photograph posture
-        (else the CPG steps to the ready posture first, with touchdowns nobody planned)."""
+        (else the CPG would step to the ready posture first, with touchdowns nobody planned)."""
         self._twin.check_stroke_offsets(offsets, step_length)
         self._twin.check_photograph_from_pause(step_length, offsets)
 
-    def _offset_limits(self, step_length):
-        key = round(step_length, 3)  # 1 mm: the bisection costs ~0.7 s, the limits vary slowly
+    def _can_photograph(self, step_length, offsets):
+        try:
+            self._check_photograph(step_length, offsets)
+        except ValueError:
+            return False
+        return True
+
+    def _cached_limits(self, check, step_length):
+        # 1 mm: a bisection costs up to ~0.7 s, and the limits vary slowly with the step (the
+        # plan's own offsets are checked exactly).
+        key = (check.__name__, round(step_length, 3))
         if key not in self._limits_cache:
             self._limits_cache[key] = offset_limits_by_bisection(
-                self._check_stroke, key, self._twin.config.max_stroke_offset)
+                check, key[1], self._twin.config.max_stroke_offset)
         return self._limits_cache[key]
+
+    def _offset_limits(self, step_length):
+        return self._cached_limits(self._check_stroke, step_length)
+
+    def _photograph_limits(self, step_length):
+        return self._cached_limits(self._check_photograph, step_length)
 
     def _record_feet(self):
         """Where the feet stand, before the photograph (FK of the measured joints)."""
         if self._q is not None:
             self._feet_x = self._twin.model.forward_kinematics(self._q)[:, 0].copy()
 
-    def _plan(self, period, spacing, holes):
+    def _plan(self, period, spacing, holes, blind=False):
         if self._feet_x is None:
             raise ValueError('no joint feedback from the robot: the feet are not known')
-        plan = self._planner.plan(period, spacing, holes, self._feet_x)
+        plan = self._planner.plan(period, spacing, holes, self._feet_x, blind=blind)
         self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m))
         margins = ', '.join(f'{m * 1e3:.0f}' if np.isfinite(m) else '-' for m in plan.margins_m)
-        self.get_logger().info(f'plan: step {plan.step_length_m:.4f} m, offsets '
+        self.get_logger().info(f'plan{" (blind)" if blind else ""}: step '
+                               f'{plan.step_length_m:.4f} m, offsets '
                                f'{np.round(plan.offsets_m * 1e3, 1).tolist()} mm, margins '
-                               f'[{margins}] mm')
+                               f'[{margins}] mm'
+                               f'{"" if plan.photograph_next else "; next step blind"}')
         return plan
 
     # ------------------------------------------------------------------ boundary

@@ -214,6 +214,11 @@ def summarise(args, nodes, monitor, world):
         'true_period_m': float(world.segments[0].period_m) if world is not None else None,
         'mean_photograph_pause_s': float(np.mean(pauses)) if pauses else None,
         'photograph_pauses_s': [float(p) for p in pauses],
+        # Mean of each part of the pause: to the posture, estimating, planning and committing,
+        # and leaving the posture until the CPG walks (robot time, s).
+        'mean_pause_breakdown_s': ({key: float(np.mean([b[key] for b in manager.pause_breakdowns]))
+                                    for key in manager.pause_breakdowns[0]}
+                                   if manager and manager.pause_breakdowns else None),
         'outcome': manager.phase.value if manager else 'no gait manager in this process',
         'reason': manager.reason if manager else '',
         'robot_time_s': monitor.robot_time_s(),

@@ -3,6 +3,7 @@
 It only listens, so it works the same when the other nodes run in other processes.
 """
 
+import re
 import threading
 
 import numpy as np
@@ -30,6 +31,7 @@ class RunMonitor(Node):
         self._path = []
         self._manager_state = ''
         self._last_period = None
+        self._planned = '-'
         create_subscription(self, topics.STEP_COUNT, self._on_step_count)
         create_subscription(self, topics.FOOTFALLS, self._on_footfalls)
         create_subscription(self, topics.BODY_POSE, self._on_body_pose)
@@ -53,11 +55,10 @@ class RunMonitor(Node):
         rows = self.footfall_rows()
         bad = int(np.count_nonzero(rows[:, 5] > 0.5)) if len(rows) else 0
         x = self._path[-1][0] if self._path else float('nan')
-        period = f'{self._last_period * 100:.2f} cm' if self._last_period else '-'
         step = f'{self.step_lengths[-1] * 100:.2f} cm' if self.step_lengths else '-'
         total = f'/{self._total}' if self._total else ''
         print(f'step {self.step_count}{total}  t={self.robot_time_s():7.2f} s  x={x:6.3f} m  '
-              f'period {period}  step {step}  footfalls {len(rows)} ({bad} in holes)',
+              f'period {self._planned}  step {step}  footfalls {len(rows)} ({bad} in holes)',
               flush=True)
 
     def _on_footfalls(self, msg):
@@ -83,6 +84,11 @@ class RunMonitor(Node):
 
     def _on_manager_state(self, msg):
         self._manager_state = msg.data
+        # The period the step was planned from (hole_period itself also carries estimates
+        # from frames taken while walking, which the gait manager ignores).
+        if msg.data.startswith('commit:'):
+            found = re.search(r'period (\d+\.\d+) m', msg.data)
+            self._planned = f'{float(found.group(1)) * 100:.2f} cm' if found else 'blind'
         if not self._quiet and (msg.data.startswith('stopped') or msg.data.startswith('done')):
             print(f'gait manager: {msg.data}', flush=True)
 
