@@ -242,3 +242,30 @@ def test_config_validation():
         ControllerConfig(omega=-1.0)
     with pytest.raises(ValueError, match='unknown gait'):
         ControllerConfig(gait='gallop')
+
+
+def test_a_turn_makes_the_outer_legs_stride_further(controller_factory):
+    controller = controller_factory()
+    lines = controller.kinematics.line_y
+    straight = controller.predict_walk(0.10, np.zeros(6), state='ready', steps=2)
+    turn = math.radians(1.0)
+    assert controller.set_turn(turn) == turn
+    # Each leg's stride is step - turn * y of its stance line (left legs, y > 0, shorter).
+    assert_allclose(controller.kinematics.step_length_of(controller.a), 0.10 - turn * lines,
+                    atol=1e-9)
+    turning = controller.predict_walk(0.10, np.zeros(6), state='ready', steps=2)
+    # The prediction knows the turn (not a cached straight walk); the body, which it moves
+    # by the mean of the stance feet, still advances one step.
+    assert np.abs(turning.next_touchdowns - straight.next_touchdowns).max() > 1e-4
+    assert abs(turning.body_advance - straight.body_advance) < 1e-3
+    controller.set_turn(0.0)
+    assert_allclose(controller.kinematics.step_length_of(controller.a), 0.10, atol=1e-9)
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, math.radians(3.5), -math.radians(3.5)])
+def test_bad_turns_are_refused_and_the_last_one_kept(controller_factory, bad):
+    controller = controller_factory()
+    controller.set_turn(0.01)
+    with pytest.raises(ValueError, match='turn'):
+        controller.set_turn(bad)
+    assert controller.turn_per_step == 0.01

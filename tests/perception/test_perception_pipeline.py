@@ -218,3 +218,19 @@ def test_calibrate_and_estimate_clis(tmp_path, capsys):
     assert estimate.main([str(blank), '--calibration', str(cal)]) == 1
     assert 'no holes' in capsys.readouterr().err
     assert estimate.main([str(holes), '--calibration', str(tmp_path / 'none.yaml')]) == 2
+
+
+@pytest.mark.parametrize('yaw_deg', [-3.0, -1.0, 0.0, 0.5, 2.0])
+def test_hole_line_yaw_gives_the_robot_heading(pipeline, yaw_deg):
+    # The robot (and its camera) turned by yaw about base_footprint's z: the hole rows, square
+    # to the walk in the world, run at pi/2 - yaw in the robot's frame.
+    yaw = np.radians(yaw_deg)
+    c, s = np.cos(yaw), np.sin(yaw)
+    turn = np.eye(4)
+    turn[:2, :2] = [[c, -s], [s, c]]
+    field = render.HoleField(period=0.105, width=0.04, first_centre=0.27, count=12)
+    image = render.render(INTR, turn @ POSE, render.Scene(objects=(field,)),
+                          scenes.HARD_EFFECTS, rng=7)
+    result = pipeline.process(image)
+    assert result.ok, result.reason
+    npt.assert_allclose(np.pi / 2 - result.line_yaw_rad, yaw, atol=np.radians(0.15))

@@ -142,6 +142,9 @@ class ControllerConfig:
         Body height change and forward shift in the photograph posture (m).
     photograph_time : float
         Duration of each photograph transition (s).
+    max_turn_per_step : float
+        Largest accepted ``|turn|`` of :meth:`GaitController.set_turn` (rad of body yaw per
+        gait cycle).
     """
 
     rate_hz: float = 100.0
@@ -163,6 +166,7 @@ class ControllerConfig:
     photograph_dz: float = 0.0
     photograph_dx: float = -0.015
     photograph_time: float = 1.0
+    max_turn_per_step: float = math.radians(3.0)
 
     def __post_init__(self):
         positive = ('rate_hz', 'omega', 'b', 'network_a', 'lift_gain', 'step_length',
@@ -172,12 +176,14 @@ class ControllerConfig:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number, got {value!r}')
         for name in ('photograph_pitch', 'photograph_dz', 'photograph_dx', 'gamma',
-                     'coupling_strength', 'd', 'max_stroke_offset'):
+                     'coupling_strength', 'd', 'max_stroke_offset', 'max_turn_per_step'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
                 raise ValueError(f'{name} must be a finite number, got {value!r}')
         if self.max_stroke_offset < 0:
             raise ValueError(f'max_stroke_offset must be >= 0 m, got {self.max_stroke_offset}')
+        if self.max_turn_per_step < 0:
+            raise ValueError(f'max_turn_per_step must be >= 0 rad, got {self.max_turn_per_step}')
         coupling_matrix(self.gait)  # raises on an unknown gait
 
 
@@ -279,7 +285,8 @@ class GaitController:
         if self.step_length != cfg.step_length:
             raise ValueError(f'step_length {cfg.step_length} m is outside the feasible range '
                              f'{self.step_range.describe()}')
-        self.a = self.kinematics.amplitude_for(self.step_length)
+        self.turn_per_step = 0.0
+        self.a = self._amplitudes(self.step_length)
         self.stroke_offsets = np.zeros(6)
         # Eq. 12's coupling slows the locked cycle (about 10 % with Eq. 13); rescale the
         # network's omega so that the gait really has the period 2 pi / omega.
@@ -476,13 +483,26 @@ class GaitController:
                 raise ValueError(f'stroke offset of {LEG_NAMES[leg]} {o[leg]:+.4f} m exceeds '
                                  f'max_stroke_offset {self.config.max_stroke_offset:.4f} m')
         length = self.step_length if step_length is None else float(step_length)
-        self._check_stroke(self.kinematics.amplitude_for(length), o, length)
+        self._check_stroke(self._amplitudes(length), o, length)
         return o
 
-    def _check_stroke(self, a, o, length):
-        if not np.any(o):
+    def _amplitudes(self, length, turn=None):
+        """Per-leg ``a`` for a step length and a turn (default: the requested turn).
+
+        A body yaw of ``turn`` per cycle about the body centre needs each stance foot to
+        stride ``length - turn * y_i`` (``y_i``: its stance line's lateral position): the legs
+        on the outside of the turn stride further.
+        """
+        turn = self.turn_per_step if turn is None else float(turn)
+        if turn == 0.0:
+            return self.kinematics.amplitude_for(length)
+        return self.kinematics.amplitude_for(float(length) - turn * self.kinematics.line_y)
+
+    def _check_stroke(self, a, o, length, turn=None):
+        turn = self.turn_per_step if turn is None else float(turn)
+        if not np.any(o) and turn == 0.0:
             return  # the zero-offset strokes of the feasible range are checked at start
-        key = (round(float(length), 12), tuple(np.round(o, 12)))
+        key = (round(float(length), 12), round(turn, 12), tuple(np.round(o, 12)))
         problem = self._stroke_checks.get(key, False)
         if problem is False:  # not checked yet (a few ms; cached, so a node can pre-check)
             problem = self.kinematics.stroke_problem(
@@ -557,7 +577,7 @@ class GaitController:
             infeasible (the last valid value is kept).
         """
         applied, warning = self.check_step_length(step_length)
-        a = self.kinematics.amplitude_for(applied)
+        a = self._amplitudes(applied)
         self._check_stroke(a, self.stroke_offsets, applied)
         self.step_length, self.a = applied, a
         return applied, warning
@@ -578,9 +598,54 @@ class GaitController:
         """
         applied, warning = self.check_step_length(step_length)
         o = self.check_stroke_offsets(offsets, applied)
-        self.step_length, self.a = applied, self.kinematics.amplitude_for(applied)
+        self.step_length, self.a = applied, self._amplitudes(applied)
         self.stroke_offsets = o.copy()
         return applied, warning, o.copy()
+
+    def set_turn(self, turn):
+        """Request a body yaw per gait cycle (rad, + counter-clockwise, REP 103).
+
+        The legs on the outside of the turn stride further (:meth:`_amplitudes`); like the
+        step length, each leg takes the new stride up during its next swing. Used to hold the
+        heading: a small correction per step, not for sharp turns.
+
+        Parameters
+        ----------
+        turn : float
+            Yaw per gait cycle (rad), ``|turn| <= max_turn_per_step``.
+
+        Returns
+        -------
+        float
+            The turn applied.
+
+        Raises
+        ------
+        ValueError
+            For a non-finite turn, one beyond ``max_turn_per_step``, or one the current step
+            length and offsets cannot walk (nothing changes).
+        """
+        value, a = self.check_turn(turn)
+        self.turn_per_step, self.a = value, a
+        return value
+
+    def check_turn(self, turn):
+        """Validate a turn for :meth:`set_turn` without applying it (cached kinematic check).
+
+        Returns
+        -------
+        turn : float
+        a : numpy.ndarray, shape (6,)
+            The half-widths it gives at the requested step length.
+        """
+        value = float(turn)
+        limit = self.config.max_turn_per_step
+        if not math.isfinite(value) or abs(value) > limit + 1e-12:
+            raise ValueError(f'turn must be a finite yaw per step within +-{limit:.4f} rad, got '
+                             f'{value}; keeping {self.turn_per_step:.4f} rad')
+        a = self._amplitudes(self.step_length, value)
+        self._check_stroke(a, self.stroke_offsets, self.step_length, value)
+        return value, a
 
     # ------------------------------------------------------------------ commands
     def command(self, command, count=None):
@@ -931,7 +996,8 @@ class GaitController:
         else:
             raise ValueError(f"state must be None, 'ready' or a PausedState, got {state!r}")
         applied, _, o = twin.set_stroke(step_length, offsets)
-        key = key_state + (round(applied, 12), tuple(np.round(o, 12)), int(steps))
+        key = key_state + (round(applied, 12), round(self.turn_per_step, 12),
+                           tuple(np.round(o, 12)), int(steps))
         cached = self._prediction_cache.get(key)
         if cached is not None:
             return cached

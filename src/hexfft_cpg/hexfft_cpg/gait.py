@@ -282,8 +282,9 @@ class GaitKinematics:
 
         Parameters
         ----------
-        step_length : float
-            Body advance per gait cycle (m), > 0.
+        step_length : float or array_like, shape (6,)
+            Body advance per gait cycle (m), > 0; per leg, a stride of each foot along its
+            stance line (legs on the outside of a turn stride further).
 
         Returns
         -------
@@ -295,18 +296,20 @@ class GaitKinematics:
         ValueError
             If ``step_length`` is not positive or no ``a`` keeps the leg on its line.
         """
-        step_length = float(step_length)
-        if not (math.isfinite(step_length) and step_length > 0):
-            raise ValueError(f'step_length must be positive (m), got {step_length}')
-        r = 0.5 * step_length / self.line_distance
+        lengths = np.asarray(step_length, dtype=np.float64)
+        if lengths.shape not in ((), (NUM_LEGS,)) or not np.all(np.isfinite(lengths)) or \
+                not np.all(lengths > 0):
+            raise ValueError(f'step_length must be positive (m), one or one per leg, got '
+                             f'{step_length}')
+        r = 0.5 * lengths / self.line_distance
         k = 1.0 / np.tan(self.neutral_angle)
         k2 = k * k
         a = np.arctan(r / ((1.0 + k2) + np.sqrt((1.0 + k2) ** 2 + r * r * k2)))
         limit = np.minimum(self.neutral_angle, math.pi - self.neutral_angle)
         bad = np.flatnonzero(~(a < limit))
         if bad.size:
-            raise ValueError(f'step length {step_length} m is geometrically impossible for '
-                             f'leg {int(bad[0])}')
+            raise ValueError(f'step length {np.broadcast_to(lengths, (NUM_LEGS,))[bad[0]]} m is '
+                             f'geometrically impossible for leg {int(bad[0])}')
         return a
 
     # ------------------------------------------------------------------ feasibility

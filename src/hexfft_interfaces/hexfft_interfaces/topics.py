@@ -75,6 +75,10 @@ STROKE_OFFSETS = TopicSpec(
     'stroke_offsets', Float64MultiArray, qos.COMMAND, 'm, 6 values in canonical leg order',
     "Shift of each leg's stroke centre along the heading (+ forward), so each foot lands in "
     'a gap; applied during that leg\'s swing.')
+STEP_TURN = TopicSpec(
+    'step_turn', Float64, qos.COMMAND, 'rad per gait cycle, + counter-clockwise',
+    'Requested body yaw per step, to hold the heading square to the hole rows: the legs on '
+    'the outside of the turn stride further; applied during each leg\'s swing.')
 GAIT_COMMAND = TopicSpec(
     'gait_command', String, qos.COMMAND, 'walk [N], stop, photograph, stand',
     'Command to the CPG node.')
@@ -113,8 +117,8 @@ CLOCK = TopicSpec(
 
 TOPICS = (
     CAMERA_IMAGE, CAMERA_INFO, HOLE_PERIOD, HOLE_SPACING, HOLE_CONFIDENCE, HOLES,
-    PERCEPTION_DEBUG_IMAGE, STEP_LENGTH, STROKE_OFFSETS, GAIT_COMMAND, GAIT_STATE, STEP_COUNT,
-    CPG_STATUS,
+    PERCEPTION_DEBUG_IMAGE, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN, GAIT_COMMAND, GAIT_STATE,
+    STEP_COUNT, CPG_STATUS,
     JOINT_COMMANDS, JOINT_STATES, FOOTFALLS, BODY_POSE, GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
 )
 """All topics of the contract, in the order of the README table."""

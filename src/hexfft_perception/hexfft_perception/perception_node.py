@@ -225,7 +225,8 @@ class PerceptionNode(Node):
                         throttle_duration_sec=self._warn_period)
             return
         self._holes_pub.publish(holes_to_pose_array(
-            result.hole_centres_x, result.hole_centres_y, stamp=msg.header.stamp))
+            result.hole_centres_x, result.hole_centres_y, line_yaw=result.line_yaw_rad,
+            stamp=msg.header.stamp))
         self._period_pub.publish(Float64(data=float(result.period_m)))
         self._spacing_pub.publish(Float64(data=float(result.spacing_m)))
         self._confidence_pub.publish(Float64(data=float(result.confidence)))

@@ -144,6 +144,10 @@ class HoleEstimate:
         Period in bird's-eye pixels.
     hole_centres_x, hole_centres_y : tuple of float
         Complete holes' centres (m) in ``base_footprint``, nearest first.
+    line_yaw_rad : float
+        Direction of the holes' centre lines in ``base_footprint`` (rad, median over the
+        complete holes): pi/2 for holes straight across the walk; a robot turned by ``psi``
+        (counter-clockwise) from square to the rows sees ``pi/2 - psi``.
     n_holes : int
         Complete holes used.
     n_partial : int
@@ -174,6 +178,7 @@ class HoleEstimate:
     period_px: float = math.nan
     hole_centres_x: tuple = ()
     hole_centres_y: tuple = ()
+    line_yaw_rad: float = math.pi / 2
     n_holes: int = 0
     n_partial: int = 0
     n_rejected: int = 0
@@ -194,6 +199,7 @@ class HoleEstimate:
             'n_partial': self.n_partial, 'n_rejected': self.n_rejected,
             'hole_centres_x_m': list(self.hole_centres_x),
             'hole_centres_y_m': list(self.hole_centres_y),
+            'line_yaw_rad': self.line_yaw_rad,
             'timings_ms': dict(self.timings_ms),
         }
         out['method'] = self.method
@@ -330,11 +336,14 @@ class HolePipeline:
                        for b in complete])[order]
         width_m = float(np.median(hole_widths)) * m_per_px
         period_m = period_px * m_per_px
+        # Bird's-eye rows run along -x and columns along -y at one scale, so a centre line
+        # of slope dv/du points along (slope, 1) in (x, y).
+        line_yaw = math.atan2(1.0, float(np.median([b.slope for b in complete])))
         return HoleEstimate(
             ok=True, reason='', period_m=period_m, spacing_m=period_m - width_m,
             hole_width_m=width_m, confidence=float(confidence), period_px=float(period_px),
             hole_centres_x=tuple(float(x) for x in xs),
-            hole_centres_y=tuple(float(y) for y in ys), period=est,
+            hole_centres_y=tuple(float(y) for y in ys), line_yaw_rad=line_yaw, period=est,
             timings_ms=timings(t1, t2, t3, t4), profile=profile if keep_images else None,
             **common)
 

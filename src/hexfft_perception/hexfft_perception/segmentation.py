@@ -122,6 +122,9 @@ class HoleBlob:
         Angle of the long axis from the lateral axis.
     partial : bool
         Cut by the top or bottom edge of the view (not used for the period).
+    slope : float
+        Signed slope ``dv/du`` of the hole's centre line (least squares over its area, from
+        the contour's central moments): 0 for a hole straight across the view.
     """
 
     row_top: int
@@ -132,6 +135,7 @@ class HoleBlob:
     centre_v: float
     tilt_deg: float
     partial: bool
+    slope: float = 0.0
 
     @property
     def width_px(self):
@@ -241,8 +245,11 @@ def segment_holes(birdseye_bgr, scale, config=None):
         moments = cv2.moments(contour)
         centre_u = moments['m10'] / moments['m00'] if moments['m00'] else cu
         centre_v = moments['m01'] / moments['m00'] if moments['m00'] else cv
+        # Regression of v on u over the hole's area: exact for a band cut by the view's sides.
+        slope = moments['mu11'] / moments['mu20'] if moments['mu20'] > 0 else 0.0
         candidates.append((contour, HoleBlob(y, y + h - 1, x, x + w - 1, float(centre_u),
-                                             float(centre_v), float(tilt), bool(partial))))
+                                             float(centre_v), float(tilt), bool(partial),
+                                             float(slope))))
     complete = [blob.width_px for _, blob in candidates if not blob.partial]
     if len(complete) >= 2:
         median = float(np.median(complete))
