@@ -49,5 +49,10 @@ hexa_bridge:
     camera_rate_hz: 10.0
     camera_quality: 85
     feedback_rate_hz: 50.0
+    # Clock sync (protocol revision 1.1, with a skill that lists time_sync): camera frames are
+    # stamped with their capture time. Pings every 0.1 s until clock_sync_window samples are in,
+    # then every clock_sync_period_s; the least-delay sample of the window is used.
+    clock_sync_period_s: 1.0
+    clock_sync_window: 16
     # Seconds between repeated warnings of the same kind.
     warn_period_s: 2.0

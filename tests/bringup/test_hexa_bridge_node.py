@@ -193,3 +193,96 @@ def test_bad_parameters_fail_loudly(ros_context, monkeypatch):
         with pytest.raises(ValueError, match=match):
             HexaBridgeNode(context=ros_context, start_link=False, parameter_overrides=[
                 Parameter('token_env', value=TOKEN_VAR), Parameter(name, value=value)])
+
+
+ROBOT_CLOCK_OFFSET_S = 86400.125
+"""The fake robot's clock runs this far ahead of this machine's monotonic clock."""
+
+
+def _peer_with(camera_file, **config):
+    return FakeHexaPeer(Secret(TOKEN), PeerConfig(**config), noise=False,
+                        camera_file=camera_file,
+                        robot_config=FakeRobotConfig(physics_dt_s=0.005)).start()
+
+
+def _ros_minus_monotonic_ns():
+    """System (ROS) clock minus monotonic clock, from the closest of a few paired readings."""
+    pairs = []
+    for _ in range(20):
+        a = time.monotonic_ns()
+        wall = time.time_ns()
+        b = time.monotonic_ns()
+        pairs.append((b - a, wall - (a + b) // 2))
+    return min(pairs)[1]
+
+
+def test_images_are_stamped_with_their_capture_time(executor, ros_context, camera_file,
+                                                    monkeypatch):
+    peer = _peer_with(camera_file, clock_offset_s=ROBOT_CLOCK_OFFSET_S)
+    g = Graph(executor, ros_context, peer.url, camera_file, monkeypatch=monkeypatch)
+    try:
+        assert wait_for_subscribers(executor, g.commands)
+        # The offset is measured (fast pings until the window of 16 is full), then images come.
+        assert g.spin_until(lambda: g.bridge.status().get('clock_sync_replies', 0) >= 16, 10.0), \
+            g.bridge.status()
+        seen = len(g.images)
+        assert g.spin_until(lambda: len(g.images) >= seen + 10)
+        status = g.bridge.status()
+        assert status['time_sync'] and status['camera_stamped_capture'] >= 10
+        np.testing.assert_allclose(status['clock_offset_s'], ROBOT_CLOCK_OFFSET_S,
+                                   atol=status['clock_error_bound_s'])
+        captures = dict(peer.capture_log)              # camera seq -> robot capture time
+        by_stamp = {stamp_ns: (t, bound) for t, stamp_ns, bound, _ in g.bridge.camera_stamps}
+        ros_minus_mono_ns = _ros_minus_monotonic_ns()
+        checked, errors, lags = 0, [], []
+        for image in g.images.messages[seen:]:
+            stamp_ns = image.header.stamp.sec * 10 ** 9 + image.header.stamp.nanosec
+            robot_t, bound = by_stamp[stamp_ns]
+            assert robot_t in captures.values()         # the time the peer took it at
+            if bound is None:
+                continue  # stamped on arrival before the first estimate
+            # Where the capture lies on this machine's clock, from the peer's configuration.
+            expected_ns = (robot_t - ROBOT_CLOCK_OFFSET_S) * 1e9 + ros_minus_mono_ns
+            # Stated bound: the clock-sync error bound (half the least round trip) plus 1 ms
+            # for reading two clocks one after the other, in the bridge and here.
+            assert abs(stamp_ns - expected_ns) <= (bound + 1e-3) * 1e9, (
+                stamp_ns - expected_ns, bound)
+            errors.append(abs(stamp_ns - expected_ns) * 1e-6)
+            lags.append(next(r for t, s, _, r in g.bridge.camera_stamps if s == stamp_ns)
+                        * 1e-6 - (robot_t - ROBOT_CLOCK_OFFSET_S) * 1e3)
+            checked += 1
+        assert checked >= 10
+        print(f'\ncapture stamps: {checked} frames, |stamp - capture| max {max(errors):.3f} ms '
+              f'(bound {status["clock_error_bound_s"] * 1e3:.3f} ms + 1 ms); arrival came '
+              f'{np.median(lags):.1f} ms (median) after the capture')
+        assert status['clock_error_bound_s'] < 0.05
+        assert peer.violations == 0, peer.counters
+    finally:
+        g.close()
+        peer.stop()
+
+
+def test_a_skill_without_time_sync_gets_arrival_stamps_and_one_warning(
+        executor, ros_context, camera_file, monkeypatch):
+    peer = _peer_with(camera_file, clock_offset_s=ROBOT_CLOCK_OFFSET_S, time_sync=False)
+    g = Graph(executor, ros_context, peer.url, camera_file, monkeypatch=monkeypatch)
+    try:
+        assert wait_for_subscribers(executor, g.commands)
+        assert g.spin_until(lambda: len(g.images) >= 5)
+        status = g.bridge.status()
+        assert not status['time_sync'] and status['clock_offset_s'] is None
+        assert status.get('camera_stamped_capture', 0) == 0
+        assert status['camera_stamped_arrival'] >= 5
+        assert g.bridge._warned_no_time_sync
+        # Arrival stamps: after the capture, on this machine's clock (not a day off).
+        ros_minus_mono_ns = _ros_minus_monotonic_ns()
+        for t, stamp_ns, bound, received_ns in list(g.bridge.camera_stamps):
+            assert bound is None
+            capture_ns = (t - ROBOT_CLOCK_OFFSET_S) * 1e9 + ros_minus_mono_ns
+            assert capture_ns - 1e6 <= stamp_ns <= received_ns + ros_minus_mono_ns + 1e6
+        # The bridge never sent a 1.0 skill a message it does not know.
+        assert peer.counters.get('time_syncs', 0) == 0
+        assert peer.violations == 0, peer.counters
+    finally:
+        g.close()
+        peer.stop()

@@ -184,8 +184,12 @@ def test_peer_holds_by_itself_when_the_bridge_goes_silent(linked):
 def test_peer_rejects_frames_above_its_rate(linked):
     peer, link, rec = linked
     deg = rec.welcomes[0]['deg']
-    for seq in range(1, 41):  # a burst far above 200 Hz
-        link.send(proto.encode(proto.joints(seq, deg, 10)))
+    # 120 frames as fast as the link takes them (in batches below its outbox of 32): far above
+    # 200 Hz and the burst of 50 frames.
+    for batch in range(4):
+        for seq in range(30 * batch + 1, 30 * batch + 31):
+            link.send(proto.encode(proto.joints(seq, deg, 10)))
+        assert wait_for(lambda n=30 * (batch + 1): link.counters['frames_sent'] >= n)
     assert wait_for(lambda: peer.counters['violation_rate_exceeded'] > 0)
     assert wait_for(lambda: any(m['type'] == 'error' and m['code'] == 'rate_exceeded'
                                 for m in rec.messages))

@@ -37,6 +37,43 @@ def test_robot_messages_round_trip():
     assert _roundtrip(proto.held('link_lost', DEG), proto.decode_robot_message)['deg'] == DEG
 
 
+def test_revision_1_1_features_and_clock_sync_round_trip():
+    hello = _roundtrip(proto.hello('tok', 100, 250, 50, 10, 85), proto.decode_bridge_message)
+    assert hello['features'] == [proto.FEATURE_TIME_SYNC]
+    welcome = _roundtrip(proto.welcome('s1', DEG, 250, 200, 1280, 720, 10,
+                                       features=(proto.FEATURE_TIME_SYNC, 'future_thing')),
+                         proto.decode_robot_message)
+    assert welcome['features'] == [proto.FEATURE_TIME_SYNC, 'future_thing']
+    ping = _roundtrip(proto.time_sync(12, 3.25), proto.decode_bridge_message)
+    assert (ping['seq'], ping['t0']) == (12, 3.25)
+    reply = _roundtrip(proto.time_sync_reply(12, 3.25, 1003.5, 1003.5001),
+                       proto.decode_robot_message)
+    assert (reply['seq'], reply['t0'], reply['t1'], reply['t2']) == (12, 3.25, 1003.5, 1003.5001)
+    with pytest.raises(ValueError):
+        proto.time_sync(1, float('inf'))
+
+
+def test_a_revision_1_0_peer_has_no_features():
+    welcome = proto.welcome('s1', DEG, 250, 200, 1280, 720, 10)
+    assert 'features' not in welcome
+    assert proto.decode_robot_message(proto.encode(welcome))['features'] == []
+    hello = proto.hello('tok', 100, 250, 50, 10, 85)
+    del hello['features']
+    assert proto.decode_bridge_message(proto.encode(hello))['features'] == []
+
+
+@pytest.mark.parametrize('text', [
+    '{"type": "time_sync_reply", "seq": 1, "t0": 1.0, "t1": 5.0, "t2": 4.9}',
+    '{"type": "time_sync_reply", "seq": 1, "t0": 1.0, "t1": 5.0}',
+    '{"type": "time_sync_reply", "seq": 1, "t0": 1.0, "t1": "5", "t2": 5.0}',
+    '{"type": "welcome", "features": "time_sync"}',
+])
+def test_bad_clock_sync_frames_are_named(text):
+    with pytest.raises(proto.ProtocolError) as info:
+        proto.decode_robot_message(text)
+    assert info.value.code == proto.SCHEMA
+
+
 def test_each_side_accepts_only_its_peer_s_messages():
     with pytest.raises(proto.ProtocolError) as info:
         proto.decode_robot_message(proto.encode(proto.joints(1, DEG, 10)))
@@ -65,6 +102,11 @@ def test_each_side_accepts_only_its_peer_s_messages():
      + json.dumps([[90, 90, 45]] * 5 + [[90, 90, 'NaN']]).replace('"NaN"', 'NaN') + '}',
      proto.SCHEMA),
     ('{"type": "hold", "seq": 1, "reason": "tired"}', proto.SCHEMA),
+    ('{"type": "time_sync", "seq": 1}', proto.SCHEMA),
+    ('{"type": "time_sync", "seq": 1, "t0": Infinity}', proto.SCHEMA),
+    ('{"type": "hello", "protocol": "hexfft-hexa", "version": 1, "token": "t", "client": "c", '
+     '"command_rate_hz": 100, "hold_timeout_ms": 250, "feedback_rate_hz": 50, '
+     '"camera": {"rate_hz": 10, "quality": 85}, "features": [1]}', proto.SCHEMA),
 ])
 def test_bad_bridge_frames_are_named(text, code):
     with pytest.raises(proto.ProtocolError) as info:

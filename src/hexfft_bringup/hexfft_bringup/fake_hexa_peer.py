@@ -5,7 +5,10 @@ It implements ``docs/hexa-protocol.md`` as the Go skill on the robot must: the `
 validated (schema, sequence, HEXA ranges, rate) and answered with an ``error`` when it breaks the
 protocol, moves interpolated over each frame's ``duration_ms`` (what ``hexabody.MoveLegs`` does),
 ``hold`` on request, on its own watchdog (bridge silent for ``hold_timeout_ms``) and on link
-loss, joint feedback at the requested rate and JPEG camera frames.
+loss, joint feedback at the requested rate, JPEG camera frames stamped with their capture time
+and the clock-sync replies of protocol revision 1.1, all on the skill's own monotonic clock
+(:meth:`FakeHexaPeer.robot_clock`, the peer's ``time.monotonic()`` plus
+:attr:`PeerConfig.clock_offset_s`, so a test can give the robot a clock of its own).
 
 The robot is :class:`hexfft_bringup.fake_robot.FakeRobot` on the hole world
 (:func:`hexfft_bringup.simulation.build_simulation`): the joints it is sent drive the same
@@ -65,6 +68,9 @@ class PeerConfig:
     max_rate_hz : float
         Largest joint frame rate accepted (token bucket with ``rate_burst`` frames).
     rate_burst : int
+        Frames that may arrive at once: a quarter second at 200 Hz, as long as the hold
+        timeout, so the backlog of a link (or a process) that stalled for less than that is not
+        refused when it catches up (10 frames were refused on a loaded 2-core machine).
     physics_rate_hz : float
         How often the simulation is advanced.
     max_text_bytes : int
@@ -73,6 +79,12 @@ class PeerConfig:
         JPEG quality (1..100) unless the hello asks for another.
     max_camera_rate_hz, max_feedback_rate_hz : float
         Caps on what the hello may request.
+    clock_offset_s : float
+        The skill's clock minus this machine's ``time.monotonic()`` (s): every robot time on
+        the wire (camera ``t``, ``joint_state.t``, ``time_sync_reply.t1``/``t2``) is on it.
+    time_sync : bool
+        Offer the ``time_sync`` feature (revision 1.1). False: a revision 1.0 skill, which
+        lists no features and answers a ``time_sync`` message as an unknown type (``schema``).
     """
 
     host: str = '127.0.0.1'
@@ -80,15 +92,19 @@ class PeerConfig:
     path: str = proto.DEFAULT_PATH
     hold_timeout_ms: int = 250
     max_rate_hz: float = 200.0
-    rate_burst: int = 10
+    rate_burst: int = 50
     physics_rate_hz: float = 100.0
     max_text_bytes: int = proto.DEFAULT_MAX_TEXT_BYTES
     camera_enabled: bool = True
     camera_quality: int = 85
     max_camera_rate_hz: float = 30.0
     max_feedback_rate_hz: float = 100.0
+    clock_offset_s: float = 0.0
+    time_sync: bool = True
 
     def __post_init__(self):
+        if not math.isfinite(float(self.clock_offset_s)):
+            raise ValueError(f'clock_offset_s must be finite, got {self.clock_offset_s!r}')
         if not 0 <= int(self.port) < 65536:
             raise ValueError(f'port must be 0..65535, got {self.port}')
         if not 20 <= int(self.hold_timeout_ms) <= proto.MAX_DURATION_MS:
@@ -155,6 +171,9 @@ class FakeHexaPeer:
         ``joint_frames``, ``holds`` ..., and one ``violation_<code>`` per rejected frame.
     receive_log : collections.deque
         ``(seq, monotonic_ns)`` of the latest received joint frames.
+    capture_log : collections.deque
+        ``(camera_seq, t)`` of the latest camera frames sent: ``t`` is the capture time on the
+        robot's clock, as in the frame's header.
     delay_s : float
         Fault: delay applied to every message in both directions.
     refuse_token : bool
@@ -175,6 +194,7 @@ class FakeHexaPeer:
         self.mapper = JointMapper(model, margin_deg=0.0)
         self.counters = collections.Counter()
         self.receive_log = collections.deque(maxlen=4096)
+        self.capture_log = collections.deque(maxlen=4096)
         self.delay_s = 0.0
         self.refuse_token = False
         self.held = True
@@ -196,6 +216,10 @@ class FakeHexaPeer:
         self.port = None
 
     # ------------------------------------------------------------------ life cycle
+    def robot_clock(self):
+        """The skill's monotonic clock (s): every robot time it sends is read from here."""
+        return time.monotonic() + self.config.clock_offset_s
+
     @property
     def url(self):
         """``ws://host:port/path`` of the running server."""
@@ -316,6 +340,11 @@ class FakeHexaPeer:
                 'summary': robot.summary(),
             }
 
+    def footfalls(self):
+        """Every footfall so far (list of rows, see ``FakeRobot.footfalls``; thread-safe)."""
+        with self._lock:
+            return np.asarray(self.simulation.robot.footfalls).tolist()
+
     @property
     def violations(self):
         """Number of frames from the bridge that broke the protocol."""
@@ -323,9 +352,11 @@ class FakeHexaPeer:
 
     # ------------------------------------------------------------------ protocol
     async def _send(self, session, msg):
-        text = msg if isinstance(msg, (str, bytes)) else proto.encode(msg)
         if self.delay_s > 0:
             await asyncio.sleep(self.delay_s)
+        if isinstance(msg, dict) and msg['type'] == proto.TIME_SYNC_REPLY:
+            msg['t2'] = self.robot_clock()  # as late as possible: right before the write
+        text = msg if isinstance(msg, (str, bytes)) else proto.encode(msg)
         session.last_sent = time.monotonic()
         with contextlib.suppress(ConnectionClosed):
             await session.ws.send(text)
@@ -388,7 +419,8 @@ class FakeHexaPeer:
         await self._send(session, proto.welcome(
             session.id, deg, int(session.hold_timeout_s * 1e3), self.config.max_rate_hz,
             cam.width, cam.height, session.camera_rate_hz if self.config.camera_enabled else 0,
-            self.mapper.hardware_lower_deg, self.mapper.hardware_upper_deg))
+            self.mapper.hardware_lower_deg, self.mapper.hardware_upper_deg,
+            features=(proto.FEATURE_TIME_SYNC,) if self.config.time_sync else ()))
         try:
             async for raw in ws:
                 received_ns = time.monotonic_ns()
@@ -425,8 +457,12 @@ class FakeHexaPeer:
             self._violation(session, exc.code, exc.detail)
             return
         kind = msg['type']
+        t1 = self.robot_clock()
         if kind == proto.HELLO:
             self._violation(session, proto.SCHEMA, 'hello after the handshake')
+            return
+        if kind == proto.TIME_SYNC and not self.config.time_sync:
+            self._violation(session, proto.SCHEMA, "unknown message type 'time_sync'")
             return
         seq = msg['seq']
         if seq <= session.last_seq:
@@ -435,6 +471,11 @@ class FakeHexaPeer:
         session.last_seq = seq
         if kind == proto.HEARTBEAT:
             self.counters['heartbeats'] += 1
+            return
+        if kind == proto.TIME_SYNC:
+            # Answered at once from the read loop; t2 is taken right before the write.
+            self.counters['time_syncs'] += 1
+            self._send_soon(session, proto.time_sync_reply(seq, msg['t0'], t1, t1))
             return
         if kind == proto.HOLD:
             self.counters['holds'] += 1
@@ -521,7 +562,7 @@ class FakeHexaPeer:
             with self._lock:
                 robot = self.simulation.robot
                 deg = self.mapper.to_hexa(robot.measured_joint_positions())
-                t = robot.time_s
+                t = self.robot_clock()
             session.out_seq += 1
             self._send_soon(session, proto.joint_state(session.out_seq, t, deg))
 
@@ -553,12 +594,13 @@ class FakeHexaPeer:
             start = time.monotonic()
             with self._lock:
                 pose = self.simulation.robot.body_transform
-                t = self.simulation.robot.time_s
+                t = self.robot_clock()  # the capture: the pose the picture shows
             image = await asyncio.to_thread(self.simulation.camera.render, pose)
             jpeg = await asyncio.to_thread(self._encode_jpeg, image, session.quality)
             if self._session is session:
                 session.camera_seq += 1
                 self.counters['camera_frames'] += 1
+                self.capture_log.append((session.camera_seq, t))
                 self._send_soon(session, proto.encode_camera_frame(
                     session.camera_seq % 2 ** 32, t, jpeg))
             await asyncio.sleep(max(0.0, 1.0 / rate - (time.monotonic() - start)))
@@ -574,6 +616,7 @@ def _serve_in_child(conn, token, config, peer_kwargs):
     del token
     conn.send(('ok', peer.port))
     requests = {'snapshot': peer.snapshot, 'drop_link': peer.drop_link,
+                'footfalls': peer.footfalls,
                 'set_delay_s': lambda value: setattr(peer, 'delay_s', float(value))}
     try:
         while True:
@@ -657,6 +700,10 @@ class FakeHexaPeerProcess:
         """:meth:`FakeHexaPeer.snapshot` of the child."""
         return self._request('snapshot')
 
+    def footfalls(self):
+        """:meth:`FakeHexaPeer.footfalls` of the child."""
+        return self._request('footfalls')
+
     def drop_link(self):
         """:meth:`FakeHexaPeer.drop_link` in the child."""
         self._request('drop_link')
@@ -719,6 +766,12 @@ def main(argv=None):
     parser.add_argument('--drop-every-s', type=float, default=0.0,
                         help='fault: drop the link this often (0 = never)')
     parser.add_argument('--refuse-token', action='store_true', help='fault: refuse every token')
+    parser.add_argument('--clock-offset-s', type=float, default=0.0,
+                        help="the robot clock's offset from this machine's monotonic clock "
+                             '(s); the bridge measures it with time_sync')
+    parser.add_argument('--no-time-sync', action='store_true',
+                        help='behave as a protocol revision 1.0 skill (no time_sync: the '
+                             'bridge stamps camera frames on arrival)')
     args = parser.parse_args(argv)
     try:
         token, warning = load_token(args.token_file)
@@ -732,7 +785,9 @@ def main(argv=None):
               file=sys.stderr)
     initial_q = ready_posture() if args.initial_posture == 'ready' else None
     peer = FakeHexaPeer(token, PeerConfig(host=args.host, port=args.port,
-                                          camera_enabled=not args.no_camera),
+                                          camera_enabled=not args.no_camera,
+                                          clock_offset_s=args.clock_offset_s,
+                                          time_sync=not args.no_time_sync),
                         world_file=args.world_file, camera_file=args.camera_file,
                         noise=not args.no_noise, initial_q=initial_q)
     peer.delay_s = args.delay_ms * 1e-3

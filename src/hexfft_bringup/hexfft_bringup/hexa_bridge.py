@@ -186,7 +186,8 @@ class Mode(enum.StrEnum):
 
 _COUNTERS = ('commands_received', 'commands_ignored', 'commands_merged', 'frames_sent',
              'holds_sent', 'heartbeats_sent', 'clamped_values', 'slew_limited_frames',
-             'watchdog_holds', 'stops', 'resumes', 'sessions', 'robot_holds', 'robot_errors')
+             'watchdog_holds', 'stops', 'resumes', 'sessions', 'robot_holds', 'robot_errors',
+             'time_syncs_sent')
 
 
 class HexaBridge:
@@ -438,6 +439,19 @@ class HexaBridge:
         return []
 
     # ------------------------------------------------------------------ time
+    def time_sync_seq(self, now):
+        """Sequence number for a ``time_sync`` ping sent now, or None while disconnected.
+
+        The ping is stamped when it leaves (:mod:`hexfft_bringup.hexa_clock`), so the caller
+        builds it; it shares the sequence counter and, like any message, feeds the skill's
+        watchdog (no heartbeat is due after it).
+        """
+        if self.mode is Mode.DISCONNECTED:
+            return None
+        self._last_sent_t = now
+        self.counters['time_syncs_sent'] += 1
+        return self._next_seq()
+
     def tick(self, now):
         """Periodic work: start-up frames, watchdog, merged commands, heartbeats."""
         cfg = self.config

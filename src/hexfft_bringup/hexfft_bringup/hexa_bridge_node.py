@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 from hexfft_cpg.kinematics import load_hexa_model
@@ -37,6 +38,7 @@ from hexfft_perception.camera import load_camera_config
 from . import hexa_protocol as proto
 from .fake_robot import standing_posture
 from .hexa_bridge import TOKEN_ENV, Backoff, BridgeConfig, HexaBridge, JointMapper, load_token
+from .hexa_clock import ClockSync
 from .hexa_link import HexaLink, LinkHandlers
 
 _PARAMETERS = {
@@ -68,6 +70,10 @@ _PARAMETERS = {
     'camera_rate_hz': 10.0,
     'camera_quality': 85,
     'feedback_rate_hz': 50.0,
+    # Clock sync with a skill that offers it (protocol revision 1.1): ping period once the
+    # window of samples is full (faster before), samples the least-delay estimate is taken from.
+    'clock_sync_period_s': 1.0,
+    'clock_sync_window': 16,
     'warn_period_s': 2.0,
     # Where the start-up move goes (18 rad, canonical order); [0.0] = the model's standing
     # posture. Bringup passes the CPG's ready posture, so the first commands drag no foot.
@@ -129,6 +135,13 @@ class HexaBridgeNode(Node, LinkHandlers):
         (diagnostics and the latency benchmark).
     camera_latencies_ns : collections.deque of (int, int)
         ``(received_ns, published_ns)`` of the latest camera frames.
+    camera_stamps : collections.deque of tuple
+        ``(robot_t, stamp_ns, error_bound_s, received_ns)`` of the latest published frames:
+        the capture time the frame carried (skill clock, s), the stamp it got (ROS time, ns),
+        the bound on the clock-sync error behind that stamp (s; None for an arrival stamp) and
+        when it arrived (monotonic ns).
+    clock_sync : hexfft_bringup.hexa_clock.ClockSync
+        Offset of the skill's clock (bridge monotonic clock); reset at every session.
     """
 
     def __init__(self, start_link=True, **kwargs):
@@ -146,7 +159,12 @@ class HexaBridgeNode(Node, LinkHandlers):
         self.counters = collections.Counter()
         self.command_receipts = collections.deque(maxlen=4096)
         self.camera_latencies_ns = collections.deque(maxlen=1024)
+        self.camera_stamps = collections.deque(maxlen=1024)
         self.link_state = None
+        self._clock_lock = threading.Lock()
+        self._time_sync = False
+        self._warned_no_time_sync = False
+        self._announced_clock = False
 
         self._joint_pub = create_publisher(self, topics.JOINT_STATES)
         self._image_pub = create_publisher(self, topics.CAMERA_IMAGE)
@@ -225,6 +243,10 @@ class HexaBridgeNode(Node, LinkHandlers):
         if not 1 <= self._camera_quality <= 100:
             raise ValueError('camera_quality must be 1..100')
         self._warn_period_s = positive('warn_period_s')
+        window = int(p['clock_sync_window'])
+        if not 1 <= window <= 1000:
+            raise ValueError(f'clock_sync_window must be 1..1000, got {window}')
+        self.clock_sync = ClockSync(period_s=positive('clock_sync_period_s'), window=window)
         self._intrinsics, _ = load_camera_config(p['camera_file'] or None)
 
     @staticmethod
@@ -286,8 +308,24 @@ class HexaBridgeNode(Node, LinkHandlers):
                 self._send(self.bridge.resume(now))
 
     def _tick(self):
+        now = time.monotonic()
         with self._lock:
-            self._send(self.bridge.tick(time.monotonic()))
+            self._send(self.bridge.tick(now))
+            if self._time_sync:
+                with self._clock_lock:
+                    due = self.clock_sync.due(now)
+                    if due:
+                        self.clock_sync.requested(now)
+                seq = self.bridge.time_sync_seq(now) if due else None
+                if seq is not None:  # queued under the lock: seq order is send order
+                    self.link.send(lambda: self._time_sync_text(seq))
+
+    def _time_sync_text(self, seq):
+        """The ping, stamped as it leaves (called by the link right before the write)."""
+        t0 = time.monotonic()
+        with self._clock_lock:
+            self.clock_sync.sent(seq, t0)
+        return proto.encode(proto.time_sync(seq, t0))
 
     def wait_for_link(self, timeout_s):
         """Block until the link is up (True), refused for good or ``timeout_s`` passed (False).
@@ -322,6 +360,12 @@ class HexaBridgeNode(Node, LinkHandlers):
         status['camera_frames_replaced'] = self._camera.replaced
         status['link_state'] = self.link_state
         status['link_refused'] = self.link.refused
+        with self._clock_lock:
+            estimator = self.clock_sync.estimator
+            status.update({f'clock_sync_{k}': v for k, v in self.clock_sync.counters.items()})
+            status['time_sync'] = self._time_sync
+            status['clock_offset_s'] = estimator.offset_s
+            status['clock_error_bound_s'] = estimator.error_bound_s
         return status
 
     # ------------------------------------------------------------------ link handlers
@@ -335,6 +379,15 @@ class HexaBridgeNode(Node, LinkHandlers):
                                     f'(token from {self._token_source})')
 
     def on_welcome(self, msg, now):
+        with self._clock_lock:
+            self.clock_sync.reset()
+            self._time_sync = proto.FEATURE_TIME_SYNC in msg['features']
+        if not self._time_sync and not self._warned_no_time_sync:
+            self._warned_no_time_sync = True
+            self.get_logger().warning(
+                'the robot skill does not offer time_sync (protocol revision 1.0): camera '
+                'frames are stamped on arrival, later than they were taken (give the gait '
+                'manager a longer settle_time_s)')
         with self._lock:
             out = self.bridge.on_session_up(np.asarray(msg['deg']), now, msg['max_rate_hz'])
             self._send(out)
@@ -360,6 +413,16 @@ class HexaBridgeNode(Node, LinkHandlers):
                 self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now)
             self.get_logger().info(f'robot holds ({msg["reason"]})',
                                    throttle_duration_sec=self._warn_period_s)
+        elif kind == proto.TIME_SYNC_REPLY:
+            with self._clock_lock:
+                used = self.clock_sync.on_reply(msg['seq'], msg['t0'], msg['t1'], msg['t2'], now)
+                estimator = self.clock_sync.estimator
+                offset, bound = estimator.offset_s, estimator.error_bound_s
+            if used and not self._announced_clock:
+                self._announced_clock = True
+                self.get_logger().info(
+                    f'clock sync: robot clock = bridge clock {offset:+.6f} s (within '
+                    f'{bound * 1e3:.2f} ms); camera frames stamped with their capture time')
         elif kind == proto.ERROR:
             with self._lock:
                 self.bridge.on_robot_error(msg['code'])
@@ -389,13 +452,48 @@ class HexaBridgeNode(Node, LinkHandlers):
                 f'describes {cam.width}x{cam.height}',
                 throttle_duration_sec=self._warn_period_s)
             return
-        stamp = self.get_clock().now().to_msg()
+        stamp, bound = self._stamp(frame, received_ns)
         self._image_pub.publish(numpy_to_image(image, 'bgr8', stamp=stamp,
                                                frame_id=frames.CAMERA_OPTICAL))
         self._info_pub.publish(camera_info(cam.width, cam.height, cam.fx, cam.fy, cam.cx,
                                            cam.cy, stamp=stamp, frame_id=frames.CAMERA_OPTICAL))
         self.camera_latencies_ns.append((received_ns, time.monotonic_ns()))
+        self.camera_stamps.append((frame.t, stamp.sec * 10 ** 9 + stamp.nanosec, bound,
+                                   received_ns))
         self.counters['camera_published'] += 1
+
+    def _stamp(self, frame, received_ns):
+        """ROS stamp of a frame: its capture time when the clock is synced, else its arrival.
+
+        Returns
+        -------
+        (builtin_interfaces.msg.Time, float or None)
+            The stamp and the bound on its clock-sync error (s; None for an arrival stamp).
+        """
+        with self._clock_lock:
+            capture = self.clock_sync.estimator.to_local(frame.t) if self._time_sync else None
+            bound = self.clock_sync.estimator.error_bound_s
+        now_ns = time.monotonic_ns()
+        ros_now = self.get_clock().now()
+        arrival_age_s = (now_ns - received_ns) * 1e-9
+        age_s = arrival_age_s
+        if capture is not None:
+            capture_age_s = now_ns * 1e-9 - capture
+            # Taken after it arrived, or a minute before: not this clock (a skill restarted
+            # without a new session, or a wrong t); the arrival is the safer stamp.
+            if capture_age_s < arrival_age_s - bound - 1e-3 or capture_age_s > 60.0:
+                self.counters['camera_stamp_implausible'] += 1
+                self.get_logger().warning(
+                    f'camera frame capture time {frame.t:.6f} s maps {capture_age_s:+.3f} s '
+                    f'before now, arrival {arrival_age_s:.3f} s: stamped on arrival',
+                    throttle_duration_sec=self._warn_period_s)
+                capture = None
+            else:
+                age_s = capture_age_s
+        self.counters['camera_stamped_capture' if capture is not None
+                      else 'camera_stamped_arrival'] += 1
+        stamp = ros_now - Duration(nanoseconds=int(round(age_s * 1e9)))
+        return stamp.to_msg(), (bound if capture is not None else None)
 
     # ------------------------------------------------------------------ shutdown
     def destroy_node(self):

@@ -173,7 +173,14 @@ class HexaLink:
         self._started.wait(5.0)
 
     def send(self, text):
-        """Queue one text frame (str) for the robot; dropped (and counted) while not up.
+        """Queue one text frame for the robot; dropped (and counted) while not up.
+
+        Parameters
+        ----------
+        text : str or callable
+            The frame, or a function returning it that is called just before the frame is
+            written to the socket (a ``time_sync`` ping stamps its ``t0`` there, so time spent
+            in the queue does not count as network delay).
 
         Returns
         -------
@@ -218,7 +225,7 @@ class HexaLink:
             return
         if len(self._outbox) >= self.max_outbox:
             for i, queued in enumerate(self._outbox):
-                if queued.startswith('{"type":"joints"'):
+                if isinstance(queued, str) and queued.startswith('{"type":"joints"'):
                     del self._outbox[i]
                     self.counters['frames_dropped_backpressure'] += 1
                     break
@@ -337,13 +344,13 @@ class HexaLink:
         with contextlib.suppress(Exception):
             async with asyncio.timeout(0.5):
                 while self._outbox:
-                    await ws.send(self._outbox.popleft())
+                    await ws.send(_text(self._outbox.popleft()))
 
     async def _sender(self, ws):
         event = self._outbox_event
         while True:
             while self._outbox:
-                await ws.send(self._outbox.popleft())
+                await ws.send(_text(self._outbox.popleft()))
                 self.counters['frames_sent'] += 1
             event.clear()
             await event.wait()
@@ -397,6 +404,11 @@ class _RefusedError(Exception):
     def __init__(self, message):
         super().__init__(message)
         self.message = message
+
+
+def _text(item):
+    """A queued frame: the text itself, or built now by its callable."""
+    return item() if callable(item) else item
 
 
 def _describe(exc):

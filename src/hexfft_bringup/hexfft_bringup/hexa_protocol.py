@@ -7,6 +7,12 @@ The bridge (ROS side, WebSocket client) and the robot-side skill (WebSocket serv
 - **binary messages**: camera frames, a 16-byte header (:data:`CAMERA_MAGIC`, ``seq`` as
   big-endian uint32, robot time in seconds as big-endian float64) followed by one baseline JPEG.
 
+Clock (revision 1.1): every robot time (``t`` of camera frames and ``joint_state``, ``t1`` and
+``t2`` of ``time_sync_reply``) is read from one monotonic clock of the skill. A skill that lists
+:data:`FEATURE_TIME_SYNC` in its ``welcome`` answers the bridge's ``time_sync`` pings, so the
+bridge can map the capture time of each camera frame onto its own clock
+(:mod:`hexfft_bringup.hexa_clock`).
+
 Joint arrays on the wire are always in **HEXA order and units**: ``deg[leg][joint]`` with HEXA leg
 numbers 0..5 (0 = left-front, 1 = right-front, 2 = right-middle, 3 = right-rear, 4 = left-rear,
 5 = left-middle) and joints 0..2 in HEXA servo degrees. ``docs/hexa-protocol.md`` is the
@@ -22,6 +28,9 @@ import struct
 
 PROTOCOL_NAME = 'hexfft-hexa'
 PROTOCOL_VERSION = 1
+PROTOCOL_REVISION = '1.1'
+"""Revision of version 1 described by ``docs/hexa-protocol.md``: 1.0 plus the optional
+``features`` lists and the clock-sync exchange (additive: 1.0 peers keep working)."""
 
 DEFAULT_PORT = 7590
 """Port of the skill's server (HEXA's own remote channel is 7589; we never use it)."""
@@ -39,7 +48,14 @@ NUM_JOINTS_PER_LEG = 3
 
 CAMERA_MAGIC = b'HXC1'
 CAMERA_HEADER = struct.Struct('>4sId')
-"""Camera frame header: magic, seq (uint32), robot time (float64 s), big-endian, 16 bytes."""
+"""Camera frame header: magic, seq (uint32), capture time on the skill's clock (float64 s),
+big-endian, 16 bytes."""
+
+FEATURE_TIME_SYNC = 'time_sync'
+"""Feature of a skill that answers ``time_sync`` and stamps camera frames on its clock."""
+FEATURES = (FEATURE_TIME_SYNC,)
+"""Features this implementation knows (unknown feature names in a peer's list are ignored)."""
+MAX_FEATURES = 32
 
 JPEG_SOI = b'\xff\xd8'
 JPEG_EOI = b'\xff\xd9'
@@ -79,10 +95,14 @@ WELCOME = 'welcome'
 ERROR = 'error'
 JOINT_STATE = 'joint_state'
 HELD = 'held'
-BRIDGE_TYPES = (HELLO, JOINTS, HOLD, HEARTBEAT)
-ROBOT_TYPES = (WELCOME, ERROR, JOINT_STATE, HELD, HEARTBEAT)
-"""The skill sends a ``heartbeat`` too whenever it has sent nothing else for
-:data:`ROBOT_HEARTBEAT_S`, so the bridge can tell a quiet robot from a dead link."""
+TIME_SYNC = 'time_sync'
+TIME_SYNC_REPLY = 'time_sync_reply'
+BRIDGE_TYPES = (HELLO, JOINTS, HOLD, HEARTBEAT, TIME_SYNC)
+ROBOT_TYPES = (WELCOME, ERROR, JOINT_STATE, HELD, HEARTBEAT, TIME_SYNC_REPLY)
+"""``time_sync`` goes only to a skill whose ``welcome`` lists :data:`FEATURE_TIME_SYNC` (a 1.0
+skill answers an unknown type with ``schema``). The skill sends a ``heartbeat`` too whenever it
+has sent nothing else for :data:`ROBOT_HEARTBEAT_S`, so the bridge can tell a quiet robot
+from a dead link."""
 ROBOT_HEARTBEAT_S = 0.1
 
 
@@ -220,6 +240,18 @@ def _ranges(msg, what):
     return out
 
 
+def _features(msg, what):
+    """The optional ``features`` list (strings); absent means none (a revision 1.0 peer)."""
+    features = msg.get('features')
+    if features is None:
+        msg['features'] = []
+        return
+    if not isinstance(features, list) or len(features) > MAX_FEATURES or not all(
+            isinstance(f, str) and 0 < len(f) <= 64 for f in features):
+        raise ProtocolError(SCHEMA, f'{what}.features must be a list of at most {MAX_FEATURES} '
+                                    f'short strings')
+
+
 def _camera_info(msg, what):
     camera = _require(msg, 'camera', what)
     if not isinstance(camera, dict):
@@ -245,6 +277,7 @@ def _validate_hello(msg):
     _integer(msg, 'hold_timeout_ms', HELLO, low=20, high=MAX_DURATION_MS)
     _number(msg, 'feedback_rate_hz', HELLO, low=0.0, high=1000.0)
     _camera_info(msg, HELLO)
+    _features(msg, HELLO)
 
 
 def _validate_joints(msg):
@@ -271,6 +304,7 @@ def _validate_welcome(msg):
     _ranges(msg, WELCOME)
     msg['deg'] = joint_matrix(_require(msg, 'deg', WELCOME), 'welcome.deg')
     _camera_info(msg, WELCOME)
+    _features(msg, WELCOME)
 
 
 def _validate_error(msg):
@@ -294,10 +328,24 @@ def _validate_held(msg):
     msg['deg'] = joint_matrix(_require(msg, 'deg', HELD), 'held.deg')
 
 
+def _validate_time_sync(msg):
+    _integer(msg, 'seq', TIME_SYNC)
+    _number(msg, 't0', TIME_SYNC)
+
+
+def _validate_time_sync_reply(msg):
+    _integer(msg, 'seq', TIME_SYNC_REPLY)
+    for key in ('t0', 't1', 't2'):
+        _number(msg, key, TIME_SYNC_REPLY)
+    if msg['t2'] < msg['t1']:
+        raise ProtocolError(SCHEMA, 'time_sync_reply.t2 (sent) must not precede t1 (received)')
+
+
 _VALIDATORS = {
     HELLO: _validate_hello, JOINTS: _validate_joints, HOLD: _validate_hold,
     HEARTBEAT: _validate_heartbeat, WELCOME: _validate_welcome, ERROR: _validate_error,
-    JOINT_STATE: _validate_joint_state, HELD: _validate_held,
+    JOINT_STATE: _validate_joint_state, HELD: _validate_held, TIME_SYNC: _validate_time_sync,
+    TIME_SYNC_REPLY: _validate_time_sync_reply,
 }
 
 
@@ -355,12 +403,13 @@ def _reject_constant(name):
 
 def decode_robot_message(text, max_bytes=DEFAULT_MAX_TEXT_BYTES):
     """:func:`decode` for the bridge: ``welcome``, ``error``, ``joint_state``, ``held``,
-    ``heartbeat``."""
+    ``heartbeat``, ``time_sync_reply``."""
     return decode(text, ROBOT_TYPES, max_bytes)
 
 
 def decode_bridge_message(text, max_bytes=DEFAULT_MAX_TEXT_BYTES):
-    """:func:`decode` for the skill: accepts ``hello``, ``joints``, ``hold``, ``heartbeat``."""
+    """:func:`decode` for the skill: ``hello``, ``joints``, ``hold``, ``heartbeat``,
+    ``time_sync``."""
     return decode(text, BRIDGE_TYPES, max_bytes)
 
 
@@ -392,13 +441,22 @@ def _rounded(deg, digits=3):
     return rows
 
 
+def _feature_list(features):
+    features = [str(f) for f in features]
+    if len(features) > MAX_FEATURES:
+        raise ValueError(f'at most {MAX_FEATURES} features')
+    return features
+
+
 def hello(token, command_rate_hz, hold_timeout_ms, feedback_rate_hz, camera_rate_hz,
-          camera_quality, client='hexfft_bridge'):
-    """The bridge's first message (see ``docs/hexa-protocol.md``, handshake)."""
+          camera_quality, client='hexfft_bridge', features=FEATURES):
+    """The bridge's first message (see ``docs/hexa-protocol.md``, handshake); ``features``
+    are what the bridge can use (revision 1.1; informative for the skill)."""
     return {'type': HELLO, 'protocol': PROTOCOL_NAME, 'version': PROTOCOL_VERSION,
             'token': token, 'client': client, 'command_rate_hz': float(command_rate_hz),
             'hold_timeout_ms': int(hold_timeout_ms), 'feedback_rate_hz': float(feedback_rate_hz),
-            'camera': {'rate_hz': float(camera_rate_hz), 'quality': int(camera_quality)}}
+            'camera': {'rate_hz': float(camera_rate_hz), 'quality': int(camera_quality)},
+            'features': _feature_list(features)}
 
 
 def joints(seq, deg, duration_ms):
@@ -420,9 +478,12 @@ def heartbeat(seq):
 
 
 def welcome(session, deg, hold_timeout_ms, max_rate_hz, camera_width, camera_height,
-            camera_rate_hz, lower=HEXA_MIN_DEG, upper=HEXA_MAX_DEG, robot='hexa'):
-    """The skill's reply to a valid ``hello``; ``deg`` is where the joints are now."""
-    return {'type': WELCOME, 'version': PROTOCOL_VERSION, 'robot': robot, 'session': session,
+            camera_rate_hz, lower=HEXA_MIN_DEG, upper=HEXA_MAX_DEG, robot='hexa', features=()):
+    """The skill's reply to a valid ``hello``; ``deg`` is where the joints are now and
+    ``features`` what the skill implements of revision 1.1 (``()``: a 1.0 skill, no field)."""
+    extra = {'features': _feature_list(features)} if features else {}
+    return {**extra, 'type': WELCOME, 'version': PROTOCOL_VERSION, 'robot': robot,
+            'session': session,
             'hold_timeout_ms': int(hold_timeout_ms), 'max_rate_hz': float(max_rate_hz),
             'ranges_deg': {'min': [float(v) for v in lower], 'max': [float(v) for v in upper]},
             'deg': _rounded(deg),
@@ -451,6 +512,23 @@ def held(reason, deg):
     return {'type': HELD, 'reason': reason, 'deg': _rounded(deg)}
 
 
+def time_sync(seq, t0):
+    """Clock-sync ping: ``t0`` is the bridge's clock (s) just before the message is sent."""
+    if not math.isfinite(t0):
+        raise ValueError(f'time_sync t0 must be finite, got {t0}')
+    return {'type': TIME_SYNC, 'seq': int(seq), 't0': float(t0)}
+
+
+def time_sync_reply(seq, t0, t1, t2):
+    """The skill's answer to ``time_sync`` ``seq``: the ping's ``t0`` echoed, ``t1`` when the
+    skill received it and ``t2`` just before this reply is written (skill's clock, s)."""
+    values = (float(t0), float(t1), float(t2))
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError('time_sync_reply times must be finite')
+    return {'type': TIME_SYNC_REPLY, 'seq': int(seq), 't0': values[0], 't1': values[1],
+            't2': values[2]}
+
+
 # ---------------------------------------------------------------------------- camera frames
 class CameraFrame:
     """One decoded camera message.
@@ -460,7 +538,7 @@ class CameraFrame:
     seq : int
         Frame counter of the skill.
     t : float
-        Robot time of the snapshot (s, the skill's clock).
+        Capture time of the snapshot (s, the skill's monotonic clock).
     jpeg : bytes or memoryview
         The JPEG bytes (starting with SOI ``FF D8``, ending with EOI ``FF D9``).
     """
