@@ -209,3 +209,66 @@ def test_parameters_from_yaml_and_bad_configuration_fails_loudly(ros_context):
         with pytest.raises(CpgConfigError, match=match):
             CpgNode(context=ros_context,
                     parameter_overrides=[Parameter(k, value=v) for k, v in bad.items()])
+        with pytest.raises(CpgConfigError, match=match):
+            CpgNode(context=ros_context,
+                    parameter_overrides=[Parameter(k, value=v) for k, v in bad.items()])
+
+
+def test_system_time_ticks_from_the_deadline_thread_and_stops_with_the_node(harness_factory):
+    h = harness_factory()
+    assert h.node.tick_source == 'thread'
+    assert h.spin_until(lambda: len(h.joints) >= 5)
+    status = h.node.status()
+    assert status['tick_source'] == 'thread' and status['tick_error'] is None
+    assert status['tick_priority'] in (0, 10)  # 10 where SCHED_FIFO is allowed
+    ticker = h.node._ticker
+    h.close()
+    assert not ticker.is_alive()
+
+
+def test_sim_time_ticks_follow_clock_and_stop_when_it_stops(harness_factory):
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    h = harness_factory(use_sim_time=True)
+    assert h.node.tick_source == 'timer' and h.node.status()['tick_source'] == 'timer'
+    clock_pub = create_publisher(h.peer, topics.CLOCK)
+    assert h.spin_until(lambda: clock_pub.get_subscription_count() >= 1)
+    start = len(h.joints)
+    for k in range(1, 61):  # 0.6 s of simulated time in 10 ms steps, about 5x real time
+        clock_pub.publish(Clock(clock=Time(sec=100, nanosec=k * 10_000_000)))
+        time.sleep(0.002)
+    assert h.spin_until(lambda: len(h.joints) > start and
+                        stamp_to_seconds(h.joints.last.header.stamp) >= 100.55, timeout_s=10.0)
+    stamps = np.array([stamp_to_seconds(m.header.stamp) for m in h.joints.messages[start:]])
+    # Every command is stamped with simulated time, and there is about one per 10 ms of it
+    # (best-effort /clock may drop a message: then one tick covers the jump).
+    assert np.all((stamps >= 100.0) & (stamps <= 100.6 + 1e-9)), stamps
+    assert 30 <= len(stamps) <= 61, len(stamps)
+    # Simulated time stands still: no more ticks, however long the wall clock runs.
+    settled = len(h.joints)
+    time.sleep(0.3)
+    assert len(h.joints) <= settled + 1
+
+
+def test_tick_source_and_priority_are_validated(ros_context):
+    node = CpgNode(context=ros_context, parameter_overrides=[
+        Parameter('use_sim_time', value=True)])
+    try:
+        result = node.set_parameters([Parameter('use_sim_time', value=False)])[0]
+        assert not result.successful and 'restart' in result.reason
+        assert node.get_parameter('use_sim_time').value is True
+    finally:
+        node.destroy_node()
+    with pytest.raises(CpgConfigError, match='/clock'):
+        CpgNode(context=ros_context, tick_thread=True,
+                parameter_overrides=[Parameter('use_sim_time', value=True)])
+    for bad in (-1, 100):  # a wrong type is refused by rclpy when declared
+        with pytest.raises(CpgConfigError, match='tick_thread_priority'):
+            CpgNode(context=ros_context,
+                    parameter_overrides=[Parameter('tick_thread_priority', value=bad)])
+    node = CpgNode(context=ros_context, tick_thread=False)
+    try:
+        assert node.tick_source == 'timer'
+    finally:
+        node.destroy_node()

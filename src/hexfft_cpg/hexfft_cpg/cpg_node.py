@@ -8,20 +8,35 @@ about once a second and after every accepted input. Subscribes ``STEP_LENGTH``,
 :mod:`hexfft_interfaces.topics`). Gait semantics (pause at the tripod handover after ``walk N``,
 strokes taken up in each leg's swing) are those of :mod:`hexfft_cpg.controller`.
 
-Threading: the timer runs in its own MutuallyExclusiveCallbackGroup and only ticks the pure
-:class:`~hexfft_cpg.controller.GaitController` (under a millisecond). A new step length is a
-closed-form solve (tens of microseconds); offsets are checked against the kinematics (a few
-ms) outside the controller lock, in the subscription callback group.
+Threading: each tick only runs the pure :class:`~hexfft_cpg.controller.GaitController` (about
+a millisecond) and publishes. What calls the tick depends on the node's clock:
 
-Each tick integrates exactly one nominal period ``1 / rate_hz``; a timer callback that comes
-more than one period late (interval above two periods) counts as an overrun.
+- system time (the default): a tick thread owned by the node sleeps to absolute deadlines on
+  ``time.monotonic`` and publishes from that thread (rclpy publishers are thread-safe). A
+  wake-up then needs the GIL once, while an rclpy timer's wake-up goes through the executor's
+  wait set and several hundred lines of executor Python per tick, each stretch a chance to
+  lose the GIL to a CPU-bound thread in the same process (a perception node);
+- ``use_sim_time`` true: an rclpy timer in its own MutuallyExclusiveCallbackGroup, so ticks
+  follow ``/clock`` (the fake robot can run faster than real time). The choice is made at
+  start: changing ``use_sim_time`` later is refused (restart the node).
+
+Both follow rcl's timer rule: deadlines lie on a fixed grid of one period; a tick that comes
+late runs at once, and when a whole period or more was missed the missed deadlines are skipped
+(the tick thread counts them in ``skipped_ticks``), never run in a burst. Each tick integrates
+exactly one nominal period ``1 / rate_hz``; a tick that starts more than one period late
+(interval above two periods) counts as an overrun. Under system time the tick thread asks for
+SCHED_FIFO (``tick_thread_priority``, default 10): measured beside a perception node on a
+loaded 2-core machine it was the change that mattered (see docs/cpg.md, Timing).
+
+A new step length is a closed-form solve (tens of microseconds); offsets are checked against
+the kinematics (a few ms) outside the controller lock, in the subscription callback group.
 
 Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``, ``omega``,
 ``b``, ``d``, ``gamma``, ``coupling_strength``, ``equalise_periods``, ``lift_gain``,
 ``step_length_m``, ``min_step_length_m``, ``min_leg_clearance_m``, ``max_stroke_offset_m``,
 ``network_a``, ``start_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``,
 ``photograph_dx_m``, ``photograph_time_s``, ``hexa_model_file``, ``status_period_s``,
-``warn_period_s``.
+``warn_period_s``, ``tick_thread_priority``.
 """
 
 from __future__ import annotations
@@ -33,7 +48,7 @@ import threading
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import String, UInt32
@@ -44,6 +59,7 @@ from hexfft_interfaces.ros import create_publisher, create_subscription, run_nod
 
 from .controller import ControllerConfig, GaitController
 from .kinematics import load_hexa_model
+from .ticker import DeadlineTicker
 
 # parameter name -> (ControllerConfig field or None, default, description)
 _DEFAULTS = ControllerConfig()
@@ -82,6 +98,9 @@ _PARAMETERS = {
     'hexa_model_file': (None, '', 'HEXA model YAML (empty: config/hexa.yaml)'),
     'status_period_s': (None, 1.0, 'period of cpg/status (s)'),
     'warn_period_s': (None, 5.0, 'seconds between repeated warnings of one kind'),
+    'tick_thread_priority': (None, 10, 'SCHED_FIFO priority (1-99) of the tick thread, 0: '
+                                       'normal scheduling; needs CAP_SYS_NICE or an rtprio '
+                                       'limit, else the thread runs normally (warning)'),
 }
 
 
@@ -92,7 +111,19 @@ class CpgConfigError(ValueError):
 class CpgNode(Node):
     """Gait controller node (see the module docstring)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, tick_thread=None, **kwargs):
+        """Build the node; ``tick_thread`` picks what calls the tick.
+
+        Parameters
+        ----------
+        tick_thread : bool or None
+            None (default): the tick thread under system time, the rclpy timer under
+            ``use_sim_time``. True or False force one (the benchmark compares both); True
+            with ``use_sim_time`` is a configuration error (the thread cannot follow
+            ``/clock``).
+        **kwargs
+            For :class:`rclpy.node.Node` (``context``, ``parameter_overrides``, ...).
+        """
         super().__init__('cpg_node', **kwargs)
         for name, (_field, default, text) in _PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(description=text))
@@ -116,10 +147,21 @@ class CpgNode(Node):
         self._last_status = None
         self._rejected = {'step_length': 0, 'gait_command': 0, 'stroke_offsets': 0}
         self._step_clamps = 0
-        self._timer_group = MutuallyExclusiveCallbackGroup()
+        sim_time = self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        if tick_thread is None:
+            tick_thread = not sim_time
+        elif tick_thread and sim_time:
+            raise CpgConfigError('the tick thread runs on the system clock and cannot follow '
+                                 '/clock; leave tick_thread unset with use_sim_time true')
         self._input_group = MutuallyExclusiveCallbackGroup()
-        self._timer = self.create_timer(self._period, self._on_timer,
-                                        callback_group=self._timer_group)
+        self._timer_group = None
+        self._timer = None
+        self._ticker = None
+        if not tick_thread:
+            self._timer_group = MutuallyExclusiveCallbackGroup()
+            self._timer = self.create_timer(self._period, self._on_timer,
+                                            callback_group=self._timer_group)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self._step_sub = create_subscription(self, topics.STEP_LENGTH, self._on_step_length,
                                              callback_group=self._input_group)
         self._command_sub = create_subscription(self, topics.GAIT_COMMAND, self._on_command,
@@ -130,9 +172,46 @@ class CpgNode(Node):
         self._publish_status()
         rng = controller.step_range
         self.get_logger().info(
-            f'{controller.config.gait} gait at {controller.config.rate_hz:g} Hz, step length '
-            f'{controller.step_length:.3f} m (feasible {rng.minimum:.3f}-{rng.maximum:.3f} m), '
-            f'period {2 * math.pi / controller.config.omega:.3f} s')
+            f'{controller.config.gait} gait at {controller.config.rate_hz:g} Hz '
+            f'({self.tick_source}), step length {controller.step_length:.3f} m (feasible '
+            f'{rng.minimum:.3f}-{rng.maximum:.3f} m), period '
+            f'{2 * math.pi / controller.config.omega:.3f} s')
+        if tick_thread:
+            self._ticker = DeadlineTicker(
+                self._period, self._on_tick_thread, priority=self._requested_priority,
+                on_priority_refused=self._on_priority_refused, name='cpg_tick').start()
+
+    def _on_tick_thread(self):
+        try:
+            self._on_timer()
+        except Exception as exc:
+            if self._ticker.stopped or not self.context.ok():
+                self._ticker.stop()  # shutting down: the publisher may already be gone
+                return
+            self.get_logger().error(f'tick thread stopped, no more joint commands: {exc!r}')
+            raise
+
+    def _on_priority_refused(self, reason):
+        priority = self._requested_priority
+        self.get_logger().warning(
+            f'tick_thread_priority {priority}: {reason}; the tick thread runs with normal '
+            f'scheduling, so its timing beside CPU-heavy work suffers. Allow it with '
+            f'CAP_SYS_NICE or an rtprio limit (ulimit -r {priority}, '
+            f'/etc/security/limits.conf), or set tick_thread_priority 0.')
+
+    @property
+    def tick_source(self):
+        """``'thread'`` (deadline thread, system time) or ``'timer'`` (rclpy timer)."""
+        return 'timer' if self._timer is not None else 'thread'
+
+    def _on_set_parameters(self, parameters):
+        for parameter in parameters:
+            if parameter.name == 'use_sim_time' and bool(parameter.value) != self._sim_time:
+                return SetParametersResult(
+                    successful=False,
+                    reason='cpg_node picks its tick source (thread or /clock timer) at start; '
+                           'restart it with the new use_sim_time')
+        return SetParametersResult(successful=True)
 
     # -- parameters ---------------------------------------------------------------------------
 
@@ -161,6 +240,12 @@ class CpgNode(Node):
                     not math.isfinite(value) or value <= 0:
                 raise CpgConfigError(f'parameter {name} must be a positive number of seconds, '
                                      f'got {value!r}')
+        priority = values['tick_thread_priority']
+        if isinstance(priority, bool) or not isinstance(priority, int) or \
+                not 0 <= priority <= 99:
+            raise CpgConfigError(f'parameter tick_thread_priority must be an integer 0-99 '
+                                 f'(0: normal scheduling), got {priority!r}')
+        self._requested_priority = priority
         if not isinstance(values['hexa_model_file'], str):
             raise CpgConfigError('parameter hexa_model_file must be a path string')
         try:
@@ -219,10 +304,15 @@ class CpgNode(Node):
         """Diagnostics dict (what ``CPG_STATUS`` carries)."""
         with self._lock:
             status = self._controller.status()
+        ticker = self._ticker
         status.update({
             'rate_hz': self._controller.config.rate_hz,
+            'tick_source': self.tick_source,
+            'tick_priority': ticker.priority if ticker is not None else 0,
             'ticks': self._ticks,
             'overruns': self._overruns,
+            'skipped_ticks': ticker.skipped if ticker is not None else 0,
+            'tick_error': repr(ticker.error) if ticker is not None and ticker.error else None,
             'slow_ticks': self._slow_ticks,
             'max_interval_ms': round(self._max_interval * 1e3, 3),
             'max_tick_ms': round(self._max_tick_s * 1e3, 3),
@@ -293,6 +383,12 @@ class CpgNode(Node):
                                       throttle_duration_sec=self._warn_period)
             return
         self.get_logger().info(f'gait command {msg.data.strip()!r}')
+
+    def destroy_node(self):
+        """Stop and join the tick thread, then destroy the node."""
+        if self._ticker is not None:
+            self._ticker.stop(timeout_s=5.0)
+        return super().destroy_node()
 
 
 def main(args=None):

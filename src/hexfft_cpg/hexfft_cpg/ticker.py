@@ -1,0 +1,204 @@
+"""Call a function on a fixed grid of absolute deadlines, in a thread of its own (no rclpy).
+
+:class:`DeadlineTicker` is what drives cpg_node's 100 Hz tick under system time. Why not an
+rclpy timer there: a timer's wake-up returns from the executor's wait set into several hundred
+lines of executor Python per tick (wait-set rebuild, task, callback dispatch), and every one of
+those stretches can lose the GIL to a CPU-bound thread of the same process (a perception
+node) for up to ``sys.getswitchinterval()``. This thread sleeps on a monotonic-clock semaphore
+(GIL released), wakes, takes the GIL once and runs the tick.
+
+The schedule is rcl's timer rule (``rcl_timer_call``), so both tick sources behave alike:
+deadlines lie on a grid of one period from the start; a late tick runs at once; when the next
+deadline has already passed, every missed deadline is skipped (and counted), never run in a
+burst of catch-up ticks.
+
+Optionally the thread asks for SCHED_FIFO (:func:`set_fifo_priority`): on a loaded machine a
+woken thread can otherwise wait several milliseconds for a core before it even queues for the
+GIL.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+
+__all__ = ['DeadlineTicker', 'next_deadline', 'set_fifo_priority']
+
+
+def next_deadline(deadline, now, period):
+    """The deadline after ``deadline`` by rcl's timer rule, and how many were skipped.
+
+    Parameters
+    ----------
+    deadline : float
+        The deadline just served (s, any monotonic clock).
+    now : float
+        The time the tick starts (s, same clock).
+    period : float
+        Grid period (s), > 0.
+
+    Returns
+    -------
+    (float, int)
+        The next deadline (on the grid ``deadline + k * period``, and not before ``now``
+        unless it is the very next one) and the number of grid points skipped: 0 when the
+        next deadline is still ahead, else ``ceil((now - (deadline + period)) / period)``.
+
+    Raises
+    ------
+    ValueError
+        If ``period`` is not a positive finite number.
+    """
+    if not (math.isfinite(period) and period > 0):
+        raise ValueError(f'period must be a positive number of seconds, got {period!r}')
+    following = deadline + period
+    if now <= following:
+        return following, 0
+    skipped = math.ceil((now - following) / period)
+    return following + skipped * period, skipped
+
+
+def set_fifo_priority(priority):
+    """Put the calling thread under SCHED_FIFO ``priority`` (Linux), if allowed.
+
+    ``SCHED_RESET_ON_FORK`` keeps processes forked from the thread at normal scheduling.
+
+    Parameters
+    ----------
+    priority : int
+        1-99; 0 does nothing.
+
+    Returns
+    -------
+    (int, str)
+        The priority applied (0 when none) and, when refused, why (empty otherwise).
+
+    Raises
+    ------
+    ValueError
+        If ``priority`` is not an integer in 0-99.
+    """
+    if isinstance(priority, bool) or not isinstance(priority, int) or not 0 <= priority <= 99:
+        raise ValueError(f'priority must be an integer 0-99, got {priority!r}')
+    if priority == 0:
+        return 0, ''
+    setscheduler = getattr(os, 'sched_setscheduler', None)
+    if setscheduler is None:
+        return 0, 'this platform has no sched_setscheduler'
+    try:
+        setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
+    except OSError as exc:
+        return 0, f'SCHED_FIFO refused: {exc.strerror}'
+    return priority, ''
+
+
+class DeadlineTicker:
+    """Call ``tick()`` at ``start + k * period_s`` (``time.monotonic``) in a daemon thread.
+
+    Parameters
+    ----------
+    period_s : float
+        Grid period (s), > 0.
+    tick : callable
+        Called with no arguments; an exception stops the ticker (kept in :attr:`error`, then
+        re-raised in the thread so ``threading.excepthook`` reports it).
+    priority : int, optional
+        SCHED_FIFO priority for the thread (0: normal scheduling); see
+        :func:`set_fifo_priority`.
+    on_priority_refused : callable, optional
+        Called once in the thread with the reason when ``priority`` could not be applied.
+    name : str
+        Thread name.
+    clock : callable, optional
+        Monotonic time in seconds (tests pass a fake one).
+    wait : callable, optional
+        ``wait(seconds) -> bool`` sleeps and returns True when the ticker was stopped
+        meanwhile (default: the stop event's ``wait``; tests pass a fake one).
+
+    Attributes
+    ----------
+    ticks : int
+        Calls of ``tick`` so far.
+    skipped : int
+        Deadlines skipped because the tick came a whole period or more late.
+    priority : int
+        The SCHED_FIFO priority in force (0 until the thread applied one, or when refused).
+    error : BaseException or None
+        What stopped the ticker, if ``tick`` raised.
+    """
+
+    def __init__(self, period_s, tick, priority=0, on_priority_refused=None, name='ticker',
+                 clock=time.monotonic, wait=None):
+        if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and
+                period_s > 0):
+            raise ValueError(f'period_s must be a positive number of seconds, got {period_s!r}')
+        if isinstance(priority, bool) or not isinstance(priority, int) or \
+                not 0 <= priority <= 99:
+            raise ValueError(f'priority must be an integer 0-99, got {priority!r}')
+        self.period_s = float(period_s)
+        self._tick = tick
+        self._requested_priority = priority
+        self._on_priority_refused = on_priority_refused
+        self._clock = clock
+        self._stop = threading.Event()
+        self._wait = wait if wait is not None else self._stop.wait
+        self._thread = threading.Thread(target=self.run, name=name, daemon=True)
+        self.ticks = 0
+        self.skipped = 0
+        self.priority = 0
+        self.error = None
+
+    def start(self):
+        """Start the thread; the first tick is one period from now."""
+        self._thread.start()
+        return self
+
+    def stop(self, timeout_s=5.0):
+        """Stop ticking and join the thread (unless called from it).
+
+        Returns
+        -------
+        bool
+            Whether the thread has finished.
+        """
+        self._stop.set()
+        thread = self._thread
+        if thread.ident is not None and thread is not threading.current_thread():
+            thread.join(timeout=timeout_s)
+        return not thread.is_alive()
+
+    @property
+    def stopped(self):
+        """Whether :meth:`stop` was called."""
+        return self._stop.is_set()
+
+    def is_alive(self):
+        """Whether the thread runs."""
+        return self._thread.is_alive()
+
+    def run(self):
+        """The thread's loop (public so tests can drive it with a fake clock and wait)."""
+        applied, reason = set_fifo_priority(self._requested_priority)
+        self.priority = applied
+        if reason and self._on_priority_refused is not None:
+            self._on_priority_refused(reason)
+        period = self.period_s
+        deadline = self._clock() + period
+        while not self._stop.is_set():
+            delay = deadline - self._clock()
+            if delay > 0 and self._wait(delay):
+                return
+            if self._stop.is_set():
+                return
+            # As rcl_timer_call: the next deadline is fixed when the tick starts, so a tick that
+            # overran it is followed at once by the next one, not by a skip.
+            deadline, skipped = next_deadline(deadline, self._clock(), period)
+            self.skipped += skipped
+            try:
+                self._tick()
+            except BaseException as exc:
+                self.error = exc
+                raise
+            self.ticks += 1
