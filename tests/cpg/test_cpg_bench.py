@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from hexfft_cpg.bench import format_table, interval_stats
+from hexfft_cpg.bench import CONFIGURATIONS, format_table, interval_stats
 
 pytestmark = pytest.mark.ros
 
@@ -28,11 +28,13 @@ def test_bench_runs_every_configuration_and_prints_the_table():
     out = proc.stdout
     assert 'rate Hz' in out and 'p99 ms' in out and 'CPU/tick ms' in out
     rows = {line.split()[0]: line.split() for line in out.splitlines()
-            if line.split() and line.split()[0] in ('bare', 'cpg', 'cpg+perception')}
-    assert set(rows) == {'bare', 'cpg', 'cpg+perception'}, out
+            if line.split() and line.split()[0] in CONFIGURATIONS}
+    assert set(rows) == {'bare', 'bare-thread', 'cpg', 'cpg+perception'}, out
     for name, row in rows.items():
         assert float(row[1]) > 0, (name, row)  # messages arrived, a rate was computed
     assert 'frames/s processed' in ' '.join(rows['cpg+perception']), out
+    assert 'rclpy timer' in ' '.join(rows['bare']), out
+    assert 'tick thread' in ' '.join(rows['cpg']), out  # system time: the deadline thread
     assert 'errors:' not in out
 
 

@@ -5,14 +5,20 @@ Prints, per configuration (each in its own rclpy Context on loopback, spun with
 
 - ``bare``: a bare rclpy 100 Hz timer publishing an 18-joint JointState (the baseline,
   measured in the same run);
+- ``bare-thread``: the same publish from a :class:`hexfft_cpg.ticker.DeadlineTicker` with
+  cpg_node's tick-thread priority (the baseline of the CPG's own tick source);
 - ``cpg``: CpgNode walking, nothing else in the process;
 - ``cpg+perception``: CpgNode walking while a PerceptionNode in the same process processes
-  30 rendered 640x480 frames per second (frames rendered once up front and published from a
-  separate process, so the publisher's cost does not count against the CPG).
+  the rendered 640x480 frames sent at 30 per second (rendered once up front and published from
+  a separate process, so the publisher's cost does not count against the CPG; best-effort
+  delivery of 0.9 MB frames drops some, the notes say how many arrived).
 
 Figures: publish rate over the message stamps (Hz), stamp interval p50 / p99 / max (ms), CPU
-per tick of the timer callback (thread time, ms) and the process CPU (% of one core). Targets
-(issue 4): 100 +/- 0.2 Hz, p99 <= 10.5 ms, max <= 12 ms. Nothing here asserts; it prints.
+per tick of the tick callback (thread time, ms) and the process CPU (% of one core); the notes
+name the tick source (rclpy timer, or tick thread and its SCHED_FIFO priority where granted)
+and the interpreter's switch interval. ``--tick``, ``--priority`` and ``--switch-interval-ms``
+change them for comparisons. Targets (issue 4): 100 +/- 0.2 Hz, p99 <= 10.5 ms, max <= 12 ms.
+Nothing here asserts; it prints.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from __future__ import annotations
 import argparse
 import fcntl
 import json
+import math
 import multiprocessing
 import os
 import sys
@@ -30,6 +37,7 @@ import time
 import numpy as np
 
 TARGETS = {'rate_hz': (99.8, 100.2), 'p99_ms': 10.5, 'max_ms': 12.0}
+CONFIGURATIONS = ('bare', 'bare-thread', 'cpg', 'cpg+perception')
 FRAME_RATE_HZ = 30.0
 _DOMAIN_LOCK_DIR = os.path.join(tempfile.gettempdir(), 'hexfft-ros-domains')
 
@@ -129,7 +137,8 @@ class _BareTimerNode:
     """Baseline: a bare 100 Hz timer publishing the 18-joint JointState (built lazily)."""
 
     @staticmethod
-    def make(context):
+    def make(context, thread_priority=None):
+        """The baseline node; with ``thread_priority`` (int) a DeadlineTicker publishes."""
         from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
         from rclpy.node import Node
 
@@ -148,22 +157,36 @@ class _BareTimerNode:
             cpu['ticks'] += 1
             cpu['cpu_s'] += time.thread_time() - start
 
-        node.create_timer(0.01, tick, callback_group=MutuallyExclusiveCallbackGroup())
         node.bench_cpu = cpu
+        node.bench_ticker = None
+        if thread_priority is None:
+            node.create_timer(0.01, tick, callback_group=MutuallyExclusiveCallbackGroup())
+        else:
+            from .ticker import DeadlineTicker
+
+            node.bench_ticker = DeadlineTicker(0.01, tick, priority=thread_priority,
+                                               name='bench_tick').start()
         return node
 
 
-def run_configuration(name, seconds, domain_id, calibration_file=None):
+def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thread=None,
+                      tick_priority=None, switch_interval_s=None):
     """Measure one configuration in a fresh Context.
 
     Parameters
     ----------
-    name : {'bare', 'cpg', 'cpg+perception'}
+    name : {'bare', 'bare-thread', 'cpg', 'cpg+perception'}
     seconds : float
         Measured time after warm-up (walking, frames flowing).
     domain_id : int
     calibration_file : str, optional
         Bird's-eye calibration for the perception node (needed for ``cpg+perception``).
+    tick_thread : bool or None
+        CpgNode's ``tick_thread`` (None: its default, the tick thread under system time).
+    tick_priority : int or None
+        CpgNode's ``tick_thread_priority`` parameter (None: its default).
+    switch_interval_s : float or None
+        ``ExecutorSet(switch_interval_s=...)`` (None: leave the interpreter's, 5 ms).
 
     Returns
     -------
@@ -199,10 +222,19 @@ def run_configuration(name, seconds, domain_id, calibration_file=None):
         command_pub = create_publisher(probe, topics.GAIT_COMMAND)
         if name == 'bare':
             subject = _BareTimerNode.make(context)
+        elif name == 'bare-thread':
+            from .cpg_node import _PARAMETERS
+
+            default_priority = _PARAMETERS['tick_thread_priority'][1]
+            subject = _BareTimerNode.make(context, thread_priority=(
+                default_priority if tick_priority is None else int(tick_priority)))
         else:
             from .cpg_node import CpgNode
 
-            subject = CpgNode(context=context)
+            overrides = [] if tick_priority is None else [
+                Parameter('tick_thread_priority', value=int(tick_priority))]
+            subject = CpgNode(context=context, tick_thread=tick_thread,
+                              parameter_overrides=overrides)
         nodes.append(subject)
         perception = None
         if name == 'cpg+perception':
@@ -212,17 +244,17 @@ def run_configuration(name, seconds, domain_id, calibration_file=None):
                 Parameter('calibration_file', value=calibration_file),
                 Parameter('max_rate_hz', value=FRAME_RATE_HZ * 2)])
             nodes.append(perception)
-        spinners = ExecutorSet(context=context)
+        spinners = ExecutorSet(context=context, switch_interval_s=switch_interval_s)
         for node in nodes:
             spinners.add_node(node)
         spinners.start()
         deadline = time.monotonic() + 20.0
         while probe.count_publishers(topics.JOINT_COMMANDS.name) < 1 or (
-                name != 'bare' and command_pub.get_subscription_count() < 1):
+                not name.startswith('bare') and command_pub.get_subscription_count() < 1):
             if time.monotonic() > deadline:
                 raise RuntimeError(f'{name}: discovery did not complete in 20 s')
             time.sleep(0.01)
-        if name != 'bare':
+        if not name.startswith('bare'):
             command_pub.publish(String(data=str(GaitCommand.WALK)))
             while subject.status()['state'] != 'walking':
                 if time.monotonic() > deadline:
@@ -242,7 +274,9 @@ def run_configuration(name, seconds, domain_id, calibration_file=None):
                 time.sleep(0.01)
         time.sleep(0.5)  # warm-up
         cpu_before = _tick_cpu(subject)
-        frames_before = perception._stats['processed'] if perception is not None else 0
+        stats = perception.stats() if perception is not None else {}
+        frames_before = stats.get('processed', 0)
+        received_before = stats.get('received', 0)
         process_before, wall_before = time.process_time(), time.monotonic()
         recording.set()
         time.sleep(seconds)
@@ -255,7 +289,19 @@ def run_configuration(name, seconds, domain_id, calibration_file=None):
         result['cpu_per_tick_ms'] = (cpu_after[1] - cpu_before[1]) * 1e3 / ticks
         result['process_cpu_pct'] = 100.0 * process_cpu / wall
         if perception is not None:
-            result['frames_processed_hz'] = (perception._stats['processed'] - frames_before) / wall
+            stats = perception.stats()
+            result['frames_received_hz'] = (stats['received'] - received_before) / wall
+            result['frames_processed_hz'] = (stats['processed'] - frames_before) / wall
+        if getattr(subject, 'bench_ticker', None) is not None:
+            result['tick_source'] = 'thread'
+            result['tick_priority'] = subject.bench_ticker.priority
+        elif name == 'bare':
+            result['tick_source'] = 'timer'
+        else:
+            status = subject.status()
+            result['tick_source'] = status['tick_source']
+            result['tick_priority'] = status['tick_priority']
+        result['switch_interval_ms'] = (switch_interval_s or sys.getswitchinterval()) * 1e3
         result['executor_errors'] = [repr(e) for e in spinners.errors]
     finally:
         if stop is not None:
@@ -267,6 +313,8 @@ def run_configuration(name, seconds, domain_id, calibration_file=None):
         if spinners is not None:
             spinners.shutdown(timeout_sec=5.0)
         for node in nodes:
+            if getattr(node, 'bench_ticker', None) is not None:
+                node.bench_ticker.stop()
             node.destroy_node()
         rclpy.try_shutdown(context=context)
     return result
@@ -286,8 +334,16 @@ def format_table(results):
              f"{'max ms':>7s} {'CPU/tick ms':>11s} {'process CPU':>11s}  notes"]
     for r in results:
         notes = []
+        if r.get('tick_source') == 'timer':
+            notes.append('rclpy timer')
+        elif r.get('tick_source') == 'thread':
+            notes.append(f"tick thread SCHED_FIFO {r['tick_priority']}" if r.get('tick_priority')
+                         else 'tick thread, normal scheduling')
+        if 'switch_interval_ms' in r:
+            notes.append(f"switch {r['switch_interval_ms']:g} ms")
         if 'frames_processed_hz' in r:
-            notes.append(f"{r['frames_processed_hz']:.1f} frames/s processed")
+            notes.append(f"{r.get('frames_received_hz', math.nan):.1f} frames/s in, "
+                         f"{r['frames_processed_hz']:.1f} frames/s processed")
         if r.get('executor_errors'):
             notes.append('errors: ' + '; '.join(r['executor_errors']))
         lines.append(f"{r['name']:16s} {r['rate_hz']:8.3f} {r['p50_ms']:7.3f} {r['p99_ms']:7.3f} "
@@ -304,12 +360,25 @@ def main(argv=None):
                                      description=__doc__.splitlines()[0])
     parser.add_argument('--seconds', type=float, default=30.0,
                         help='measured seconds per configuration (default 30)')
-    parser.add_argument('--only', choices=('bare', 'cpg', 'cpg+perception'), action='append',
+    parser.add_argument('--only', choices=CONFIGURATIONS, action='append',
                         help='run only these configurations (repeatable)')
     parser.add_argument('--json', action='store_true', help='also print one JSON object')
+    parser.add_argument('--tick', choices=('auto', 'timer', 'thread'), default='auto',
+                        help="what calls cpg_node's tick: its default (auto: the tick thread "
+                             'under system time), the rclpy timer, or the tick thread')
+    parser.add_argument('--priority', type=int, default=None,
+                        help="cpg_node's tick_thread_priority (default: the node's, 10; 0: "
+                             'normal scheduling)')
+    parser.add_argument('--switch-interval-ms', type=float, default=None,
+                        help="sys.setswitchinterval while spinning (default: the interpreter's, "
+                             '5 ms)')
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error('--seconds must be positive')
+    if args.priority is not None and not 0 <= args.priority <= 99:
+        parser.error('--priority must be 0-99')
+    if args.switch_interval_ms is not None and not args.switch_interval_ms > 0:
+        parser.error('--switch-interval-ms must be positive')
     from hexfft_interfaces import ensure_local_discovery
 
     ensure_local_discovery()
@@ -317,7 +386,7 @@ def main(argv=None):
 
     cv2.setNumThreads(1)
     domain_id, _lock = reserve_domain_id()
-    names = args.only or ['bare', 'cpg', 'cpg+perception']
+    names = args.only or list(CONFIGURATIONS)
     print(f'hexfft_cpg.bench: {args.seconds:g} s per configuration, ROS_DOMAIN_ID {domain_id}, '
           f'loadavg {_loadavg()}', flush=True)
     results = []
@@ -331,7 +400,11 @@ def main(argv=None):
             scenes.calibrate_in_the_loop(
                 intrinsics=CameraIntrinsics.centred(640, 480)).save(calibration_file)
         for name in names:
-            results.append(run_configuration(name, args.seconds, domain_id, calibration_file))
+            tick = {'auto': None, 'timer': False, 'thread': True}[args.tick]
+            sw = None if args.switch_interval_ms is None else args.switch_interval_ms * 1e-3
+            results.append(run_configuration(name, args.seconds, domain_id, calibration_file,
+                                             tick_thread=tick, tick_priority=args.priority,
+                                             switch_interval_s=sw))
     print(format_table(results))
     print(f'loadavg after: {_loadavg()}')
     if args.json:
