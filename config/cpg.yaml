@@ -28,7 +28,11 @@ cpg_node:
     min_step_length_m: 0.06
     min_leg_clearance_m: 0.02
     # Largest stroke offset of a leg along its stance line (m, topic stroke_offsets).
-    max_stroke_offset_m: 0.035
+    max_stroke_offset_m: 0.055
+    # Largest step_turn (rad of body yaw per gait cycle, 3 deg): the gait manager holds the
+    # heading square to the hole rows with it. The fake robot turns by about 0.14 of the
+    # request (straight stance lines scrub: the feet cannot follow the arc).
+    max_turn_per_step_rad: 0.05235987755982988
     # Each tripod's step from the ready posture into the gait and back (s).
     start_time_s: 0.3
     # Photograph posture (paper 4.3): the pose of base_link in base_footprint of the pose the robot

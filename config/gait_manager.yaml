@@ -14,9 +14,10 @@ gait_manager:
     max_estimate_spread_m: 0.003
     # A period this far from the last accepted one is a sudden change, confirmed by a new batch.
     change_threshold_m: 0.004
-    # Periods the robot can walk; outside, it stops before the holes.
-    feasible_period_min_m: 0.09
-    feasible_period_max_m: 0.13
+    # Periods the robot can walk; outside, it stops before the holes. 0: the step lengths the
+    # CPG's kinematics allow (0.060-0.190 m on the default geometry; the paper walked 9-13 cm).
+    feasible_period_min_m: 0.0
+    feasible_period_max_m: 0.0
     # Silence after which the camera or the robot counts as lost (the robot is stopped).
     camera_timeout_s: 0.5
     robot_timeout_s: 0.5
@@ -25,13 +26,23 @@ gait_manager:
     # Footfall planning (hexfft_bringup.footfall_planner).
     phase_correction: true
     foot_radius_m: 0.01
-    min_margin_m: 0.002
+    min_margin_m: 0.005
     max_step_correction_m: 0.01
     # Offsets that leave a pause able to take the photograph posture are preferred while every
     # foot keeps preferred_margin_m of ground; otherwise the next step is planned blind (from
     # the carried hole map, no photograph), at most max_blind_steps in a row.
-    max_blind_steps: 2
+    max_blind_steps: 4
     preferred_margin_m: 0.006
+    # When no offsets give every foot ground, steps this much (and multiples up to
+    # max_rephase_m) off the period are tried: they shift all next touchdowns together.
+    rephase_step_m: 0.005
+    max_rephase_m: 0.02
+    # Heading hold: turn per step (rad) = -(gain * heading + integral_gain * sum of headings),
+    # the heading measured from the hole rows in each photograph, within the CPG's
+    # max_turn_per_step_rad.
+    heading_hold: true
+    heading_gain: 3.0
+    heading_integral_gain: 0.5
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0
     # CPG parameters and HEXA model the touchdown prediction uses (empty: config/cpg.yaml and

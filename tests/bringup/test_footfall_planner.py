@@ -1,5 +1,7 @@
 """Footfall planner: every next touchdown centred in a gap, refusal when impossible."""
 
+import dataclasses
+
 import numpy as np
 import numpy.testing as npt
 import pytest
@@ -130,3 +132,44 @@ def test_photograph_feasible_offsets_are_kept_when_they_leave_enough_ground():
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
     assert plan.photograph_next
     assert plan.margins_m.min() > 0.01
+
+
+def test_heading_is_held_and_rows_are_met_where_a_turned_robot_meets_them():
+    turns = []
+    config = PlannerConfig(max_turn_rad=np.radians(3.0))
+    planner = FootfallPlanner(config, ideal_predictor, turn_hook=turns.append)
+    heading = np.radians(0.5)  # turned 0.5 deg counter-clockwise from square to the rows
+    feet_y = np.array([0.12, -0.12, 0.18, -0.18, 0.12, -0.12])
+    # The rows (x = c + y tan(psi) in the robot's frame), seen at y = 0.05.
+    first = 0.2215
+    centres = first + PERIOD * np.arange(4) + 0.05 * np.tan(heading)
+    holes = HolesObservation(centres, 0.0, centres_y=np.full(4, 0.05),
+                             line_yaw_rad=np.pi / 2 - heading)
+    assert holes.heading_rad == pytest.approx(heading)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes, FEET + feet_y * np.tan(heading),
+                        feet_y=feet_y)
+    # The same footfalls as a square robot with the same feet in the rows' coordinate.
+    square = FootfallPlanner(PlannerConfig(), ideal_predictor).plan(
+        PERIOD, PERIOD - WIDTH, holes_from(first), FEET)
+    npt.assert_allclose(plan.offsets_m, square.offsets_m, atol=1e-9)
+    # Heading hold: turn back (clockwise), proportional plus the integral of one photograph.
+    assert plan.turn_rad == pytest.approx(-(3.0 + 0.5) * heading)
+    assert turns == [plan.turn_rad]
+    big = HolesObservation(centres, 1.0, line_yaw_rad=np.pi / 2 - np.radians(5.0))
+    assert planner.plan(PERIOD, PERIOD - WIDTH, big, FEET).turn_rad == pytest.approx(
+        -np.radians(3.0))
+
+
+def test_a_step_off_the_period_re_phases_every_foot_when_offsets_cannot():
+    # Every next touchdown would land 25 mm past a hole centre: 5 mm of the foot over the
+    # hole, and 3 mm of offset room cannot fix it; a 10 mm longer step moves them all clear.
+    config = PlannerConfig(max_offset_m=0.003, max_offset_change_m=0.003)
+    feet = 0.2215 + PERIOD * np.array([1, 1, 2, 2, 3, 3]) + 0.025 - PERIOD
+    plan = FootfallPlanner(config, ideal_predictor).plan(PERIOD, PERIOD - WIDTH,
+                                                         holes_from(0.2215), feet)
+    assert plan.step_length_m == pytest.approx(PERIOD + 0.005, abs=1e-9) or \
+        plan.step_length_m == pytest.approx(PERIOD + 0.01, abs=1e-9)
+    assert plan.margins_m.min() >= config.min_margin_m
+    with pytest.raises(ValueError, match='solid ground'):
+        FootfallPlanner(dataclasses.replace(config, rephase_step_m=0.0), ideal_predictor).plan(
+            PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)

@@ -26,7 +26,7 @@ class ScriptedRobot:
                 if word == 'photograph':
                     self.state = 'to_photograph'
                     self.pending = (now + self.posture_time, 'photograph', 0)
-                elif word == 'stand':
+                elif word in ('stand', 'hold'):
                     self.state = 'from_photograph'
                     self.pending = (now + self.posture_time, 'standing', 0)
                 elif word == 'walk':
@@ -76,7 +76,7 @@ def test_full_cycle_walks_the_requested_steps_with_step_equal_to_period():
     assert manager.phase is Phase.DONE, manager.reason
     assert robot.steps == 5
     assert robot.step_lengths == pytest.approx([0.095] * 5)
-    assert robot.commands[:3] == ['photograph', 'walk 1', 'photograph']
+    assert robot.commands[:4] == ['photograph', 'hold', 'walk 1', 'photograph']
     assert len(manager.photograph_pauses) == 5
     assert all(p < 1.0 for p in manager.photograph_pauses)
 
@@ -183,7 +183,8 @@ def test_a_pause_that_cannot_photograph_is_followed_by_a_blind_step():
     assert manager.phase is Phase.DONE, manager.reason
     assert robot.steps == 4
     assert calls == [False, True, False, True]
-    assert robot.commands == ['photograph', 'walk 1', 'walk 1', 'photograph', 'walk 1', 'walk 1']
+    assert robot.commands == ['photograph', 'hold', 'walk 1', 'walk 1', 'photograph', 'hold',
+                              'walk 1', 'walk 1']
     assert manager.blind_steps == 2 and len(manager.blind_pauses) == 2
     assert len(manager.photograph_pauses) == 2
     assert set(manager.pause_breakdowns[0]) == {'posture_s', 'estimate_s', 'commit_s', 'leave_s'}

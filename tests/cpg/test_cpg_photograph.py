@@ -78,3 +78,30 @@ def test_body_pose_with_roll_and_yaw_round_trips():
     assert level.blend(pose, 0.5).yaw == pytest.approx(-0.085)
     npt.assert_allclose(BodyPose(0.3, 0.08).rotation(),
                         BodyPose(0.3, 0.08, roll=1e-300).rotation(), atol=1e-12)
+
+
+def test_hold_returns_from_the_photograph_to_the_pause_and_walks_on_from_there():
+    from hexfft_cpg.controller import ControllerConfig, GaitController
+    from hexfft_cpg.kinematics import load_hexa_model
+
+    controller = GaitController(load_hexa_model(), ControllerConfig(
+        photograph_pitch=np.radians(12.0), photograph_dx=-0.0175, photograph_dz=0.005,
+        photograph_time=0.25))
+    controller.command('walk', 1)
+    while not (controller.state_name == 'standing' and controller.pose == 'paused'):
+        controller.tick()
+    paused = controller.q.copy()
+    controller.command('photograph')
+    for _ in range(40):
+        controller.tick()
+    assert controller.state_name == 'photograph'
+    controller.command('hold')
+    for _ in range(40):
+        controller.tick()
+    assert (controller.state_name, controller.pose) == ('standing', 'paused')
+    np.testing.assert_allclose(controller.q, paused, atol=1e-12)
+    steps = controller.step_count
+    controller.command('walk', 1)
+    for _ in range(150):
+        controller.tick()
+    assert controller.step_count == steps + 1

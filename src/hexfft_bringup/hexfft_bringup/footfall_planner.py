@@ -25,6 +25,15 @@ offsets are chosen once, from the first photograph, and then held (the paper's o
 If some leg cannot land with at least ``min_margin_m`` of solid ground around its foot, the
 planner refuses (ValueError) and the gait manager stops the robot before the holes.
 
+Heading
+-------
+The hole rows are square to the walk only while the robot is: turned by ``psi`` (slip turns
+it a little each step, and nothing turns it back by itself), a foot at lateral ``y`` meets the
+row ``y tan(psi)`` further on (3 mm at 1 degree for a middle foot), and the robot walks off the
+field. The photograph measures ``psi`` (the rows' direction, ``HolesObservation.line_yaw_rad``).
+The planner works in the rows' own coordinate (``x - y tan(psi)``) and holds the heading with a
+PI controller on ``psi`` whose output is the CPG's turn per step (``Plan.turn_rad``).
+
 Photographs and blind steps
 ---------------------------
 The photograph posture (a nose-down pitch with every foot fixed) can be taken from a pause only
@@ -55,10 +64,24 @@ class HolesObservation:
         Hole centres along x in ``base_footprint`` (m).
     stamp_s : float
         Source image time (s).
+    centres_y : numpy.ndarray or None, shape (N,)
+        Lateral centres (m); None: on the centre line.
+    line_yaw_rad : float or None
+        Direction of the rows in ``base_footprint`` (rad; pi/2 square to the walk); None:
+        not measured (taken as square).
     """
 
     centres_x: np.ndarray
     stamp_s: float
+    centres_y: np.ndarray | None = None
+    line_yaw_rad: float | None = None
+
+    @property
+    def heading_rad(self):
+        """float or None: the robot's yaw from square to the rows (rad, + counter-clockwise)."""
+        if self.line_yaw_rad is None or not math.isfinite(self.line_yaw_rad):
+            return None
+        return float(math.remainder(math.pi / 2 - self.line_yaw_rad, math.pi))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,6 +113,20 @@ class PlannerConfig:
     preferred_margin_m : float
         A plan whose next pause can photograph is preferred when each foot keeps at least this
         much solid ground (or as much as without the photograph restriction).
+    heading_gain : float
+        Turn per step (rad) per rad of heading error.
+    heading_integral_gain : float
+        Turn per step (rad) per rad of heading error summed over the photographs (removes a
+        steady drift, e.g. from unequal strokes).
+    max_turn_rad : float
+        Largest turn per step (rad; the CPG's ``max_turn_per_step``); 0 disables heading hold.
+    turn_room_m : float
+        Offset limits are narrowed by this much on each side, so a stroke keeps room for the
+        heading hold's turn.
+    rephase_step_m, max_rephase_m : float
+        When no offsets give every foot ground, step lengths this much (and multiples, up to
+        ``max_rephase_m``) longer or shorter than the period are tried: that shifts every
+        next touchdown together. 0 disables it.
     """
 
     phase_correction: bool = True
@@ -99,15 +136,23 @@ class PlannerConfig:
     max_offset_change_m: float = 0.06
     max_step_correction_m: float = 0.01
     resolution_m: float = 0.0005
-    max_blind_steps: int = 2
+    max_blind_steps: int = 4
     preferred_margin_m: float = 0.006
+    heading_gain: float = 3.0
+    heading_integral_gain: float = 0.5
+    max_turn_rad: float = 0.0
+    turn_room_m: float = 0.0
+    rephase_step_m: float = 0.005
+    max_rephase_m: float = 0.02
 
     def __post_init__(self):
         if int(self.max_blind_steps) != self.max_blind_steps or self.max_blind_steps < 0:
             raise ValueError(f'max_blind_steps must be an integer >= 0, got '
                              f'{self.max_blind_steps!r}')
         for name in ('foot_radius_m', 'min_margin_m', 'max_offset_m', 'max_offset_change_m',
-                     'max_step_correction_m', 'resolution_m', 'preferred_margin_m'):
+                     'max_step_correction_m', 'resolution_m', 'preferred_margin_m',
+                     'heading_gain', 'heading_integral_gain', 'max_turn_rad',
+                     'rephase_step_m', 'max_rephase_m', 'turn_room_m'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be a non-negative length in metres, got '
@@ -126,7 +171,8 @@ class Plan:
     offsets_m : numpy.ndarray, shape (6,)
         Stroke offsets per leg (canonical order, + forward).
     touchdowns_x_m : numpy.ndarray, shape (6,)
-        Predicted touchdown x of each foot in the current ``base_footprint``.
+        Predicted touchdown x of each foot in the current ``base_footprint``, in the rows'
+        coordinate ``x - y tan(heading)`` when ``feet_y`` was given (x when square).
     margins_m : numpy.ndarray, shape (6,)
         Predicted solid ground from each foot's edge to the nearest hole edge (inf: no hole
         known near).
@@ -136,6 +182,10 @@ class Plan:
         next step blind, from the carried hole map).
     blind : bool
         Whether this plan was made without a new photograph.
+    turn_rad : float
+        Body yaw per step to command (rad, + counter-clockwise; heading hold).
+    heading_rad : float or None
+        The heading error it was planned with (rad; None: not measured).
     """
 
     step_length_m: float
@@ -145,6 +195,14 @@ class Plan:
     body_advance_m: float
     photograph_next: bool = True
     blind: bool = False
+    turn_rad: float = 0.0
+    heading_rad: float | None = None
+
+
+def _rephase_deltas(resolution, limit):
+    """Step corrections to try, smallest first, alternating in sign (m)."""
+    count = int(round(limit / resolution)) if resolution > 0 else 0
+    return [sign * k * resolution for k in range(1, count + 1) for sign in (1.0, -1.0)]
 
 
 def hole_margins(x, hole_lo, hole_hi, radius):
@@ -192,10 +250,13 @@ class FootfallPlanner:
     photograph_check : callable, optional
         ``photograph_check(step_length, offsets) -> bool``: the pause can photograph. Without
         it every pause is taken to be able to.
+    turn_hook : callable, optional
+        ``turn_hook(turn_rad) -> applied or None``, called before any prediction of a step
+        with that turn (the node sets its CPG twin's turn; it may apply less).
     """
 
     def __init__(self, config, predictor, offset_limits=None, offset_check=None,
-                 photograph_limits=None, photograph_check=None):
+                 photograph_limits=None, photograph_check=None, turn_hook=None):
         self.config = config
         self._predict = predictor
         self._offset_limits = offset_limits
@@ -203,9 +264,14 @@ class FootfallPlanner:
         self._photograph_limits = photograph_limits
         self._photograph_check = photograph_check
         self._blind_steps = 0
+        self._turn_hook = turn_hook
+        self._turn = 0.0
+        self._heading = None
+        self._heading_sum = 0.0
         self._offsets = np.zeros(NUM_LEGS)
         self._map_lo = np.zeros(0)
         self._map_hi = np.zeros(0)
+        self._known_x = -np.inf
         self._planned_once = False
         self.last_plan = None
 
@@ -236,14 +302,36 @@ class FootfallPlanner:
             hi = np.concatenate([back + width / 2, hi])
         order = np.argsort(lo)
         self._map_lo, self._map_hi = lo[order], hi[order]
+        if seen.size:
+            # Ground is known up to half a period past the farthest hole seen.
+            self._known_x = float(seen[-1] + period / 2)
 
     def advance_map(self, body_advance_m):
         """Carry the hole map into the next footprint after the body moved forward (done by
         :meth:`plan` itself for the step it planned last)."""
         self._map_lo = self._map_lo - body_advance_m
         self._map_hi = self._map_hi - body_advance_m
+        self._known_x -= body_advance_m
 
-    def plan(self, period_m, spacing_m, holes, feet_x, blind=False):
+    @property
+    def turn(self):
+        """float: the turn per step of the last plan (rad)."""
+        return self._turn
+
+    def _hold_heading(self, heading):
+        """PI heading hold: the turn per step for a measured heading error (rad)."""
+        cfg = self.config
+        if cfg.max_turn_rad <= 0 or heading is None:
+            return self._turn
+        limit = cfg.max_turn_rad
+        if cfg.heading_integral_gain > 0:
+            # Anti-windup: the sum alone never asks for more than the largest turn.
+            bound = limit / cfg.heading_integral_gain
+            self._heading_sum = float(np.clip(self._heading_sum + heading, -bound, bound))
+        turn = -(cfg.heading_gain * heading + cfg.heading_integral_gain * self._heading_sum)
+        return float(np.clip(turn, -limit, limit))
+
+    def plan(self, period_m, spacing_m, holes, feet_x, blind=False, feet_y=None):
         """Plan the next step.
 
         Parameters
@@ -257,6 +345,8 @@ class FootfallPlanner:
         blind : bool
             No photograph was taken in this pause (the last plan's ``photograph_next`` was
             False): plan from the carried map alone.
+        feet_y : array_like, shape (6,), optional
+            Lateral foot positions (m), for the heading correction of the rows.
 
         Returns
         -------
@@ -282,11 +372,38 @@ class FootfallPlanner:
             # The previous plan was walked: carry the hole map into this footprint.
             self.advance_map(self.last_plan.body_advance_m)
             self.last_plan = None
-        if holes is not None and len(holes.centres_x) and not blind:
+        fresh = holes is not None and len(holes.centres_x) and not blind
+        if fresh and holes.heading_rad is not None:
+            self._heading = holes.heading_rad
+        turn = self._hold_heading(self._heading if fresh else None)
+        if self._turn_hook is not None:
+            applied = self._turn_hook(turn)
+            turn = turn if applied is None else float(applied)
+        # Work in the rows' coordinate x - y tan(psi): a turned robot meets a row at a lateral
+        # position y that much further on.
+        slope = math.tan(self._heading) if self._heading is not None else 0.0
+        if feet_y is not None:
+            feet_y = np.asarray(feet_y, dtype=float)
+            if feet_y.shape != (NUM_LEGS,) or not np.all(np.isfinite(feet_y)):
+                raise ValueError(f'feet_y must be 6 finite positions, got {feet_y!r}')
+            feet_x = feet_x - feet_y * slope
+        if fresh:
+            centres = np.asarray(holes.centres_x, dtype=float)
+            if holes.centres_y is not None:
+                centres = centres - np.asarray(holes.centres_y, dtype=float) * slope
+            holes = dataclasses.replace(holes, centres_x=centres)
             self._update_map(holes, width, period_m, reach_x=float(feet_x.min()))
         step = float(period_m)
         centred = (period_m - width) / 2 - cfg.foot_radius_m
-        base, advance = self._predict(step, self._offsets, self._offsets)
+        try:
+            base, advance = self._predict(step, self._offsets, self._offsets)
+        except ValueError:
+            if turn == 0.0 or self._turn_hook is None:
+                raise
+            # The held stroke cannot walk that turn: go straight this step.
+            turn = 0.0
+            self._turn_hook(0.0)
+            base, advance = self._predict(step, self._offsets, self._offsets)
         base = np.asarray(base, dtype=float)
         if cfg.phase_correction and self._planned_once:
             shared = self._shared_correction(feet_x + base, period_m, centred)
@@ -305,11 +422,50 @@ class FootfallPlanner:
         # Without phase correction the offsets are held for good: every pause must photograph.
         allow_blind = cfg.phase_correction and \
             self._blind_steps + (1 if blind else 0) < cfg.max_blind_steps
+        # A blind step lands only on ground a photograph has shown: the next step may be blind
+        # only if its touchdowns (about one step beyond this one's) stay within it.
+        # Slack for the offsets the next plan may change.
+        allow_blind = allow_blind and \
+            np.max(feet_x + base) + step + 2 * cfg.rephase_step_m <= self._known_x
+        try:
+            plan = self._attempt(step, feet_x, base, advance, centred, allow_blind)
+        except ValueError as first_error:
+            if not cfg.phase_correction or cfg.rephase_step_m <= 0:
+                raise
+            # Re-phase the whole pattern: a step a little longer or shorter than the period
+            # moves every next touchdown together (the next plan returns to the period).
+            plan = None
+            for delta in _rephase_deltas(cfg.rephase_step_m, cfg.max_rephase_m):
+                try:
+                    moved, moved_advance = self._predict(step + delta, self._offsets,
+                                                         self._offsets)
+                    plan = self._attempt(step + delta, feet_x, np.asarray(moved, float),
+                                         moved_advance, centred, allow_blind)
+                    break
+                except ValueError:
+                    continue
+            if plan is None:
+                raise first_error from None
+        plan = dataclasses.replace(plan, blind=blind, turn_rad=turn, heading_rad=self._heading)
+        if blind and np.max(plan.touchdowns_x_m) > self._known_x:
+            raise ValueError(f'a blind step would land '
+                             f'{np.max(plan.touchdowns_x_m) - self._known_x:.3f} m beyond the '
+                             f'ground the last photograph showed')
+        offsets = plan.offsets_m
+        self._blind_steps = self._blind_steps + 1 if blind else 0
+        self._turn = turn
+        self._offsets = offsets
+        self._planned_once = True
+        self.last_plan = plan
+        return plan
+
+    def _attempt(self, step, feet_x, base, advance, centred, allow_blind):
+        """The plan for one step length, or ValueError saying which foot finds no ground."""
+        cfg = self.config
         if cfg.phase_correction or not self._planned_once:
             plan = self._best_plan(step, feet_x, base, centred, allow_blind)
         else:
             plan = self._evaluate(step, self._offsets.copy(), feet_x + base, advance)
-        plan = dataclasses.replace(plan, blind=blind)
         bad = np.flatnonzero(plan.margins_m < cfg.min_margin_m)
         if bad.size and (cfg.phase_correction or not self._planned_once):
             legs = ', '.join(f'{LEGS[i]} ({plan.margins_m[i] * 1e3:+.1f} mm)' for i in bad)
@@ -322,11 +478,6 @@ class FootfallPlanner:
         if not plan.photograph_next and not allow_blind:
             raise ValueError('no footfall with solid ground leaves a pause that can take the '
                              'photograph posture, and no blind step is left')
-        offsets = plan.offsets_m
-        self._blind_steps = self._blind_steps + 1 if blind else 0
-        self._offsets = offsets
-        self._planned_once = True
-        self.last_plan = plan
         return plan
 
     def _limits(self, source, step):
@@ -335,6 +486,10 @@ class FootfallPlanner:
         for limits in (self._offset_limits, source):
             if limits is not None:
                 lo, hi = limits(step)
+                # Keep room for the heading hold: a turn moves each stroke end by up to
+                # turn_room_m, and offsets at a limit would leave the heading uncorrected.
+                room = cfg.turn_room_m
+                lo, hi = np.minimum(lo + room, 0.0), np.maximum(hi - room, 0.0)
                 lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
         return lower, upper
 

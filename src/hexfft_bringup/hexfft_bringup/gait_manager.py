@@ -7,8 +7,8 @@ every branch testable without a ROS graph and independent of how fast the simula
 
 The cycle (paper section 4.4, with the guards the paper lacked)::
 
-    WAIT_READY -> PHOTOGRAPH -> ESTIMATE -> COMMIT -> WALK -> PHOTOGRAPH -> ... -> DONE
-                        \\__________________\\____________\\__> STOPPED (with a reason)
+    WAIT_READY -> PHOTOGRAPH -> ESTIMATE -> PLAN -> COMMIT -> WALK -> PHOTOGRAPH -> ... -> DONE
+                        \\__________________\\________\\____________\\__> STOPPED (with a reason)
 
 - PHOTOGRAPH: command the photograph posture and wait until the CPG reports it.
 - ESTIMATE: collect estimates from frames stamped at least ``settle_time_s`` after the posture
@@ -17,8 +17,9 @@ The cycle (paper section 4.4, with the guards the paper lacked)::
 - A period outside the feasible range stops the robot before the holes. A sudden change of
   the period (beyond ``change_threshold_m`` from the last accepted one) is re-estimated from a
   fresh batch before it is believed.
-- The step length and the per-leg stroke offsets come from a planner
-  (:mod:`.footfall_planner`); the walk then starts straight from the photograph posture.
+- PLAN: with the estimate accepted, ``hold`` sends the body back from the photograph posture
+  to the pause while the planner (:mod:`.footfall_planner`) chooses the step length, the
+  per-leg stroke offsets and the turn; COMMIT sends them, then ``walk``.
 - A plan whose ``photograph_next`` is False ends in a pause that cannot take the photograph
   posture: the next step is planned blind (``planner(..., blind=True)``, from the last accepted
   period and the planner's carried hole map) and walked without a photograph.
@@ -42,6 +43,7 @@ class Phase(enum.StrEnum):
     PHOTOGRAPH = 'photograph'
     ESTIMATE = 'estimate'
     RETURN = 'return'
+    PLAN = 'plan'
     COMMIT = 'commit'
     WALK = 'walk'
     DONE = 'done'
@@ -56,8 +58,8 @@ class Action:
     ----------
     kind : str
         ``'gait_command'`` (value: str), ``'step_length'`` (value: float, m),
-        ``'stroke_offsets'`` (value: list of 6 float, m) or ``'state'`` (value: str, the
-        manager's state line).
+        ``'stroke_offsets'`` (value: list of 6 float, m), ``'turn'`` (value: float, rad of
+        yaw per step) or ``'state'`` (value: str, the manager's state line).
     value : object
     """
 
@@ -202,6 +204,7 @@ class GaitManager:
         self._blind_started = None
         self._posture_reached = None
         self._holes = None
+        self._accepted = None
         self._actions = []
         self._started = None
 
@@ -284,6 +287,7 @@ class GaitManager:
             Phase.PHOTOGRAPH: self._do_photograph,
             Phase.ESTIMATE: self._do_estimate,
             Phase.RETURN: self._do_return,
+            Phase.PLAN: self._do_plan,
             Phase.COMMIT: self._do_commit,
             Phase.WALK: self._do_walk,
         }[self.phase]
@@ -423,6 +427,14 @@ class GaitManager:
             return
         self._pending_change = None
         self._mark('accepted', now)
+        # Leave the photograph posture now and plan while the body returns (the plan needs
+        # only the estimate and where the feet stand, which the posture does not change).
+        self._emit('gait_command', GaitCommand.HOLD.value)
+        self._accepted = (period, spacing)
+        self._enter(Phase.PLAN, now, f'period {period:.4f} m; planning the step')
+
+    def _do_plan(self, now):
+        period, spacing = self._accepted
         try:
             plan = self._planner(period, spacing, self._holes)
         except ValueError as exc:
@@ -440,6 +452,9 @@ class GaitManager:
         offsets = getattr(plan, 'offsets_m', None)
         if offsets is not None:
             self._emit('stroke_offsets', [float(o) for o in offsets])
+        turn = getattr(plan, 'turn_rad', None)
+        if turn is not None:
+            self._emit('turn', float(turn))
         # The CPG leaves the photograph posture by itself on ``walk``. Topics are not ordered
         # against each other, so the walk follows the step and offsets after a short delay.
         self._enter(Phase.COMMIT, now, f'{why}, step {step:.4f} m')

@@ -39,8 +39,8 @@ _PARAMETERS = {
     'min_confidence': 0.5,
     'max_estimate_spread_m': 0.003,
     'change_threshold_m': 0.004,
-    'feasible_period_min_m': 0.09,
-    'feasible_period_max_m': 0.13,
+    'feasible_period_min_m': 0.0,
+    'feasible_period_max_m': 0.0,
     'camera_timeout_s': 0.5,
     'robot_timeout_s': 0.5,
     'transition_timeout_s': 5.0,
@@ -48,10 +48,15 @@ _PARAMETERS = {
     'phase_correction': True,
     'open_loop_step_m': 0.0,
     'foot_radius_m': 0.01,
-    'min_margin_m': 0.002,
+    'min_margin_m': 0.005,
     'max_step_correction_m': 0.01,
-    'max_blind_steps': 2,
+    'max_blind_steps': 4,
     'preferred_margin_m': 0.006,
+    'rephase_step_m': 0.005,
+    'max_rephase_m': 0.02,
+    'heading_hold': True,
+    'heading_gain': 3.0,
+    'heading_integral_gain': 0.5,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
     'hexa_model_file': '',
@@ -72,6 +77,13 @@ class GaitManagerNode(Node):
             self.declare_parameter(name, default)
         p = {name: self.get_parameter(name).value for name in _PARAMETERS}
         try:
+            self._twin = GaitController(
+                load_hexa_model(p['hexa_model_file'] or None),
+                controller_config_from_file(p['cpg_params_file'] or None))
+            # 0 (the default): the periods the CPG can step, from its kinematics.
+            steps = self._twin.step_range
+            feasible = (float(p['feasible_period_min_m']) or steps.minimum,
+                        float(p['feasible_period_max_m']) or steps.maximum)
             self._config = ManagerConfig(
                 steps_per_photograph=int(p['steps_per_photograph']),
                 total_steps=int(p['total_steps']),
@@ -81,16 +93,12 @@ class GaitManagerNode(Node):
                 min_confidence=float(p['min_confidence']),
                 max_estimate_spread_m=float(p['max_estimate_spread_m']),
                 change_threshold_m=float(p['change_threshold_m']),
-                feasible_period_m=(float(p['feasible_period_min_m']),
-                                   float(p['feasible_period_max_m'])),
+                feasible_period_m=feasible,
                 camera_timeout_s=float(p['camera_timeout_s']),
                 robot_timeout_s=float(p['robot_timeout_s']),
                 transition_timeout_s=float(p['transition_timeout_s']),
                 open_loop_step_m=float(p['open_loop_step_m']) or None,
             )
-            self._twin = GaitController(
-                load_hexa_model(p['hexa_model_file'] or None),
-                controller_config_from_file(p['cpg_params_file'] or None))
             limit = self._twin.config.max_stroke_offset
             self._planner = FootfallPlanner(PlannerConfig(
                 phase_correction=bool(p['phase_correction']),
@@ -100,9 +108,19 @@ class GaitManagerNode(Node):
                 max_step_correction_m=float(p['max_step_correction_m']),
                 max_blind_steps=int(p['max_blind_steps']),
                 preferred_margin_m=float(p['preferred_margin_m']),
+                # A turn changes a leg's stride by turn * y: its stroke ends move by half that.
+                turn_room_m=(0.5 * self._twin.config.max_turn_per_step *
+                             float(np.max(np.abs(self._twin.kinematics.line_y)))
+                             if bool(p['heading_hold']) else 0.0),
+                rephase_step_m=float(p['rephase_step_m']),
+                max_rephase_m=float(p['max_rephase_m']),
+                heading_gain=float(p['heading_gain']),
+                heading_integral_gain=float(p['heading_integral_gain']),
+                max_turn_rad=(self._twin.config.max_turn_per_step
+                              if bool(p['heading_hold']) else 0.0),
             ), self._predict, offset_limits=self._offset_limits, offset_check=self._check_stroke,
                 photograph_limits=self._photograph_limits,
-                photograph_check=self._can_photograph)
+                photograph_check=self._can_photograph, turn_hook=self._set_twin_turn)
             self._limits_cache = {}
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
@@ -112,11 +130,13 @@ class GaitManagerNode(Node):
         self._pause_state = 'ready'  # where the next walk starts, for the prediction
         self._q = None
         self._feet_x = None
+        self._feet_y = None
         self.manager = GaitManager(self._config, self._plan, on_standing=self._record_feet)
 
         self._command_pub = create_publisher(self, topics.GAIT_COMMAND)
         self._step_pub = create_publisher(self, topics.STEP_LENGTH)
         self._offsets_pub = create_publisher(self, topics.STROKE_OFFSETS)
+        self._turn_pub = create_publisher(self, topics.STEP_TURN)
         self._state_pub = create_publisher(self, topics.GAIT_MANAGER_STATE)
         self._latest = {'period': None, 'spacing': None, 'confidence': 1.0, 'holes': None}
         # Inputs run in their own callback group (their own thread under ExecutorSet) and only
@@ -136,13 +156,25 @@ class GaitManagerNode(Node):
             create_subscription(self, spec, callback, callback_group=inputs)
         self._timer = self.create_timer(1.0 / rate, self._tick,
                                         callback_group=MutuallyExclusiveCallbackGroup())
+        low, high = self._config.feasible_period_m
         self.get_logger().info('gait manager ready: ' + (
             f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
-            if self._config.open_loop_step_m else 'closed loop'))
+            if self._config.open_loop_step_m else
+            f'closed loop, hole periods {low:.3f}-{high:.3f} m'))
 
     # ------------------------------------------------------------------ planning
     def _predict(self, step_length, offsets_from, offsets_to):
         return self._twin.predict_next_touchdowns(step_length, offsets_to, self._pause_state)
+
+    def _set_twin_turn(self, turn):
+        """The CPG twin walks the planned turn, so its predictions and checks match the CPG's;
+        a turn the stroke cannot walk is halved until it can."""
+        for fraction in (1.0, 0.5, 0.25, 0.0):
+            try:
+                return self._twin.set_turn(turn * fraction)
+            except ValueError as exc:
+                error = exc
+        raise error
 
     def _check_stroke(self, step_length, offsets):
         """The CPG accepts the stroke (ValueError if not)."""
@@ -162,12 +194,17 @@ class GaitManagerNode(Node):
         return True
 
     def _cached_limits(self, check, step_length):
-        # 1 mm: a bisection costs up to ~0.7 s, and the limits vary slowly with the step (the
-        # plan's own offsets are checked exactly).
+        # Per 1 mm of step and without a turn: a bisection costs up to ~0.7 s, and the limits
+        # only guide the search (the plan's own stroke, with its turn, is checked exactly).
         key = (check.__name__, round(step_length, 3))
         if key not in self._limits_cache:
-            self._limits_cache[key] = offset_limits_by_bisection(
-                check, key[1], self._twin.config.max_stroke_offset)
+            turn = self._twin.turn_per_step
+            self._twin.set_turn(0.0)
+            try:
+                self._limits_cache[key] = offset_limits_by_bisection(
+                    check, key[1], self._twin.config.max_stroke_offset)
+            finally:
+                self._twin.set_turn(turn)
         return self._limits_cache[key]
 
     def _offset_limits(self, step_length):
@@ -179,19 +216,23 @@ class GaitManagerNode(Node):
     def _record_feet(self):
         """Where the feet stand, before the photograph (FK of the measured joints)."""
         if self._q is not None:
-            self._feet_x = self._twin.model.forward_kinematics(self._q)[:, 0].copy()
+            feet = self._twin.model.forward_kinematics(self._q)
+            self._feet_x, self._feet_y = feet[:, 0].copy(), feet[:, 1].copy()
 
     def _plan(self, period, spacing, holes, blind=False):
         if self._feet_x is None:
             raise ValueError('no joint feedback from the robot: the feet are not known')
-        plan = self._planner.plan(period, spacing, holes, self._feet_x, blind=blind)
+        plan = self._planner.plan(period, spacing, holes, self._feet_x, blind=blind,
+                                  feet_y=self._feet_y)
         self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m))
         margins = ', '.join(f'{m * 1e3:.0f}' if np.isfinite(m) else '-' for m in plan.margins_m)
+        heading = '' if plan.heading_rad is None else \
+            f' (heading {math.degrees(plan.heading_rad):+.2f} deg)'
         self.get_logger().info(f'plan{" (blind)" if blind else ""}: step '
                                f'{plan.step_length_m:.4f} m, offsets '
                                f'{np.round(plan.offsets_m * 1e3, 1).tolist()} mm, margins '
-                               f'[{margins}] mm'
-                               f'{"" if plan.photograph_next else "; next step blind"}')
+                               f'[{margins}] mm, turn {math.degrees(plan.turn_rad):+.2f} deg'
+                               f'{heading}{"" if plan.photograph_next else "; next step blind"}')
         return plan
 
     # ------------------------------------------------------------------ boundary
@@ -223,7 +264,9 @@ class GaitManagerNode(Node):
     def _on_holes(self, msg):
         centres, yaw = pose_array_to_holes(msg)
         self._latest['holes'] = HolesObservation(
-            centres_x=centres[:, 0].copy(), stamp_s=stamp_to_seconds(msg.header.stamp))
+            centres_x=centres[:, 0].copy(), stamp_s=stamp_to_seconds(msg.header.stamp),
+            centres_y=centres[:, 1].copy(),
+            line_yaw_rad=float(np.median(yaw)) if len(yaw) else None)
         self._post(self.manager.on_holes, self._latest['holes'])
 
     def _on_spacing(self, msg):
@@ -257,6 +300,8 @@ class GaitManagerNode(Node):
                 self._step_pub.publish(Float64(data=float(action.value)))
             elif action.kind == 'stroke_offsets':
                 self._offsets_pub.publish(Float64MultiArray(data=list(action.value)))
+            elif action.kind == 'turn':
+                self._turn_pub.publish(Float64(data=float(action.value)))
             elif action.kind == 'state':
                 self._state_pub.publish(String(data=action.value))
                 # One call site per severity: rclpy refuses to change it at a call site.

@@ -57,6 +57,9 @@ and touches down (half a cycle in), then A strokes, swings and touches down at t
 - ``stand``: from a pause, return to the ready posture by stepping: tripod B steps to mid-stroke
   with zero offset, then tripod A (the body does not move, no foot slides). While walking it
   walks on to the next handover first.
+- ``hold``: leave the photograph posture back to exactly the joints it left and stand there
+  (paused or ready); while walking, pause at the next handover. ``walk`` then walks on from
+  where the feet are (the gait manager plans the next step during the return).
 - ``stop``: freeze at once (``stopped``) whatever is happening; ``walk`` resumes it, ``stand`` and
   ``photograph`` continue it to the next handover and act from there.
 
@@ -668,9 +671,9 @@ class GaitController:
         if count is not None and (command != 'walk' or int(count) <= 0):
             raise ValueError(f'a count is only valid as "walk N" with N > 0, got {command} '
                              f'{count}')
-        if command not in ('walk', 'stop', 'photograph', 'stand'):
+        if command not in ('walk', 'stop', 'photograph', 'stand', 'hold'):
             raise ValueError(f'unknown gait command {command!r}; expected walk [N], stop, '
-                             f'photograph or stand')
+                             f'photograph, stand or hold')
         if command == 'stop':
             if self.state_name != STOPPED:
                 self._stopped_from = self.state_name
@@ -682,6 +685,8 @@ class GaitController:
             self._walk(None if count is None else int(count))
         elif command == 'stand':
             self._stand()
+        elif command == 'hold':
+            self._hold()
         else:
             self._photograph()
 
@@ -717,6 +722,21 @@ class GaitController:
             self._leave_photograph(then=STANDING)
         elif state == FROM_PHOTOGRAPH:
             self._after_photograph = STANDING
+
+    def _hold(self):
+        """Stand where the feet are: leave the photograph posture back to the pose it was
+        taken from, or pause a walk at its next handover."""
+        state = self.state_name
+        if state == WALKING:
+            if self._script is not None and self._script['kind'] == 'exit':
+                self._script['then'] = None
+                return
+            self._pause_requested = True
+            self._after_pause = None
+        elif state in (PHOTOGRAPH, TO_PHOTOGRAPH):
+            self._leave_photograph(then=None)
+        elif state == FROM_PHOTOGRAPH:
+            self._after_photograph = None
 
     def _photograph(self):
         state = self.state_name

@@ -8,13 +8,16 @@ class GaitCommand(enum.StrEnum):
 
     ``walk`` walks until ``stop``; ``walk N`` walks N steps (full gait cycles) and then stands.
     ``stop`` halts at once where the legs are (a safe hold); ``stand`` returns smoothly to the
-    ready posture; ``photograph`` takes the photograph posture (body pitched down, feet fixed).
+    ready posture; ``photograph`` takes the photograph posture (body pitched down, feet fixed);
+    ``hold`` leaves the photograph posture (or pauses a walk at the next tripod handover) and
+    stands where the feet are, ready to walk on: the gait manager plans the next step meanwhile.
     """
 
     WALK = 'walk'
     STOP = 'stop'
     PHOTOGRAPH = 'photograph'
     STAND = 'stand'
+    HOLD = 'hold'
 
     @classmethod
     def parse(cls, text):

@@ -80,7 +80,7 @@ STEP_TURN = TopicSpec(
     'Requested body yaw per step, to hold the heading square to the hole rows: the legs on '
     'the outside of the turn stride further; applied during each leg\'s swing.')
 GAIT_COMMAND = TopicSpec(
-    'gait_command', String, qos.COMMAND, 'walk [N], stop, photograph, stand',
+    'gait_command', String, qos.COMMAND, 'walk [N], stop, photograph, stand, hold',
     'Command to the CPG node.')
 GAIT_STATE = TopicSpec(
     'gait_state', String, qos.LATCHED,
