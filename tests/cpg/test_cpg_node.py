@@ -54,6 +54,7 @@ class Harness:
         self.step_pub = create_publisher(self.peer, topics.STEP_LENGTH)
         self.command_pub = create_publisher(self.peer, topics.GAIT_COMMAND)
         self.offsets_pub = create_publisher(self.peer, topics.STROKE_OFFSETS)
+        self.turn_pub = create_publisher(self.peer, topics.STEP_TURN)
         # The executor spins in its own thread, as in a real process (driving a
         # MultiThreadedExecutor with spin_once cannot keep up with 100 Hz on a loaded machine);
         # the test waits on deadlines for discovery and for messages.
@@ -61,7 +62,7 @@ class Harness:
         self._thread.start()
         for sub in self.subs:
             assert self.spin_until(lambda sub=sub: sub.get_publisher_count() >= 1)
-        for pub in (self.step_pub, self.command_pub, self.offsets_pub):
+        for pub in (self.step_pub, self.command_pub, self.offsets_pub, self.turn_pub):
             assert self.spin_until(lambda pub=pub: pub.get_subscription_count() >= 1)
 
     def spin_until(self, predicate, timeout_s=10.0):
@@ -153,7 +154,8 @@ def test_refuses_bad_step_lengths_and_unknown_commands(harness_factory):
     h.command_pub.publish(String(data='dance'))
     h.command_pub.publish(String(data='stand 3'))
     assert h.spin_until(lambda: h.node.status()['rejected'] ==
-                        {'step_length': 2, 'gait_command': 2, 'stroke_offsets': 0})
+                        {'step_length': 2, 'gait_command': 2, 'stroke_offsets': 0,
+                         'step_turn': 0})
     after = h.node.status()
     assert after['step_length_m'] == before['step_length_m'] == pytest.approx(0.10)
     assert after['state'] == 'standing'
@@ -206,9 +208,6 @@ def test_parameters_from_yaml_and_bad_configuration_fails_loudly(ros_context):
     for bad, match in (({'step_length_m': 0.5}, 'feasible range'),
                        ({'gait': 'gallop'}, 'gait'),
                        ({'rate_hz': -1.0}, 'rate_hz')):
-        with pytest.raises(CpgConfigError, match=match):
-            CpgNode(context=ros_context,
-                    parameter_overrides=[Parameter(k, value=v) for k, v in bad.items()])
         with pytest.raises(CpgConfigError, match=match):
             CpgNode(context=ros_context,
                     parameter_overrides=[Parameter(k, value=v) for k, v in bad.items()])
@@ -272,3 +271,15 @@ def test_tick_source_and_priority_are_validated(ros_context):
         assert node.tick_source == 'timer'
     finally:
         node.destroy_node()
+
+
+def test_step_turn_is_applied_and_bad_turns_refused(harness_factory):
+    h = harness_factory()
+    assert h.spin_until(lambda: len(h.joints) >= 3)
+    h.turn_pub.publish(Float64(data=math.radians(1.0)))
+    assert h.spin_until(lambda: h.node._controller.turn_per_step == pytest.approx(
+        math.radians(1.0)))
+    h.turn_pub.publish(Float64(data=math.nan))
+    h.turn_pub.publish(Float64(data=math.radians(10.0)))
+    assert h.spin_until(lambda: h.node.status()['rejected']['step_turn'] == 2)
+    assert h.node._controller.turn_per_step == pytest.approx(math.radians(1.0))

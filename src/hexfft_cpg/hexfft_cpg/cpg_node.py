@@ -4,7 +4,8 @@ Publishes ``JOINT_COMMANDS`` (the stamped 18-joint JointState) once per timer pe
 ``GAIT_STATE`` and ``STEP_COUNT`` whenever they change, and ``CPG_STATUS`` (JSON diagnostics:
 step length, ``a``, stroke offsets, pose, feasible range, overruns, clamp counts, tick timing)
 about once a second and after every accepted input. Subscribes ``STEP_LENGTH``,
-``STROKE_OFFSETS`` (6 values, m, canonical leg order) and ``GAIT_COMMAND`` (see
+``STROKE_OFFSETS`` (6 values, m, canonical leg order), ``STEP_TURN`` (rad per step) and
+``GAIT_COMMAND`` (see
 :mod:`hexfft_interfaces.topics`). Gait semantics (pause at the tripod handover after ``walk N``,
 strokes taken up in each leg's swing) are those of :mod:`hexfft_cpg.controller`.
 
@@ -34,6 +35,7 @@ the kinematics (a few ms) outside the controller lock, in the subscription callb
 Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``, ``omega``,
 ``b``, ``d``, ``gamma``, ``coupling_strength``, ``equalise_periods``, ``lift_gain``,
 ``step_length_m``, ``min_step_length_m``, ``min_leg_clearance_m``, ``max_stroke_offset_m``,
+``max_turn_per_step_rad``,
 ``network_a``, ``start_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``,
 ``photograph_dx_m``, ``photograph_time_s``, ``hexa_model_file``, ``status_period_s``,
 ``warn_period_s``, ``tick_thread_priority``.
@@ -85,6 +87,8 @@ _PARAMETERS = {
                             'smallest distance between neighbouring legs (m)'),
     'max_stroke_offset_m': ('max_stroke_offset', _DEFAULTS.max_stroke_offset,
                             'largest accepted stroke offset of a leg (m)'),
+    'max_turn_per_step_rad': ('max_turn_per_step', _DEFAULTS.max_turn_per_step,
+                              'largest step_turn accepted (rad of yaw per gait cycle)'),
     'start_time_s': ('start_time', _DEFAULTS.start_time,
                      'each tripod step into and out of the ready posture (s)'),
     'photograph_pitch_rad': ('photograph_pitch', _DEFAULTS.photograph_pitch,
@@ -145,7 +149,8 @@ class CpgNode(Node):
         self._tick_cpu_s = 0.0
         self._last_callback = None
         self._last_status = None
-        self._rejected = {'step_length': 0, 'gait_command': 0, 'stroke_offsets': 0}
+        self._rejected = {'step_length': 0, 'gait_command': 0, 'stroke_offsets': 0,
+                          'step_turn': 0}
         self._step_clamps = 0
         sim_time = self._sim_time = bool(self.get_parameter('use_sim_time').value)
         if tick_thread is None:
@@ -164,9 +169,13 @@ class CpgNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._step_sub = create_subscription(self, topics.STEP_LENGTH, self._on_step_length,
                                              callback_group=self._input_group)
-        self._command_sub = create_subscription(self, topics.GAIT_COMMAND, self._on_command,
-                                                callback_group=self._input_group)
         self._offsets_sub = create_subscription(self, topics.STROKE_OFFSETS, self._on_offsets,
+                                                callback_group=self._input_group)
+        self._turn_sub = create_subscription(self, topics.STEP_TURN, self._on_turn,
+                                             callback_group=self._input_group)
+        # Created last: when inputs queue up (a busy process), the executor takes ready
+        # subscriptions in creation order, so a 'walk' is applied after the stroke sent before it.
+        self._command_sub = create_subscription(self, topics.GAIT_COMMAND, self._on_command,
                                                 callback_group=self._input_group)
         self._publish_changes()
         self._publish_status()
@@ -371,6 +380,20 @@ class CpgNode(Node):
             return
         self.get_logger().info(f'stroke offsets {offsets.round(4).tolist()} m requested')
         self._publish_status()
+
+    def _on_turn(self, msg):
+        controller = self._controller
+        try:
+            # Checked outside the lock (a few ms, cached), so the ticks go on.
+            turn, _ = controller.check_turn(msg.data)
+            with self._lock:
+                controller.set_turn(turn)
+        except (TypeError, ValueError) as exc:
+            self._rejected['step_turn'] += 1
+            self.get_logger().warning(f'step_turn refused: {exc}',
+                                      throttle_duration_sec=self._warn_period)
+            return
+        self.get_logger().debug(f'turn {math.degrees(turn):+.2f} deg per step requested')
 
     def _on_command(self, msg):
         try:
