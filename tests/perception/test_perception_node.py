@@ -147,6 +147,26 @@ def test_debug_image_only_when_subscribed(ros_context, executor, calibration_fil
         h.close()
 
 
+def test_pipeline_in_a_child_process_gives_the_same_estimate_and_errors(
+        ros_context, executor, calibration_file, frame):
+    node = _make_node(ros_context, calibration_file, pipeline_process=True)
+    h = _Harness(ros_context, executor, node)
+    try:
+        msg = numpy_to_image(frame, 'bgr8')
+        # The child imports OpenCV and numpy before its first frame: allow for a slow start.
+        assert h.send_until(msg, lambda: len(h.periods) and len(h.holes), timeout_s=60.0)
+        assert abs(h.periods.last.data - PERIOD) <= 1e-3
+        # A frame the pipeline refuses (a ValueError raised in the child) is an error, not a
+        # crash, and the next good frame is served.
+        odd_size = numpy_to_image(frame[:100, :150].copy(), 'bgr8')
+        before = node.stats()['errors']
+        assert h.send_until(odd_size, lambda: node.stats()['errors'] > before)
+        count = len(h.periods)
+        assert h.send_until(msg, lambda: len(h.periods) > count)
+    finally:
+        h.close()
+
+
 @pytest.mark.parametrize('params, needle', [
     ({'min_confidence': float('nan')}, 'min_confidence'),
     ({'max_rate_hz': 0.0}, 'max_rate_hz'),

@@ -170,7 +170,7 @@ class _BareTimerNode:
 
 
 def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thread=None,
-                      tick_priority=None, switch_interval_s=None):
+                      tick_priority=None, switch_interval_s=None, perception_process=False):
     """Measure one configuration in a fresh Context.
 
     Parameters
@@ -187,6 +187,8 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
         CpgNode's ``tick_thread_priority`` parameter (None: its default).
     switch_interval_s : float or None
         ``ExecutorSet(switch_interval_s=...)`` (None: leave the interpreter's, 5 ms).
+    perception_process : bool
+        The perception node's ``pipeline_process`` (its pipeline in a child process).
 
     Returns
     -------
@@ -242,7 +244,8 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
 
             perception = PerceptionNode(context=context, parameter_overrides=[
                 Parameter('calibration_file', value=calibration_file),
-                Parameter('max_rate_hz', value=FRAME_RATE_HZ * 2)])
+                Parameter('max_rate_hz', value=FRAME_RATE_HZ * 2),
+                Parameter('pipeline_process', value=bool(perception_process))])
             nodes.append(perception)
         spinners = ExecutorSet(context=context, switch_interval_s=switch_interval_s)
         for node in nodes:
@@ -292,6 +295,7 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
             stats = perception.stats()
             result['frames_received_hz'] = (stats['received'] - received_before) / wall
             result['frames_processed_hz'] = (stats['processed'] - frames_before) / wall
+            result['perception_process'] = bool(perception_process)
         if getattr(subject, 'bench_ticker', None) is not None:
             result['tick_source'] = 'thread'
             result['tick_priority'] = subject.bench_ticker.priority
@@ -341,6 +345,8 @@ def format_table(results):
                          else 'tick thread, normal scheduling')
         if 'switch_interval_ms' in r:
             notes.append(f"switch {r['switch_interval_ms']:g} ms")
+        if r.get('perception_process'):
+            notes.append('pipeline in a child process')
         if 'frames_processed_hz' in r:
             notes.append(f"{r.get('frames_received_hz', math.nan):.1f} frames/s in, "
                          f"{r['frames_processed_hz']:.1f} frames/s processed")
@@ -372,6 +378,9 @@ def main(argv=None):
     parser.add_argument('--switch-interval-ms', type=float, default=None,
                         help="sys.setswitchinterval while spinning (default: the interpreter's, "
                              '5 ms)')
+    parser.add_argument('--perception-process', action='store_true',
+                        help="perception_node's pipeline_process: its pipeline in a child "
+                             'process')
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error('--seconds must be positive')
@@ -404,7 +413,8 @@ def main(argv=None):
             sw = None if args.switch_interval_ms is None else args.switch_interval_ms * 1e-3
             results.append(run_configuration(name, args.seconds, domain_id, calibration_file,
                                              tick_thread=tick, tick_priority=args.priority,
-                                             switch_interval_s=sw))
+                                             switch_interval_s=sw,
+                                             perception_process=args.perception_process))
     print(format_table(results))
     print(f'loadavg after: {_loadavg()}')
     if args.json:

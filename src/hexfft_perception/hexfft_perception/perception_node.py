@@ -12,14 +12,23 @@ stored one, so stale frames are dropped, never queued, and no executor thread is
 by image processing: a CPG timer in the same process keeps its 100 Hz with any executor
 (a MultiThreadedExecutor is still recommended when several nodes share a process).
 
+With ``pipeline_process`` true the worker thread hands each frame to a child process (one
+spawned worker, :class:`concurrent.futures.ProcessPoolExecutor`) and waits for the result with
+the GIL released, so the pipeline's Python no longer competes for the GIL with other nodes of
+this process (a CPG tick thread); the node, its topics and its threads stay in this process.
+The frame and the result are pickled (a 640x480 frame: a fraction of a millisecond), and the
+child takes a few seconds to start (imports) before the first frame is processed.
+
 Parameters (validated at start; see ``config/perception.yaml``): ``calibration_file``,
 ``hsv_lower``, ``hsv_upper``, ``min_confidence``, ``max_rate_hz``, ``method``, ``metric``,
-``focal_px``, ``pinhole_distance_m``, ``warn_period_s``.
+``focal_px``, ``pinhole_distance_m``, ``warn_period_s``, ``pipeline_process``.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
+import multiprocessing
 import sys
 import threading
 import time
@@ -50,6 +59,21 @@ _TO_BGR = {
 }
 
 
+_WORKER_PIPELINE = None
+
+
+def _init_worker(pipeline):
+    """Child process: keep the pipeline (sent once, pickled) for every frame."""
+    global _WORKER_PIPELINE
+    cv2.setNumThreads(1)
+    _WORKER_PIPELINE = pipeline
+
+
+def _process_in_worker(image, keep_images):
+    """Child process: one frame through the pipeline."""
+    return _WORKER_PIPELINE.process(image, keep_images=keep_images)
+
+
 class PerceptionConfigError(ValueError):
     """A parameter of perception_node is invalid; the message says which and how to fix it."""
 
@@ -72,6 +96,12 @@ class PerceptionNode(Node):
         self._stopping = False
         self._stats = {'received': 0, 'dropped': 0, 'processed': 0, 'published': 0,
                        'rejected': 0, 'errors': 0}
+        self._pool = None
+        if self._use_process:
+            # spawn, not fork: forking a process with DDS and executor threads is unsafe.
+            self._pool = concurrent.futures.ProcessPoolExecutor(
+                max_workers=1, mp_context=multiprocessing.get_context('spawn'),
+                initializer=_init_worker, initargs=(self._pipeline,))
         self._image_group = MutuallyExclusiveCallbackGroup()
         self._image_sub = create_subscription(self, topics.CAMERA_IMAGE, self._on_image,
                                               callback_group=self._image_group)
@@ -109,6 +139,8 @@ class PerceptionNode(Node):
             'camera to image-centre ground distance for metric=pinhole'))
         self.declare_parameter('warn_period_s', 5.0,
                                describe('seconds between repeated warnings'))
+        self.declare_parameter('pipeline_process', False, describe(
+            'run the pipeline in a child process (keeps its Python off this process\'s GIL)'))
 
     def _read_parameters(self):
         p = {name: self.get_parameter(name).value for name in (
@@ -154,6 +186,11 @@ class PerceptionNode(Node):
                 f'--ros-args -p calibration_file:=/path/to/calibration.yaml') from None
         pipeline = HolePipeline(calibration, PipelineConfig(
             segmentation=segmentation, method=p['method'], pinhole=pinhole))
+        use_process = self.get_parameter('pipeline_process').value
+        if not isinstance(use_process, bool):
+            raise PerceptionConfigError(f'parameter pipeline_process must be true or false, '
+                                        f'got {use_process!r}')
+        self._use_process = use_process
         return pipeline, min_confidence, 1.0 / rate, warn_period
 
     # -- frames -------------------------------------------------------------------------------
@@ -199,7 +236,10 @@ class PerceptionNode(Node):
         try:
             image = self._to_bgr(msg)
             want_debug = self._debug_pub.get_subscription_count() > 0
-            result = self._pipeline.process(image, keep_images=want_debug)
+            if self._pool is not None:
+                result = self._pool.submit(_process_in_worker, image, want_debug).result()
+            else:
+                result = self._pipeline.process(image, keep_images=want_debug)
         except ValueError as exc:  # bad encoding, truncated data, size, ... (and calibration)
             with self._condition:
                 self._stats['errors'] += 1
@@ -250,6 +290,8 @@ class PerceptionNode(Node):
             self._condition.notify_all()
         if self._worker.is_alive() and threading.current_thread() is not self._worker:
             self._worker.join(timeout=5.0)
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
         return super().destroy_node()
 
 
