@@ -16,7 +16,7 @@ import pytest
 from rclpy.node import Node
 
 from hexfft_bringup.calibration_loop import calibrate_fake_robot_camera
-from hexfft_bringup.fake_hexa_peer import FakeHexaPeerProcess, ready_posture
+from hexfft_bringup.fake_hexa_peer import FakeHexaPeerProcess, PeerConfig, ready_posture
 from hexfft_bringup.gait_manager import Phase
 from hexfft_bringup.hexa_bridge import TOKEN_ENV, Secret
 from hexfft_bringup.run import Graph, parse_args
@@ -27,29 +27,21 @@ from hexfft_interfaces.ros import create_publisher
 
 pytestmark = pytest.mark.ros
 
-STEPS = 3
+STEPS = 12
+"""About 1.13 m: twelve holes of the paper's 9.5 cm field, a photograph before each step."""
 TRUE_PERIOD_M = 0.095
+
+
+ROBOT_CLOCK_OFFSET_S = -3600.5
+"""The fake robot's clock, an hour behind this machine's: the bridge must measure it (time_sync)
+to stamp camera frames with their capture time, so the default settle time holds."""
 
 
 def _peer(token):
     """The fake HEXA on a free loopback port, in the CPG's ready posture (as run.py starts the
     fake robot, so the fake robot's calibration holds for its camera)."""
-    return FakeHexaPeerProcess(Secret(token), initial_q=ready_posture()).start()
-
-
-# The bridge stamps camera frames when they arrive, about 0.1 s after the robot took them
-# (render, JPEG, transport), so a longer settle time keeps frames taken while the body was still
-# pitching into the photograph posture out (to go when the bridge maps the robot's frame time).
-BRIDGE_CAMERA_PARAMS = """gait_manager:
-  ros__parameters:
-    settle_time_s: 0.3
-"""
-
-
-def _bridge_camera_params(directory):
-    path = directory / 'gait_manager_bridge_camera.yaml'
-    path.write_text(BRIDGE_CAMERA_PARAMS)
-    return str(path)
+    return FakeHexaPeerProcess(Secret(token), PeerConfig(clock_offset_s=ROBOT_CLOCK_OFFSET_S),
+                               initial_q=ready_posture()).start()
 
 
 def _wait(predicate, timeout_s, poll_s=0.02):
@@ -62,7 +54,7 @@ def _wait(predicate, timeout_s, poll_s=0.02):
 
 
 @pytest.fixture(scope='module')
-def closed_loop_run(tmp_path_factory):
+def closed_loop_run():
     """One closed-loop run of STEPS steps through the bridge (token from the environment)."""
     token = os.urandom(16).hex()
     saved = os.environ.get(TOKEN_ENV)
@@ -73,10 +65,9 @@ def closed_loop_run(tmp_path_factory):
         start = peer.snapshot()['summary']
         graph = Graph(parse_args(['--quiet', '--robot', 'hexa', '--hexa-url', peer.url,
                                   '--calibration', str(calibration),
-                                  '--steps', str(STEPS), '--params',
-                                  _bridge_camera_params(tmp_path_factory.mktemp('hexa'))])).start()
+                                  '--steps', str(STEPS)])).start()
         try:
-            finished = graph.wait(wall_timeout_s=90)
+            finished = graph.wait(wall_timeout_s=240)
             manager = graph.manager
             result = {'finished': finished, 'phase': manager.phase, 'reason': manager.reason,
                       'steps_done': manager.steps_done,
@@ -86,7 +77,8 @@ def closed_loop_run(tmp_path_factory):
         finally:
             result['summary'] = graph.finish()
         snapshot = peer.snapshot()
-        result.update(peer=snapshot, start=start, violations=peer.violations)
+        result.update(peer=snapshot, start=start, violations=peer.violations,
+                      footfalls=peer.footfalls())
     finally:
         peer.stop()
         if saved is None:
@@ -99,7 +91,10 @@ def closed_loop_run(tmp_path_factory):
           f'{[round(s, 4) for s in result["steps"]]}; peer: {feet["footfalls"]} footfalls, '
           f'{feet["footfalls_in_holes"]} in holes, body x {start["body_x_m"]:.3f} -> '
           f'{feet["body_x_m"]:.3f} m, {result["peer"]["counters"].get("joint_frames", 0)} '
-          f'joint frames, {result["peer"]["counters"].get("camera_frames", 0)} camera frames')
+          f'joint frames, {result["peer"]["counters"].get("camera_frames", 0)} camera frames, '
+          f'least margin {min(r[6] for r in result["footfalls"]) * 1e3:.1f} mm; bridge: '
+          f'{result["bridge"].get("camera_stamped_capture", 0)} frames stamped at capture, '
+          f'clock offset {result["bridge"]["clock_offset_s"]} s')
     return result
 
 
@@ -107,17 +102,13 @@ def test_the_closed_loop_runs_through_the_bridge(closed_loop_run):
     run = closed_loop_run
     world = load_world_config(config_path('world.yaml')).world  # what the peer walks on
     assert world.segments[0].period_m == pytest.approx(TRUE_PERIOD_M)
-    assert run['finished'], 'the gait manager did not finish within 90 s'
+    assert run['finished'], 'the gait manager did not finish within 240 s'
     assert run['phase'] is Phase.DONE, run['reason']
     assert run['steps_done'] == STEPS
     assert run['summary']['robot'] == 'hexa'
     assert len(run['periods']) == STEPS
-    # Within 1 mm from the first two photographs. The body turns while it walks (README,
-    # unfinished: about 8 cm of drift in 4 steps on the fake robot too), so later photographs
-    # see the holes obliquely and the estimate grows (the fake robot: 96.18 mm at the third).
-    for period in run['periods'][:2]:
-        assert abs(period - TRUE_PERIOD_M) <= 1e-3, run['periods']
-    assert all(abs(period - TRUE_PERIOD_M) <= 2e-3 for period in run['periods']), run['periods']
+    # Every photograph within 1 mm (measured: within 0.6 mm over 12 steps, 2 loaded cores).
+    assert all(abs(period - TRUE_PERIOD_M) <= 1e-3 for period in run['periods']), run['periods']
     # The robot really walked: the peer's body moved about as far as the steps asked.
     walked = run['peer']['summary']['body_x_m'] - run['start']['body_x_m']
     assert walked == pytest.approx(sum(run['steps']), rel=0.3), (walked, run['steps'])
@@ -126,6 +117,11 @@ def test_the_closed_loop_runs_through_the_bridge(closed_loop_run):
     assert run['violations'] == 0, run['peer']['counters']
     assert run['peer']['counters']['sessions'] == 1
     assert run['bridge']['resume_required'] is False
+    # Frames were stamped with their capture time: the robot's clock offset was measured.
+    bridge = run['bridge']
+    assert bridge['time_sync'] and bridge['camera_stamped_capture'] > 0, bridge
+    assert bridge.get('camera_stamp_implausible', 0) == 0, bridge
+    assert abs(bridge['clock_offset_s'] - ROBOT_CLOCK_OFFSET_S) <= bridge['clock_error_bound_s']
 
 
 def test_no_footfall_in_a_hole_through_the_bridge(closed_loop_run):
@@ -144,7 +140,7 @@ def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
         graph = Graph(parse_args([
             '--quiet', '--robot', 'hexa', '--hexa-url', peer.url, '--hexa-token-file',
             str(token_file), '--calibration', str(calibrate_fake_robot_camera()),
-            '--steps', '20', '--params', _bridge_camera_params(tmp_path)])).start()
+            '--steps', '20'])).start()
         commander = None
         try:
             bridge = graph.nodes['hexa_bridge']
