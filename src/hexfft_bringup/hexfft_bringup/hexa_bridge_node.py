@@ -304,8 +304,8 @@ class HexaBridgeNode(Node, LinkHandlers):
         with self._lock:
             if command is GaitCommand.STOP:
                 self._send(self.bridge.on_stop(now))
-            else:
-                self._send(self.bridge.resume(now))
+            elif command in (GaitCommand.WALK, GaitCommand.STAND, GaitCommand.PHOTOGRAPH):
+                self._send(self.bridge.resume(now))  # a person's decision to move again
 
     def _tick(self):
         now = time.monotonic()
