@@ -32,6 +32,12 @@ gait_manager:
     # foot keeps preferred_margin_m of ground; otherwise the next step is planned blind (from
     # the carried hole map, no photograph), at most max_blind_steps in a row.
     max_blind_steps: 4
+    # Largest change of one leg's stroke offset per step (0: any): a long swing lands less
+    # exactly where the CPG predicts (6-9 mm short for 20 mm changes in the fake robot).
+    max_offset_change_m: 0.025
+    # A hole carried in the map (the camera does not see under the robot) grows by this much
+    # on each side per step since it was seen: the body advance is predicted, foot slip is not.
+    carry_uncertainty_m: 0.0015
     preferred_margin_m: 0.006
     # When no offsets give every foot ground, steps this much (and multiples up to
     # max_rephase_m) off the period are tried: they shift all next touchdowns together.
@@ -41,8 +47,8 @@ gait_manager:
     # the heading measured from the hole rows in each photograph, within the CPG's
     # max_turn_per_step_rad.
     heading_hold: true
-    heading_gain: 3.0
-    heading_integral_gain: 0.5
+    heading_gain: 2.0
+    heading_integral_gain: 0.3
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0
     # CPG parameters and HEXA model the touchdown prediction uses (empty: config/cpg.yaml and

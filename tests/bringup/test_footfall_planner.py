@@ -153,7 +153,7 @@ def test_heading_is_held_and_rows_are_met_where_a_turned_robot_meets_them():
         PERIOD, PERIOD - WIDTH, holes_from(first), FEET)
     npt.assert_allclose(plan.offsets_m, square.offsets_m, atol=1e-9)
     # Heading hold: turn back (clockwise), proportional plus the integral of one photograph.
-    assert plan.turn_rad == pytest.approx(-(3.0 + 0.5) * heading)
+    assert plan.turn_rad == pytest.approx(-(2.0 + 0.3) * heading)
     assert turns == [plan.turn_rad]
     big = HolesObservation(centres, 1.0, line_yaw_rad=np.pi / 2 - np.radians(5.0))
     assert planner.plan(PERIOD, PERIOD - WIDTH, big, FEET).turn_rad == pytest.approx(
@@ -173,3 +173,18 @@ def test_a_step_off_the_period_re_phases_every_foot_when_offsets_cannot():
     with pytest.raises(ValueError, match='solid ground'):
         FootfallPlanner(dataclasses.replace(config, rephase_step_m=0.0), ideal_predictor).plan(
             PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
+
+
+def test_a_photograph_moves_the_carried_map_by_the_drift_it_shows():
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.0315, 6), FEET)
+    # The body really advanced 3 mm less than predicted: every hole is 3 mm further ahead.
+    feet = plan.touchdowns_x_m - plan.body_advance_m
+    seen = holes_from(0.0315 - plan.body_advance_m + 0.003 + 2 * PERIOD, 3)
+    planner.plan(PERIOD, PERIOD - WIDTH, seen, feet)
+    assert planner.map_drift_m == pytest.approx(0.003, abs=1e-9)
+    # The holes behind the view (not seen again) moved with it.
+    centres = 0.5 * (planner._map_lo + planner._map_hi)
+    expected = 0.0315 - plan.body_advance_m + 0.003 + PERIOD * np.arange(6)
+    for c in expected:
+        assert np.min(np.abs(centres - c)) < 1e-9

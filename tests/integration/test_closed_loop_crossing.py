@@ -26,7 +26,8 @@ def test_paper_experiment_thirty_steps_no_footfall_in_a_hole():
     assert summary['steps'] >= 30
     assert summary['footfalls'] >= 6 * 30
     assert summary['footfalls_in_holes'] == 0
-    assert len(summary['estimated_periods_m']) == 30
+    # A photograph before every step, except steps planned blind from the carried hole map.
+    assert len(summary['estimated_periods_m']) + summary['blind_steps'] == 30
     assert all(abs(p - 0.095) <= 1e-3 for p in summary['estimated_periods_m'])
 
 

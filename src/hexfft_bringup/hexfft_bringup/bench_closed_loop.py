@@ -39,9 +39,10 @@ def main(argv=None):
     rows = []
     for spacing in args.spacings:
         common = ['--spacing', str(spacing)]
-        closed = run_once(common + ['--steps', str(args.steps)], 60 + 6 * args.steps)
+        # Robot time runs at most as fast as the wall clock, slower on a busy machine.
+        closed = run_once(common + ['--steps', str(args.steps)], 120 + 15 * args.steps)
         opened = run_once(common + ['--steps', str(args.open_steps), '--open-loop'],
-                          60 + 6 * args.open_steps)
+                          120 + 15 * args.open_steps)
         errors = [abs(p - spacing) for p in closed['estimated_periods_m']]
         rows.append((spacing, closed, opened, statistics.mean(errors) if errors else float('nan')))
         print(f'{spacing:.3f} m: closed {closed["footfalls_in_holes"]}/{closed["footfalls"]} '
@@ -49,15 +50,18 @@ def main(argv=None):
               f'open {opened["footfalls_in_holes"]}/{opened["footfalls"]} over '
               f'{opened["steps"]} steps', flush=True)
     print()
-    print('| spacing (m) | steps closed | unsafe closed | steps open | unsafe open | '
-          'mean estimate error (mm) | mean photograph pause (s) | closed-loop outcome |')
-    print('|---|---|---|---|---|---|---|---|')
+    print('| spacing (m) | steps closed | unsafe closed | blind steps | steps open | '
+          'unsafe open | mean estimate error (mm) | mean photograph pause (s) | '
+          'closed-loop outcome |')
+    print('|---|---|---|---|---|---|---|---|---|')
     for spacing, closed, opened, error in rows:
         pause = closed['mean_photograph_pause_s']
+        outcome = closed['outcome'] if closed['outcome'] == 'done' else \
+            f'{closed["outcome"]}: {closed["reason"]}'
         print(f'| {spacing:.3f} | {closed["steps"]} | {closed["footfalls_in_holes"]} of '
-              f'{closed["footfalls"]} | {opened["steps"]} | {opened["footfalls_in_holes"]} of '
-              f'{opened["footfalls"]} | {error * 1e3:.2f} | '
-              f'{pause if pause is None else round(pause, 2)} | {closed["outcome"]} |')
+              f'{closed["footfalls"]} | {closed.get("blind_steps", 0)} | {opened["steps"]} | '
+              f'{opened["footfalls_in_holes"]} of {opened["footfalls"]} | {error * 1e3:.2f} | '
+              f'{pause if pause is None else round(pause, 2)} | {outcome} |')
     return 0
 
 

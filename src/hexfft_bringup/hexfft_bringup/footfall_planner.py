@@ -100,7 +100,8 @@ class PlannerConfig:
     max_offset_m : float
         Largest stroke offset of a leg (the CPG's limit).
     max_offset_change_m : float
-        Largest change of one leg's offset in one step.
+        Largest change of one leg's offset in one step (not for the first step, whose entry
+        from the ready posture places every leg anyway).
     max_step_correction_m : float
         Largest difference between the step length and the period: the part of the
         correction that all legs share (a slip bias, say) goes into the step length, so the
@@ -120,6 +121,10 @@ class PlannerConfig:
         steady drift, e.g. from unequal strokes).
     max_turn_rad : float
         Largest turn per step (rad; the CPG's ``max_turn_per_step``); 0 disables heading hold.
+    carry_uncertainty_m : float
+        A carried hole grows by this much on each side per step since it was last seen (the
+        predicted body advance drifts from the real one by foot slip; the camera never sees
+        the holes under the robot again).
     turn_room_m : float
         Offset limits are narrowed by this much on each side, so a stroke keeps room for the
         heading hold's turn.
@@ -138,10 +143,11 @@ class PlannerConfig:
     resolution_m: float = 0.0005
     max_blind_steps: int = 4
     preferred_margin_m: float = 0.006
-    heading_gain: float = 3.0
-    heading_integral_gain: float = 0.5
+    heading_gain: float = 2.0
+    heading_integral_gain: float = 0.3
     max_turn_rad: float = 0.0
     turn_room_m: float = 0.0
+    carry_uncertainty_m: float = 0.0015
     rephase_step_m: float = 0.005
     max_rephase_m: float = 0.02
 
@@ -152,7 +158,8 @@ class PlannerConfig:
         for name in ('foot_radius_m', 'min_margin_m', 'max_offset_m', 'max_offset_change_m',
                      'max_step_correction_m', 'resolution_m', 'preferred_margin_m',
                      'heading_gain', 'heading_integral_gain', 'max_turn_rad',
-                     'rephase_step_m', 'max_rephase_m', 'turn_room_m'):
+                     'rephase_step_m', 'max_rephase_m', 'turn_room_m',
+                     'carry_uncertainty_m'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be a non-negative length in metres, got '
@@ -271,7 +278,9 @@ class FootfallPlanner:
         self._offsets = np.zeros(NUM_LEGS)
         self._map_lo = np.zeros(0)
         self._map_hi = np.zeros(0)
+        self._map_age = np.zeros(0)  # steps each hole has been carried since it was seen
         self._known_x = -np.inf
+        self.map_drift_m = 0.0
         self._planned_once = False
         self.last_plan = None
 
@@ -286,6 +295,18 @@ class FootfallPlanner:
         camera does not see the ground under and just ahead of the robot)."""
         seen = np.sort(np.asarray(holes.centres_x, dtype=float))
         old = 0.5 * (self._map_lo + self._map_hi)
+        if seen.size and old.size:
+            # Holes seen again show how far the carried map drifted (the body advance is
+            # predicted, and foot slip makes it shorter): move the whole carried map by that,
+            # so the holes behind the view, which only the map knows, move with it.
+            nearest = old[np.argmin(np.abs(old[:, None] - seen[None, :]), axis=0)]
+            shift = seen - nearest
+            matched = np.abs(shift) < period / 4
+            if matched.any():
+                drift = float(np.median(shift[matched]))
+                self._map_lo, self._map_hi = self._map_lo + drift, self._map_hi + drift
+                old = old + drift
+                self.map_drift_m = drift
         if seen.size:
             keep = np.min(np.abs(old[:, None] - seen[None, :]), axis=1) > period / 2 \
                 if old.size else np.zeros(0, bool)
@@ -293,6 +314,7 @@ class FootfallPlanner:
             keep = np.ones(old.size, bool)
         lo = np.concatenate([self._map_lo[keep], seen - width / 2])
         hi = np.concatenate([self._map_hi[keep], seen + width / 2])
+        age = np.concatenate([self._map_age[keep], np.zeros(seen.size)])
         if not keep.any() and seen.size >= 1 and reach_x is not None:
             # Nothing known nearer than the view: holes may hide between the feet and the
             # view's near edge, so extend the seen pattern towards the robot, past the
@@ -300,8 +322,9 @@ class FootfallPlanner:
             back = np.arange(seen[0] - period, reach_x - period, -period)
             lo = np.concatenate([back - width / 2, lo])
             hi = np.concatenate([back + width / 2, hi])
+            age = np.concatenate([np.zeros(back.size), age])
         order = np.argsort(lo)
-        self._map_lo, self._map_hi = lo[order], hi[order]
+        self._map_lo, self._map_hi, self._map_age = lo[order], hi[order], age[order]
         if seen.size:
             # Ground is known up to half a period past the farthest hole seen.
             self._known_x = float(seen[-1] + period / 2)
@@ -311,7 +334,13 @@ class FootfallPlanner:
         :meth:`plan` itself for the step it planned last)."""
         self._map_lo = self._map_lo - body_advance_m
         self._map_hi = self._map_hi - body_advance_m
+        self._map_age = self._map_age + 1
         self._known_x -= body_advance_m
+
+    def _holes(self):
+        """Hole extents (lo, hi) grown by how uncertain each carried hole has become."""
+        grow = self.config.carry_uncertainty_m * self._map_age
+        return self._map_lo - grow, self._map_hi + grow
 
     @property
     def turn(self):
@@ -375,7 +404,8 @@ class FootfallPlanner:
         fresh = holes is not None and len(holes.centres_x) and not blind
         if fresh and holes.heading_rad is not None:
             self._heading = holes.heading_rad
-        turn = self._hold_heading(self._heading if fresh else None)
+        # No photograph, no heading measurement: walk straight rather than repeat the last turn.
+        turn = self._hold_heading(self._heading) if fresh else 0.0
         if self._turn_hook is not None:
             applied = self._turn_hook(turn)
             turn = turn if applied is None else float(applied)
@@ -494,7 +524,7 @@ class FootfallPlanner:
         return lower, upper
 
     def _evaluate(self, step, offsets, touchdowns, advance):
-        margins = hole_margins(touchdowns, self._map_lo, self._map_hi, self.config.foot_radius_m)
+        margins = hole_margins(touchdowns, *self._holes(), self.config.foot_radius_m)
         photograph = True if self._photograph_check is None else \
             bool(self._photograph_check(step, offsets))
         return Plan(step_length_m=step, offsets_m=offsets, touchdowns_x_m=touchdowns,
@@ -547,7 +577,7 @@ class FootfallPlanner:
         deltas = np.arange(-period / 2, period / 2 + res / 2, res)
         moves = []
         for leg in range(NUM_LEGS):
-            margins = hole_margins(landing_x[leg] + deltas, self._map_lo, self._map_hi,
+            margins = hole_margins(landing_x[leg] + deltas, *self._holes(),
                                    self.config.foot_radius_m)
             if np.min(margins) > centred_margin:
                 continue  # no hole within half a period: this leg does not care
@@ -561,7 +591,8 @@ class FootfallPlanner:
         the holes as it can be, up to ``centred_margin`` (a foot centred in its gap)."""
         cfg = self.config
         res = cfg.resolution_m
-        span = cfg.max_offset_change_m
+        # From the ready posture the entry steps every leg to its stroke anyway: any change.
+        span = cfg.max_offset_change_m if self._planned_once else 2 * cfg.max_offset_m
         deltas = np.arange(-span, span + res / 2, res)
         chosen = self._offsets.copy()
         for leg in range(NUM_LEGS):
@@ -571,7 +602,7 @@ class FootfallPlanner:
             if candidates.size == 0:
                 candidates = np.array([float(np.clip(0.0, lower[leg], upper[leg]))])
             margins = np.minimum(hole_margins(landing_x[leg] + candidates - self._offsets[leg],
-                                              self._map_lo, self._map_hi, cfg.foot_radius_m),
+                                              *self._holes(), cfg.foot_radius_m),
                                  centred_margin)
             # More ground than a centred foot has is no better: among the landings within a
             # resolution step of the best, take the smallest move.

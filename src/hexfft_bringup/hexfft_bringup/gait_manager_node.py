@@ -51,12 +51,14 @@ _PARAMETERS = {
     'min_margin_m': 0.005,
     'max_step_correction_m': 0.01,
     'max_blind_steps': 4,
+    'max_offset_change_m': 0.025,
+    'carry_uncertainty_m': 0.0015,
     'preferred_margin_m': 0.006,
     'rephase_step_m': 0.005,
     'max_rephase_m': 0.02,
     'heading_hold': True,
-    'heading_gain': 3.0,
-    'heading_integral_gain': 0.5,
+    'heading_gain': 2.0,
+    'heading_integral_gain': 0.3,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
     'hexa_model_file': '',
@@ -104,7 +106,8 @@ class GaitManagerNode(Node):
                 phase_correction=bool(p['phase_correction']),
                 foot_radius_m=float(p['foot_radius_m']),
                 min_margin_m=float(p['min_margin_m']),
-                max_offset_m=limit, max_offset_change_m=limit,
+                max_offset_m=limit,
+                max_offset_change_m=float(p['max_offset_change_m']) or limit,
                 max_step_correction_m=float(p['max_step_correction_m']),
                 max_blind_steps=int(p['max_blind_steps']),
                 preferred_margin_m=float(p['preferred_margin_m']),
@@ -112,6 +115,7 @@ class GaitManagerNode(Node):
                 turn_room_m=(0.5 * self._twin.config.max_turn_per_step *
                              float(np.max(np.abs(self._twin.kinematics.line_y)))
                              if bool(p['heading_hold']) else 0.0),
+                carry_uncertainty_m=float(p['carry_uncertainty_m']),
                 rephase_step_m=float(p['rephase_step_m']),
                 max_rephase_m=float(p['max_rephase_m']),
                 heading_gain=float(p['heading_gain']),
@@ -221,18 +225,22 @@ class GaitManagerNode(Node):
 
     def _plan(self, period, spacing, holes, blind=False):
         if self._feet_x is None:
+            self._record_feet()  # joint feedback may have come after the robot stood
+        if self._feet_x is None:
             raise ValueError('no joint feedback from the robot: the feet are not known')
         plan = self._planner.plan(period, spacing, holes, self._feet_x, blind=blind,
                                   feet_y=self._feet_y)
         self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m))
         margins = ', '.join(f'{m * 1e3:.0f}' if np.isfinite(m) else '-' for m in plan.margins_m)
+        drift = self._planner.map_drift_m
         heading = '' if plan.heading_rad is None else \
             f' (heading {math.degrees(plan.heading_rad):+.2f} deg)'
         self.get_logger().info(f'plan{" (blind)" if blind else ""}: step '
                                f'{plan.step_length_m:.4f} m, offsets '
                                f'{np.round(plan.offsets_m * 1e3, 1).tolist()} mm, margins '
                                f'[{margins}] mm, turn {math.degrees(plan.turn_rad):+.2f} deg'
-                               f'{heading}{"" if plan.photograph_next else "; next step blind"}')
+                               f'{heading}, map drift {drift * 1e3:+.1f} mm'
+                               f'{"" if plan.photograph_next else "; next step blind"}')
         return plan
 
     # ------------------------------------------------------------------ boundary

@@ -214,6 +214,9 @@ def summarise(args, nodes, monitor, world):
         'true_period_m': float(world.segments[0].period_m) if world is not None else None,
         'mean_photograph_pause_s': float(np.mean(pauses)) if pauses else None,
         'photograph_pauses_s': [float(p) for p in pauses],
+        'blind_steps': int(manager.blind_steps) if manager else 0,
+        'mean_blind_pause_s': (float(np.mean(manager.blind_pauses))
+                               if manager and manager.blind_pauses else None),
         # Mean of each part of the pause: to the posture, estimating, planning and committing,
         # and leaving the posture until the CPG walks (robot time, s).
         'mean_pause_breakdown_s': ({key: float(np.mean([b[key] for b in manager.pause_breakdowns]))

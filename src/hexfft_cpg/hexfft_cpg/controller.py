@@ -141,8 +141,10 @@ class ControllerConfig:
         posture (s).
     photograph_pitch : float
         Nose-down body pitch of the photograph posture (rad).
-    photograph_dz, photograph_dx : float
-        Body height change and forward shift in the photograph posture (m).
+    photograph_dz, photograph_dx, photograph_dy : float
+        Body height change, forward and leftward shift in the photograph posture (m).
+    photograph_roll, photograph_yaw : float
+        Body roll and yaw in the photograph posture (rad).
     photograph_time : float
         Duration of each photograph transition (s).
     max_turn_per_step : float
@@ -169,6 +171,9 @@ class ControllerConfig:
     photograph_dz: float = 0.0
     photograph_dx: float = -0.015
     photograph_time: float = 1.0
+    photograph_dy: float = 0.0
+    photograph_roll: float = 0.0
+    photograph_yaw: float = 0.0
     max_turn_per_step: float = math.radians(3.0)
 
     def __post_init__(self):
@@ -178,7 +183,8 @@ class ControllerConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number, got {value!r}')
-        for name in ('photograph_pitch', 'photograph_dz', 'photograph_dx', 'gamma',
+        for name in ('photograph_pitch', 'photograph_dz', 'photograph_dx', 'photograph_dy',
+                     'photograph_roll', 'photograph_yaw', 'gamma',
                      'coupling_strength', 'd', 'max_stroke_offset', 'max_turn_per_step'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
@@ -280,8 +286,9 @@ class GaitController:
         self.step_range = self.kinematics.feasible_step_range(
             base.b, self.phase_offsets, cfg.min_step_length, cfg.min_leg_clearance)
         self.ready_q = self.kinematics.ready_posture()
-        self._photograph_target = photograph_body_pose(model, cfg.photograph_pitch,
-                                                       cfg.photograph_dz, cfg.photograph_dx)
+        self._photograph_target = photograph_body_pose(
+            model, cfg.photograph_pitch, cfg.photograph_dz, cfg.photograph_dx, cfg.photograph_dy,
+            cfg.photograph_roll, cfg.photograph_yaw)
         self.ready_photograph = PhotographPosture(model, self.ready_q, self._photograph_target)
         self.photograph = self.ready_photograph
         self.step_length = self.step_range.clamp(cfg.step_length)

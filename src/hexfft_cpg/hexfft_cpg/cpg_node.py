@@ -37,7 +37,8 @@ Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``,
 ``step_length_m``, ``min_step_length_m``, ``min_leg_clearance_m``, ``max_stroke_offset_m``,
 ``max_turn_per_step_rad``,
 ``network_a``, ``start_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``,
-``photograph_dx_m``, ``photograph_time_s``, ``hexa_model_file``, ``status_period_s``,
+``photograph_dx_m``, ``photograph_dy_m``, ``photograph_roll_rad``, ``photograph_yaw_rad``,
+``photograph_time_s``, ``hexa_model_file``, ``status_period_s``,
 ``warn_period_s``, ``tick_thread_priority``.
 """
 
@@ -97,6 +98,12 @@ _PARAMETERS = {
                         'body height change in the photograph posture (m)'),
     'photograph_dx_m': ('photograph_dx', _DEFAULTS.photograph_dx,
                         'body forward shift in the photograph posture (m)'),
+    'photograph_dy_m': ('photograph_dy', _DEFAULTS.photograph_dy,
+                        'body leftward shift in the photograph posture (m)'),
+    'photograph_roll_rad': ('photograph_roll', _DEFAULTS.photograph_roll,
+                            'body roll in the photograph posture (rad)'),
+    'photograph_yaw_rad': ('photograph_yaw', _DEFAULTS.photograph_yaw,
+                           'body yaw in the photograph posture (rad)'),
     'photograph_time_s': ('photograph_time', _DEFAULTS.photograph_time,
                           'duration of each photograph transition (s)'),
     'hexa_model_file': (None, '', 'HEXA model YAML (empty: config/hexa.yaml)'),

@@ -101,7 +101,7 @@ class BodyPose:
             for field in dataclasses.fields(self)})
 
 
-def photograph_body_pose(model, pitch, dz=0.0, dx=0.0):
+def photograph_body_pose(model, pitch, dz=0.0, dx=0.0, dy=0.0, roll=0.0, yaw=0.0):
     """Body pose of the photograph posture (pure; the fake robot uses it to place the camera).
 
     Parameters
@@ -109,14 +109,18 @@ def photograph_body_pose(model, pitch, dz=0.0, dx=0.0):
     model : hexfft_cpg.kinematics.HexaModel
     pitch : float
         Nose-down body pitch (rad).
-    dz, dx : float
-        Height change and forward shift of the body (m).
+    dz, dx, dy : float
+        Height change, forward and leftward shift of the body (m).
+    roll, yaw : float
+        Body roll and yaw (rad): they even out how far each leg must reach, so the posture
+        can be taken from more of the paused poses.
 
     Returns
     -------
     BodyPose
     """
-    return BodyPose(pitch=float(pitch), height=model.standing_height + float(dz), x=float(dx))
+    return BodyPose(pitch=float(pitch), height=model.standing_height + float(dz), x=float(dx),
+                    y=float(dy), roll=float(roll), yaw=float(yaw))
 
 
 def camera_pose(model, body_pose):
