@@ -59,3 +59,6 @@ cpg_node:
     # Period of cpg/status (s) and of repeated warnings of one kind (s).
     status_period_s: 1.0
     warn_period_s: 5.0
+    # SCHED_FIFO priority (1-99) of the 100 Hz tick thread under system time; 0: normal
+    # scheduling. Needs root, CAP_SYS_NICE or an rtprio limit, else it runs normally (warning).
+    tick_thread_priority: 10

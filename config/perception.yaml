@@ -19,3 +19,6 @@ perception_node:
     pinhole_distance_m: 0.257
     # Seconds between repeated warnings of the same kind.
     warn_period_s: 5.0
+    # Run the pipeline in one child process, off the GIL of a CPG in the same process (adds
+    # 4-6 ms per frame on a loaded 2-core machine; opt-in until measured on an idle one).
+    pipeline_process: false
