@@ -715,35 +715,31 @@ class GaitController:
             self._script['then'] = WALKING  # finish stepping to ready, then walk
 
     def _stand(self):
-        state = self.state_name
-        if state == STANDING:
+        if self.state_name == STANDING:
             if self.pose == PAUSED:
                 self._start_exit()
-        elif state == WALKING:
-            if self._script is not None and self._script['kind'] == 'exit':
-                self._script['then'] = None
-                return
-            self._pause_requested = True
-            self._after_pause = STANDING
-        elif state in (PHOTOGRAPH, TO_PHOTOGRAPH):
-            self._leave_photograph(then=STANDING)
-        elif state == FROM_PHOTOGRAPH:
-            self._after_photograph = STANDING
+        else:
+            self._come_to_rest(then=STANDING)
 
     def _hold(self):
         """Stand where the feet are: leave the photograph posture back to the pose it was
         taken from, or pause a walk at its next handover."""
+        self._come_to_rest(then=None)
+
+    def _come_to_rest(self, then):
+        """Finish the walk at its next handover, or leave the photograph posture, then do
+        ``then`` (STANDING: step to the ready posture; None: stay)."""
         state = self.state_name
         if state == WALKING:
             if self._script is not None and self._script['kind'] == 'exit':
                 self._script['then'] = None
                 return
             self._pause_requested = True
-            self._after_pause = None
+            self._after_pause = then
         elif state in (PHOTOGRAPH, TO_PHOTOGRAPH):
-            self._leave_photograph(then=None)
+            self._leave_photograph(then=then)
         elif state == FROM_PHOTOGRAPH:
-            self._after_photograph = None
+            self._after_photograph = then
 
     def _photograph(self):
         state = self.state_name
