@@ -48,12 +48,12 @@ cpg_node:
     photograph_dz_m: 0.005
     photograph_dx_m: -0.0175
     photograph_time_s: 0.25
-    # Body shift left, roll and yaw of the photograph posture (m, rad): +20 mm, +5 deg, -3 deg
-    # even out how far the legs must reach from a pause (searched: the narrowest per-leg offset
-    # window that still pitches grows from 34 to 41 mm at 11-13 cm, rf's from 34-45 to 53-64).
-    photograph_dy_m: 0.02
-    photograph_roll_rad: 0.08726646259971647
-    photograph_yaw_rad: -0.05235987755982988
+    # Body shift left, roll and yaw of the photograph posture (m, rad). Roll +5 deg, yaw -3 deg
+    # and 20 mm left widen the narrowest per-leg offset window that still pitches from 34 to
+    # 41 mm at 11-13 cm, but moved the windows so that at 10 cm lr found no ground: not used.
+    photograph_dy_m: 0.0
+    photograph_roll_rad: 0.0
+    photograph_yaw_rad: 0.0
     # HEXA model YAML; empty: config/hexa.yaml.
     hexa_model_file: ""
     # Period of cpg/status (s) and of repeated warnings of one kind (s).

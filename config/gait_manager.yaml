@@ -32,12 +32,13 @@ gait_manager:
     # foot keeps preferred_margin_m of ground; otherwise the next step is planned blind (from
     # the carried hole map, no photograph), at most max_blind_steps in a row.
     max_blind_steps: 4
-    # Largest change of one leg's stroke offset per step (0: any): a long swing lands less
-    # exactly where the CPG predicts (6-9 mm short for 20 mm changes in the fake robot).
-    max_offset_change_m: 0.025
+    # Largest change of one leg's stroke offset per step (m; 0: any). A long swing lands less
+    # exactly (6-9 mm short for 20 mm changes were suspected), but a 25 mm limit left lr no
+    # way into the window that can photograph at 10 cm: the robot stopped after 2 steps.
+    max_offset_change_m: 0.0
     # A hole carried in the map (the camera does not see under the robot) grows by this much
     # on each side per step since it was seen: the body advance is predicted, foot slip is not.
-    carry_uncertainty_m: 0.0015
+    carry_uncertainty_m: 0.0005
     preferred_margin_m: 0.006
     # When no offsets give every foot ground, steps this much (and multiples up to
     # max_rephase_m) off the period are tried: they shift all next touchdowns together.

@@ -1,9 +1,8 @@
 """Photograph posture from the paused handover: the shipped posture needs no step to ready.
 
-Per-leg offsets (mm) from which the shipped posture (12 deg pitch, 5 deg roll, -3 deg yaw) is
-feasible, each leg alone (measured by bisection, 1 mm): at 0.09 m lf [-55, +34], rf [-40, +34],
-lr [-34, +28], rr [-15, +55]; at 0.13 m lf [-51, +21], rf [-34, +21], lr [-21, +21], rr [-3, +51];
-lm and rm nearly the whole +-55.
+Per-leg offsets (m) from which the shipped posture is feasible at step lengths 0.09-0.13 (each
+leg's feasibility depends on its own foot only): lf and lr up to +0.0125, rf from -0.015, rr from
+-0.005, lm and rm nearly the whole +-0.055; the other side of each is free (to the CPG's limits).
 """
 
 import math

@@ -147,7 +147,7 @@ class PlannerConfig:
     heading_integral_gain: float = 0.3
     max_turn_rad: float = 0.0
     turn_room_m: float = 0.0
-    carry_uncertainty_m: float = 0.0015
+    carry_uncertainty_m: float = 0.0005
     rephase_step_m: float = 0.005
     max_rephase_m: float = 0.02
 
