@@ -53,3 +53,16 @@ def test_every_entry_point_that_starts_rclpy_applies_the_default_first():
             if guard < 0 or guard > first_init:
                 offenders.append(str(path.relative_to(ROOT)))
     assert not offenders, f'call ensure_local_discovery() before rclpy.init in {offenders}'
+
+
+def test_reserved_domains_are_exclusive_while_held():
+    from hexfft_interfaces.network import reserve_domain_id
+
+    first, first_lock = reserve_domain_id(first_guess=0)
+    second, second_lock = reserve_domain_id(first_guess=first - 1)  # starts at the held one
+    try:
+        assert 1 <= first <= 200 and 1 <= second <= 200
+        assert second != first
+    finally:
+        first_lock.close()
+        second_lock.close()

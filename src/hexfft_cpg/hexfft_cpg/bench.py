@@ -24,7 +24,6 @@ Nothing here asserts; it prints.
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
 import math
 import multiprocessing
@@ -39,29 +38,6 @@ import numpy as np
 TARGETS = {'rate_hz': (99.8, 100.2), 'p99_ms': 10.5, 'max_ms': 12.0}
 CONFIGURATIONS = ('bare', 'bare-thread', 'cpg', 'cpg+perception')
 FRAME_RATE_HZ = 30.0
-_DOMAIN_LOCK_DIR = os.path.join(tempfile.gettempdir(), 'hexfft-ros-domains')
-
-
-def reserve_domain_id():
-    """A ROS_DOMAIN_ID in 1..200 no other hexfft process holds (lock kept until exit).
-
-    Returns
-    -------
-    (int, file)
-        The domain and the open lock file (keep a reference).
-    """
-    os.makedirs(_DOMAIN_LOCK_DIR, exist_ok=True)
-    start = (os.getpid() + 101) % 200
-    for offset in range(200):
-        domain = 1 + (start + offset) % 200
-        handle = open(os.path.join(_DOMAIN_LOCK_DIR, f'{domain}.lock'), 'w')  # noqa: SIM115
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        return domain, handle
-    raise RuntimeError(f'no free ROS_DOMAIN_ID in 1..200 (locks in {_DOMAIN_LOCK_DIR})')
 
 
 def interval_stats(stamps_s):
@@ -389,12 +365,13 @@ def main(argv=None):
     if args.switch_interval_ms is not None and not args.switch_interval_ms > 0:
         parser.error('--switch-interval-ms must be positive')
     from hexfft_interfaces import ensure_local_discovery
+    from hexfft_interfaces.network import reserve_domain_id
 
     ensure_local_discovery()
     import cv2
 
     cv2.setNumThreads(1)
-    domain_id, _lock = reserve_domain_id()
+    domain_id, _lock = reserve_domain_id(os.getpid() + 101)
     names = args.only or list(CONFIGURATIONS)
     print(f'hexfft_cpg.bench: {args.seconds:g} s per configuration, ROS_DOMAIN_ID {domain_id}, '
           f'loadavg {_loadavg()}', flush=True)
