@@ -9,8 +9,11 @@ about once a second and after every accepted input. Subscribes ``STEP_LENGTH``,
 :mod:`hexfft_interfaces.topics`). Gait semantics (pause at the tripod handover after ``walk N``,
 strokes taken up in each leg's swing) are those of :mod:`hexfft_cpg.controller`.
 
-Threading: each tick only runs the pure :class:`~hexfft_cpg.controller.GaitController` (about
-a millisecond) and publishes. What calls the tick depends on the node's clock:
+Threading: each tick publishes the command computed in the tick before, then runs the pure
+:class:`~hexfft_cpg.controller.GaitController` (about a millisecond, varying) for the next one:
+the publish follows the wake-up at once, so the controller's compute time does not jitter the
+output, at the cost of one period (10 ms) before an input shows in the commands. What calls
+the tick depends on the node's clock:
 
 - system time (the default): a tick thread owned by the node sleeps to absolute deadlines on
   ``time.monotonic`` and publishes from that thread (rclpy publishers are thread-safe). A
@@ -51,6 +54,7 @@ import threading
 import time
 
 import numpy as np
+from builtin_interfaces.msg import Time as TimeMsg
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
@@ -148,6 +152,8 @@ class CpgNode(Node):
         self._status_pub = create_publisher(self, topics.CPG_STATUS)
         self._published_state = None
         self._published_count = None
+        self._ahead = None  # (JointState, gait state, step count) for the next tick
+        self._zero_stamp = TimeMsg()
         self._ticks = 0
         self._overruns = 0
         self._slow_ticks = 0
@@ -292,23 +298,35 @@ class CpgNode(Node):
             if interval > 2.0 * self._period:
                 self._overruns += 1
         self._last_callback = wall_start
-        with self._lock:
-            q = self._controller.tick()
-        stamp = self.get_clock().now().to_msg()
-        self._joint_pub.publish(joint_state_from_array(q, stamp))
+        # Publish first, compute after: the command for this tick was computed in the last one,
+        # so the publish follows the wake-up at once and the controller's varying compute time
+        # (about 1 ms) does not jitter the output. An input takes effect one period later.
+        ahead = self._ahead if self._ahead is not None else self._compute_next()
+        msg, state, count = ahead
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._joint_pub.publish(msg)
         self._ticks += 1
-        self._publish_changes()
+        self._publish_changes(state, count)
         if self._last_status is None or wall_start - self._last_status >= self._status_period:
             self._publish_status()
+        self._ahead = self._compute_next()
         elapsed = time.monotonic() - wall_start
         self._max_tick_s = max(self._max_tick_s, elapsed)
         if elapsed > self._period:
             self._slow_ticks += 1
         self._tick_cpu_s += time.thread_time() - cpu_start
 
-    def _publish_changes(self):
-        state = self._controller.state_name
-        count = self._controller.step_count
+    def _compute_next(self):
+        """The next tick's JointState (unstamped), with the gait state and step count it
+        goes with."""
+        with self._lock:
+            q = self._controller.tick()
+            state, count = self._controller.state_name, self._controller.step_count
+        return joint_state_from_array(q, self._zero_stamp), state, count
+
+    def _publish_changes(self, state=None, count=None):
+        if state is None:
+            state, count = self._controller.state_name, self._controller.step_count
         if state != self._published_state:
             self._state_pub.publish(String(data=str(state)))
             self._published_state = state
