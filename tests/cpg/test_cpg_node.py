@@ -283,3 +283,25 @@ def test_step_turn_is_applied_and_bad_turns_refused(harness_factory):
     h.turn_pub.publish(Float64(data=math.radians(10.0)))
     assert h.spin_until(lambda: h.node.status()['rejected']['step_turn'] == 2)
     assert h.node._controller.turn_per_step == pytest.approx(math.radians(1.0))
+
+
+def test_a_stroke_sent_in_pieces_is_applied_once_it_is_feasible(harness_factory):
+    # The gait manager sends step length, offsets and turn on separate topics: a step length
+    # infeasible with the old offsets but feasible with the new ones must not be lost.
+    h = harness_factory()
+    assert h.spin_until(lambda: len(h.joints) >= 3)
+    old = [0.03, 0.03, 0.0, 0.0, 0.0, 0.0]
+    h.offsets_pub.publish(Float64MultiArray(data=old))
+    assert h.spin_until(lambda: h.node.status()['stroke_offsets_m'] == pytest.approx(old))
+    h.step_pub.publish(Float64(data=0.16))  # infeasible with `old` (lf's reach)
+    assert h.spin_until(lambda: h.node.status()['deferred_stroke_requests'] == 1)
+    status = h.node.status()
+    assert status['step_length_m'] == pytest.approx(0.10)
+    assert status['pending_stroke_request'] == ['step_length']
+    new = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    h.offsets_pub.publish(Float64MultiArray(data=new))
+    assert h.spin_until(lambda: h.node.status()['step_length_m'] == pytest.approx(0.16))
+    status = h.node.status()
+    assert status['stroke_offsets_m'] == pytest.approx(new)
+    assert status['pending_stroke_request'] == []
+    assert status['rejected']['step_length'] == status['rejected']['stroke_offsets'] == 0

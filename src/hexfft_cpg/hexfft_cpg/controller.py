@@ -460,7 +460,7 @@ class GaitController:
                        f'{self.step_range.describe()}; using {applied:.4f} m')
         return applied, warning
 
-    def check_stroke_offsets(self, offsets, step_length=None):
+    def check_stroke_offsets(self, offsets, step_length=None, turn=None):
         """Validate stroke offsets against the limits and the kinematics.
 
         Parameters
@@ -469,6 +469,8 @@ class GaitController:
             Stroke offsets (m, + forward), canonical leg order.
         step_length : float, optional
             Step length to check them with (default: the requested one, :attr:`step_length`).
+        turn : float, optional
+            Turn per step to check them with (default: the requested one).
 
         Returns
         -------
@@ -493,7 +495,7 @@ class GaitController:
                 raise ValueError(f'stroke offset of {LEG_NAMES[leg]} {o[leg]:+.4f} m exceeds '
                                  f'max_stroke_offset {self.config.max_stroke_offset:.4f} m')
         length = self.step_length if step_length is None else float(step_length)
-        self._check_stroke(self._amplitudes(length), o, length)
+        self._check_stroke(self._amplitudes(length, turn), o, length, turn)
         return o
 
     def _amplitudes(self, length, turn=None):
@@ -611,6 +613,50 @@ class GaitController:
         self.step_length, self.a = applied, self._amplitudes(applied)
         self.stroke_offsets = o.copy()
         return applied, warning, o.copy()
+
+    def check_stroke_request(self, step_length, offsets, turn):
+        """Validate step length, offsets and turn as one stroke, without applying it.
+
+        The three arrive on separate topics; each may be infeasible with the others' old
+        values and feasible with their new ones, so a node checks the combination.
+
+        Returns
+        -------
+        applied : float
+            The step length, clamped into :attr:`step_range` (m).
+        warning : str or None
+            Why it was clamped.
+        offsets : numpy.ndarray, shape (6,)
+        turn : float
+
+        Raises
+        ------
+        ValueError
+            As :meth:`check_step_length`, :meth:`check_stroke_offsets` and :meth:`check_turn`,
+            for the combination.
+        """
+        applied, warning = self.check_step_length(step_length)
+        value = float(turn)
+        limit = self.config.max_turn_per_step
+        if not math.isfinite(value) or abs(value) > limit + 1e-12:
+            raise ValueError(f'turn must be a finite yaw per step within +-{limit:.4f} rad, got '
+                             f'{value}')
+        o = self.check_stroke_offsets(offsets, applied, turn=value)
+        return applied, warning, o, value
+
+    def set_stroke_request(self, step_length, offsets, turn):
+        """Apply step length, offsets and turn together (see :meth:`check_stroke_request`);
+        nothing changes when the combination is infeasible.
+
+        Returns
+        -------
+        applied : float
+        warning : str or None
+        """
+        applied, warning, o, value = self.check_stroke_request(step_length, offsets, turn)
+        self.step_length, self.stroke_offsets, self.turn_per_step = applied, o.copy(), value
+        self.a = self._amplitudes(applied, value)
+        return applied, warning
 
     def set_turn(self, turn):
         """Request a body yaw per gait cycle (rad, + counter-clockwise, REP 103).

@@ -153,6 +153,8 @@ class CpgNode(Node):
         self._published_state = None
         self._published_count = None
         self._ahead = None  # (JointState, gait state, step count) for the next tick
+        self._pending = {}  # stroke inputs not applied yet (see _request_stroke)
+        self._deferred = 0
         self._zero_stamp = TimeMsg()
         self._ticks = 0
         self._overruns = 0
@@ -353,6 +355,8 @@ class CpgNode(Node):
             'cpu_per_tick_ms': round(self._tick_cpu_s * 1e3 / max(self._ticks, 1), 4),
             'step_length_clamped': self._step_clamps,
             'rejected': dict(self._rejected),
+            'deferred_stroke_requests': self._deferred,
+            'pending_stroke_request': sorted(self._pending),
         })
         return status
 
@@ -363,9 +367,8 @@ class CpgNode(Node):
     # -- inputs -------------------------------------------------------------------------------
 
     def _on_step_length(self, msg):
-        controller = self._controller
         try:
-            applied, warning = controller.check_step_length(msg.data)
+            value, warning = self._controller.check_step_length(msg.data)
         except (TypeError, ValueError) as exc:
             self._rejected['step_length'] += 1
             self.get_logger().warning(f'step_length refused: {exc}',
@@ -374,51 +377,72 @@ class CpgNode(Node):
         if warning:
             self._step_clamps += 1
             self.get_logger().warning(warning, throttle_duration_sec=self._warn_period)
-        try:
-            # The kinematic check of the current offsets (a few ms, cached) runs outside the
-            # lock, so the timer keeps ticking; the locked call then only looks it up.
-            controller.check_stroke_offsets(controller.stroke_offsets, applied)
-            with self._lock:
-                controller.set_step_length(applied)
-        except ValueError as exc:  # infeasible with the current stroke offsets
-            self._rejected['step_length'] += 1
-            self.get_logger().warning(f'step_length refused: {exc}',
-                                      throttle_duration_sec=self._warn_period)
-            return
-        self.get_logger().info(f'step length {applied:.4f} m requested (a = '
-                               f'{controller.a[0]:.4f}/{controller.a[2]:.4f} rad end/middle)')
-        self._publish_status()
+        self._request_stroke('step_length', value)
 
     def _on_offsets(self, msg):
-        controller = self._controller
         try:
             values = np.asarray(list(msg.data), dtype=np.float64)
-            # The kinematic check runs outside the lock, so the timer keeps ticking.
-            offsets = controller.check_stroke_offsets(values)
-            with self._lock:
-                controller.set_stroke_offsets(offsets)
+            limit = self._controller.config.max_stroke_offset
+            if values.shape != (6,) or not np.all(np.isfinite(values)) or \
+                    np.any(np.abs(values) > limit):
+                raise ValueError(f'need 6 finite offsets within +-{limit:.4f} m (lf, rf, lm, '
+                                 f'rm, lr, rr), got {values.round(4).tolist()}')
         except (TypeError, ValueError) as exc:
             self._rejected['stroke_offsets'] += 1
             self.get_logger().warning(f'stroke_offsets refused, keeping '
-                                      f'{controller.stroke_offsets.round(4).tolist()} m: {exc}',
-                                      throttle_duration_sec=self._warn_period)
+                                      f'{self._controller.stroke_offsets.round(4).tolist()} m: '
+                                      f'{exc}', throttle_duration_sec=self._warn_period)
             return
-        self.get_logger().info(f'stroke offsets {offsets.round(4).tolist()} m requested')
-        self._publish_status()
+        self._request_stroke('stroke_offsets', values)
 
     def _on_turn(self, msg):
-        controller = self._controller
-        try:
-            # Checked outside the lock (a few ms, cached), so the ticks go on.
-            turn, _ = controller.check_turn(msg.data)
-            with self._lock:
-                controller.set_turn(turn)
-        except (TypeError, ValueError) as exc:
+        value = float(msg.data)
+        limit = self._controller.config.max_turn_per_step
+        if not (math.isfinite(value) and abs(value) <= limit + 1e-12):
             self._rejected['step_turn'] += 1
-            self.get_logger().warning(f'step_turn refused: {exc}',
+            self.get_logger().warning(f'step_turn refused: {value!r} is not a finite yaw per '
+                                      f'step within +-{limit:.4f} rad',
                                       throttle_duration_sec=self._warn_period)
             return
-        self.get_logger().debug(f'turn {math.degrees(turn):+.2f} deg per step requested')
+        self._request_stroke('step_turn', value)
+
+    def _request_stroke(self, name, value):
+        """Apply a step length, offsets or turn together with the latest of the other two.
+
+        The gait manager sends the three for one step on separate topics. Each may be
+        infeasible with the others' old values yet feasible with their new ones, so an
+        infeasible combination is not refused outright: the request is kept and applied as
+        soon as a later piece makes the combination feasible (until then the CPG walks the
+        last feasible stroke, and says so).
+        """
+        self._pending[name] = value
+        controller = self._controller
+        length = self._pending.get('step_length', controller.step_length)
+        offsets = self._pending.get('stroke_offsets', controller.stroke_offsets)
+        turn = self._pending.get('step_turn', controller.turn_per_step)
+        try:
+            # The kinematic check (a few ms, cached) runs outside the lock, so the ticks go
+            # on; the locked call then only looks it up.
+            controller.check_stroke_request(length, offsets, turn)
+            with self._lock:
+                controller.set_stroke_request(length, offsets, turn)
+        except ValueError as exc:
+            self._deferred += 1
+            self.get_logger().warning(
+                f'{name} not applied yet: step {length:.4f} m, offsets '
+                f'{np.round(offsets, 4).tolist()} m, turn {math.degrees(turn):+.2f} deg '
+                f'together are infeasible ({exc}); walking on with step '
+                f'{controller.step_length:.4f} m, offsets '
+                f'{controller.stroke_offsets.round(4).tolist()} m until a later step_length, '
+                f'stroke_offsets or step_turn makes the request feasible',
+                throttle_duration_sec=self._warn_period)
+            return
+        self._pending.clear()
+        self.get_logger().info(f'stroke: step {controller.step_length:.4f} m (a = '
+                               f'{controller.a[0]:.4f}/{controller.a[2]:.4f} rad end/middle), '
+                               f'offsets {controller.stroke_offsets.round(4).tolist()} m, '
+                               f'turn {math.degrees(controller.turn_per_step):+.2f} deg')
+        self._publish_status()
 
     def _on_command(self, msg):
         try:
