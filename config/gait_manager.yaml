@@ -27,7 +27,7 @@ gait_manager:
     phase_correction: true
     foot_radius_m: 0.01
     min_margin_m: 0.005
-    max_step_correction_m: 0.01
+    max_step_correction_m: 0.02
     # Offsets that leave a pause able to take the photograph posture are preferred while every
     # foot keeps preferred_margin_m of ground; otherwise the next step is planned blind (from
     # the carried hole map, no photograph), at most max_blind_steps in a row.
@@ -44,6 +44,11 @@ gait_manager:
     # max_rephase_m) off the period are tried: they shift all next touchdowns together.
     rephase_step_m: 0.005
     max_rephase_m: 0.02
+    # Phase seeking: the step length (at most max_step_correction_m off the period per step)
+    # moves the whole footfall pattern towards the nearest phase against the holes at which
+    # every leg lands with ground, within offsets that can photograph, within this of the best
+    # such phase (the legs' windows overlap only at some phases; 0: off).
+    phase_tolerance_m: 0.002
     # Heading hold: turn per step (rad) = -(gain * heading + integral_gain * sum of headings),
     # the heading measured from the hole rows in each photograph, within the CPG's
     # max_turn_per_step_rad.

@@ -46,7 +46,9 @@ def test_every_touchdown_is_centred_in_a_gap():
     assert abs(plan.touchdowns_x_m[0] - plan.touchdowns_x_m[1]) < 0.0015
 
 
-WORLD_HOLES = 0.2215 + PERIOD * np.arange(-1, 60)
+# The field starts at the first hole ahead of the feet (a hole one period further back would lie
+# under rf, which stands on solid ground).
+WORLD_HOLES = 0.2215 + PERIOD * np.arange(0, 60)
 
 
 def walk(planner, steps, slip):
@@ -188,3 +190,53 @@ def test_a_photograph_moves_the_carried_map_by_the_drift_it_shows():
     expected = 0.0315 - plan.body_advance_m + 0.003 + PERIOD * np.arange(6)
     for c in expected:
         assert np.min(np.abs(centres - c)) < 1e-9
+
+
+def test_phase_seeking_moves_the_pattern_to_where_narrow_windows_fit():
+    # Every foot one period from the next: all would land on hole centres, and offsets that
+    # can photograph move a foot by 3 mm at most. Only moving the whole pattern by about half
+    # a period (the first step's length) lands them all; later steps keep the period.
+    feet = np.array([0.185, 0.185, 0.09, 0.09, -0.005, -0.005])
+
+    def limits(step):
+        return np.full(6, -0.003), np.full(6, 0.003)
+
+    def can_photograph(step, offsets):
+        return bool(np.all(np.abs(offsets) <= 0.003 + 1e-9))
+
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor, photograph_limits=limits,
+                              photograph_check=can_photograph)
+    first = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.185, 6), feet)
+    gap_half = (PERIOD - WIDTH) / 2 - 0.01
+    assert first.photograph_next
+    assert 0.035 < abs(first.step_length_m - PERIOD) <= PERIOD / 2
+    # Within phase_tolerance_m (2 mm) of the centred landing, and the resolution.
+    assert first.margins_m.min() >= gap_half - 0.0025 - 1e-9
+    second = planner.plan(PERIOD, PERIOD - WIDTH, None,
+                          first.touchdowns_x_m - first.body_advance_m)
+    assert second.photograph_next
+    assert second.step_length_m == pytest.approx(PERIOD, abs=0.0035)
+    assert second.margins_m.min() >= gap_half - 0.0025 - 1e-9
+
+    # Without phase seeking the same start cannot both land and photograph.
+    config = PlannerConfig(phase_tolerance_m=0.0, rephase_step_m=0.0, max_blind_steps=0)
+    with pytest.raises(ValueError, match='photograph'):
+        FootfallPlanner(config, ideal_predictor, photograph_limits=limits,
+                        photograph_check=can_photograph).plan(
+            PERIOD, PERIOD - WIDTH, holes_from(0.185, 6), feet)
+
+
+def test_a_touchdown_before_a_legs_last_one_must_find_ground_too():
+    # The walk from the ready posture steps each leg twice: here lf's first touchdown, which
+    # no offset moves, lands in the hole at 0.3065.
+    def entry_predictor(step, offsets_from, offsets_to):
+        final, advance = ideal_predictor(step, offsets_from, offsets_to)
+        return final, advance, [(0, 0.3065 - FEET[0])]
+
+    planner = FootfallPlanner(PlannerConfig(rephase_step_m=0.0, phase_tolerance_m=0.0),
+                              entry_predictor)
+    with pytest.raises(ValueError, match='lf'):
+        planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2115), FEET)
+    plan = FootfallPlanner(PlannerConfig(), ideal_predictor).plan(
+        PERIOD, PERIOD - WIDTH, holes_from(0.2115), FEET)
+    assert plan.margins_m.min() > 0.01

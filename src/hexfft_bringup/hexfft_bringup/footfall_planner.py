@@ -103,9 +103,16 @@ class PlannerConfig:
         Largest change of one leg's offset in one step (not for the first step, whose entry
         from the ready posture places every leg anyway).
     max_step_correction_m : float
-        Largest difference between the step length and the period: the part of the
-        correction that all legs share (a slip bias, say) goes into the step length, so the
-        offsets do not creep to their limits.
+        Largest difference between the step length and the period in one step. The step
+        length moves the whole footfall pattern against the holes (see ``phase_tolerance_m``);
+        without a phase target, the part of the correction all legs share (a slip bias, say)
+        goes into it, so the offsets do not creep to their limits.
+    phase_tolerance_m : float
+        Phase seeking: of the shifts of the whole pattern whose least ground over the legs
+        (each with its best offset that can photograph) is within this of the best shift's,
+        the step length moves towards the nearest (at most ``max_step_correction_m`` a step).
+        With a tripod the legs' windows overlap only at some phases of the body against the
+        holes (at 12 cm about 5 % of a period); 0 disables it.
     resolution_m : float
         Search step of the offsets.
     max_blind_steps : int
@@ -139,7 +146,7 @@ class PlannerConfig:
     min_margin_m: float = 0.002
     max_offset_m: float = 0.06
     max_offset_change_m: float = 0.06
-    max_step_correction_m: float = 0.01
+    max_step_correction_m: float = 0.02
     resolution_m: float = 0.0005
     max_blind_steps: int = 4
     preferred_margin_m: float = 0.006
@@ -150,6 +157,7 @@ class PlannerConfig:
     carry_uncertainty_m: float = 0.0005
     rephase_step_m: float = 0.005
     max_rephase_m: float = 0.02
+    phase_tolerance_m: float = 0.002
 
     def __post_init__(self):
         if int(self.max_blind_steps) != self.max_blind_steps or self.max_blind_steps < 0:
@@ -158,7 +166,7 @@ class PlannerConfig:
         for name in ('foot_radius_m', 'min_margin_m', 'max_offset_m', 'max_offset_change_m',
                      'max_step_correction_m', 'resolution_m', 'preferred_margin_m',
                      'heading_gain', 'heading_integral_gain', 'max_turn_rad',
-                     'rephase_step_m', 'max_rephase_m', 'turn_room_m',
+                     'rephase_step_m', 'max_rephase_m', 'turn_room_m', 'phase_tolerance_m',
                      'carry_uncertainty_m'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
@@ -245,9 +253,12 @@ class FootfallPlanner:
     ----------
     config : PlannerConfig
     predictor : callable
-        ``predictor(step_length, offsets_from, offsets_to) -> (displacements (6,), advance)``:
-        the world displacement of each foot's next touchdown from where it stands now, and the
-        body advance, for the next step (see ``hexfft_cpg``).
+        ``predictor(step_length, offsets_from, offsets_to) -> (displacements (6,), advance[,
+        earlier (K, 2)])``: the world x displacement of each foot's last touchdown in the next
+        step (where it stands at the pause) from where it stands now, and the body advance
+        (see ``hexfft_cpg``); optionally the touchdowns before a leg's last one in that step,
+        as rows (leg, displacement), which must find ground too (a walk from the ready posture
+        steps each leg twice).
     offset_limits : callable, optional
         ``offset_limits(step_length) -> (lower (6,), upper (6,))``: offsets the CPG walks with.
     offset_check : callable, optional
@@ -281,6 +292,8 @@ class FootfallPlanner:
         self._map_age = np.zeros(0)  # steps each hole has been carried since it was seen
         self._known_x = -np.inf
         self.map_drift_m = 0.0
+        self.phase_target_m = None
+        self._forecasts, self._turn_key = {}, None
         self._planned_once = False
         self.last_plan = None
 
@@ -289,7 +302,7 @@ class FootfallPlanner:
         """numpy.ndarray (6,): the offsets of the last plan (m)."""
         return self._offsets.copy()
 
-    def _update_map(self, holes, width, period, reach_x=None):
+    def _update_map(self, holes, width, period, reach_x=None, feet_x=None):
         """Merge the photograph's holes with earlier ones carried into this frame: a hole seen
         now replaces any earlier one within half a period of it; the rest are kept (the
         camera does not see the ground under and just ahead of the robot)."""
@@ -320,6 +333,13 @@ class FootfallPlanner:
             # view's near edge, so extend the seen pattern towards the robot, past the
             # rearmost foot (conservative: behind the field this only forbids ground).
             back = np.arange(seen[0] - period, reach_x - period, -period)
+            if feet_x is not None and back.size:
+                # A foot stands there now, so that hole is not there: the field starts after
+                # the foremost such one (the robot starts before the field).
+                stood = np.any(np.abs(back[:, None] - np.asarray(feet_x)[None, :]) < width / 2,
+                               axis=1)
+                if stood.any():
+                    back = back[:int(np.argmax(stood))]
             lo = np.concatenate([back - width / 2, lo])
             hi = np.concatenate([back + width / 2, hi])
             age = np.concatenate([np.zeros(back.size), age])
@@ -406,9 +426,11 @@ class FootfallPlanner:
             self._heading = holes.heading_rad
         # No photograph, no heading measurement: walk straight rather than repeat the last turn.
         turn = self._hold_heading(self._heading) if fresh else 0.0
+        self._forecasts = {}  # the predictor's state (the pause it starts from) moves on
         if self._turn_hook is not None:
             applied = self._turn_hook(turn)
             turn = turn if applied is None else float(applied)
+        self._turn_key = turn
         # Work in the rows' coordinate x - y tan(psi): a turned robot meets a row at a lateral
         # position y that much further on.
         slope = math.tan(self._heading) if self._heading is not None else 0.0
@@ -422,25 +444,41 @@ class FootfallPlanner:
             if holes.centres_y is not None:
                 centres = centres - np.asarray(holes.centres_y, dtype=float) * slope
             holes = dataclasses.replace(holes, centres_x=centres)
-            self._update_map(holes, width, period_m, reach_x=float(feet_x.min()))
+            self._update_map(holes, width, period_m, reach_x=float(feet_x.min()), feet_x=feet_x)
         step = float(period_m)
         centred = (period_m - width) / 2 - cfg.foot_radius_m
         try:
-            base, advance = self._predict(step, self._offsets, self._offsets)
+            base, advance, _ = self._forecast(step, self._offsets, self._offsets)
         except ValueError:
             if turn == 0.0 or self._turn_hook is None:
                 raise
             # The held stroke cannot walk that turn: go straight this step.
             turn = 0.0
             self._turn_hook(0.0)
-            base, advance = self._predict(step, self._offsets, self._offsets)
+            self._turn_key = 0.0
+            base, advance, _ = self._forecast(step, self._offsets, self._offsets)
         base = np.asarray(base, dtype=float)
-        if cfg.phase_correction and self._planned_once:
-            shared = self._shared_correction(feet_x + base, period_m, centred)
-            corrected = step + float(np.clip(shared, -cfg.max_step_correction_m,
-                                             cfg.max_step_correction_m))
+        self.phase_target_m = None
+        if cfg.phase_correction:
+            # Move the whole footfall pattern, through the step length, towards the phase at
+            # which every leg finds ground within offsets that can photograph; without one,
+            # towards the median leg's centred landing.
+            # At a good phase, the share of the correction all legs have in common (a slip
+            # bias) still goes into the step, as far as the phase stays good.
+            target, good_range = self._phase_target(feet_x + base, period_m, centred, step)
+            self.phase_target_m = target
+            shared = self._shared_correction(feet_x + base, period_m, centred) \
+                if self._planned_once else 0.0
+            if target is not None:
+                shared = float(np.clip(shared, *good_range)) if target == 0.0 else target
+            # The first step starts from the ready posture, before the holes: its length may
+            # take the whole way to the target phase.
+            limit = cfg.max_step_correction_m if self._planned_once else \
+                max(cfg.max_step_correction_m, period_m / 2)
+            corrected = step + float(np.clip(shared, -limit, limit))
             try:
-                moved, moved_advance = self._predict(corrected, self._offsets, self._offsets)
+                moved, moved_advance, _ = self._forecast(corrected, self._offsets,
+                                                         self._offsets)
             except ValueError:
                 pass  # the held offsets do not fit that step: correct with offsets alone
             else:
@@ -464,13 +502,27 @@ class FootfallPlanner:
                 raise
             # Re-phase the whole pattern: a step a little longer or shorter than the period
             # moves every next touchdown together (the next plan returns to the period).
+            # Around the phase-seeking step first, then around the period itself.
             plan = None
-            for delta in _rephase_deltas(cfg.rephase_step_m, cfg.max_rephase_m):
+            deltas = _rephase_deltas(cfg.rephase_step_m, cfg.max_rephase_m)
+            tried = {round(step, 6)}
+            trials = [step + d for d in deltas] + [float(period_m) + d for d in [0.0] + deltas]
+            if not self._planned_once:
+                # The first step (before the holes) may take any length within half a period:
+                # the nearest to the phase-seeking one that works.
+                grid = period_m + cfg.rephase_step_m * np.arange(
+                    -int(period_m / 2 / cfg.rephase_step_m),
+                    int(period_m / 2 / cfg.rephase_step_m) + 1)
+                trials = sorted(grid.tolist(), key=lambda t: abs(t - step)) + trials
+            for trial in trials:
+                if round(trial, 6) in tried:
+                    continue
+                tried.add(round(trial, 6))
                 try:
-                    moved, moved_advance = self._predict(step + delta, self._offsets,
-                                                         self._offsets)
-                    plan = self._attempt(step + delta, feet_x, np.asarray(moved, float),
-                                         moved_advance, centred, allow_blind)
+                    moved, moved_advance, _ = self._forecast(trial, self._offsets,
+                                                             self._offsets)
+                    plan = self._attempt(trial, feet_x, moved, moved_advance, centred,
+                                         allow_blind)
                     break
                 except ValueError:
                     continue
@@ -510,7 +562,7 @@ class FootfallPlanner:
                              'photograph posture, and no blind step is left')
         return plan
 
-    def _limits(self, source, step):
+    def _limits(self, source, step, room=None):
         cfg = self.config
         lower, upper = np.full(NUM_LEGS, -cfg.max_offset_m), np.full(NUM_LEGS, cfg.max_offset_m)
         for limits in (self._offset_limits, source):
@@ -518,22 +570,47 @@ class FootfallPlanner:
                 lo, hi = limits(step)
                 # Keep room for the heading hold: a turn moves each stroke end by up to
                 # turn_room_m, and offsets at a limit would leave the heading uncorrected.
-                room = cfg.turn_room_m
+                room = cfg.turn_room_m if room is None else room
                 lo, hi = np.minimum(lo + room, 0.0), np.maximum(hi - room, 0.0)
                 lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
         return lower, upper
 
-    def _evaluate(self, step, offsets, touchdowns, advance):
+    def _forecast(self, step, offsets_from, offsets_to):
+        """The predictor's answer as (final (6,), advance, earlier (K, 2)), memoised within
+        one :meth:`plan` (a prediction simulates the whole step)."""
+        key = (float(step), tuple(np.asarray(offsets_from, float)),
+               tuple(np.asarray(offsets_to, float)), self._turn_key)
+        if key not in self._forecasts:
+            answer = self._predict(step, offsets_from, offsets_to)
+            earlier = np.asarray(answer[2], dtype=float).reshape(-1, 2) if len(answer) > 2 \
+                else np.zeros((0, 2))
+            self._forecasts[key] = (np.asarray(answer[0], dtype=float), float(answer[1]),
+                                    earlier)
+        final, advance, earlier = self._forecasts[key]
+        return final.copy(), advance, earlier.copy()
+
+    def _evaluate(self, step, offsets, touchdowns, advance, earlier_x=None):
         margins = hole_margins(touchdowns, *self._holes(), self.config.foot_radius_m)
+        if earlier_x is not None and earlier_x[0].size:
+            # Touchdowns before the last one of a leg in this walk (the entry from the ready
+            # posture steps each leg twice): each must find ground too.
+            legs, x = earlier_x
+            np.minimum.at(margins, legs,
+                          hole_margins(x, *self._holes(), self.config.foot_radius_m))
         photograph = True if self._photograph_check is None else \
             bool(self._photograph_check(step, offsets))
         return Plan(step_length_m=step, offsets_m=offsets, touchdowns_x_m=touchdowns,
                     margins_m=margins, body_advance_m=float(advance), photograph_next=photograph)
 
     def _plan_within(self, step, feet_x, base, centred, lower, upper):
-        offsets = self._feasible(step, self._choose_offsets(feet_x + base, centred, lower, upper))
-        moved, advance = self._predict(step, self._offsets, offsets)
-        return self._evaluate(step, offsets, feet_x + np.asarray(moved, dtype=float), advance)
+        _, _, earlier = self._forecast(step, self._offsets, self._offsets)
+        legs = earlier[:, 0].astype(int)
+        offsets = self._feasible(step, self._choose_offsets(
+            feet_x + base, centred, lower, upper, earlier_x=(legs, feet_x[legs] + earlier[:, 1])))
+        moved, advance, earlier = self._forecast(step, self._offsets, offsets)
+        return self._evaluate(step, offsets, feet_x + moved, advance,
+                              earlier_x=(earlier[:, 0].astype(int),
+                                         feet_x[earlier[:, 0].astype(int)] + earlier[:, 1]))
 
     def _best_plan(self, step, feet_x, base, centred, allow_blind):
         """The best offsets whose pause can photograph; if they leave a foot less than the
@@ -571,6 +648,97 @@ class FootfallPlanner:
                 error = exc
         raise ValueError(f'no feasible stroke offsets: {error}')
 
+    def phase_quality(self, landing_x, period, centred_margin, lower, upper):
+        """Least ground over the legs, per shift of the whole footfall pattern.
+
+        Parameters
+        ----------
+        landing_x : numpy.ndarray, shape (6,)
+            Next touchdowns with the current offsets (m, the rows' coordinate).
+        period, centred_margin : float
+            Hole period, and the ground a foot centred in its gap has (m).
+        lower, upper : numpy.ndarray, shape (6,)
+            Offset limits per leg (m).
+
+        Returns
+        -------
+        shifts : numpy.ndarray, shape (K,)
+            Shifts of every touchdown together (m, + forward), over one period.
+        quality : numpy.ndarray, shape (K,)
+            For each shift, the least over the legs of the most ground (m, up to
+            ``centred_margin``) a leg can land with by an offset within its limits.
+        """
+        res = max(self.config.resolution_m, 0.0005)
+        half = int(round(period / 2 / res))
+        shifts = np.arange(-half, half) * res  # an exact 0: no move when none is needed
+        lo, hi = self._holes()
+        quality = np.full(shifts.size, np.inf)
+        for leg in range(NUM_LEGS):
+            changes = np.arange(lower[leg], upper[leg] + res / 2, res) - self._offsets[leg]
+            if changes.size == 0:
+                changes = np.zeros(1)
+            x = landing_x[leg] + shifts[:, None] + changes[None, :]
+            margins = hole_margins(x.ravel(), lo, hi, self.config.foot_radius_m)
+            best = np.minimum(margins.reshape(x.shape), centred_margin).max(axis=1)
+            quality = np.minimum(quality, best)
+        return shifts, quality
+
+    def _phase_target(self, landing_x, period, centred_margin, step):
+        """The pattern shift to move towards, and the good range around the current phase.
+
+        The target is the nearest shift whose quality (:meth:`phase_quality`, offsets that can
+        photograph) is within ``phase_tolerance_m`` of the best, reached without passing a
+        shift at which some leg finds no ground even with the CPG's whole offset range.
+
+        Returns
+        -------
+        move : float or None
+            The shift (m); None when no shift qualifies or no hole is near.
+        good_range : tuple of float or None
+            With ``move == 0``, the shifts (lowest, highest; m) the current phase can move by
+            and stay good.
+        """
+        cfg = self.config
+        if cfg.phase_tolerance_m <= 0 or self._map_lo.size == 0:
+            return None, None
+        shifts, quality = self.phase_quality(landing_x, period, centred_margin,
+                                             *self._limits(self._photograph_limits, step, 0.0))
+        best = float(quality.max())
+        if not np.isfinite(best) or best < cfg.min_margin_m:
+            return None, None
+        target = quality >= best - cfg.phase_tolerance_m
+        _, walkable = self.phase_quality(landing_x, period, centred_margin,
+                                         *self._limits(None, step, 0.0))
+        walkable = walkable >= cfg.min_margin_m
+        # Shifts are a circle of one period: search outwards from 0 both ways, through
+        # walkable shifts only (the pattern moves at most max_step_correction_m a step).
+        count, zero = shifts.size, int(np.argmin(np.abs(shifts)))
+
+        def scan(sign):
+            for distance in range(count):
+                index = (zero + sign * distance) % count
+                if distance and not walkable[index]:
+                    return None
+                if target[index]:
+                    return sign * distance
+            return None
+
+        found = [d for d in (scan(1), scan(-1)) if d is not None]
+        if not found:
+            return None, None
+        res = shifts[1] - shifts[0]
+        move = min(found, key=abs)
+        if move:
+            return float(move * res), None  # shifts[zero] is exactly 0
+        # Already at a good phase: how far it extends either way.
+        ends = []
+        for sign in (1, -1):
+            distance = 0
+            while distance < count - 1 and target[(zero + sign * (distance + 1)) % count]:
+                distance += 1
+            ends.append(sign * distance * res)
+        return 0.0, (float(ends[1]), float(ends[0]))
+
     def _shared_correction(self, landing_x, period, centred_margin):
         """Median over the legs near holes of the move that would centre each landing."""
         res = self.config.resolution_m
@@ -586,9 +754,11 @@ class FootfallPlanner:
             moves.append(deltas[good][np.argmin(np.abs(deltas[good]))])
         return float(np.median(moves)) if moves else 0.0
 
-    def _choose_offsets(self, landing_x, centred_margin, lower, upper):
+    def _choose_offsets(self, landing_x, centred_margin, lower, upper, earlier_x=None):
         """Per leg, the smallest offset change (within limits) that lands the foot as far from
-        the holes as it can be, up to ``centred_margin`` (a foot centred in its gap)."""
+        the holes as it can be, up to ``centred_margin`` (a foot centred in its gap); with
+        ``earlier_x`` (legs, x), the leg's earlier touchdowns in the walk count too (an offset
+        moves them alike)."""
         cfg = self.config
         res = cfg.resolution_m
         # From the ready posture the entry steps every leg to its stroke anyway: any change.
@@ -601,9 +771,13 @@ class FootfallPlanner:
                                     (candidates <= upper[leg] + 1e-12)]
             if candidates.size == 0:
                 candidates = np.array([float(np.clip(0.0, lower[leg], upper[leg]))])
-            margins = np.minimum(hole_margins(landing_x[leg] + candidates - self._offsets[leg],
-                                              *self._holes(), cfg.foot_radius_m),
-                                 centred_margin)
+            changes = candidates - self._offsets[leg]
+            margins = np.minimum(hole_margins(landing_x[leg] + changes, *self._holes(),
+                                              cfg.foot_radius_m), centred_margin)
+            if earlier_x is not None:
+                for x in earlier_x[1][earlier_x[0] == leg]:
+                    margins = np.minimum(margins, hole_margins(x + changes, *self._holes(),
+                                                               cfg.foot_radius_m))
             # More ground than a centred foot has is no better: among the landings within a
             # resolution step of the best, take the smallest move.
             best = margins.max()

@@ -49,13 +49,14 @@ _PARAMETERS = {
     'open_loop_step_m': 0.0,
     'foot_radius_m': 0.01,
     'min_margin_m': 0.005,
-    'max_step_correction_m': 0.01,
+    'max_step_correction_m': 0.02,
     'max_blind_steps': 4,
     'max_offset_change_m': 0.0,
     'carry_uncertainty_m': 0.0005,
     'preferred_margin_m': 0.006,
     'rephase_step_m': 0.005,
     'max_rephase_m': 0.02,
+    'phase_tolerance_m': 0.002,
     'heading_hold': True,
     'heading_gain': 2.0,
     'heading_integral_gain': 0.3,
@@ -118,6 +119,7 @@ class GaitManagerNode(Node):
                 carry_uncertainty_m=float(p['carry_uncertainty_m']),
                 rephase_step_m=float(p['rephase_step_m']),
                 max_rephase_m=float(p['max_rephase_m']),
+                phase_tolerance_m=float(p['phase_tolerance_m']),
                 heading_gain=float(p['heading_gain']),
                 heading_integral_gain=float(p['heading_integral_gain']),
                 max_turn_rad=(self._twin.config.max_turn_per_step
@@ -168,7 +170,18 @@ class GaitManagerNode(Node):
 
     # ------------------------------------------------------------------ planning
     def _predict(self, step_length, offsets_from, offsets_to):
-        return self._twin.predict_next_touchdowns(step_length, offsets_to, self._pause_state)
+        """Each leg's last touchdown in the next step, the body advance, and the touchdowns
+        before a leg's last (the entry from the ready posture steps each leg twice)."""
+        walk = self._twin.predict_walk(step_length, offsets_to, self._pause_state, steps=1)
+        final = np.full(6, np.nan)
+        earlier = []
+        for touchdown in walk.touchdowns:  # in time order
+            if np.isfinite(final[touchdown.leg]):
+                earlier.append((touchdown.leg, final[touchdown.leg]))
+            final[touchdown.leg] = touchdown.displacement[0]
+        if not np.all(np.isfinite(final)):
+            final = np.where(np.isfinite(final), final, walk.next_touchdowns)
+        return final, walk.body_advance, np.asarray(earlier, dtype=float).reshape(-1, 2)
 
     def _set_twin_turn(self, turn):
         """The CPG twin walks the planned turn, so its predictions and checks match the CPG's;
@@ -197,19 +210,33 @@ class GaitManagerNode(Node):
             return False
         return True
 
+    _LIMITS_GRID_M = 0.005
+
     def _cached_limits(self, check, step_length):
-        # Per 1 mm of step and without a turn: a bisection costs up to ~0.7 s, and the limits
-        # only guide the search (the plan's own stroke, with its turn, is checked exactly).
-        key = (check.__name__, round(step_length, 3))
-        if key not in self._limits_cache:
-            turn = self._twin.turn_per_step
-            self._twin.set_turn(0.0)
-            try:
-                self._limits_cache[key] = offset_limits_by_bisection(
-                    check, key[1], self._twin.config.max_stroke_offset)
-            finally:
-                self._twin.set_turn(turn)
-        return self._limits_cache[key]
+        """Offset limits at a step length, interpolated between a 5 mm grid of step lengths
+        (each found once, by bisection at zero turn: up to ~0.7 s). Phase seeking varies the
+        step by up to a period; the limits only guide the search (the plan's own stroke, with
+        its turn, is checked exactly)."""
+        grid = self._LIMITS_GRID_M
+        steps = self._twin.step_range
+        position = (float(step_length) - steps.minimum) / grid
+        below = math.floor(position)
+        weight = position - below
+        ends = []
+        for index in (below, below + 1):
+            key = (check.__name__, index)
+            if key not in self._limits_cache:
+                length = min(max(steps.minimum + index * grid, steps.minimum), steps.maximum)
+                turn = self._twin.turn_per_step
+                self._twin.set_turn(0.0)
+                try:
+                    self._limits_cache[key] = offset_limits_by_bisection(
+                        check, length, self._twin.config.max_stroke_offset)
+                finally:
+                    self._twin.set_turn(turn)
+            ends.append(self._limits_cache[key])
+        return tuple((1 - weight) * a + weight * b
+                     for a, b in zip(ends[0], ends[1], strict=True))
 
     def _offset_limits(self, step_length):
         return self._cached_limits(self._check_stroke, step_length)
