@@ -240,3 +240,20 @@ def test_a_touchdown_before_a_legs_last_one_must_find_ground_too():
     plan = FootfallPlanner(PlannerConfig(), ideal_predictor).plan(
         PERIOD, PERIOD - WIDTH, holes_from(0.2115), FEET)
     assert plan.margins_m.min() > 0.01
+
+
+def test_holes_continued_backwards_stop_where_a_foot_stands():
+    # The photograph sees holes from 0.2215 m on; the pattern continued backwards would put
+    # holes at 0.1265 and 0.0315 m, but rf stands at 0.135 (in the first) on solid ground:
+    # the field starts after it, so neither is kept.
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
+    centres = 0.5 * (planner._map_lo + planner._map_hi)
+    npt.assert_allclose(centres[:2], [0.2215, 0.2215 + PERIOD])
+    # With every foot in a gap of the continued pattern, the holes behind stay (conservative).
+    feet = 0.2215 - PERIOD / 2 + PERIOD * np.array([0, 0, -2, -2, -3, -4])
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
+    centres = 0.5 * (planner._map_lo + planner._map_hi)
+    assert np.any(np.isclose(centres, 0.2215 - PERIOD)) and \
+        np.any(np.isclose(centres, 0.2215 - 3 * PERIOD))
