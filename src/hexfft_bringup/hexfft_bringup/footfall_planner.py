@@ -456,13 +456,12 @@ class FootfallPlanner:
         try:
             base, advance, _ = self._forecast(step, self._offsets, self._offsets)
         except ValueError:
-            if turn == 0.0 or self._turn_hook is None:
-                raise
-            # The held stroke cannot walk that turn: go straight this step.
-            turn = 0.0
-            self._turn_hook(0.0)
-            self._turn_key = 0.0
-            base, advance, _ = self._forecast(step, self._offsets, self._offsets)
+            if turn != 0.0 and self._turn_hook is not None:
+                # The held stroke cannot walk that turn: go straight this step.
+                turn = 0.0
+                self._turn_hook(0.0)
+                self._turn_key = 0.0
+            base, advance = self._held_forecast(step)
         base = np.asarray(base, dtype=float)
         self.phase_target_m = None
         if cfg.phase_correction:
@@ -578,6 +577,22 @@ class FootfallPlanner:
                 lo, hi = np.minimum(lo + room, 0.0), np.maximum(hi - room, 0.0)
                 lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
         return lower, upper
+
+    def _held_forecast(self, step):
+        """Where the feet would land with the held offsets (final (6,), advance). When the
+        held offsets do not fit this step (they were chosen for another length, e.g. the first
+        step's), predict with them pulled towards zero until they do, and take an offset's
+        change to move its touchdown alike."""
+        error = None
+        for fraction in np.linspace(1.0, 0.0, 11):
+            trial = fraction * self._offsets
+            try:
+                final, advance, _ = self._forecast(step, self._offsets, trial)
+            except ValueError as exc:
+                error = exc
+                continue
+            return final + (self._offsets - trial), advance
+        raise error
 
     def _forecast(self, step, offsets_from, offsets_to):
         """The predictor's answer as (final (6,), advance, earlier (K, 2)), memoised within
