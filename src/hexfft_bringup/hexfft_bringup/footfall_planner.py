@@ -730,9 +730,11 @@ class FootfallPlanner:
         how much ground the legs keep, within offsets that can photograph, in the steady state
         that follows (the field continued periodically), then by nearness to ``step``."""
         cfg = self.config
-        count = int(period / 2 / cfg.rephase_step_m)
+        # Every 10 mm: each candidate costs two CPG-twin predictions (~70 ms each).
+        grid = 2 * cfg.rephase_step_m
+        count = int(period / 2 / grid)
         scored = []
-        for trial in period + cfg.rephase_step_m * np.arange(-count, count + 1):
+        for trial in period + grid * np.arange(-count, count + 1):
             try:
                 final, _, _ = self._forecast(float(trial), self._offsets, self._offsets)
                 # The step after it, at the period, moves each leg by its own amount (the
