@@ -271,15 +271,10 @@ class FootfallPlanner:
     turn_hook : callable, optional
         ``turn_hook(turn_rad) -> applied or None``, called before any prediction of a step
         with that turn (the node sets its CPG twin's turn; it may apply less).
-    transition : callable, optional
-        ``transition(step_from, step_to, offsets) -> displacements (6,)``: each foot's move
-        in a step of ``step_to`` from the pause a step of ``step_from`` ended in (the first
-        step's length is ranked by the steady state that follows it).
     """
 
     def __init__(self, config, predictor, offset_limits=None, offset_check=None,
-                 photograph_limits=None, photograph_check=None, turn_hook=None,
-                 transition=None):
+                 photograph_limits=None, photograph_check=None, turn_hook=None):
         self.config = config
         self._predict = predictor
         self._offset_limits = offset_limits
@@ -288,7 +283,6 @@ class FootfallPlanner:
         self._photograph_check = photograph_check
         self._blind_steps = 0
         self._turn_hook = turn_hook
-        self._transition = transition
         self._turn = 0.0
         self._heading = None
         self._heading_sum = 0.0
@@ -456,12 +450,13 @@ class FootfallPlanner:
         try:
             base, advance, _ = self._forecast(step, self._offsets, self._offsets)
         except ValueError:
-            if turn != 0.0 and self._turn_hook is not None:
-                # The held stroke cannot walk that turn: go straight this step.
-                turn = 0.0
-                self._turn_hook(0.0)
-                self._turn_key = 0.0
-            base, advance = self._held_forecast(step)
+            if turn == 0.0 or self._turn_hook is None:
+                raise
+            # The held stroke cannot walk that turn: go straight this step.
+            turn = 0.0
+            self._turn_hook(0.0)
+            self._turn_key = 0.0
+            base, advance, _ = self._forecast(step, self._offsets, self._offsets)
         base = np.asarray(base, dtype=float)
         self.phase_target_m = None
         if cfg.phase_correction:
@@ -501,11 +496,7 @@ class FootfallPlanner:
         allow_blind = allow_blind and \
             np.max(feet_x + base) + step + 2 * cfg.rephase_step_m <= self._known_x
         try:
-            if self._planned_once or not cfg.phase_correction or cfg.rephase_step_m <= 0 \
-                    or self._photograph_limits is None:
-                plan = self._attempt(step, feet_x, base, advance, centred, allow_blind)
-            else:
-                plan = self._first_plan(period_m, feet_x, centred, step, allow_blind)
+            plan = self._attempt(step, feet_x, base, advance, centred, allow_blind)
         except ValueError as first_error:
             if not cfg.phase_correction or cfg.rephase_step_m <= 0:
                 raise
@@ -516,7 +507,13 @@ class FootfallPlanner:
             deltas = _rephase_deltas(cfg.rephase_step_m, cfg.max_rephase_m)
             tried = {round(step, 6)}
             trials = [step + d for d in deltas] + [float(period_m) + d for d in [0.0] + deltas]
-
+            if not self._planned_once:
+                # The first step (before the holes) may take any length within half a period:
+                # the nearest to the phase-seeking one that works.
+                grid = period_m + cfg.rephase_step_m * np.arange(
+                    -int(period_m / 2 / cfg.rephase_step_m),
+                    int(period_m / 2 / cfg.rephase_step_m) + 1)
+                trials = sorted(grid.tolist(), key=lambda t: abs(t - step)) + trials
             for trial in trials:
                 if round(trial, 6) in tried:
                     continue
@@ -577,22 +574,6 @@ class FootfallPlanner:
                 lo, hi = np.minimum(lo + room, 0.0), np.maximum(hi - room, 0.0)
                 lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
         return lower, upper
-
-    def _held_forecast(self, step):
-        """Where the feet would land with the held offsets (final (6,), advance). When the
-        held offsets do not fit this step (they were chosen for another length, e.g. the first
-        step's), predict with them pulled towards zero until they do, and take an offset's
-        change to move its touchdown alike."""
-        error = None
-        for fraction in np.linspace(1.0, 0.0, 11):
-            trial = fraction * self._offsets
-            try:
-                final, advance, _ = self._forecast(step, self._offsets, trial)
-            except ValueError as exc:
-                error = exc
-                continue
-            return final + (self._offsets - trial), advance
-        raise error
 
     def _forecast(self, step, offsets_from, offsets_to):
         """The predictor's answer as (final (6,), advance, earlier (K, 2)), memoised within
@@ -667,7 +648,7 @@ class FootfallPlanner:
                 error = exc
         raise ValueError(f'no feasible stroke offsets: {error}')
 
-    def phase_quality(self, landing_x, period, centred_margin, lower, upper, periodic=False):
+    def phase_quality(self, landing_x, period, centred_margin, lower, upper):
         """Least ground over the legs, per shift of the whole footfall pattern.
 
         Parameters
@@ -678,9 +659,6 @@ class FootfallPlanner:
             Hole period, and the ground a foot centred in its gap has (m).
         lower, upper : numpy.ndarray, shape (6,)
             Offset limits per leg (m).
-        periodic : bool
-            Judge against the field continued periodically from the freshest hole (the
-            steady state: a leg still behind the field meets holes later) instead of the map.
 
         Returns
         -------
@@ -700,58 +678,10 @@ class FootfallPlanner:
             if changes.size == 0:
                 changes = np.zeros(1)
             x = landing_x[leg] + shifts[:, None] + changes[None, :]
-            if periodic:
-                fresh = int(np.argmin(self._map_age))
-                centre = 0.5 * (self._map_lo[fresh] + self._map_hi[fresh])
-                phase = np.mod(x - centre, period)
-                margins = np.minimum(phase, period - phase) - \
-                    (self._map_hi[fresh] - self._map_lo[fresh]) / 2 - self.config.foot_radius_m
-            else:
-                margins = hole_margins(x.ravel(), lo, hi,
-                                       self.config.foot_radius_m).reshape(x.shape)
-            best = np.minimum(margins, centred_margin).max(axis=1)
+            margins = hole_margins(x.ravel(), lo, hi, self.config.foot_radius_m)
+            best = np.minimum(margins.reshape(x.shape), centred_margin).max(axis=1)
             quality = np.minimum(quality, best)
         return shifts, quality
-
-    def _first_plan(self, period, feet_x, centred_margin, step, allow_blind):
-        """The first plan from the best-ranked first step that works (:meth:`_first_steps`)."""
-        error = None
-        for trial in self._first_steps(period, feet_x, centred_margin, step):
-            try:
-                final, advance, _ = self._forecast(trial, self._offsets, self._offsets)
-                return self._attempt(trial, feet_x, final, advance, centred_margin, allow_blind)
-            except ValueError as exc:
-                error = error or exc
-        raise error if error is not None else ValueError('no first step can be predicted')
-
-    def _first_steps(self, period, feet_x, centred_margin, step):
-        """First-step lengths to try, best first. The first step (from the ready posture,
-        before the holes) may take any length within half a period of the period: ranked by
-        how much ground the legs keep, within offsets that can photograph, in the steady state
-        that follows (the field continued periodically), then by nearness to ``step``."""
-        cfg = self.config
-        # Every 10 mm: each candidate costs two CPG-twin predictions (~70 ms each).
-        grid = 2 * cfg.rephase_step_m
-        count = int(period / 2 / grid)
-        scored = []
-        for trial in period + grid * np.arange(-count, count + 1):
-            try:
-                final, _, _ = self._forecast(float(trial), self._offsets, self._offsets)
-                # The step after it, at the period, moves each leg by its own amount (the
-                # strokes change length): that, not the first step's pattern, then repeats.
-                after = self._transition(float(trial), period, self._offsets) \
-                    if self._transition is not None else period
-            except ValueError:
-                continue
-            if self._map_lo.size:
-                _, quality = self.phase_quality(
-                    feet_x + final + after, period, centred_margin,
-                    *self._limits(self._photograph_limits, period, 0.0), periodic=True)
-                score = float(quality[quality.size // 2])  # the shift 0
-            else:
-                score = 0.0
-            scored.append((-round(score, 3), abs(trial - step), float(trial)))
-        return [trial for _, _, trial in sorted(scored)]
 
     def _phase_target(self, landing_x, period, centred_margin, step):
         """The pattern shift to move towards, and the good range around the current phase.

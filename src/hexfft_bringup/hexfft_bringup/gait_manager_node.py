@@ -126,8 +126,7 @@ class GaitManagerNode(Node):
                               if bool(p['heading_hold']) else 0.0),
             ), self._predict, offset_limits=self._offset_limits, offset_check=self._check_stroke,
                 photograph_limits=self._photograph_limits,
-                photograph_check=self._can_photograph, turn_hook=self._set_twin_turn,
-                transition=self._predict_transition)
+                photograph_check=self._can_photograph, turn_hook=self._set_twin_turn)
             self._limits_cache = {}
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
@@ -183,13 +182,6 @@ class GaitManagerNode(Node):
         if not np.all(np.isfinite(final)):
             final = np.where(np.isfinite(final), final, walk.next_touchdowns)
         return final, walk.body_advance, np.asarray(earlier, dtype=float).reshape(-1, 2)
-
-    def _predict_transition(self, step_from, step_to, offsets):
-        """Each foot's move in a step of ``step_to`` from the pause after ``step_from``."""
-        offsets = tuple(float(o) for o in offsets)
-        moves, _ = self._twin.predict_next_touchdowns(step_to, offsets,
-                                                      PausedState(step_from, offsets))
-        return moves
 
     def _set_twin_turn(self, turn):
         """The CPG twin walks the planned turn, so its predictions and checks match the CPG's;
