@@ -484,6 +484,20 @@ class GaitController:
             ``max_stroke_offset``, or the shifted stroke leaves the reach, the joint limits or
             the neighbour-leg clearance.
         """
+        o = self.validate_offsets(offsets)
+        length = self.step_length if step_length is None else float(step_length)
+        self._check_stroke(self._amplitudes(length, turn), o, length, turn)
+        return o
+
+    def validate_offsets(self, offsets):
+        """Stroke offsets as floats, checked for shape, finiteness and ``max_stroke_offset``
+        only (no kinematics: :meth:`check_stroke_offsets`).
+
+        Raises
+        ------
+        ValueError
+            Naming the leg and the limit.
+        """
         o = np.asarray(offsets, dtype=np.float64)
         if o.shape != (6,):
             raise ValueError(f'stroke offsets need 6 values (lf, rf, lm, rm, lr, rr), got shape '
@@ -494,9 +508,17 @@ class GaitController:
             if abs(o[leg]) > self.config.max_stroke_offset:
                 raise ValueError(f'stroke offset of {LEG_NAMES[leg]} {o[leg]:+.4f} m exceeds '
                                  f'max_stroke_offset {self.config.max_stroke_offset:.4f} m')
-        length = self.step_length if step_length is None else float(step_length)
-        self._check_stroke(self._amplitudes(length, turn), o, length, turn)
         return o
+
+    def validate_turn(self, turn):
+        """A turn per step as a float, checked for finiteness and ``max_turn_per_step`` only
+        (no kinematics: :meth:`check_turn`)."""
+        value = float(turn)
+        limit = self.config.max_turn_per_step
+        if not math.isfinite(value) or abs(value) > limit + 1e-12:
+            raise ValueError(f'turn must be a finite yaw per step within +-{limit:.4f} rad, got '
+                             f'{value}; keeping {self.turn_per_step:.4f} rad')
+        return value
 
     def _amplitudes(self, length, turn=None):
         """Per-leg ``a`` for a step length and a turn (default: the requested turn).
@@ -636,11 +658,7 @@ class GaitController:
             for the combination.
         """
         applied, warning = self.check_step_length(step_length)
-        value = float(turn)
-        limit = self.config.max_turn_per_step
-        if not math.isfinite(value) or abs(value) > limit + 1e-12:
-            raise ValueError(f'turn must be a finite yaw per step within +-{limit:.4f} rad, got '
-                             f'{value}')
+        value = self.validate_turn(turn)
         o = self.check_stroke_offsets(offsets, applied, turn=value)
         return applied, warning, o, value
 
@@ -694,11 +712,7 @@ class GaitController:
         a : numpy.ndarray, shape (6,)
             The half-widths it gives at the requested step length.
         """
-        value = float(turn)
-        limit = self.config.max_turn_per_step
-        if not math.isfinite(value) or abs(value) > limit + 1e-12:
-            raise ValueError(f'turn must be a finite yaw per step within +-{limit:.4f} rad, got '
-                             f'{value}; keeping {self.turn_per_step:.4f} rad')
+        value = self.validate_turn(turn)
         a = self._amplitudes(self.step_length, value)
         self._check_stroke(a, self.stroke_offsets, self.step_length, value)
         return value, a

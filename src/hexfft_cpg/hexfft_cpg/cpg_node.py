@@ -381,12 +381,7 @@ class CpgNode(Node):
 
     def _on_offsets(self, msg):
         try:
-            values = np.asarray(list(msg.data), dtype=np.float64)
-            limit = self._controller.config.max_stroke_offset
-            if values.shape != (6,) or not np.all(np.isfinite(values)) or \
-                    np.any(np.abs(values) > limit):
-                raise ValueError(f'need 6 finite offsets within +-{limit:.4f} m (lf, rf, lm, '
-                                 f'rm, lr, rr), got {values.round(4).tolist()}')
+            values = self._controller.validate_offsets(list(msg.data))
         except (TypeError, ValueError) as exc:
             self._rejected['stroke_offsets'] += 1
             self.get_logger().warning(f'stroke_offsets refused, keeping '
@@ -396,12 +391,11 @@ class CpgNode(Node):
         self._request_stroke('stroke_offsets', values)
 
     def _on_turn(self, msg):
-        value = float(msg.data)
-        limit = self._controller.config.max_turn_per_step
-        if not (math.isfinite(value) and abs(value) <= limit + 1e-12):
+        try:
+            value = self._controller.validate_turn(msg.data)
+        except (TypeError, ValueError) as exc:
             self._rejected['step_turn'] += 1
-            self.get_logger().warning(f'step_turn refused: {value!r} is not a finite yaw per '
-                                      f'step within +-{limit:.4f} rad',
+            self.get_logger().warning(f'step_turn refused: {exc}',
                                       throttle_duration_sec=self._warn_period)
             return
         self._request_stroke('step_turn', value)
