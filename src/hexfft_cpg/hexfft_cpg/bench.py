@@ -10,8 +10,10 @@ Prints, per configuration (each in its own rclpy Context on loopback, spun with
 - ``cpg``: CpgNode walking, nothing else in the process;
 - ``cpg+perception``: CpgNode walking while a PerceptionNode in the same process processes
   the rendered 640x480 frames sent at 30 per second (rendered once up front and published from
-  a separate process, so the publisher's cost does not count against the CPG; best-effort
-  delivery of 0.9 MB frames drops some, the notes say how many arrived).
+  a separate process, so the publisher's cost does not count against the CPG; the frames
+  cross in shared memory through hexfft's Fast DDS profile, see
+  :func:`hexfft_interfaces.network.ensure_large_sample_transport`; the table says how many
+  arrived and were processed).
 
 Figures: publish rate over the message stamps (Hz), stamp interval p50 / p99 / max (ms), CPU
 per tick of the tick callback (thread time, ms) and the process CPU (% of one core); the notes
