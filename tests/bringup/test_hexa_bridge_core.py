@@ -128,7 +128,7 @@ def test_slew_limit_caps_every_step():
     assert bridge.counters['slew_limited_frames'] >= 1
 
 
-def test_watchdog_holds_then_heartbeats_then_re_engages_slowly():
+def test_watchdog_holds_then_heartbeats_and_re_engages_slowly_only_after_a_resume():
     bridge = _bridge(watchdog_timeout_s=0.1)
     now = _started(bridge)
     for _ in range(10):
@@ -147,9 +147,15 @@ def test_watchdog_holds_then_heartbeats_then_re_engages_slowly():
         now += 0.02
         beats += bridge.tick(now)
     assert len(beats) >= 3 and all(m['type'] == proto.HEARTBEAT for m in beats)
-    # Fresh commands engage again (the watchdog needs no resume), slowly at first.
+    # The robot stopped mid-stride: fresh commands wait for a person's resume ...
+    assert bridge.awaiting_resume
     moved = READY.copy()
     moved[:, 2] += 0.3
+    assert bridge.on_command(moved, now + 0.005) == []
+    assert bridge.counters['commands_ignored'] == 1
+    bridge.resume(now + 0.008)
+    assert not bridge.awaiting_resume
+    # ... and then engage again, slowly at first.
     frame = _joints(bridge.on_command(moved, now + 0.01))[0]
     assert bridge.mode is Mode.ENGAGING
     step = np.abs(np.array(frame['deg']) - bridge.ready_deg).max()
@@ -198,6 +204,9 @@ def test_robot_hold_report_stops_following():
     bridge.on_robot_held(bridge.ready_deg, 'watchdog', now + 0.02)
     assert bridge.mode is Mode.HELD and bridge.hold_reason == 'watchdog'
     assert bridge.counters['robot_holds'] == 1
+    assert bridge.awaiting_resume and bridge.on_command(READY, now + 0.03) == []
+    bridge.resume(now + 0.04)
+    assert _joints(bridge.on_command(READY, now + 0.05))
 
 
 def test_commands_faster_than_the_send_rate_are_merged():

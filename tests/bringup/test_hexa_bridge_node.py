@@ -163,8 +163,18 @@ def test_bridge_watchdog_holds_when_commands_stop(graph, peer):
     assert graph.spin_until(lambda: peer.held and peer.hold_reason == 'watchdog')
     assert peer.counters['holds'] >= 1  # the bridge's hold, not only the peer's own watchdog
     assert graph.bridge.status()['watchdog_holds'] >= 1
+    # The link is fine but the robot stopped mid-stride: 'held', so the gait manager stops.
+    assert graph.spin_until(lambda: graph.link_is('held'))
     graph.spin_until(lambda: False, timeout_s=0.4)  # heartbeats keep the link alive meanwhile
-    assert graph.link_is('up') and peer.counters['heartbeats'] > 2
+    assert graph.link_is('held') and peer.counters['heartbeats'] > 2
+    assert graph.bridge.link_state == 'held'
+    frames = peer.counters['joint_frames']
+    graph.streaming = True
+    graph.spin_until(lambda: False, timeout_s=0.3)
+    assert peer.counters['joint_frames'] == frames  # commands wait for the resume
+    graph.bridge.resume()
+    assert graph.spin_until(lambda: graph.link_is('up') and
+                            peer.counters['joint_frames'] > frames + 5)
 
 
 def test_wrong_token_is_refused_with_a_clear_error(executor, ros_context, peer, camera_file,

@@ -10,11 +10,15 @@ messages (:mod:`hexfft_bringup.hexa_protocol`) go to the robot. It owns every sa
 - **move durations** match the measured command period, so the skill's interpolated moves join
   up instead of stopping at every frame;
 - **watchdog**: no command for ``watchdog_timeout_s`` -> one ``hold`` frame, then heartbeats;
+  when that happens while following, the robot stopped mid-stride because the graph did not
+  keep its rate, so it waits for a resume like after a stop (re-engaging by itself let the
+  robot's legs lag the CPG on a loaded machine and feet dragged into holes);
 - **start**: on the first session it moves slowly (``ready_speed_deg_s``) to the ready posture;
 - **engage**: leaving a hold, it moves towards the command slowly first (speed ramping up to
   ``max_speed_deg_s`` over ``engage_ramp_s``) and follows at full rate once it has caught up;
-- **resume only on command**: after a stop or a reconnect, commands are ignored until
-  :meth:`HexaBridge.resume` (a ``walk``, ``stand`` or ``photograph`` on ``gait_command``).
+- **resume only on command**: after a stop, a reconnect, or a hold mid-walk (our watchdog, or
+  one the robot reports), commands are ignored until :meth:`HexaBridge.resume` (a ``walk``,
+  ``stand`` or ``photograph`` on ``gait_command``); :attr:`HexaBridge.awaiting_resume` says so.
 
 Time is passed in explicitly (seconds of a monotonic clock), so the core is tested without
 waiting. :class:`Backoff` is the reconnect policy and :class:`Secret` keeps the token out of
@@ -425,12 +429,19 @@ class HexaBridge:
         if self.mode in (Mode.FOLLOWING, Mode.ENGAGING, Mode.STARTUP):
             if self.mode is Mode.STARTUP:
                 self._had_session = True
+            else:
+                self.resume_required = True  # it stopped mid-stride, as after our watchdog
             self.mode = Mode.HELD
             self.hold_reason = reason
             self._target = None
             self._pending = False
             self._last_sent_t = now
         return []
+
+    @property
+    def awaiting_resume(self):
+        """Whether the robot holds and joint commands wait for :meth:`resume`."""
+        return self.mode is Mode.HELD and self.resume_required
 
     def on_robot_error(self, code):
         """Count an ``error`` reply of the skill (it holds after rejecting a frame)."""
@@ -468,6 +479,7 @@ class HexaBridge:
             if self._last_command_t is None or \
                     now - self._last_command_t >= cfg.watchdog_timeout_s:
                 self.counters['watchdog_holds'] += 1
+                self.resume_required = True  # stopped mid-stride: a person decides to go on
                 return self._hold(now, 'watchdog')
             if self._pending and now - self._last_frame_t >= 1.0 / self._send_rate_hz() - 1e-6:
                 return self._advance(now, self._duration_ms(self.command_period_s))

@@ -2,14 +2,17 @@
 
 Subscribes ``joint_commands`` and ``gait_command``; publishes ``joint_states`` (robot feedback),
 ``camera/image_raw`` + ``camera/camera_info`` (JPEG frames from the robot, intrinsics from
-``config/camera.yaml``) and ``robot/link_state`` (``up``, ``down``, ``connecting``; latched).
+``config/camera.yaml``) and ``robot/link_state`` (``up``, ``down``, ``connecting``, ``held``;
+latched).
 The decisions are :class:`hexfft_bringup.hexa_bridge.HexaBridge`'s; the WebSocket client is
 :class:`hexfft_bringup.hexa_link.HexaLink` (its own thread); JPEG decoding runs in a camera
 worker thread (newest frame wins), so neither blocks the joint stream.
 
 Stop and resume: ``stop`` on ``gait_command`` sends an immediate hold and ignores joint commands
 until ``walk``, ``stand`` or ``photograph`` arrives (or :meth:`HexaBridgeNode.resume` is called).
-After a reconnect the bridge holds the same way: it never resumes walking by itself.
+After a reconnect, and after a hold mid-walk (the watchdog: no joint command for 100 ms, or a
+hold the robot reports), the bridge holds the same way: it never resumes walking by itself, and
+``robot/link_state`` says ``held`` until the resume, so the gait manager stops the walk.
 
 Run: ``HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa_bridge_node --ros-args
 --params-file config/hexa_bridge.yaml -p url:=ws://127.0.0.1:7590/hexfft``
@@ -306,11 +309,28 @@ class HexaBridgeNode(Node, LinkHandlers):
                 self._send(self.bridge.on_stop(now))
             elif command in (GaitCommand.WALK, GaitCommand.STAND, GaitCommand.PHOTOGRAPH):
                 self._send(self.bridge.resume(now))  # a person's decision to move again
+            self._refresh_link_state()
+
+    def _refresh_link_state(self):
+        """``held`` while the link is up but the robot waits for a resume, ``up`` after it.
+
+        The gait manager stops on anything but ``up``: a robot that held mid-walk (our watchdog,
+        its own, a stop) must not be walked on as if nothing happened. Call with the lock held.
+        """
+        if self.link_state not in ('up', 'held'):
+            return
+        held = self.bridge.awaiting_resume
+        want = 'held' if held else 'up'
+        if want != self.link_state:
+            self._publish_link_state(want, (
+                f'the robot holds ({self.bridge.hold_reason}); joint commands wait for walk, '
+                f'stand or photograph on gait_command') if held else 'resumed')
 
     def _tick(self):
         now = time.monotonic()
         with self._lock:
             self._send(self.bridge.tick(now))
+            self._refresh_link_state()
             if self._time_sync:
                 with self._clock_lock:
                     due = self.clock_sync.due(now)
@@ -345,11 +365,13 @@ class HexaBridgeNode(Node, LinkHandlers):
         """Allow joint commands again after a stop or a reconnect (like a ``walk``)."""
         with self._lock:
             self._send(self.bridge.resume(time.monotonic()))
+            self._refresh_link_state()
 
     def stop_robot(self):
         """Hold the robot now and ignore joint commands until :meth:`resume`."""
         with self._lock:
             self._send(self.bridge.on_stop(time.monotonic()))
+            self._refresh_link_state()
 
     def status(self):
         """Bridge mode and every counter (core, link, camera, node), plain types."""
@@ -370,10 +392,11 @@ class HexaBridgeNode(Node, LinkHandlers):
 
     # ------------------------------------------------------------------ link handlers
     def on_link_state(self, state, detail):
-        if state != 'up':
-            with self._lock:
+        with self._lock:  # one order of link states, whichever thread reports
+            if state != 'up':
                 self.bridge.on_session_down(time.monotonic())
-        self._publish_link_state(state, detail)
+            self._publish_link_state(state, detail)
+            self._refresh_link_state()
         if self.link.refused:
             self.get_logger().error(f'HEXA link refused: {self.link.refused}; not retrying '
                                     f'(token from {self._token_source})')
@@ -411,6 +434,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         elif kind == proto.HELD:
             with self._lock:
                 self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now)
+                self._refresh_link_state()
             self.get_logger().info(f'robot holds ({msg["reason"]})',
                                    throttle_duration_sec=self._warn_period_s)
         elif kind == proto.TIME_SYNC_REPLY:

@@ -109,8 +109,9 @@ GAIT_MANAGER_STATE = TopicSpec(
     'gait_manager/state', String, qos.LATCHED, 'state name and reason',
     'State of the gait manager; says why it stopped.')
 LINK_STATE = TopicSpec(
-    'robot/link_state', String, qos.LATCHED, 'up, down, connecting',
-    'State of the link to the robot (HEXA bridge); the gait manager stops when it is down.')
+    'robot/link_state', String, qos.LATCHED, 'up, down, connecting, held',
+    'State of the link to the robot (HEXA bridge; held: up, but the robot holds until a walk, '
+    'stand or photograph); the gait manager stops on anything but up.')
 CLOCK = TopicSpec(
     '/clock', Clock, qos.CLOCK, 's',
     'Simulated time from the fake robot when use_sim_time is on.')
