@@ -154,8 +154,9 @@ def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
             assert graph.wait(wall_timeout_s=10), 'the gait manager did not stop'
             assert manager.phase is Phase.STOPPED
             assert 'link' in manager.reason, manager.reason
-            # The bridge reconnects by itself, and holds the robot there.
-            assert _wait(lambda: bridge.link_state == 'up' and
+            # The bridge reconnects by itself, and holds the robot there: the link is up but
+            # link_state says 'held' until a person's command.
+            assert _wait(lambda: bridge.link_state == 'held' and
                          bridge.status()['sessions'] == 2, 10), bridge.status()
             assert _wait(lambda: peer.snapshot()['held'], 2)
             status = bridge.status()
@@ -180,6 +181,7 @@ def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
             assert _wait(lambda: peer.snapshot()['counters']['joint_frames'] >
                          later['counters']['joint_frames'], 5), bridge.status()
             assert not bridge.status()['resume_required']
+            assert _wait(lambda: bridge.link_state == 'up', 2)
             assert peer.violations == 0, peer.snapshot()['counters']
         finally:
             if commander is not None:
