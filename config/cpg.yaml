@@ -62,3 +62,7 @@ cpg_node:
     # SCHED_FIFO priority (1-99) of the 100 Hz tick thread under system time; 0: normal
     # scheduling. Needs root, CAP_SYS_NICE or an rtprio limit, else it runs normally (warning).
     tick_thread_priority: 10
+    # Under system time the tick thread wakes this long before each deadline and spins to it
+    # holding the GIL, so a CPU-bound thread of the same process (perception) cannot delay the
+    # publish (up to this much CPU per tick; 0: sleep to the deadline).
+    tick_spin_s: 0.001

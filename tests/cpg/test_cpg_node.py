@@ -207,7 +207,9 @@ def test_parameters_from_yaml_and_bad_configuration_fails_loudly(ros_context):
         node.destroy_node()
     for bad, match in (({'step_length_m': 0.5}, 'feasible range'),
                        ({'gait': 'gallop'}, 'gait'),
-                       ({'rate_hz': -1.0}, 'rate_hz')):
+                       ({'rate_hz': -1.0}, 'rate_hz'),
+                       ({'tick_spin_s': -0.001}, 'tick_spin_s'),
+                       ({'tick_spin_s': 0.006}, 'half the tick period')):
         with pytest.raises(CpgConfigError, match=match):
             CpgNode(context=ros_context,
                     parameter_overrides=[Parameter(k, value=v) for k, v in bad.items()])

@@ -113,3 +113,41 @@ def test_bad_arguments_are_refused():
     with pytest.raises(ValueError, match='priority'):
         set_fifo_priority(True)
     assert set_fifo_priority(0) == (0, '')
+
+
+class SpinningFakeTime(FakeTime):
+    """Every clock read takes 10 us, so a spin on it ends."""
+
+    def __init__(self):
+        super().__init__()
+        self.waits = []
+        self.reads = 0
+
+    def clock(self):
+        self.reads += 1
+        self.now += 1e-5
+        return self.now
+
+    def wait(self, seconds):
+        self.waits.append(seconds)
+        return super().wait(seconds)
+
+
+def test_spin_wakes_early_and_ticks_at_the_deadline_not_before():
+    fake = SpinningFakeTime()
+    fake.ticker = DeadlineTicker(0.01, fake.tick, clock=fake.clock, wait=fake.wait,
+                                 spin_s=0.002)
+    fake.ticker.run()
+    times = [t - 100.0 for t in fake.ticks]
+    for k, t in enumerate(times):
+        # at the deadline (plus a few clock reads), never before it
+        assert 0.0 <= t - 0.01 * (k + 1) <= 1e-4, (k, t)
+    # each sleep ends 2 ms before its deadline (after a 0.5 ms tick: 7.5 ms); then the spin
+    assert all(0.0074 <= w <= 0.0076 for w in fake.waits[1:]), fake.waits
+    assert fake.reads > 12 * 150  # ~200 reads of 10 us per 2 ms spin
+
+
+def test_spin_must_be_below_the_period():
+    for bad in (-0.001, 0.01, 0.02, float('nan'), True):
+        with pytest.raises(ValueError, match='spin_s'):
+            DeadlineTicker(0.01, lambda: None, spin_s=bad)

@@ -42,7 +42,7 @@ Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``,
 ``network_a``, ``start_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``,
 ``photograph_dx_m``, ``photograph_dy_m``, ``photograph_roll_rad``, ``photograph_yaw_rad``,
 ``photograph_time_s``, ``hexa_model_file``, ``status_period_s``,
-``warn_period_s``, ``tick_thread_priority``.
+``warn_period_s``, ``tick_thread_priority``, ``tick_spin_s``.
 """
 
 from __future__ import annotations
@@ -116,6 +116,8 @@ _PARAMETERS = {
     'tick_thread_priority': (None, 10, 'SCHED_FIFO priority (1-99) of the tick thread, 0: '
                                        'normal scheduling; needs CAP_SYS_NICE or an rtprio '
                                        'limit, else the thread runs normally (warning)'),
+    'tick_spin_s': (None, 0.001, 'the tick thread wakes this long before each deadline and '
+                                 'spins to it holding the GIL (0: sleeps to the deadline)'),
 }
 
 
@@ -203,7 +205,8 @@ class CpgNode(Node):
         if tick_thread:
             self._ticker = DeadlineTicker(
                 self._period, self._on_tick_thread, priority=self._requested_priority,
-                on_priority_refused=self._on_priority_refused, name='cpg_tick').start()
+                on_priority_refused=self._on_priority_refused, name='cpg_tick',
+                spin_s=self._tick_spin_s).start()
 
     def _on_tick_thread(self):
         try:
@@ -270,6 +273,12 @@ class CpgNode(Node):
             raise CpgConfigError(f'parameter tick_thread_priority must be an integer 0-99 '
                                  f'(0: normal scheduling), got {priority!r}')
         self._requested_priority = priority
+        spin = values['tick_spin_s']
+        if isinstance(spin, bool) or not isinstance(spin, (int, float)) or \
+                not math.isfinite(spin) or spin < 0:
+            raise CpgConfigError(f'parameter tick_spin_s must be a number of seconds >= 0 '
+                                 f'(0: no spin), got {spin!r}')
+        self._tick_spin_s = float(spin)
         if not isinstance(values['hexa_model_file'], str):
             raise CpgConfigError('parameter hexa_model_file must be a path string')
         try:
@@ -278,6 +287,9 @@ class CpgNode(Node):
             raise CpgConfigError(f'{exc} (cpg_node parameters, config/cpg.yaml)') from None
         if config.rate_hz > 1000.0:
             raise CpgConfigError(f'parameter rate_hz must be <= 1000, got {config.rate_hz}')
+        if self._tick_spin_s > 0.5 / config.rate_hz:
+            raise CpgConfigError(f'parameter tick_spin_s ({self._tick_spin_s:g} s) must be at '
+                                 f'most half the tick period ({0.5 / config.rate_hz:g} s)')
         try:
             model = load_hexa_model(values['hexa_model_file'] or None)
         except (OSError, ValueError) as exc:
@@ -345,6 +357,7 @@ class CpgNode(Node):
             'rate_hz': self._controller.config.rate_hz,
             'tick_source': self.tick_source,
             'tick_priority': ticker.priority if ticker is not None else 0,
+            'tick_spin_s': ticker.spin_s if ticker is not None else 0.0,
             'ticks': self._ticks,
             'overruns': self._overruns,
             'skipped_ticks': ticker.skipped if ticker is not None else 0,

@@ -15,6 +15,13 @@ burst of catch-up ticks.
 Optionally the thread asks for SCHED_FIFO (:func:`set_fifo_priority`): on a loaded machine a
 woken thread can otherwise wait several milliseconds for a core before it even queues for the
 GIL.
+
+Optionally (``spin_s``) it wakes that much before each deadline and spins on the clock up to
+it. The spin holds the GIL, and another thread can take it only after waiting
+``sys.getswitchinterval()`` (5 ms), longer than the spin: so the queue for the GIL, which a
+CPU-bound thread of the same process (perception's worker) makes 0.1-1 ms long at a wake-up,
+is passed before the deadline instead of after it. It costs up to ``spin_s`` of CPU per tick,
+and that thread waits for the GIL as long.
 """
 
 from __future__ import annotations
@@ -111,6 +118,9 @@ class DeadlineTicker:
         Called once in the thread with the reason when ``priority`` could not be applied.
     name : str
         Thread name.
+    spin_s : float
+        Wake this long before each deadline and spin to it holding the GIL (0: sleep to the
+        deadline). Must be below the period.
     clock : callable, optional
         Monotonic time in seconds (tests pass a fake one).
     wait : callable, optional
@@ -130,14 +140,19 @@ class DeadlineTicker:
     """
 
     def __init__(self, period_s, tick, priority=0, on_priority_refused=None, name='ticker',
-                 clock=time.monotonic, wait=None):
+                 clock=time.monotonic, wait=None, spin_s=0.0):
         if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and
                 period_s > 0):
             raise ValueError(f'period_s must be a positive number of seconds, got {period_s!r}')
         if isinstance(priority, bool) or not isinstance(priority, int) or \
                 not 0 <= priority <= 99:
             raise ValueError(f'priority must be an integer 0-99, got {priority!r}')
+        if isinstance(spin_s, bool) or not isinstance(spin_s, (int, float)) or \
+                not math.isfinite(spin_s) or not 0.0 <= spin_s < period_s:
+            raise ValueError(f'spin_s must be >= 0 s and below the period {period_s} s, got '
+                             f'{spin_s!r}')
         self.period_s = float(period_s)
+        self.spin_s = float(spin_s)
         self._tick = tick
         self._requested_priority = priority
         self._on_priority_refused = on_priority_refused
@@ -184,14 +199,18 @@ class DeadlineTicker:
         self.priority = applied
         if reason and self._on_priority_refused is not None:
             self._on_priority_refused(reason)
-        period = self.period_s
-        deadline = self._clock() + period
+        period, spin = self.period_s, self.spin_s
+        clock = self._clock
+        deadline = clock() + period
         while not self._stop.is_set():
-            delay = deadline - self._clock()
+            delay = deadline - spin - clock()
             if delay > 0 and self._wait(delay):
                 return
             if self._stop.is_set():
                 return
+            if spin > 0.0:
+                while clock() < deadline:  # holds the GIL to the deadline (see module doc)
+                    pass
             # As rcl_timer_call: the next deadline is fixed when the tick starts, so a tick that
             # overran it is followed at once by the next one, not by a skip.
             deadline, skipped = next_deadline(deadline, self._clock(), period)
