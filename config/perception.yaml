@@ -19,6 +19,7 @@ perception_node:
     pinhole_distance_m: 0.257
     # Seconds between repeated warnings of the same kind.
     warn_period_s: 5.0
-    # Run the pipeline in one child process, off the GIL of a CPG in the same process (adds
-    # 4-6 ms per frame on a loaded 2-core machine; opt-in until measured on an idle one).
-    pipeline_process: false
+    # Run the pipeline in one child process, off the GIL of a CPG in the same process: with it
+    # the CPG's 100 Hz keeps p99 10.0-10.1 ms beside 30 frames a second (in this process's
+    # thread: 10.0-11.0 ms); it adds 4-6 ms per frame. false: the pipeline runs in this process.
+    pipeline_process: true

@@ -167,6 +167,28 @@ def test_pipeline_in_a_child_process_gives_the_same_estimate_and_errors(
         h.close()
 
 
+def test_a_pipeline_child_that_dies_is_started_again(ros_context, executor, calibration_file,
+                                                     frame):
+    import os
+    import signal
+
+    node = _make_node(ros_context, calibration_file, pipeline_process=True)
+    h = _Harness(ros_context, executor, node)
+    try:
+        msg = numpy_to_image(frame, 'bgr8')
+        # The constructor waited for the child: the first frame is served without a slow start.
+        assert h.send_until(msg, lambda: len(h.periods), timeout_s=10.0)
+        (pid,) = node._pool._processes  # the one child process
+        os.kill(pid, signal.SIGKILL)
+        before = node.stats()['errors']
+        count = len(h.periods)
+        assert h.send_until(msg, lambda: len(h.periods) > count, timeout_s=60.0)
+        assert node.stats()['errors'] == before + 1  # the frame in flight was skipped
+        assert list(node._pool._processes) != [pid]
+    finally:
+        h.close()
+
+
 @pytest.mark.parametrize('params, needle', [
     ({'min_confidence': float('nan')}, 'min_confidence'),
     ({'max_rate_hz': 0.0}, 'max_rate_hz'),

@@ -148,7 +148,8 @@ class _BareTimerNode:
 
 
 def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thread=None,
-                      tick_priority=None, switch_interval_s=None, perception_process=False):
+                      tick_priority=None, switch_interval_s=None, perception_process=True,
+                      tick_spin_s=None):
     """Measure one configuration in a fresh Context.
 
     Parameters
@@ -161,6 +162,8 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
         Bird's-eye calibration for the perception node (needed for ``cpg+perception``).
     tick_thread : bool or None
         CpgNode's ``tick_thread`` (None: its default, the tick thread under system time).
+    tick_spin_s : float or None
+        CpgNode's ``tick_spin_s`` parameter (None: its default).
     tick_priority : int or None
         CpgNode's ``tick_thread_priority`` parameter (None: its default).
     switch_interval_s : float or None
@@ -213,6 +216,8 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
 
             overrides = [] if tick_priority is None else [
                 Parameter('tick_thread_priority', value=int(tick_priority))]
+            if tick_spin_s is not None:
+                overrides.append(Parameter('tick_spin_s', value=float(tick_spin_s)))
             subject = CpgNode(context=context, tick_thread=tick_thread,
                               parameter_overrides=overrides)
         nodes.append(subject)
@@ -283,6 +288,7 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
             status = subject.status()
             result['tick_source'] = status['tick_source']
             result['tick_priority'] = status['tick_priority']
+            result['tick_spin_ms'] = status['tick_spin_s'] * 1e3
         result['switch_interval_ms'] = (switch_interval_s or sys.getswitchinterval()) * 1e3
         result['executor_errors'] = [repr(e) for e in spinners.errors]
     finally:
@@ -321,6 +327,8 @@ def format_table(results):
         elif r.get('tick_source') == 'thread':
             notes.append(f"tick thread SCHED_FIFO {r['tick_priority']}" if r.get('tick_priority')
                          else 'tick thread, normal scheduling')
+        if r.get('tick_spin_ms'):
+            notes.append(f"spin {r['tick_spin_ms']:g} ms")
         if 'switch_interval_ms' in r:
             notes.append(f"switch {r['switch_interval_ms']:g} ms")
         if r.get('perception_process'):
@@ -356,9 +364,13 @@ def main(argv=None):
     parser.add_argument('--switch-interval-ms', type=float, default=None,
                         help="sys.setswitchinterval while spinning (default: the interpreter's, "
                              '5 ms)')
-    parser.add_argument('--perception-process', action='store_true',
-                        help="perception_node's pipeline_process: its pipeline in a child "
-                             'process')
+    parser.add_argument('--spin-ms', type=float, default=None,
+                        help="cpg_node's tick_spin_s in ms (default: the node's, 1 ms; 0: the "
+                             'tick thread sleeps to each deadline)')
+    parser.add_argument('--perception-thread', action='store_true',
+                        help="perception_node's pipeline_process false: its pipeline in the "
+                             "node's worker thread, in this process (default: in a child "
+                             'process, as config/perception.yaml)')
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error('--seconds must be positive')
@@ -392,8 +404,10 @@ def main(argv=None):
             sw = None if args.switch_interval_ms is None else args.switch_interval_ms * 1e-3
             results.append(run_configuration(name, args.seconds, domain_id, calibration_file,
                                              tick_thread=tick, tick_priority=args.priority,
+                                             tick_spin_s=(None if args.spin_ms is None
+                                                          else args.spin_ms * 1e-3),
                                              switch_interval_s=sw,
-                                             perception_process=args.perception_process))
+                                             perception_process=not args.perception_thread))
     print(format_table(results))
     print(f'loadavg after: {_loadavg()}')
     if args.json:

@@ -16,8 +16,9 @@ With ``pipeline_process`` true the worker thread hands each frame to a child pro
 spawned worker, :class:`concurrent.futures.ProcessPoolExecutor`) and waits for the result with
 the GIL released, so the pipeline's Python no longer competes for the GIL with other nodes of
 this process (a CPG tick thread); the node, its topics and its threads stay in this process.
-The frame and the result are pickled (a 640x480 frame: a fraction of a millisecond), and the
-child takes a few seconds to start (imports) before the first frame is processed.
+The frame and the result are pickled (a 640x480 frame: a fraction of a millisecond). The node's
+constructor waits until the child has started (imports: 1-3 s), so the first frame after start
+is processed at once; a child that dies is started again (logged) and the frame is skipped.
 
 Parameters (validated at start; see ``config/perception.yaml``): ``calibration_file``,
 ``hsv_lower``, ``hsv_upper``, ``min_confidence``, ``max_rate_hz``, ``method``, ``metric``,
@@ -32,6 +33,7 @@ import multiprocessing
 import sys
 import threading
 import time
+from concurrent.futures.process import BrokenProcessPool
 
 import cv2
 import rclpy
@@ -74,6 +76,15 @@ def _process_in_worker(image, keep_images):
     return _WORKER_PIPELINE.process(image, keep_images=keep_images)
 
 
+def _worker_ready():
+    """Child process: True once the initializer ran (the constructor waits for it)."""
+    return _WORKER_PIPELINE is not None
+
+
+WORKER_START_TIMEOUT_S = 60.0
+"""How long the constructor waits for the pipeline's child process to start."""
+
+
 class PerceptionConfigError(ValueError):
     """A parameter of perception_node is invalid; the message says which and how to fix it."""
 
@@ -98,10 +109,7 @@ class PerceptionNode(Node):
                        'rejected': 0, 'errors': 0}
         self._pool = None
         if self._use_process:
-            # spawn, not fork: forking a process with DDS and executor threads is unsafe.
-            self._pool = concurrent.futures.ProcessPoolExecutor(
-                max_workers=1, mp_context=multiprocessing.get_context('spawn'),
-                initializer=_init_worker, initargs=(self._pipeline,))
+            self._pool = self._start_pool()
         self._image_group = MutuallyExclusiveCallbackGroup()
         self._image_sub = create_subscription(self, topics.CAMERA_IMAGE, self._on_image,
                                               callback_group=self._image_group)
@@ -139,7 +147,7 @@ class PerceptionNode(Node):
             'camera to image-centre ground distance for metric=pinhole'))
         self.declare_parameter('warn_period_s', 5.0,
                                describe('seconds between repeated warnings'))
-        self.declare_parameter('pipeline_process', False, describe(
+        self.declare_parameter('pipeline_process', True, describe(
             'run the pipeline in a child process (keeps its Python off this process\'s GIL)'))
 
     def _read_parameters(self):
@@ -193,6 +201,35 @@ class PerceptionNode(Node):
         self._use_process = use_process
         return pipeline, min_confidence, 1.0 / rate, warn_period
 
+    def _start_pool(self):
+        """The pipeline's child process, started and ready (spawn, not fork: forking a process
+        with DDS and executor threads is unsafe)."""
+        pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=1, mp_context=multiprocessing.get_context('spawn'),
+            initializer=_init_worker, initargs=(self._pipeline,))
+        try:
+            if not pool.submit(_worker_ready).result(timeout=WORKER_START_TIMEOUT_S):
+                raise RuntimeError('the initializer did not run')
+        except Exception as exc:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise PerceptionConfigError(
+                f'pipeline_process: the pipeline\'s child process did not start ({exc!r}); '
+                f'set pipeline_process false to run the pipeline in this process') from None
+        return pool
+
+    def _process_in_child(self, image, want_debug):
+        try:
+            return self._pool.submit(_process_in_worker, image, want_debug).result()
+        except BrokenProcessPool:
+            if self._stopping:
+                raise
+            self.get_logger().error('the pipeline\'s child process died; starting a new one '
+                                    '(this frame is skipped)',
+                                    throttle_duration_sec=self._warn_period)
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = self._start_pool()
+            raise
+
     # -- frames -------------------------------------------------------------------------------
 
     def _on_image(self, msg):
@@ -237,7 +274,7 @@ class PerceptionNode(Node):
             image = self._to_bgr(msg)
             want_debug = self._debug_pub.get_subscription_count() > 0
             if self._pool is not None:
-                result = self._pool.submit(_process_in_worker, image, want_debug).result()
+                result = self._process_in_child(image, want_debug)
             else:
                 result = self._pipeline.process(image, keep_images=want_debug)
         except ValueError as exc:  # bad encoding, truncated data, size, ... (and calibration)
