@@ -20,12 +20,20 @@ def _run(*argv, wall_timeout_s=400):
     return summary, footfalls
 
 
+def _unsafe(footfalls, summary):
+    """What a failure report needs: the footfalls in holes and the step lengths."""
+    rows = [dict(t_s=round(r[0], 2), leg=int(r[1]), x_m=round(r[2], 4),
+                 margin_mm=round(r[6] * 1e3, 1)) for r in footfalls if r[5]]
+    return {'unsafe': rows, 'step_lengths_m': summary.get('step_lengths_m'),
+            'reason': summary.get('reason')}
+
+
 def test_paper_experiment_thirty_steps_no_footfall_in_a_hole():
-    summary, _ = _run('--steps', '30')
+    summary, footfalls = _run('--steps', '30')
     assert summary['outcome'] == 'done', summary['reason']
     assert summary['steps'] >= 30
     assert summary['footfalls'] >= 6 * 30
-    assert summary['footfalls_in_holes'] == 0
+    assert summary['footfalls_in_holes'] == 0, _unsafe(footfalls, summary)
     # A photograph before every step, except steps planned blind from the carried hole map.
     assert len(summary['estimated_periods_m']) + summary['blind_steps'] == 30
     assert all(abs(p - 0.095) <= 1e-3 for p in summary['estimated_periods_m'])
