@@ -125,3 +125,17 @@ def test_camera_info_round_trip():
     assert intrinsics_from_camera_info(info) == (685.0, 685.0, 319.5, 239.5, 640, 480)
     with pytest.raises(ValueError):
         camera_info(0, 480, 685.0, 685.0, 0.0, 0.0)
+
+
+def test_a_reused_buffer_carries_each_frame_and_is_resized_to_fit():
+    import array
+
+    rng = np.random.default_rng(21)
+    buffer = array.array('B')
+    for shape in ((48, 64, 3), (48, 64, 3), (30, 40, 3)):
+        frame = rng.integers(0, 256, shape, dtype=np.uint8)
+        msg = numpy_to_image(frame, 'bgr8', buffer=buffer)
+        assert msg.data is buffer and len(buffer) == frame.size
+        npt.assert_array_equal(image_to_numpy(msg), frame)
+    with pytest.raises(ValueError, match='buffer'):
+        numpy_to_image(frame, 'bgr8', buffer=bytearray(frame.size))

@@ -18,6 +18,7 @@ Run: ``HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa_bridge_node --ros-arg
 --params-file config/hexa_bridge.yaml -p url:=ws://127.0.0.1:7590/hexfft``
 """
 
+import array
 import collections
 import math
 import sys
@@ -171,6 +172,7 @@ class HexaBridgeNode(Node, LinkHandlers):
 
         self._joint_pub = create_publisher(self, topics.JOINT_STATES)
         self._image_pub = create_publisher(self, topics.CAMERA_IMAGE)
+        self._frame_buffer = array.array('B')  # camera/image_raw data, reused (camera worker)
         self._info_pub = create_publisher(self, topics.CAMERA_INFO)
         self._link_pub = create_publisher(self, topics.LINK_STATE)
         create_subscription(self, topics.JOINT_COMMANDS, self._on_joint_commands)
@@ -477,8 +479,10 @@ class HexaBridgeNode(Node, LinkHandlers):
                 throttle_duration_sec=self._warn_period_s)
             return
         stamp, bound = self._stamp(frame, received_ns)
+        # One buffer for every frame: publish serialises synchronously, so it is free again.
         self._image_pub.publish(numpy_to_image(image, 'bgr8', stamp=stamp,
-                                               frame_id=frames.CAMERA_OPTICAL))
+                                               frame_id=frames.CAMERA_OPTICAL,
+                                               buffer=self._frame_buffer))
         self._info_pub.publish(camera_info(cam.width, cam.height, cam.fx, cam.fy, cam.cx,
                                            cam.cy, stamp=stamp, frame_id=frames.CAMERA_OPTICAL))
         self.camera_latencies_ns.append((received_ns, time.monotonic_ns()))

@@ -8,6 +8,7 @@ message. Errors at the boundary are ValueErrors that name the problem.
 
 import array
 import sys
+import types
 
 import numpy as np
 from sensor_msgs.msg import CameraInfo, Image
@@ -81,7 +82,7 @@ def image_to_numpy(msg):
     return rows.reshape(height, width, channels)
 
 
-def numpy_to_image(image, encoding, stamp=None, frame_id=''):
+def numpy_to_image(image, encoding, stamp=None, frame_id='', buffer=None):
     """Build a sensor_msgs/Image from a numpy array (one copy).
 
     Parameters
@@ -92,6 +93,11 @@ def numpy_to_image(image, encoding, stamp=None, frame_id=''):
         One of :data:`ENCODINGS`.
     stamp : builtin_interfaces.msg.Time, optional
     frame_id : str
+    buffer : array.array, optional
+        An ``array('B')`` to copy the pixels into and use as ``data`` (resized to fit). A
+        publisher of large frames passes the same one every time: a fresh 2.8 MB buffer per
+        1280x720 frame costs its page faults (2-3 ms on these machines), a reused one a copy.
+        Only for messages that are published and dropped: the next call overwrites it.
 
     Returns
     -------
@@ -125,9 +131,23 @@ def numpy_to_image(image, encoding, stamp=None, frame_id=''):
     msg.encoding = encoding
     msg.is_bigendian = int(big_endian and arr.dtype.itemsize > 1)
     msg.step = int(arr.shape[1] * channels * arr.dtype.itemsize)
-    data = array.array('B')
-    data.frombytes(memoryview(arr).cast('B'))
-    msg.data = data
+    if buffer is None:
+        data = array.array('B')
+        data.frombytes(memoryview(arr).cast('B'))
+    else:
+        if not isinstance(buffer, array.array) or buffer.typecode != 'B':
+            raise ValueError("buffer must be an array.array('B')")
+        data = buffer
+        if len(data) != arr.nbytes:
+            del data[:]
+            data.frombytes(bytes(arr.nbytes))
+        memoryview(data)[:] = memoryview(arr).cast('B')
+    # The generated setter copies an array('B') again (array.array('B', value)) unless
+    # ROS_PYTHON_CHECK_FIELDS is set: 2-3 ms for a 1280x720 frame, so set the slot it fills.
+    if isinstance(getattr(Image, '_data', None), types.MemberDescriptorType):
+        msg._data = data
+    else:
+        msg.data = data
     return msg
 
 
