@@ -214,3 +214,34 @@ def test_missing_calibration_stops_with_instructions(ros_context, tmp_path):
     broken.write_text('format: hexfft_birdseye_calibration\nversion: 1\nhomography: [1, 2]\n')
     with pytest.raises(PerceptionConfigError, match='calibrate'):
         _make_node(ros_context, str(broken))
+
+
+def test_ctrl_c_on_the_process_group_exits_cleanly_child_included(calibration_file):
+    """Ctrl-C in a terminal signals the node and its pipeline child: exit 0, no traceback."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from hexfft_cpg.config import config_path
+
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'hexfft_perception.perception_node', '--ros-args',
+         '--params-file', str(config_path('perception.yaml')),
+         '-p', f'calibration_file:={calibration_file}', '-p', 'pipeline_process:=true'],
+        start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        lines = []
+        while time.monotonic() < deadline:  # the log line comes after the child started
+            line = proc.stdout.readline()
+            lines.append(line)
+            if 'calibration' in line or not line:
+                break
+        os.killpg(proc.pid, signal.SIGINT)
+        out = ''.join(lines) + proc.communicate(timeout=30)[0]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 0, out
+    assert 'Traceback' not in out, out

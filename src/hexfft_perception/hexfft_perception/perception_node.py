@@ -30,6 +30,7 @@ from __future__ import annotations
 import concurrent.futures
 import math
 import multiprocessing
+import signal
 import sys
 import threading
 import time
@@ -67,6 +68,9 @@ _WORKER_PIPELINE = None
 def _init_worker(pipeline):
     """Child process: keep the pipeline (sent once, pickled) for every frame."""
     global _WORKER_PIPELINE
+    # Ctrl-C reaches the whole process group: the node shuts its child down, so the child
+    # must not die of it first (with a KeyboardInterrupt traceback) while a frame is in flight.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     cv2.setNumThreads(1)
     _WORKER_PIPELINE = pipeline
 
