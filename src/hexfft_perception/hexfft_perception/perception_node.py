@@ -217,8 +217,10 @@ class PerceptionNode(Node):
         except Exception as exc:
             pool.shutdown(wait=False, cancel_futures=True)
             raise PerceptionConfigError(
-                f'pipeline_process: the pipeline\'s child process did not start ({exc!r}); '
-                f'set pipeline_process false to run the pipeline in this process') from None
+                f'pipeline_process: the pipeline\'s child process did not start ({exc!r}). '
+                f'The child is spawned and imports the main script again: a script that '
+                f'creates the node must do so under `if __name__ == \'__main__\':`. Or set '
+                f'pipeline_process false to run the pipeline in this process') from None
         return pool
 
     def _process_in_child(self, image, want_debug):
