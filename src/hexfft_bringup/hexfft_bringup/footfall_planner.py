@@ -214,6 +214,13 @@ class Plan:
     heading_rad: float | None = None
 
 
+def _earlier_x(feet_x, earlier):
+    """(legs (K,), world x (K,)) of the touchdowns before a leg's last, from the predictor's
+    rows (leg, displacement) and where the feet stand now."""
+    legs = earlier[:, 0].astype(int)
+    return legs, feet_x[legs] + earlier[:, 1]
+
+
 def _rephase_deltas(resolution, limit):
     """Step corrections to try, smallest first, alternating in sign (m)."""
     count = int(round(limit / resolution)) if resolution > 0 else 0
@@ -604,13 +611,11 @@ class FootfallPlanner:
 
     def _plan_within(self, step, feet_x, base, centred, lower, upper):
         _, _, earlier = self._forecast(step, self._offsets, self._offsets)
-        legs = earlier[:, 0].astype(int)
         offsets = self._feasible(step, self._choose_offsets(
-            feet_x + base, centred, lower, upper, earlier_x=(legs, feet_x[legs] + earlier[:, 1])))
+            feet_x + base, centred, lower, upper, earlier_x=_earlier_x(feet_x, earlier)))
         moved, advance, earlier = self._forecast(step, self._offsets, offsets)
         return self._evaluate(step, offsets, feet_x + moved, advance,
-                              earlier_x=(earlier[:, 0].astype(int),
-                                         feet_x[earlier[:, 0].astype(int)] + earlier[:, 1]))
+                              earlier_x=_earlier_x(feet_x, earlier))
 
     def _best_plan(self, step, feet_x, base, centred, allow_blind):
         """The best offsets whose pause can photograph; if they leave a foot less than the
