@@ -82,6 +82,12 @@ def image_to_numpy(msg):
     return rows.reshape(height, width, channels)
 
 
+_DATA_SLOT = isinstance(getattr(Image, '_data', None), types.MemberDescriptorType)
+"""Whether Image keeps ``data`` in the ``_data`` slot. The generated setter copies an
+array('B') again (``array.array('B', value)``) unless ROS_PYTHON_CHECK_FIELDS is set: 2-3 ms for
+a 1280x720 frame, so :func:`numpy_to_image` fills the slot itself when there is one."""
+
+
 def numpy_to_image(image, encoding, stamp=None, frame_id='', buffer=None):
     """Build a sensor_msgs/Image from a numpy array (one copy).
 
@@ -133,18 +139,17 @@ def numpy_to_image(image, encoding, stamp=None, frame_id='', buffer=None):
     msg.step = int(arr.shape[1] * channels * arr.dtype.itemsize)
     if buffer is None:
         data = array.array('B')
-        data.frombytes(memoryview(arr).cast('B'))
-    else:
-        if not isinstance(buffer, array.array) or buffer.typecode != 'B':
-            raise ValueError("buffer must be an array.array('B')")
+    elif isinstance(buffer, array.array) and buffer.typecode == 'B':
         data = buffer
-        if len(data) != arr.nbytes:
-            del data[:]
-            data.frombytes(bytes(arr.nbytes))
-        memoryview(data)[:] = memoryview(arr).cast('B')
-    # The generated setter copies an array('B') again (array.array('B', value)) unless
-    # ROS_PYTHON_CHECK_FIELDS is set: 2-3 ms for a 1280x720 frame, so set the slot it fills.
-    if isinstance(getattr(Image, '_data', None), types.MemberDescriptorType):
+    else:
+        raise ValueError("buffer must be an array.array('B')")
+    pixels = memoryview(arr).cast('B')
+    if len(data) == arr.nbytes:
+        memoryview(data)[:] = pixels
+    else:
+        del data[:]
+        data.frombytes(pixels)
+    if _DATA_SLOT:
         msg._data = data
     else:
         msg.data = data
