@@ -40,21 +40,32 @@ gait_manager:
     # on each side per step since it was seen: the body advance is predicted, foot slip is not.
     carry_uncertainty_m: 0.0005
     preferred_margin_m: 0.006
-    # When no offsets give every foot ground, steps this much (and multiples up to
-    # max_rephase_m) off the period are tried: they shift all next touchdowns together.
-    rephase_step_m: 0.005
-    max_rephase_m: 0.02
-    # Phase seeking: the step length (at most max_step_correction_m off the period per step)
-    # moves the whole footfall pattern towards the nearest phase against the holes at which
-    # every leg lands with ground, within offsets that can photograph, within this of the best
-    # such phase (the legs' windows overlap only at some phases; 0: off).
-    phase_tolerance_m: 0.002
+    # Step length: a search over the phase of the footfall pattern against the holes
+    # (hexfft_bringup.footfall_planner). Step changes on this grid (at most
+    # max_step_correction_m; the first step, before the holes, up to half a period) are scored
+    # by the least ground on the best way, horizon_steps ahead, to a phase where the period
+    # keeps every foot phase_margin_m clear under a drift of drift_m, within offsets that can
+    # photograph; step_change_cost (m of ground per m of change) favours the period; the
+    # max_step_trials best are checked exactly with the CPG twin. A leg's offset takes the
+    # smallest change that gives it ample_margin_m of ground (or as much as it can get).
+    step_resolution_m: 0.0025
+    phase_margin_m: 0.010
+    drift_m: 0.003
+    horizon_steps: 4
+    step_change_cost: 0.1
+    max_step_trials: 16
+    ample_margin_m: 0.016
+    # Foot slip shortens every step a little; the median map drift per step at the last
+    # drift_window photographs is added to the step (0: off).
+    drift_window: 5
     # Heading hold: turn per step (rad) = -(gain * heading + integral_gain * sum of headings),
     # the heading measured from the hole rows in each photograph, within the CPG's
     # max_turn_per_step_rad.
     heading_hold: true
-    heading_gain: 2.0
-    heading_integral_gain: 0.3
+    # The heading is measured at each photograph and the turn acts over the next step, so a
+    # gain of 1 corrects it in one step; 2 (before) turned it as far past square as it was off.
+    heading_gain: 1.0
+    heading_integral_gain: 0.1
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0
     # CPG parameters and HEXA model the touchdown prediction uses (empty: config/cpg.yaml and

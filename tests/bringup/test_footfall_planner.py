@@ -34,16 +34,21 @@ def test_hole_margins():
     assert np.isinf(hole_margins([0.0], [], [], 0.01)).all()
 
 
-def test_every_touchdown_is_centred_in_a_gap():
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+def test_every_touchdown_lands_with_ample_ground():
+    config = PlannerConfig()
+    planner = FootfallPlanner(config, ideal_predictor)
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
-    gap_half = (PERIOD - WIDTH) / 2 - 0.01
-    # Centred (or further from any hole, for feet still behind the field).
-    assert np.all(plan.margins_m >= gap_half - 0.0006)
-    npt.assert_allclose(plan.margins_m[:2], gap_half, atol=0.0006)
+    # ample_margin_m (16 mm; a centred foot has 17.5 here), or more for feet behind the field.
+    assert np.all(plan.margins_m >= config.ample_margin_m - 0.0006)
+    npt.assert_allclose(plan.margins_m[:2], config.ample_margin_m, atol=0.0006)
+    # Asked for the most ground, a foot is centred in its gap.
+    centred = FootfallPlanner(dataclasses.replace(config, ample_margin_m=1.0),
+                              ideal_predictor).plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215),
+                                                    FEET)
+    npt.assert_allclose(centred.margins_m[:2], (PERIOD - WIDTH) / 2 - 0.01, atol=0.0006)
     assert plan.step_length_m == PERIOD
     # The mirrored front feet, half a step apart at the handover, now land in the same gap.
-    assert abs(plan.touchdowns_x_m[0] - plan.touchdowns_x_m[1]) < 0.0015
+    assert abs(plan.touchdowns_x_m[0] - plan.touchdowns_x_m[1]) < 0.005
 
 
 # The field starts at the first hole ahead of the feet (a hole one period further back would lie
@@ -70,16 +75,17 @@ def test_small_errors_are_corrected_step_after_step():
     rng = np.random.default_rng(4)
     margins, steps = walk(FootfallPlanner(PlannerConfig(), ideal_predictor), 30,
                           lambda k: rng.normal(-0.002, 0.002, 6))
-    assert margins.min() > 0.005
-    # The shared part of the correction (the 2 mm backward slip bias) goes into the step.
-    assert abs(np.mean(steps[5:]) - (PERIOD + 0.002)) < 0.001
+    # Slip of 2 +- 2 mm per step and foot, against 16 mm planned: no foot near a hole.
+    assert margins.min() > 0.002
+    # The planned ground stays ample: the offsets and the step take the slip back each step.
+    assert np.median(margins[5:, :4]) > 0.012
 
 
 def test_without_phase_correction_offsets_are_held_and_slip_accumulates():
     planner = FootfallPlanner(PlannerConfig(phase_correction=False), ideal_predictor)
     margins, steps = walk(planner, 20, lambda k: np.full(6, -0.002))
     assert np.all(steps == PERIOD)
-    assert margins[0].min() > 0.014 and margins[-1].min() < 0
+    assert margins[0].min() > 0.012 and margins[-1].min() < 0
 
 
 def test_refuses_when_the_offsets_cannot_reach_a_gap():
@@ -155,7 +161,8 @@ def test_heading_is_held_and_rows_are_met_where_a_turned_robot_meets_them():
         PERIOD, PERIOD - WIDTH, holes_from(first), FEET)
     npt.assert_allclose(plan.offsets_m, square.offsets_m, atol=1e-9)
     # Heading hold: turn back (clockwise), proportional plus the integral of one photograph.
-    assert plan.turn_rad == pytest.approx(-(2.0 + 0.3) * heading)
+    assert plan.turn_rad == pytest.approx(
+        -(config.heading_gain + config.heading_integral_gain) * heading)
     assert turns == [plan.turn_rad]
     big = HolesObservation(centres, 1.0, line_yaw_rad=np.pi / 2 - np.radians(5.0))
     assert planner.plan(PERIOD, PERIOD - WIDTH, big, FEET).turn_rad == pytest.approx(
@@ -169,12 +176,11 @@ def test_a_step_off_the_period_re_phases_every_foot_when_offsets_cannot():
     feet = 0.2215 + PERIOD * np.array([1, 1, 2, 2, 3, 3]) + 0.025 - PERIOD
     plan = FootfallPlanner(config, ideal_predictor).plan(PERIOD, PERIOD - WIDTH,
                                                          holes_from(0.2215), feet)
-    assert plan.step_length_m == pytest.approx(PERIOD + 0.005, abs=1e-9) or \
-        plan.step_length_m == pytest.approx(PERIOD + 0.01, abs=1e-9)
+    assert PERIOD < plan.step_length_m <= PERIOD + config.max_step_correction_m
     assert plan.margins_m.min() >= config.min_margin_m
     with pytest.raises(ValueError, match='solid ground'):
-        FootfallPlanner(dataclasses.replace(config, rephase_step_m=0.0), ideal_predictor).plan(
-            PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
+        FootfallPlanner(dataclasses.replace(config, max_step_correction_m=0.0),
+                        ideal_predictor).plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
 
 
 def test_a_photograph_moves_the_carried_map_by_the_drift_it_shows():
@@ -207,19 +213,19 @@ def test_phase_seeking_moves_the_pattern_to_where_narrow_windows_fit():
     planner = FootfallPlanner(PlannerConfig(), ideal_predictor, photograph_limits=limits,
                               photograph_check=can_photograph)
     first = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.185, 6), feet)
-    gap_half = (PERIOD - WIDTH) / 2 - 0.01
+    goal = PlannerConfig().phase_margin_m
     assert first.photograph_next
     assert 0.035 < abs(first.step_length_m - PERIOD) <= PERIOD / 2
-    # Within phase_tolerance_m (2 mm) of the centred landing, and the resolution.
-    assert first.margins_m.min() >= gap_half - 0.0025 - 1e-9
+    # At a phase where every foot has the goal's ground (the first step's grid: 2.5 mm).
+    assert first.margins_m.min() >= goal - 0.0025 - 1e-9
     second = planner.plan(PERIOD, PERIOD - WIDTH, None,
                           first.touchdowns_x_m - first.body_advance_m)
     assert second.photograph_next
     assert second.step_length_m == pytest.approx(PERIOD, abs=0.0035)
-    assert second.margins_m.min() >= gap_half - 0.0025 - 1e-9
+    assert second.margins_m.min() >= goal - 0.0025 - 1e-9
 
-    # Without phase seeking the same start cannot both land and photograph.
-    config = PlannerConfig(phase_tolerance_m=0.0, rephase_step_m=0.0, max_blind_steps=0)
+    # Without a step search the same start cannot both land and photograph.
+    config = PlannerConfig(max_step_correction_m=0.0, max_blind_steps=0)
     with pytest.raises(ValueError, match='photograph'):
         FootfallPlanner(config, ideal_predictor, photograph_limits=limits,
                         photograph_check=can_photograph).plan(
@@ -233,8 +239,7 @@ def test_a_touchdown_before_a_legs_last_one_must_find_ground_too():
         final, advance = ideal_predictor(step, offsets_from, offsets_to)
         return final, advance, [(0, 0.3065 - FEET[0])]
 
-    planner = FootfallPlanner(PlannerConfig(rephase_step_m=0.0, phase_tolerance_m=0.0),
-                              entry_predictor)
+    planner = FootfallPlanner(PlannerConfig(max_step_correction_m=0.0), entry_predictor)
     with pytest.raises(ValueError, match='lf'):
         planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2115), FEET)
     plan = FootfallPlanner(PlannerConfig(), ideal_predictor).plan(
@@ -257,3 +262,98 @@ def test_holes_continued_backwards_stop_where_a_foot_stands():
     centres = 0.5 * (planner._map_lo + planner._map_hi)
     assert np.any(np.isclose(centres, 0.2215 - PERIOD)) and \
         np.any(np.isclose(centres, 0.2215 - 3 * PERIOD))
+
+
+# The CPG's shares of a step change (hexfft_cpg, tripod): a leg lands k_i of the way between
+# the last stroke and the new one (the stroke changes at its swing).
+SHARES = np.array([0.82, 0.32, 0.25, 0.75, 0.68, 0.18])
+
+
+class LatchedPredictor:
+    """From a pause after a step ``L0``, a step ``L`` moves leg i by ``L0 + k_i (L - L0)``."""
+
+    def __init__(self):
+        self.previous = None
+
+    def __call__(self, step, offsets_from, offsets_to):
+        last = step if self.previous is None else self.previous
+        moved = last + SHARES * (step - last) + (np.asarray(offsets_to) - offsets_from)
+        return moved, last + 0.5 * (step - last)
+
+
+def test_narrow_windows_and_leg_shares_walk_on_with_every_pause_photographing():
+    # Offsets that can photograph: +-30 mm for every leg (a foot needs about 64 mm to reach a
+    # gap from any phase). The step search finds a phase where all six fit and keeps it against
+    # 0.5 mm of slip per foot and step, though a step change moves each leg by only its share
+    # at first.
+    def limits(step):
+        return np.full(6, -0.03), np.full(6, 0.03)
+
+    def can_photograph(step, offsets):
+        return bool(np.all(np.abs(offsets) <= 0.03 + 1e-9))
+
+    predictor = LatchedPredictor()
+    planner = FootfallPlanner(PlannerConfig(max_blind_steps=0), predictor,
+                              photograph_limits=limits, photograph_check=can_photograph,
+                              step_shares=lambda period: SHARES)
+    rng = np.random.default_rng(7)
+    body, feet_world, lowest, steps = 0.0, FEET.copy(), np.inf, []
+    for k in range(40):
+        rel = WORLD_HOLES - body
+        seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k))
+        plan = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet_world - body)
+        assert plan.photograph_next
+        predictor.previous = plan.step_length_m
+        feet_world = body + plan.touchdowns_x_m + rng.normal(0.0, 0.0005, 6)
+        lowest = min(lowest, hole_margins(feet_world, WORLD_HOLES - WIDTH / 2,
+                                          WORLD_HOLES + WIDTH / 2, 0.01).min())
+        body += plan.body_advance_m
+        steps.append(plan.step_length_m)
+    assert lowest > 0.004
+    # After the first steps it walks the period, with small corrections.
+    assert np.median(np.abs(np.array(steps[5:]) - PERIOD)) < 0.003
+
+
+def test_held_offsets_that_do_not_fit_the_next_step_do_not_stop_the_planner():
+    # The offsets of a short step are infeasible at the period (a leg cannot reach): the
+    # touchdowns with them are taken from the forecast with zero offsets, moved by them.
+    def predictor(step, offsets_from, offsets_to):
+        if offsets_to[4] > 0.02 + 1e-9:
+            raise ValueError('lr cannot reach its stance line')
+        return ideal_predictor(step, offsets_from, offsets_to)
+
+    def limits(step):
+        upper = np.full(6, 0.06)
+        upper[4] = 0.02
+        return np.full(6, -0.06), upper
+
+    planner = FootfallPlanner(PlannerConfig(), predictor, offset_limits=limits)
+    planner._offsets = np.array([0.0, 0.0, 0.0, 0.0, 0.025, 0.0])
+    planner._planned_once = True
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
+    assert plan.offsets_m[4] <= 0.02 + 1e-9
+    assert plan.margins_m.min() >= PlannerConfig().min_margin_m
+
+
+def test_a_steady_slip_goes_into_the_step_length():
+    # Every step the body (and every foot) ends 2 mm short of the prediction: each
+    # photograph shows the carried holes 2 mm further ahead. The step makes that up, so the
+    # offsets stay put instead of creeping to their limits.
+    def walk_short(config):
+        planner = FootfallPlanner(config, ideal_predictor)
+        body, feet_world, steps, offsets = 0.0, FEET.copy(), [], []
+        for k in range(20):
+            rel = WORLD_HOLES - body
+            seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k))
+            plan = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet_world - body)
+            feet_world = body + plan.touchdowns_x_m - 0.002
+            body += plan.body_advance_m - 0.002
+            steps.append(plan.step_length_m)
+            offsets.append(plan.offsets_m)
+        return np.array(steps), np.array(offsets)
+
+    steps, offsets = walk_short(PlannerConfig())
+    npt.assert_allclose(np.median(steps[5:]), PERIOD + 0.002, atol=0.0005)
+    assert np.ptp(offsets[5:], axis=0).max() < 0.004
+    steps, offsets = walk_short(PlannerConfig(drift_window=0))
+    assert np.median(steps[5:]) < PERIOD + 0.001

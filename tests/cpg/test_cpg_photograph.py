@@ -105,3 +105,24 @@ def test_hold_returns_from_the_photograph_to_the_pause_and_walks_on_from_there()
     for _ in range(150):
         controller.tick()
     assert controller.step_count == steps + 1
+
+
+def test_a_pause_reached_with_a_turn_is_reset_with_it(shipped):
+    # The pause's strokes were set with the turn the step walked: the legs outside the turn
+    # stride further. A PausedState without the turn describes other leg poses.
+    offsets, turn = (0.01, -0.01, 0.0, 0.0, 0.01, 0.02), np.radians(2.0)
+    walker = shipped._clone()
+    walker.set_stroke_request(0.11, offsets, turn)
+    walker.command('walk', 1)
+    for _ in range(1000):
+        walker.tick()
+        if walker.state_name == 'standing' and walker.pose == 'paused':
+            break
+    assert walker.pose == 'paused'
+    with_turn, without = shipped._clone(), shipped._clone()
+    with_turn._reset_to_pause(0.11, offsets, turn)
+    without._reset_to_pause(0.11, offsets)
+    npt.assert_allclose(with_turn.q, walker.q, atol=1e-9)
+    assert np.abs(without.q - walker.q).max() > 1e-3
+    # Predictions from the pause keep the walk's own turn.
+    assert with_turn.turn_per_step == shipped.turn_per_step

@@ -16,11 +16,24 @@ positions known from forward kinematics of the measured joints. The holes are kn
 frame (``base_footprint``) from the photograph, and from earlier photographs carried along by
 the predicted body advance (the camera does not see the ground under the robot). The CPG's own
 model predicts, for a step length L and stroke offsets o (each leg's stroke shifted along its
-stance line), where each foot's next touchdown lands. The planner keeps L equal to the period
+stance line), where each foot's next touchdown lands. The planner keeps L near the period
 (so the pattern repeats) and chooses, per leg, the offset change that puts the next touchdown
 as far from every hole edge as it can within the offset limits. With ``phase_correction`` off,
 offsets are chosen once, from the first photograph, and then held (the paper's open-ended
 ``step = period``, plus the initial tripod pattern): slip then accumulates.
+
+Step length: a search over the phase
+-----------------------------------
+With a tripod, offsets that leave a pause able to photograph suit every leg only at some
+phases of the footfall pattern against the holes; at others some leg has no ground within its
+window. The step length moves that phase: the CPG model says a step ``period + s`` moves each
+leg's next touchdown by ``k_i s`` (``k_i``, 0.2-0.8, the share of the new stroke the leg walks
+before it lands) and every later touchdown by ``s``. The planner builds, per leg, a periodic
+table of the best ground it can land on from each phase, searches a few steps ahead for the
+way to a phase where the period keeps every foot ``phase_margin_m`` clear under a drift of
+``drift_m``, with the most ground on the way, and checks the best-scored step lengths exactly
+with the predictor. The first step (before the holes) may take any length within half a
+period: it sets the phase for the whole walk.
 
 If some leg cannot land with at least ``min_margin_m`` of solid ground around its foot, the
 planner refuses (ValueError) and the gait manager stops the robot before the holes.
@@ -103,16 +116,31 @@ class PlannerConfig:
         Largest change of one leg's offset in one step (not for the first step, whose entry
         from the ready posture places every leg anyway).
     max_step_correction_m : float
-        Largest difference between the step length and the period in one step. The step
-        length moves the whole footfall pattern against the holes (see ``phase_tolerance_m``);
-        without a phase target, the part of the correction all legs share (a slip bias, say)
-        goes into it, so the offsets do not creep to their limits.
-    phase_tolerance_m : float
-        Phase seeking: of the shifts of the whole pattern whose least ground over the legs
-        (each with its best offset that can photograph) is within this of the best shift's,
-        the step length moves towards the nearest (at most ``max_step_correction_m`` a step).
-        With a tripod the legs' windows overlap only at some phases of the body against the
-        holes (at 12 cm about 5 % of a period); 0 disables it.
+        Largest difference between the step length and the period in one step (the first
+        step, before the holes, may differ by up to half a period). The step length moves the
+        whole footfall pattern against the holes; see :meth:`FootfallPlanner._step_scores`.
+        0 keeps every step at the period.
+    step_resolution_m : float
+        Grid of the step lengths searched around the period.
+    phase_margin_m : float
+        Phase search goal: a phase at which the period itself keeps every foot this much
+        ground (within offsets that can photograph), for drifts up to ``drift_m``; more
+        counts for nothing.
+    drift_m : float
+        Drift of the whole pattern (foot slip, estimate error) the goal must tolerate.
+    horizon_steps : int
+        Steps the phase search looks ahead.
+    step_change_cost : float
+        Score (m of ground) given up per metre of step change: among equally good steps the
+        one nearest the period wins.
+    max_step_trials : int
+        Step lengths checked exactly (with the predictor), best-scored first.
+    ample_margin_m : float
+        Ground beyond this is no better when choosing a leg's offset: the smallest offset
+        change that gives it wins (offsets far off strain the legs and bring them close).
+    drift_window : int
+        Photographs whose map drift per step (the body's advance short of the prediction,
+        foot slip) the step length makes up for (median); 0 disables it.
     resolution_m : float
         Search step of the offsets.
     max_blind_steps : int
@@ -135,10 +163,6 @@ class PlannerConfig:
     turn_room_m : float
         Offset limits are narrowed by this much on each side, so a stroke keeps room for the
         heading hold's turn.
-    rephase_step_m, max_rephase_m : float
-        When no offsets give every foot ground, step lengths this much (and multiples, up to
-        ``max_rephase_m``) longer or shorter than the period are tried: that shifts every
-        next touchdown together. 0 disables it.
     """
 
     phase_correction: bool = True
@@ -150,30 +174,42 @@ class PlannerConfig:
     resolution_m: float = 0.0005
     max_blind_steps: int = 4
     preferred_margin_m: float = 0.006
-    heading_gain: float = 2.0
-    heading_integral_gain: float = 0.3
+    heading_gain: float = 1.0
+    heading_integral_gain: float = 0.1
     max_turn_rad: float = 0.0
     turn_room_m: float = 0.0
     carry_uncertainty_m: float = 0.0005
-    rephase_step_m: float = 0.005
-    max_rephase_m: float = 0.02
-    phase_tolerance_m: float = 0.002
+    step_resolution_m: float = 0.0025
+    phase_margin_m: float = 0.010
+    drift_m: float = 0.003
+    horizon_steps: int = 4
+    step_change_cost: float = 0.1
+    max_step_trials: int = 16
+    ample_margin_m: float = 0.016
+    drift_window: int = 5
 
     def __post_init__(self):
+        for name in ('horizon_steps', 'max_step_trials'):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ValueError(f'{name} must be an integer >= 1, got {value!r}')
+        if int(self.drift_window) != self.drift_window or self.drift_window < 0:
+            raise ValueError(f'drift_window must be an integer >= 0, got {self.drift_window!r}')
         if int(self.max_blind_steps) != self.max_blind_steps or self.max_blind_steps < 0:
             raise ValueError(f'max_blind_steps must be an integer >= 0, got '
                              f'{self.max_blind_steps!r}')
         for name in ('foot_radius_m', 'min_margin_m', 'max_offset_m', 'max_offset_change_m',
                      'max_step_correction_m', 'resolution_m', 'preferred_margin_m',
                      'heading_gain', 'heading_integral_gain', 'max_turn_rad',
-                     'rephase_step_m', 'max_rephase_m', 'turn_room_m', 'phase_tolerance_m',
-                     'carry_uncertainty_m'):
+                     'step_resolution_m', 'turn_room_m', 'carry_uncertainty_m',
+                     'phase_margin_m', 'drift_m', 'step_change_cost', 'ample_margin_m'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be a non-negative length in metres, got '
                                  f'{value!r}')
-        if self.resolution_m <= 0:
-            raise ValueError('resolution_m must be positive')
+        for name in ('resolution_m', 'step_resolution_m'):
+            if getattr(self, name) <= 0:
+                raise ValueError(f'{name} must be positive')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -221,10 +257,16 @@ def _earlier_x(feet_x, earlier):
     return legs, feet_x[legs] + earlier[:, 1]
 
 
-def _rephase_deltas(resolution, limit):
-    """Step corrections to try, smallest first, alternating in sign (m)."""
-    count = int(round(limit / resolution)) if resolution > 0 else 0
-    return [sign * k * resolution for k in range(1, count + 1) for sign in (1.0, -1.0)]
+# A blind step's touchdowns must stay this far within the photographed ground (slack for
+# the offsets the next plan may change).
+_BLIND_SLACK_M = 0.01
+
+
+def _lookup(table, x, reference, res, size):
+    """Values of the per-leg periodic tables (6, size) at landings ``x`` (6, ...) (m)."""
+    index = np.round((np.asarray(x) - reference) / res).astype(int) % size
+    legs = np.arange(NUM_LEGS).reshape((NUM_LEGS,) + (1,) * (index.ndim - 1))
+    return table[legs, index]
 
 
 def hole_margins(x, hole_lo, hole_hi, radius):
@@ -278,10 +320,16 @@ class FootfallPlanner:
     turn_hook : callable, optional
         ``turn_hook(turn_rad) -> applied or None``, called before any prediction of a step
         with that turn (the node sets its CPG twin's turn; it may apply less).
+    step_shares : callable, optional
+        ``step_shares(period) -> k (6,)``: from a pause after a step of ``period``, how far
+        each leg's next touchdown moves per metre of step change (see
+        :meth:`_step_scores`). Without it they are measured with the predictor from the
+        current pause, which for the first step (from the ready posture) is not a pause.
     """
 
     def __init__(self, config, predictor, offset_limits=None, offset_check=None,
-                 photograph_limits=None, photograph_check=None, turn_hook=None):
+                 photograph_limits=None, photograph_check=None, turn_hook=None,
+                 step_shares=None):
         self.config = config
         self._predict = predictor
         self._offset_limits = offset_limits
@@ -290,7 +338,9 @@ class FootfallPlanner:
         self._photograph_check = photograph_check
         self._blind_steps = 0
         self._turn_hook = turn_hook
+        self._shares = step_shares
         self._turn = 0.0
+        self._turn_room = config.turn_room_m
         self._heading = None
         self._heading_sum = 0.0
         self._offsets = np.zeros(NUM_LEGS)
@@ -299,10 +349,20 @@ class FootfallPlanner:
         self._map_age = np.zeros(0)  # steps each hole has been carried since it was seen
         self._known_x = -np.inf
         self.map_drift_m = 0.0
-        self.phase_target_m = None
+        self._drifts = []  # map drift per step at the last photographs (m)
+        self._steps_since_photo = 0
         self._forecasts, self._turn_key = {}, None
         self._planned_once = False
         self.last_plan = None
+
+    @property
+    def slip_bias_m(self):
+        """float: the body's advance short of the prediction per step (m; median of the map
+        drift per step at the last ``drift_window`` photographs, within +-5 mm; 0 before the
+        planner has walked)."""
+        if not self.config.drift_window or not self._drifts or not self._planned_once:
+            return 0.0
+        return float(np.clip(np.median(self._drifts), -0.005, 0.005))
 
     @property
     def offsets(self):
@@ -327,6 +387,8 @@ class FootfallPlanner:
                 self._map_lo, self._map_hi = self._map_lo + drift, self._map_hi + drift
                 old = old + drift
                 self.map_drift_m = drift
+                self._drifts = (self._drifts + [drift / max(1, self._steps_since_photo)])[
+                    -max(1, self.config.drift_window):]
         if seen.size:
             keep = np.min(np.abs(old[:, None] - seen[None, :]), axis=1) > period / 2 \
                 if old.size else np.zeros(0, bool)
@@ -359,6 +421,7 @@ class FootfallPlanner:
     def advance_map(self, body_advance_m):
         """Carry the hole map into the next footprint after the body moved forward (done by
         :meth:`plan` itself for the step it planned last)."""
+        self._steps_since_photo += 1
         self._map_lo = self._map_lo - body_advance_m
         self._map_hi = self._map_hi - body_advance_m
         self._map_age = self._map_age + 1
@@ -438,6 +501,9 @@ class FootfallPlanner:
             applied = self._turn_hook(turn)
             turn = turn if applied is None else float(applied)
         self._turn_key = turn
+        # Room for this step's own turn only (the next plan sets its own offsets).
+        self._turn_room = cfg.turn_room_m * min(1.0, abs(turn) / cfg.max_turn_rad) \
+            if cfg.max_turn_rad > 0 else cfg.turn_room_m
         # Work in the rows' coordinate x - y tan(psi): a turned robot meets a row at a lateral
         # position y that much further on.
         slope = math.tan(self._heading) if self._heading is not None else 0.0
@@ -452,10 +518,11 @@ class FootfallPlanner:
                 centres = centres - np.asarray(holes.centres_y, dtype=float) * slope
             holes = dataclasses.replace(holes, centres_x=centres)
             self._update_map(holes, width, period_m, reach_x=float(feet_x.min()), feet_x=feet_x)
+            self._steps_since_photo = 0
         step = float(period_m)
         centred = (period_m - width) / 2 - cfg.foot_radius_m
         try:
-            base, advance, _ = self._forecast(step, self._offsets, self._offsets)
+            base, advance, _ = self._held_forecast(step)
         except ValueError:
             if turn == 0.0 or self._turn_hook is None:
                 raise
@@ -463,33 +530,8 @@ class FootfallPlanner:
             turn = 0.0
             self._turn_hook(0.0)
             self._turn_key = 0.0
-            base, advance, _ = self._forecast(step, self._offsets, self._offsets)
+            base, advance, _ = self._held_forecast(step)
         base = np.asarray(base, dtype=float)
-        self.phase_target_m = None
-        if cfg.phase_correction:
-            # Move the whole footfall pattern, through the step length, towards the phase at
-            # which every leg finds ground within offsets that can photograph; without one,
-            # towards the median leg's centred landing.
-            # At a good phase, the share of the correction all legs have in common (a slip
-            # bias) still goes into the step, as far as the phase stays good.
-            target, good_range = self._phase_target(feet_x + base, period_m, centred, step)
-            self.phase_target_m = target
-            shared = self._shared_correction(feet_x + base, period_m, centred) \
-                if self._planned_once else 0.0
-            if target is not None:
-                shared = float(np.clip(shared, *good_range)) if target == 0.0 else target
-            # The first step starts from the ready posture, before the holes: its length may
-            # take the whole way to the target phase.
-            limit = cfg.max_step_correction_m if self._planned_once else \
-                max(cfg.max_step_correction_m, period_m / 2)
-            corrected = step + float(np.clip(shared, -limit, limit))
-            try:
-                moved, moved_advance, _ = self._forecast(corrected, self._offsets,
-                                                         self._offsets)
-            except ValueError:
-                pass  # the held offsets do not fit that step: correct with offsets alone
-            else:
-                step, base, advance = corrected, np.asarray(moved, float), moved_advance
         blind = bool(blind)
         if blind and self._blind_steps >= cfg.max_blind_steps:
             raise ValueError(f'{self._blind_steps} steps without a photograph already (limit '
@@ -501,40 +543,11 @@ class FootfallPlanner:
         # only if its touchdowns (about one step beyond this one's) stay within it.
         # Slack for the offsets the next plan may change.
         allow_blind = allow_blind and \
-            np.max(feet_x + base) + step + 2 * cfg.rephase_step_m <= self._known_x
-        try:
+            np.max(feet_x + base) + step + _BLIND_SLACK_M <= self._known_x
+        if cfg.phase_correction:
+            plan = self._search_steps(step, feet_x, centred, allow_blind)
+        else:
             plan = self._attempt(step, feet_x, base, advance, centred, allow_blind)
-        except ValueError as first_error:
-            if not cfg.phase_correction or cfg.rephase_step_m <= 0:
-                raise
-            # Re-phase the whole pattern: a step a little longer or shorter than the period
-            # moves every next touchdown together (the next plan returns to the period).
-            # Around the phase-seeking step first, then around the period itself.
-            plan = None
-            deltas = _rephase_deltas(cfg.rephase_step_m, cfg.max_rephase_m)
-            tried = {round(step, 6)}
-            trials = [step + d for d in deltas] + [float(period_m) + d for d in [0.0] + deltas]
-            if not self._planned_once:
-                # The first step (before the holes) may take any length within half a period:
-                # the nearest to the phase-seeking one that works.
-                grid = period_m + cfg.rephase_step_m * np.arange(
-                    -int(period_m / 2 / cfg.rephase_step_m),
-                    int(period_m / 2 / cfg.rephase_step_m) + 1)
-                trials = sorted(grid.tolist(), key=lambda t: abs(t - step)) + trials
-            for trial in trials:
-                if round(trial, 6) in tried:
-                    continue
-                tried.add(round(trial, 6))
-                try:
-                    moved, moved_advance, _ = self._forecast(trial, self._offsets,
-                                                             self._offsets)
-                    plan = self._attempt(trial, feet_x, moved, moved_advance, centred,
-                                         allow_blind)
-                    break
-                except ValueError:
-                    continue
-            if plan is None:
-                raise first_error from None
         plan = dataclasses.replace(plan, blind=blind, turn_rad=turn, heading_rad=self._heading)
         if blind and np.max(plan.touchdowns_x_m) > self._known_x:
             raise ValueError(f'a blind step would land '
@@ -547,6 +560,165 @@ class FootfallPlanner:
         self._planned_once = True
         self.last_plan = plan
         return plan
+
+    def _search_steps(self, period, feet_x, centred, allow_blind):
+        """The step length by a search in phase space (:meth:`_step_scores`), each candidate
+        checked exactly in order: the first whose plan ends in a pause that can photograph
+        with ``preferred_margin_m`` for every foot, else the best found."""
+        cfg = self.config
+        shifts, scores = self._step_scores(period, feet_x, centred)
+        order = np.argsort(-scores, kind='stable')
+        best, best_key, first_error = None, None, None
+        # Foot slip makes the body advance a little less than the CPG model says, every step
+        # alike (the map drift at each photograph shows how much): the step makes up for it,
+        # so the phase stays where the search puts it and the offsets do not creep to their
+        # limits.
+        bias = self.slip_bias_m
+        for index in order[:cfg.max_step_trials]:
+            trial = period + float(shifts[index]) + bias
+            try:
+                moved, advance, _ = self._held_forecast(trial)
+                plan = self._attempt(trial, feet_x, moved, advance, centred, allow_blind)
+            except ValueError as exc:
+                first_error = first_error or exc
+                continue
+            margin = float(plan.margins_m.min())
+            key = (plan.photograph_next, min(margin, cfg.preferred_margin_m), scores[index])
+            if best_key is None or key > best_key:
+                best, best_key = plan, key
+            if plan.photograph_next and margin >= cfg.preferred_margin_m:
+                break
+        if best is None:
+            raise first_error
+        return best
+
+    def _step_scores(self, period, feet_x, centred):
+        """Step-length changes to try and how good each is, from a search over the phase of
+        the footfall pattern against the field.
+
+        Model (the CPG's, measured with the predictor): from a pause after a step ``L1``, a
+        step ``L2`` moves leg ``i``'s touchdown by ``L1 + k_i (L2 - L1)`` plus its offset
+        change; ``k_i`` (0.2-0.8 for a tripod) is the share of the new stroke a leg walks
+        before its touchdown. So a step ``period + s`` moves the legs by ``k_i s`` now and
+        every leg by ``s`` in all later touchdowns: the pattern's phase ``sigma`` moves by
+        ``s`` a step, with a leg-dependent transient on the way. Each leg has a periodic
+        table of the best ground it can land on from a phase, within offsets that can
+        photograph; a bottleneck search over ``horizon`` steps finds, for each first move,
+        the least ground on the best way to a phase where the period itself keeps every
+        foot ``phase_margin_m`` clear of the holes under a drift of ``+-drift_m``.
+
+        Returns
+        -------
+        shifts, scores : numpy.ndarray, shape (C,)
+            Changes of the step from the period (m) and their scores (m; higher is better).
+        """
+        cfg = self.config
+        first = not self._planned_once
+        limit = max(cfg.max_step_correction_m, period / 2) if first and \
+            cfg.max_step_correction_m > 0 else cfg.max_step_correction_m
+        count = int(round(limit / cfg.step_resolution_m))
+        shifts = np.arange(-count, count + 1) * cfg.step_resolution_m
+        penalty = cfg.step_change_cost * np.abs(shifts)
+        centres = 0.5 * (self._map_lo + self._map_hi)
+        if centres.size == 0:
+            return shifts, -penalty
+        res = max(cfg.resolution_m, 0.0005)
+        size = int(round(period / res))
+        reference = float(centres.max())
+        width = float(np.median(self._map_hi - self._map_lo))
+        lower, upper = self._limits(self._photograph_limits, period)
+        table = self._landing_table(period, width, reference, lower, upper, centred, size, res)
+        base, _, _ = self._held_forecast(period)
+        landing = feet_x + np.asarray(base, dtype=float)
+        k = np.asarray(self._shares(period), dtype=float) if self._shares is not None else \
+            self._step_shares(period, base)
+        if not first:
+            now, values = self._path_values(landing, k, table, reference, res, size)
+            score = np.minimum(now(shifts), values(shifts))
+            return shifts, score - penalty
+        # The entry from the ready posture moves each leg by its own share of the step (the
+        # touchdowns come from forecasts on a grid); the steps after it follow the model.
+        grid, entry = [], []
+        for s in np.unique(np.concatenate([shifts[::4], shifts[-1:]])):
+            try:
+                entry.append(self._held_forecast(period + s)[0])
+            except ValueError:
+                continue  # outside the step lengths the CPG can walk
+            grid.append(s)
+        if not grid:
+            return shifts, -penalty
+        grid, entry = np.array(grid), np.array(entry)
+        inside = (shifts >= grid.min()) & (shifts <= grid.max())
+        shifts, penalty = shifts[inside], penalty[inside]
+        score = np.empty(shifts.size)
+        for index, s in enumerate(shifts):
+            moved = np.array([np.interp(s, grid, entry[:, leg]) for leg in range(NUM_LEGS)])
+            now = _lookup(table, feet_x + moved, reference, res, size).min()
+            # The pause after the entry, then steps at the period: each leg's touchdowns are
+            # where it lands now, plus the period, minus its share k_i of the step change.
+            after = feet_x + moved + period + s - k * s
+            _, values = self._path_values(after, k, table, reference, res, size)
+            score[index] = min(now, float(values(np.zeros(1))[0]))
+        return shifts, score - penalty
+
+    def _step_shares(self, period, base):
+        """``k_i``: how far each leg's next touchdown moves per metre of step change."""
+        delta = 0.005  # m: the shares are constant over the step range (within 0.01)
+        try:
+            moved, _, _ = self._held_forecast(period + delta)
+        except ValueError:
+            moved, _, _ = self._held_forecast(period - delta)
+            delta = -delta
+        return (np.asarray(moved, dtype=float) - np.asarray(base, dtype=float)) / delta
+
+    def _landing_table(self, period, width, reference, lower, upper, centred, size, res):
+        """(6, size): per leg, the most ground (up to ``centred``) it can land on with an
+        offset change within its limits, per landing phase ``reference + j res``, on the field
+        continued periodically."""
+        x = reference + np.arange(size) * res
+        table = np.empty((NUM_LEGS, size))
+        for leg in range(NUM_LEGS):
+            changes = np.arange(lower[leg], upper[leg] + res / 2, res) - self._offsets[leg]
+            if changes.size == 0:
+                changes = np.zeros(1)
+            d = np.abs(np.mod(x[:, None] + changes[None, :] - reference + period / 2, period)
+                       - period / 2)
+            table[leg] = np.minimum(d - width / 2 - self.config.foot_radius_m,
+                                    centred).max(axis=1)
+        return table
+
+    def _path_values(self, landing, k, table, reference, res, size):
+        """Bottleneck search over phases (see :meth:`_step_scores`).
+
+        Returns ``now(s)``, the least ground over the legs for a step ``period + s`` from the
+        current phase, and ``values(s)``, the least ground on the best way on from the phase
+        that step leads to, including the goal's robust margin (callables of shifts in m).
+        """
+        cfg = self.config
+        sigma = np.arange(size) * res
+        step = max(1, int(round(cfg.step_resolution_m / res)))
+        reach = int(round(cfg.max_step_correction_m / res / step))
+        moves = np.arange(-reach, reach + 1) * step  # in table cells
+        # ground[j, c]: least over the legs for a step by moves[c] from phase sigma_j.
+        x = landing[:, None, None] + sigma[None, :, None] + k[:, None, None] * \
+            (moves * res)[None, None, :]
+        ground = _lookup(table, x, reference, res, size).min(axis=0)
+        hold = _lookup(table, landing[:, None] + sigma[None, :], reference, res, size).min(axis=0)
+        drift = int(round(cfg.drift_m / res))
+        goal = np.min([np.roll(hold, -d) for d in range(-drift, drift + 1)], axis=0)
+        values = np.minimum(goal, cfg.phase_margin_m)
+        cells = np.arange(size)
+        for _ in range(cfg.horizon_steps):
+            onward = values[(cells[:, None] + moves[None, :]) % size]
+            values = np.maximum(values, np.minimum(ground, onward).max(axis=1))
+
+        def now(shifts):
+            return _lookup(table, landing[:, None] + k[:, None] * np.asarray(shifts)[None, :],
+                           reference, res, size).min(axis=0)
+
+        def onward_from(shifts):
+            return values[np.round(np.asarray(shifts) / res).astype(int) % size]
+        return now, onward_from
 
     def _attempt(self, step, feet_x, base, advance, centred, allow_blind):
         """The plan for one step length, or ValueError saying which foot finds no ground."""
@@ -577,7 +749,7 @@ class FootfallPlanner:
                 lo, hi = limits(step)
                 # Keep room for the heading hold: a turn moves each stroke end by up to
                 # turn_room_m, and offsets at a limit would leave the heading uncorrected.
-                room = cfg.turn_room_m if room is None else room
+                room = self._turn_room if room is None else room
                 lo, hi = np.minimum(lo + room, 0.0), np.maximum(hi - room, 0.0)
                 lower, upper = np.maximum(lower, lo), np.minimum(upper, hi)
         return lower, upper
@@ -596,6 +768,25 @@ class FootfallPlanner:
         final, advance, earlier = self._forecasts[key]
         return final.copy(), advance, earlier.copy()
 
+    def _held_forecast(self, step):
+        """:meth:`_forecast` of a step with the offsets held, as (final, advance, earlier).
+
+        When the held offsets do not fit this step length (a shorter step's offsets may leave
+        a leg unable to reach at a longer one), the forecast with zero offsets is moved by the
+        held ones: a stroke offset moves a leg's touchdowns by itself, which is the model the
+        offset choice works with anyway (its result is forecast exactly).
+        """
+        try:
+            return self._forecast(step, self._offsets, self._offsets)
+        except ValueError:
+            if not np.any(self._offsets):
+                raise
+        final, advance, earlier = self._forecast(step, self._offsets, np.zeros(NUM_LEGS))
+        final = final + self._offsets
+        if earlier.size:
+            earlier[:, 1] += self._offsets[earlier[:, 0].astype(int)]
+        return final, advance, earlier
+
     def _evaluate(self, step, offsets, touchdowns, advance, earlier_x=None):
         margins = hole_margins(touchdowns, *self._holes(), self.config.foot_radius_m)
         if earlier_x is not None and earlier_x[0].size:
@@ -610,9 +801,13 @@ class FootfallPlanner:
                     margins_m=margins, body_advance_m=float(advance), photograph_next=photograph)
 
     def _plan_within(self, step, feet_x, base, centred, lower, upper):
-        _, _, earlier = self._forecast(step, self._offsets, self._offsets)
+        _, _, earlier = self._held_forecast(step)
+        # Ground beyond ample_margin_m is no better: the smallest offset change that gives it
+        # keeps the legs away from their limits and from each other.
+        enough = min(centred, self.config.ample_margin_m) if self.config.ample_margin_m > 0 \
+            else centred
         offsets = self._feasible(step, self._choose_offsets(
-            feet_x + base, centred, lower, upper, earlier_x=_earlier_x(feet_x, earlier)))
+            feet_x + base, enough, lower, upper, earlier_x=_earlier_x(feet_x, earlier)))
         moved, advance, earlier = self._forecast(step, self._offsets, offsets)
         return self._evaluate(step, offsets, feet_x + moved, advance,
                               earlier_x=_earlier_x(feet_x, earlier))
@@ -652,112 +847,6 @@ class FootfallPlanner:
             except ValueError as exc:
                 error = exc
         raise ValueError(f'no feasible stroke offsets: {error}')
-
-    def phase_quality(self, landing_x, period, centred_margin, lower, upper):
-        """Least ground over the legs, per shift of the whole footfall pattern.
-
-        Parameters
-        ----------
-        landing_x : numpy.ndarray, shape (6,)
-            Next touchdowns with the current offsets (m, the rows' coordinate).
-        period, centred_margin : float
-            Hole period, and the ground a foot centred in its gap has (m).
-        lower, upper : numpy.ndarray, shape (6,)
-            Offset limits per leg (m).
-
-        Returns
-        -------
-        shifts : numpy.ndarray, shape (K,)
-            Shifts of every touchdown together (m, + forward), over one period.
-        quality : numpy.ndarray, shape (K,)
-            For each shift, the least over the legs of the most ground (m, up to
-            ``centred_margin``) a leg can land with by an offset within its limits.
-        """
-        res = max(self.config.resolution_m, 0.0005)
-        half = int(round(period / 2 / res))
-        shifts = np.arange(-half, half) * res  # an exact 0: no move when none is needed
-        lo, hi = self._holes()
-        quality = np.full(shifts.size, np.inf)
-        for leg in range(NUM_LEGS):
-            changes = np.arange(lower[leg], upper[leg] + res / 2, res) - self._offsets[leg]
-            if changes.size == 0:
-                changes = np.zeros(1)
-            x = landing_x[leg] + shifts[:, None] + changes[None, :]
-            margins = hole_margins(x.ravel(), lo, hi, self.config.foot_radius_m)
-            best = np.minimum(margins.reshape(x.shape), centred_margin).max(axis=1)
-            quality = np.minimum(quality, best)
-        return shifts, quality
-
-    def _phase_target(self, landing_x, period, centred_margin, step):
-        """The pattern shift to move towards, and the good range around the current phase.
-
-        The target is the nearest shift whose quality (:meth:`phase_quality`, offsets that can
-        photograph) is within ``phase_tolerance_m`` of the best, reached without passing a
-        shift at which some leg finds no ground even with the CPG's whole offset range.
-
-        Returns
-        -------
-        move : float or None
-            The shift (m); None when no shift qualifies or no hole is near.
-        good_range : tuple of float or None
-            With ``move == 0``, the shifts (lowest, highest; m) the current phase can move by
-            and stay good.
-        """
-        cfg = self.config
-        if cfg.phase_tolerance_m <= 0 or self._map_lo.size == 0:
-            return None, None
-        shifts, quality = self.phase_quality(landing_x, period, centred_margin,
-                                             *self._limits(self._photograph_limits, step, 0.0))
-        best = float(quality.max())
-        if not np.isfinite(best) or best < cfg.min_margin_m:
-            return None, None
-        target = quality >= best - cfg.phase_tolerance_m
-        _, walkable = self.phase_quality(landing_x, period, centred_margin,
-                                         *self._limits(None, step, 0.0))
-        walkable = walkable >= cfg.min_margin_m
-        # Shifts are a circle of one period: search outwards from 0 both ways, through
-        # walkable shifts only (the pattern moves at most max_step_correction_m a step).
-        count, zero = shifts.size, int(np.argmin(np.abs(shifts)))
-
-        def scan(sign):
-            for distance in range(count):
-                index = (zero + sign * distance) % count
-                if distance and not walkable[index]:
-                    return None
-                if target[index]:
-                    return sign * distance
-            return None
-
-        found = [d for d in (scan(1), scan(-1)) if d is not None]
-        if not found:
-            return None, None
-        res = shifts[1] - shifts[0]
-        move = min(found, key=abs)
-        if move:
-            return float(move * res), None  # shifts[zero] is exactly 0
-        # Already at a good phase: how far it extends either way.
-        ends = []
-        for sign in (1, -1):
-            distance = 0
-            while distance < count - 1 and target[(zero + sign * (distance + 1)) % count]:
-                distance += 1
-            ends.append(sign * distance * res)
-        return 0.0, (float(ends[1]), float(ends[0]))
-
-    def _shared_correction(self, landing_x, period, centred_margin):
-        """Median over the legs near holes of the move that would centre each landing."""
-        res = self.config.resolution_m
-        deltas = np.arange(-period / 2, period / 2 + res / 2, res)
-        moves = []
-        for leg in range(NUM_LEGS):
-            margins = hole_margins(landing_x[leg] + deltas, *self._holes(),
-                                   self.config.foot_radius_m)
-            if np.min(margins) > centred_margin:
-                continue  # no hole within half a period: this leg does not care
-            margins = np.minimum(margins, centred_margin)
-            good = margins >= margins.max() - res
-            moves.append(deltas[good][np.argmin(np.abs(deltas[good]))])
-        return float(np.median(moves)) if moves else 0.0
 
     def _choose_offsets(self, landing_x, centred_margin, lower, upper, earlier_x=None):
         """Per leg, the smallest offset change (within limits) that lands the foot as far from

@@ -54,16 +54,36 @@ _PARAMETERS = {
     'max_offset_change_m': 0.0,
     'carry_uncertainty_m': 0.0005,
     'preferred_margin_m': 0.006,
-    'rephase_step_m': 0.005,
-    'max_rephase_m': 0.02,
-    'phase_tolerance_m': 0.002,
+    'step_resolution_m': 0.0025,
+    'phase_margin_m': 0.010,
+    'drift_m': 0.003,
+    'horizon_steps': 4,
+    'step_change_cost': 0.1,
+    'max_step_trials': 16,
+    'ample_margin_m': 0.016,
+    'drift_window': 5,
     'heading_hold': True,
-    'heading_gain': 2.0,
-    'heading_integral_gain': 0.3,
+    'heading_gain': 1.0,
+    'heading_integral_gain': 0.1,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
     'hexa_model_file': '',
 }
+
+
+def _last_touchdowns(walk):
+    """Each leg's last touchdown displacement (6,) in a predicted walk, and the touchdowns
+    before a leg's last as rows (leg, displacement) (the entry from the ready posture steps
+    each leg twice)."""
+    final = np.full(6, np.nan)
+    earlier = []
+    for touchdown in walk.touchdowns:  # in time order
+        if np.isfinite(final[touchdown.leg]):
+            earlier.append((touchdown.leg, final[touchdown.leg]))
+        final[touchdown.leg] = touchdown.displacement[0]
+    if not np.all(np.isfinite(final)):
+        final = np.where(np.isfinite(final), final, walk.next_touchdowns)
+    return final, np.asarray(earlier, dtype=float).reshape(-1, 2)
 
 
 class GaitManagerNode(Node):
@@ -117,17 +137,24 @@ class GaitManagerNode(Node):
                              float(np.max(np.abs(self._twin.kinematics.line_y)))
                              if bool(p['heading_hold']) else 0.0),
                 carry_uncertainty_m=float(p['carry_uncertainty_m']),
-                rephase_step_m=float(p['rephase_step_m']),
-                max_rephase_m=float(p['max_rephase_m']),
-                phase_tolerance_m=float(p['phase_tolerance_m']),
+                step_resolution_m=float(p['step_resolution_m']),
+                phase_margin_m=float(p['phase_margin_m']),
+                drift_m=float(p['drift_m']),
+                horizon_steps=int(p['horizon_steps']),
+                step_change_cost=float(p['step_change_cost']),
+                max_step_trials=int(p['max_step_trials']),
+                ample_margin_m=float(p['ample_margin_m']),
+                drift_window=int(p['drift_window']),
                 heading_gain=float(p['heading_gain']),
                 heading_integral_gain=float(p['heading_integral_gain']),
                 max_turn_rad=(self._twin.config.max_turn_per_step
                               if bool(p['heading_hold']) else 0.0),
             ), self._predict, offset_limits=self._offset_limits, offset_check=self._check_stroke,
                 photograph_limits=self._photograph_limits,
-                photograph_check=self._can_photograph, turn_hook=self._set_twin_turn)
+                photograph_check=self._can_photograph, turn_hook=self._set_twin_turn,
+                step_shares=self._step_shares)
             self._limits_cache = {}
+            self._shares_cache = {}
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
                 raise ValueError(f'update_rate_hz must be positive, got {rate}')
@@ -173,15 +200,28 @@ class GaitManagerNode(Node):
         """Each leg's last touchdown in the next step, the body advance, and the touchdowns
         before a leg's last (the entry from the ready posture steps each leg twice)."""
         walk = self._twin.predict_walk(step_length, offsets_to, self._pause_state, steps=1)
-        final = np.full(6, np.nan)
-        earlier = []
-        for touchdown in walk.touchdowns:  # in time order
-            if np.isfinite(final[touchdown.leg]):
-                earlier.append((touchdown.leg, final[touchdown.leg]))
-            final[touchdown.leg] = touchdown.displacement[0]
-        if not np.all(np.isfinite(final)):
-            final = np.where(np.isfinite(final), final, walk.next_touchdowns)
-        return final, walk.body_advance, np.asarray(earlier, dtype=float).reshape(-1, 2)
+        final, earlier = _last_touchdowns(walk)
+        return final, walk.body_advance, earlier
+
+    def _step_shares(self, period):
+        """Per leg, how far the next touchdown moves per metre of step change, from a pause
+        after a step of ``period`` (the planner's phase model; constant within 0.01 over the
+        step range, so cached per millimetre of period)."""
+        key = round(float(period), 3)
+        if key not in self._shares_cache:
+            delta = 0.005
+            turn = self._twin.turn_per_step
+            self._twin.set_turn(0.0)
+            try:
+                pause = PausedState(key, (0.0,) * 6)
+                lengths = (key, key + delta) if key + delta <= self._twin.step_range.maximum \
+                    else (key - delta, key)
+                base, moved = (_last_touchdowns(self._twin.predict_walk(
+                    length, np.zeros(6), pause, steps=1))[0] for length in lengths)
+            finally:
+                self._twin.set_turn(turn)
+            self._shares_cache[key] = (moved - base) / delta
+        return self._shares_cache[key]
 
     def _set_twin_turn(self, turn):
         """The CPG twin walks the planned turn, so its predictions and checks match the CPG's;
@@ -257,7 +297,8 @@ class GaitManagerNode(Node):
             raise ValueError('no joint feedback from the robot: the feet are not known')
         plan = self._planner.plan(period, spacing, holes, self._feet_x, blind=blind,
                                   feet_y=self._feet_y)
-        self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m))
+        self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m),
+                                        float(plan.turn_rad))
         margins = ', '.join(f'{m * 1e3:.0f}' if np.isfinite(m) else '-' for m in plan.margins_m)
         drift = self._planner.map_drift_m
         heading = '' if plan.heading_rad is None else \

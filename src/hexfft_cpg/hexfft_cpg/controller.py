@@ -206,10 +206,14 @@ class PausedState:
         Step length (m) the legs stand in (the stroke of the last step).
     offsets : tuple of float, length 6
         Stroke offsets (m) the legs stand in.
+    turn : float
+        Turn per step (rad) of the last step: it set the legs' strokes too, and a stroke
+        feasible with it may not be without it.
     """
 
     step_length: float
     offsets: tuple = (0.0,) * 6
+    turn: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -1073,7 +1077,7 @@ class GaitController:
             twin._reset_to_ready()
             key_state = (READY,)
         elif isinstance(state, PausedState):
-            twin._reset_to_pause(state.step_length, state.offsets)
+            twin._reset_to_pause(state.step_length, state.offsets, state.turn)
             key_state = (PAUSED, tuple(np.round(twin._a_cur, 12)),
                          tuple(np.round(twin._o_cur, 12)))
         else:
@@ -1120,8 +1124,14 @@ class GaitController:
         self._latched[:] = False
         self._o_cur = np.zeros(6)
 
-    def _reset_to_pause(self, step_length, offsets):
-        applied, _, o = self.set_stroke(step_length, offsets)
+    def _reset_to_pause(self, step_length, offsets, turn=None):
+        walk_turn = self.turn_per_step
+        if turn is not None:
+            self.turn_per_step = float(turn)
+        try:
+            applied, _, o = self.set_stroke(step_length, offsets)
+        finally:
+            self.turn_per_step = walk_turn
         if applied != float(step_length):
             raise ValueError(f'paused step length {step_length} m is outside the feasible range '
                              f'{self.step_range.describe()}')
