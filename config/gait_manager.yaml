@@ -62,6 +62,8 @@ gait_manager:
     # the heading measured from the hole rows in each photograph, within the CPG's
     # max_turn_per_step_rad.
     heading_hold: true
+    # Offset limits keep room for this much turn at least (rad, 1.5 deg; 3 deg at most).
+    turn_reserve_rad: 0.026
     # The heading is measured at each photograph and the turn acts over the next step, so a
     # gain of 1 corrects it in one step; 2 (before) turned it as far past square as it was off.
     heading_gain: 1.0

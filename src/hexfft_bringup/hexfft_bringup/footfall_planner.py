@@ -161,8 +161,10 @@ class PlannerConfig:
         predicted body advance drifts from the real one by foot slip; the camera never sees
         the holes under the robot again).
     turn_room_m : float
-        Offset limits are narrowed by this much on each side, so a stroke keeps room for the
-        heading hold's turn.
+        Offset limits are narrowed by up to this much on each side (for a turn of
+        ``max_turn_rad``), so a stroke keeps room for the heading hold's turn.
+    turn_reserve_rad : float
+        The offset limits keep room for the step's own turn, and at least this much.
     """
 
     phase_correction: bool = True
@@ -187,6 +189,7 @@ class PlannerConfig:
     max_step_trials: int = 16
     ample_margin_m: float = 0.016
     drift_window: int = 5
+    turn_reserve_rad: float = 0.026
 
     def __post_init__(self):
         for name in ('horizon_steps', 'max_step_trials'):
@@ -202,7 +205,8 @@ class PlannerConfig:
                      'max_step_correction_m', 'resolution_m', 'preferred_margin_m',
                      'heading_gain', 'heading_integral_gain', 'max_turn_rad',
                      'step_resolution_m', 'turn_room_m', 'carry_uncertainty_m',
-                     'phase_margin_m', 'drift_m', 'step_change_cost', 'ample_margin_m'):
+                     'phase_margin_m', 'drift_m', 'step_change_cost', 'ample_margin_m',
+                     'turn_reserve_rad'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be a non-negative length in metres, got '
@@ -501,8 +505,11 @@ class FootfallPlanner:
             applied = self._turn_hook(turn)
             turn = turn if applied is None else float(applied)
         self._turn_key = turn
-        # Room for this step's own turn only (the next plan sets its own offsets).
-        self._turn_room = cfg.turn_room_m * min(1.0, abs(turn) / cfg.max_turn_rad) \
+        # Room for this step's own turn, and at least turn_reserve_rad: offsets at their
+        # limits leave the heading hold no turn to make (measured: the heading drifted to -2
+        # degrees with a quarter of the turn applied, and a foot found a hole).
+        self._turn_room = cfg.turn_room_m * min(
+            1.0, max(abs(turn), cfg.turn_reserve_rad) / cfg.max_turn_rad) \
             if cfg.max_turn_rad > 0 else cfg.turn_room_m
         # Work in the rows' coordinate x - y tan(psi): a turned robot meets a row at a lateral
         # position y that much further on.

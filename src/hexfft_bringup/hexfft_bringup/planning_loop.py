@@ -1,0 +1,189 @@
+"""The closed loop without ROS and without rendering, for planner work (no rclpy).
+
+``python -m hexfft_bringup.planning_loop --spacing 0.105 --steps 50`` walks the fake robot's
+physics (servos, FK, stance-foot body fit, slip noise, footfall judging; ``config/world.yaml``)
+with the CPG controller (``config/cpg.yaml``), the gait manager and the footfall planner built
+exactly as ``gait_manager_node`` builds them (``config/gait_manager.yaml``). Only perception is
+replaced: at each camera frame in the photograph posture it reports the true holes in the
+bird's-eye region (``region_x_m``) of the photograph's footprint, with 0.3 mm of noise on each
+centre, the true heading with 0.06 degrees, and the true period with 0.1 mm. Planning takes
+``plan_time_s`` of robot time (the robot holds meanwhile), so runs are repeatable.
+
+It runs about 5 times faster than the ROS graph (a 50-step walk in about 45 s on one core), so
+a sweep of planner settings takes minutes. What it does not test: perception, DDS, timing.
+The figures it prints are the fake robot's own (footfalls in holes, least margin).
+"""
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+import yaml
+
+from hexfft_cpg.config import config_path
+from hexfft_interfaces.gait import GaitCommand
+
+from .footfall_planner import HolesObservation
+from .gait_manager import Estimate, GaitManager, Phase
+from .simulation import build_simulation
+from .step_planning import (
+    GAIT_MANAGER_PARAMETERS,
+    TwinPlanner,
+    build_twin,
+    manager_config,
+    planner_config,
+)
+
+DT_S = 0.01             # CPG tick (s)
+CAMERA_RATE_HZ = 15.0   # the fake robot's camera rate
+REGION_X_M = (0.29, 0.55)  # holes reported: centres within the bird's-eye region, inset 2 cm
+
+
+def gait_manager_parameters(path=None, overrides=None):
+    """The node's parameters: defaults, then the YAML file's ``ros__parameters``, then
+    ``overrides`` (dict)."""
+    params = dict(GAIT_MANAGER_PARAMETERS)
+    path = config_path('gait_manager.yaml') if path is None else path
+    with open(path, encoding='utf-8') as stream:
+        params.update(yaml.safe_load(stream)['gait_manager']['ros__parameters'])
+    for name, value in (overrides or {}).items():
+        if name not in params:
+            raise ValueError(f'unknown gait_manager parameter {name!r}')
+        params[name] = type(GAIT_MANAGER_PARAMETERS[name])(value)
+    return params
+
+
+def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
+         log=None):
+    """Walk ``steps`` on a uniform field of period ``spacing_m``; returns a summary dict.
+
+    Parameters
+    ----------
+    spacing_m : float
+        Hole period (m).
+    steps : int
+    seed : int
+        Noise seed of the world and of the perception stand-in.
+    params : dict, optional
+        Gait manager parameters (:func:`gait_manager_parameters`).
+    plan_time_s : float
+        Robot time a plan takes (s).
+    max_time_s : float
+        Robot time after which the walk is abandoned (s).
+    log : callable, optional
+        ``log(text)`` for the manager's state changes and plans.
+    """
+    params = dict(gait_manager_parameters() if params is None else params)
+    params['total_steps'] = int(steps)
+    twin = build_twin(params)
+    planning = TwinPlanner(twin, planner_config(params, twin))
+    manager = GaitManager(manager_config(params, twin), planning.plan,
+                          on_standing=planning.record_feet)
+    cpg = build_twin(params)  # the CPG node's controller, ticked
+    sim = build_simulation(period_override_m=spacing_m, noise=True, seed=seed,
+                           initial_q=cpg.ready_q)
+    robot, world = sim.robot, sim.world
+    rng = np.random.default_rng(seed + 7)
+    pending, state, footprint = {}, None, None
+    t, next_frame, busy_until = 0.0, 0.0, 0.0
+    while manager.phase not in (Phase.DONE, Phase.STOPPED) and t < max_time_s:
+        if cpg.state_name != state:
+            state = cpg.state_name
+            manager.on_gait_state(state, t)
+            if state == 'to_photograph':
+                pose = robot.body_transform
+                footprint = (pose[0, 3], math.atan2(pose[1, 0], pose[0, 0]))
+        manager.on_step_count(cpg.step_count, t)
+        planning.set_joints(robot.measured_joint_positions())
+        manager.on_robot_alive(t)
+        if t >= next_frame - 1e-9:
+            next_frame += 1.0 / CAMERA_RATE_HZ
+            manager.on_camera_frame(t)
+            if state == 'photograph' and footprint is not None:
+                _observe(manager, world, footprint, t, rng)
+        if t >= busy_until and round(t / DT_S) % 2 == 0:  # the node's 50 Hz timer
+            for action in manager.update(t):
+                if action.kind == 'state' and log is not None:
+                    log(f'[{t:7.2f}] {action.value}')
+                if action.kind == 'step_length' and plan_time_s > 0:
+                    busy_until = t + plan_time_s
+                _apply(cpg, action, pending)
+        robot.set_command(cpg.tick())
+        robot.advance(DT_S)
+        t += DT_S
+    summary = robot.summary()
+    falls = robot.footfalls
+    return {
+        'spacing_m': spacing_m, 'steps': manager.steps_done, 'outcome': manager.phase.value,
+        'reason': manager.reason, 'footfalls': summary['footfalls'],
+        'footfalls_in_holes': summary['footfalls_in_holes'],
+        'min_margin_m': summary['min_margin_m'], 'blind_steps': manager.blind_steps,
+        'step_lengths_m': [round(s, 5) for s in manager.step_lengths],
+        'photograph_fallbacks': cpg.photograph_fallbacks, 'robot_time_s': round(t, 2),
+        'unsafe': [{'t_s': round(f[0], 2), 'leg': int(f[1]), 'x_m': round(f[2], 4),
+                    'margin_m': round(f[6], 4)} for f in falls[falls[:, 5] > 0]],
+    }
+
+
+def _observe(manager, world, footprint, t, rng):
+    """The perception stand-in: true holes, heading and period, with small noise."""
+    x0, yaw = footprint
+    ahead = (world.centres_x - x0) / math.cos(yaw)
+    seen = ahead[(ahead > REGION_X_M[0]) & (ahead < REGION_X_M[1])]
+    centres = seen + rng.normal(0.0, 0.0003, seen.size)
+    manager.on_holes(HolesObservation(centres_x=centres, stamp_s=t,
+                                      centres_y=np.zeros(centres.size),
+                                      line_yaw_rad=math.pi / 2 - yaw + rng.normal(0, 0.001)))
+    period = world.period_at(x0 + 0.4)
+    manager.on_estimate(Estimate(period_m=period + rng.normal(0, 0.0001),
+                                 spacing_m=period - world.hole_width_m + rng.normal(0, 0.0001),
+                                 confidence=0.9, stamp_s=t))
+
+
+def _apply(cpg, action, pending):
+    """Hand an action to the CPG as cpg_node does (step, offsets and turn as one stroke)."""
+    if action.kind == 'gait_command':
+        command, count = GaitCommand.parse(action.value)
+        cpg.command(str(command), count)
+    elif action.kind in ('step_length', 'stroke_offsets', 'turn'):
+        pending[action.kind] = action.value
+        length = pending.get('step_length', cpg.step_length)
+        offsets = pending.get('stroke_offsets', cpg.stroke_offsets)
+        turn = pending.get('turn', cpg.turn_per_step)
+        try:
+            cpg.check_stroke_request(length, offsets, turn)
+        except ValueError:
+            return  # as cpg_node: kept until a later piece makes the stroke feasible
+        cpg.set_stroke_request(length, offsets, turn)
+        pending.clear()
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--spacing', type=float, nargs='+', default=[0.095], metavar='M')
+    parser.add_argument('--steps', type=int, default=50)
+    parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--params', metavar='FILE', help='gait_manager YAML (default: config/)')
+    parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
+                        help='override gait_manager parameters')
+    parser.add_argument('--no-phase-correction', action='store_true')
+    parser.add_argument('--verbose', action='store_true', help='print states and plans')
+    args = parser.parse_args(argv)
+    overrides = dict(item.split('=', 1) for item in args.set)
+    overrides = {name: yaml.safe_load(value) for name, value in overrides.items()}
+    if args.no_phase_correction:
+        overrides['phase_correction'] = False
+    params = gait_manager_parameters(args.params, overrides)
+    failed = False
+    for spacing in args.spacing:
+        result = walk(spacing, args.steps, seed=args.seed, params=params,
+                      log=print if args.verbose else None)
+        print(json.dumps(result), flush=True)
+        failed |= result['footfalls_in_holes'] > 0
+    return 1 if failed else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

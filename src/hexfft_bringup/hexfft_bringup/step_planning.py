@@ -1,0 +1,284 @@
+"""The gait manager's configuration and its planning core: the footfall planner wired to a
+twin of the CPG controller (pure: no rclpy).
+
+``gait_manager_node`` declares :data:`GAIT_MANAGER_PARAMETERS` as ROS parameters and builds
+:func:`manager_config` and :class:`TwinPlanner` from them; :mod:`.offline_loop` builds the same
+from the YAML file, without ROS.
+"""
+
+import math
+
+import numpy as np
+
+from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.kinematics import load_hexa_model
+
+from .calibration_loop import controller_config_from_file
+from .footfall_planner import FootfallPlanner, PlannerConfig, offset_limits_by_bisection
+from .gait_manager import ManagerConfig
+
+GAIT_MANAGER_PARAMETERS = {
+    'steps_per_photograph': 1,
+    'total_steps': 0,
+    'settle_time_s': 0.1,
+    'estimate_timeout_s': 1.5,
+    'min_estimates': 3,
+    'min_confidence': 0.5,
+    'max_estimate_spread_m': 0.003,
+    'change_threshold_m': 0.004,
+    'feasible_period_min_m': 0.0,
+    'feasible_period_max_m': 0.0,
+    'camera_timeout_s': 0.5,
+    'robot_timeout_s': 0.5,
+    'transition_timeout_s': 5.0,
+    'update_rate_hz': 50.0,
+    'phase_correction': True,
+    'open_loop_step_m': 0.0,
+    'foot_radius_m': 0.01,
+    'min_margin_m': 0.005,
+    'max_step_correction_m': 0.02,
+    'max_blind_steps': 4,
+    'max_offset_change_m': 0.0,
+    'carry_uncertainty_m': 0.0005,
+    'preferred_margin_m': 0.006,
+    'step_resolution_m': 0.0025,
+    'phase_margin_m': 0.010,
+    'drift_m': 0.003,
+    'horizon_steps': 4,
+    'step_change_cost': 0.1,
+    'max_step_trials': 16,
+    'ample_margin_m': 0.016,
+    'drift_window': 5,
+    'turn_reserve_rad': 0.026,
+    'heading_hold': True,
+    'heading_gain': 1.0,
+    'heading_integral_gain': 0.1,
+    # The CPG parameters the touchdown prediction uses (must match the CPG node's).
+    'cpg_params_file': '',
+    'hexa_model_file': '',
+}
+
+
+def _last_touchdowns(walk):
+    """Each leg's last touchdown displacement (6,) in a predicted walk, and the touchdowns
+    before a leg's last as rows (leg, displacement) (the entry from the ready posture steps
+    each leg twice)."""
+    final = np.full(6, np.nan)
+    earlier = []
+    for touchdown in walk.touchdowns:  # in time order
+        if np.isfinite(final[touchdown.leg]):
+            earlier.append((touchdown.leg, final[touchdown.leg]))
+        final[touchdown.leg] = touchdown.displacement[0]
+    if not np.all(np.isfinite(final)):
+        final = np.where(np.isfinite(final), final, walk.next_touchdowns)
+    return final, np.asarray(earlier, dtype=float).reshape(-1, 2)
+
+
+
+def build_twin(p):
+    """The CPG twin (GaitController) of the parameters' ``cpg_params_file`` and
+    ``hexa_model_file`` (empty: the shipped config)."""
+    return GaitController(load_hexa_model(p['hexa_model_file'] or None),
+                          controller_config_from_file(p['cpg_params_file'] or None))
+
+
+def manager_config(p, twin):
+    """:class:`ManagerConfig` from the parameters (a dict like
+    :data:`GAIT_MANAGER_PARAMETERS`); feasible periods 0 take the twin's step range."""
+    steps = twin.step_range
+    feasible = (float(p['feasible_period_min_m']) or steps.minimum,
+                float(p['feasible_period_max_m']) or steps.maximum)
+    return ManagerConfig(
+        steps_per_photograph=int(p['steps_per_photograph']),
+        total_steps=int(p['total_steps']),
+        settle_time_s=float(p['settle_time_s']),
+        estimate_timeout_s=float(p['estimate_timeout_s']),
+        min_estimates=int(p['min_estimates']),
+        min_confidence=float(p['min_confidence']),
+        max_estimate_spread_m=float(p['max_estimate_spread_m']),
+        change_threshold_m=float(p['change_threshold_m']),
+        feasible_period_m=feasible,
+        camera_timeout_s=float(p['camera_timeout_s']),
+        robot_timeout_s=float(p['robot_timeout_s']),
+        transition_timeout_s=float(p['transition_timeout_s']),
+        open_loop_step_m=float(p['open_loop_step_m']) or None,
+    )
+
+
+def planner_config(p, twin):
+    """:class:`PlannerConfig` from the parameters and the twin's limits."""
+    limit = twin.config.max_stroke_offset
+    heading = bool(p['heading_hold'])
+    return PlannerConfig(
+        phase_correction=bool(p['phase_correction']),
+        foot_radius_m=float(p['foot_radius_m']),
+        min_margin_m=float(p['min_margin_m']),
+        max_offset_m=limit,
+        max_offset_change_m=float(p['max_offset_change_m']) or limit,
+        max_step_correction_m=float(p['max_step_correction_m']),
+        max_blind_steps=int(p['max_blind_steps']),
+        preferred_margin_m=float(p['preferred_margin_m']),
+        # A turn changes a leg's stride by turn * y: its stroke ends move by half that.
+        turn_room_m=(0.5 * twin.config.max_turn_per_step *
+                     float(np.max(np.abs(twin.kinematics.line_y))) if heading else 0.0),
+        carry_uncertainty_m=float(p['carry_uncertainty_m']),
+        step_resolution_m=float(p['step_resolution_m']),
+        phase_margin_m=float(p['phase_margin_m']),
+        drift_m=float(p['drift_m']),
+        horizon_steps=int(p['horizon_steps']),
+        step_change_cost=float(p['step_change_cost']),
+        max_step_trials=int(p['max_step_trials']),
+        ample_margin_m=float(p['ample_margin_m']),
+        drift_window=int(p['drift_window']),
+        turn_reserve_rad=float(p['turn_reserve_rad']),
+        heading_gain=float(p['heading_gain']),
+        heading_integral_gain=float(p['heading_integral_gain']),
+        max_turn_rad=twin.config.max_turn_per_step if heading else 0.0,
+    )
+
+
+class TwinPlanner:
+    """The footfall planner with a CPG twin for its predictions, limits and checks.
+
+    Parameters
+    ----------
+    twin : hexfft_cpg.controller.GaitController
+        A controller configured as the CPG node's (never ticked: it predicts).
+    config : PlannerConfig
+    """
+
+    def __init__(self, twin, config):
+        self._twin = twin
+        self.planner = FootfallPlanner(
+            config, self._predict, offset_limits=self._offset_limits,
+            offset_check=self._check_stroke, photograph_limits=self._photograph_limits,
+            photograph_check=self._can_photograph, turn_hook=self._set_twin_turn,
+            step_shares=self._step_shares)
+        self._limits_cache = {}
+        self._shares_cache = {}
+        self._pause_state = 'ready'  # where the next walk starts, for the prediction
+        self._q = None
+        self._feet_x = None
+        self._feet_y = None
+
+    def set_joints(self, q):
+        """The robot's measured joint angles (6, 3) rad, as they arrive."""
+        self._q = q
+
+    def _predict(self, step_length, offsets_from, offsets_to):
+        """Each leg's last touchdown in the next step, the body advance, and the touchdowns
+        before a leg's last (the entry from the ready posture steps each leg twice)."""
+        walk = self._twin.predict_walk(step_length, offsets_to, self._pause_state, steps=1)
+        final, earlier = _last_touchdowns(walk)
+        return final, walk.body_advance, earlier
+
+    def _step_shares(self, period):
+        """Per leg, how far the next touchdown moves per metre of step change, from a pause
+        after a step of ``period`` (the planner's phase model; constant within 0.01 over the
+        step range, so cached per millimetre of period)."""
+        key = round(float(period), 3)
+        if key not in self._shares_cache:
+            delta = 0.005
+            turn = self._twin.turn_per_step
+            self._twin.set_turn(0.0)
+            try:
+                pause = PausedState(key, (0.0,) * 6)
+                lengths = (key, key + delta) if key + delta <= self._twin.step_range.maximum \
+                    else (key - delta, key)
+                base, moved = (_last_touchdowns(self._twin.predict_walk(
+                    length, np.zeros(6), pause, steps=1))[0] for length in lengths)
+            finally:
+                self._twin.set_turn(turn)
+            self._shares_cache[key] = (moved - base) / delta
+        return self._shares_cache[key]
+
+    def _set_twin_turn(self, turn):
+        """The CPG twin walks the planned turn, so its predictions and checks match the CPG's;
+        a turn the stroke cannot walk is halved until it can."""
+        for fraction in (1.0, 0.5, 0.25, 0.0):
+            try:
+                return self._twin.set_turn(turn * fraction)
+            except ValueError as exc:
+                error = exc
+        raise error
+
+    def _check_stroke(self, step_length, offsets):
+        """The CPG accepts the stroke (ValueError if not)."""
+        self._twin.check_stroke_offsets(offsets, step_length)
+
+    def _check_photograph(self, step_length, offsets):
+        """The CPG accepts the stroke, and the pause it ends in can take the photograph posture
+        (else the CPG would step to the ready posture first, with touchdowns nobody planned)."""
+        self._twin.check_stroke_offsets(offsets, step_length)
+        self._twin.check_photograph_from_pause(step_length, offsets)
+
+    def _can_photograph(self, step_length, offsets):
+        try:
+            self._check_photograph(step_length, offsets)
+        except ValueError:
+            return False
+        return True
+
+    _LIMITS_GRID_M = 0.005
+
+    def _cached_limits(self, check, step_length):
+        """Offset limits at a step length, interpolated between a 5 mm grid of step lengths
+        (each found once, by bisection at zero turn: up to ~0.7 s). Phase seeking varies the
+        step by up to a period; the limits only guide the search (the plan's own stroke, with
+        its turn, is checked exactly)."""
+        grid = self._LIMITS_GRID_M
+        steps = self._twin.step_range
+        position = (float(step_length) - steps.minimum) / grid
+        below = math.floor(position)
+        weight = position - below
+        ends = []
+        for index in (below, below + 1):
+            key = (check.__name__, index)
+            if key not in self._limits_cache:
+                length = min(max(steps.minimum + index * grid, steps.minimum), steps.maximum)
+                turn = self._twin.turn_per_step
+                self._twin.set_turn(0.0)
+                try:
+                    self._limits_cache[key] = offset_limits_by_bisection(
+                        check, length, self._twin.config.max_stroke_offset)
+                finally:
+                    self._twin.set_turn(turn)
+            ends.append(self._limits_cache[key])
+        return tuple((1 - weight) * a + weight * b
+                     for a, b in zip(ends[0], ends[1], strict=True))
+
+    def _offset_limits(self, step_length):
+        return self._cached_limits(self._check_stroke, step_length)
+
+    def _photograph_limits(self, step_length):
+        return self._cached_limits(self._check_photograph, step_length)
+
+    def record_feet(self):
+        """Where the feet stand, before the photograph (FK of the measured joints)."""
+        if self._q is not None:
+            feet = self._twin.model.forward_kinematics(self._q)
+            self._feet_x, self._feet_y = feet[:, 0].copy(), feet[:, 1].copy()
+
+    def plan(self, period, spacing, holes, blind=False):
+        """The plan of the next step (:meth:`FootfallPlanner.plan` from where the feet stand);
+        ValueError when it cannot plan one."""
+        if self._feet_x is None:
+            self.record_feet()  # joint feedback may have come after the robot stood
+        if self._feet_x is None:
+            raise ValueError('no joint feedback from the robot: the feet are not known')
+        plan = self.planner.plan(period, spacing, holes, self._feet_x, blind=blind,
+                                 feet_y=self._feet_y)
+        self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m),
+                                        float(plan.turn_rad))
+        return plan
+
+
+def describe_plan(plan, map_drift_m):
+    """One log line for a plan."""
+    margins = ', '.join(f'{m * 1e3:.0f}' if np.isfinite(m) else '-' for m in plan.margins_m)
+    heading = '' if plan.heading_rad is None else \
+        f' (heading {math.degrees(plan.heading_rad):+.2f} deg)'
+    return (f'plan{" (blind)" if plan.blind else ""}: step {plan.step_length_m:.4f} m, offsets '
+            f'{np.round(plan.offsets_m * 1e3, 1).tolist()} mm, margins [{margins}] mm, turn '
+            f'{math.degrees(plan.turn_rad):+.2f} deg{heading}, map drift '
+            f'{map_drift_m * 1e3:+.1f} mm{"" if plan.photograph_next else "; next step blind"}')

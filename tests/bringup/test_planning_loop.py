@@ -1,0 +1,23 @@
+"""The closed loop without ROS: the node's gait manager and planner on the fake robot's physics."""
+
+import pytest
+
+from hexfft_bringup import planning_loop
+from hexfft_bringup.step_planning import GAIT_MANAGER_PARAMETERS
+
+
+def test_parameters_come_from_the_yaml_and_overrides_are_checked():
+    params = planning_loop.gait_manager_parameters()
+    assert set(params) == set(GAIT_MANAGER_PARAMETERS)
+    assert planning_loop.gait_manager_parameters(overrides={'min_margin_m': 0.004})[
+        'min_margin_m'] == 0.004
+    with pytest.raises(ValueError, match='unknown'):
+        planning_loop.gait_manager_parameters(overrides={'min_margin': 0.004})
+
+
+def test_a_short_walk_at_the_papers_spacing_keeps_every_foot_on_ground():
+    result = planning_loop.walk(0.095, 3, seed=2)
+    assert result['outcome'] == 'done', result['reason']
+    assert result['steps'] == 3 and result['footfalls'] >= 18
+    assert result['footfalls_in_holes'] == 0 and not result['unsafe']
+    assert result['min_margin_m'] > 0.0
