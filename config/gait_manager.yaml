@@ -55,6 +55,11 @@ gait_manager:
     step_change_cost: 0.1
     max_step_trials: 16
     ample_margin_m: 0.016
+    # The search plans phases with offsets within +-search_offset_m (the CPG allows 55 mm):
+    # phases that need lf -50 mm and lm +39 mm broke the lf/lm clearance (planning loop,
+    # 10.5 cm: 2 of 3 seeds stopped after 2 steps; with 45 mm all 3 walked 30 steps, and 12 cm
+    # too; 35 mm stopped 12 cm after 1 step).
+    search_offset_m: 0.045
     # Foot slip shortens every step a little; the median map drift per step at the last
     # drift_window photographs is added to the step (0: off).
     drift_window: 5

@@ -355,5 +355,7 @@ def test_a_steady_slip_goes_into_the_step_length():
     steps, offsets = walk_short(PlannerConfig())
     npt.assert_allclose(np.median(steps[5:]), PERIOD + 0.002, atol=0.0005)
     assert np.ptp(offsets[5:], axis=0).max() < 0.004
+    # Without it the search makes up the slip in 2.5 mm steps once the offsets have crept.
     steps, offsets = walk_short(PlannerConfig(drift_window=0))
-    assert np.median(steps[5:]) < PERIOD + 0.001
+    assert np.ptp(offsets[5:], axis=0).max() > np.ptp(walk_short(PlannerConfig())[1][5:],
+                                                      axis=0).max()

@@ -165,6 +165,9 @@ class PlannerConfig:
         ``max_turn_rad``), so a stroke keeps room for the heading hold's turn.
     turn_reserve_rad : float
         The offset limits keep room for the step's own turn, and at least this much.
+    search_offset_m : float
+        The phase search plans with offsets within +-this (the exact plans may use the
+        CPG's whole range); 0: the whole range.
     """
 
     phase_correction: bool = True
@@ -190,6 +193,7 @@ class PlannerConfig:
     ample_margin_m: float = 0.016
     drift_window: int = 5
     turn_reserve_rad: float = 0.026
+    search_offset_m: float = 0.045
 
     def __post_init__(self):
         for name in ('horizon_steps', 'max_step_trials'):
@@ -206,7 +210,7 @@ class PlannerConfig:
                      'heading_gain', 'heading_integral_gain', 'max_turn_rad',
                      'step_resolution_m', 'turn_room_m', 'carry_uncertainty_m',
                      'phase_margin_m', 'drift_m', 'step_change_cost', 'ample_margin_m',
-                     'turn_reserve_rad'):
+                     'turn_reserve_rad', 'search_offset_m'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be a non-negative length in metres, got '
@@ -634,6 +638,11 @@ class FootfallPlanner:
         reference = float(centres.max())
         width = float(np.median(self._map_hi - self._map_lo))
         lower, upper = self._limits(self._photograph_limits, period)
+        if cfg.search_offset_m > 0:
+            # Phases that need a leg far off its stroke centre strain it and bring lf and lm
+            # (rf and rm) within their clearance: the search plans with a narrower range.
+            lower = np.maximum(lower, -cfg.search_offset_m)
+            upper = np.minimum(upper, cfg.search_offset_m)
         table = self._landing_table(period, width, reference, lower, upper, centred, size, res)
         base, _, _ = self._held_forecast(period)
         landing = feet_x + np.asarray(base, dtype=float)

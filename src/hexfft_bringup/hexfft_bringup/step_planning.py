@@ -50,6 +50,7 @@ GAIT_MANAGER_PARAMETERS = {
     'ample_margin_m': 0.016,
     'drift_window': 5,
     'turn_reserve_rad': 0.026,
+    'search_offset_m': 0.045,
     'heading_hold': True,
     'heading_gain': 1.0,
     'heading_integral_gain': 0.1,
@@ -131,6 +132,7 @@ def planner_config(p, twin):
         ample_margin_m=float(p['ample_margin_m']),
         drift_window=int(p['drift_window']),
         turn_reserve_rad=float(p['turn_reserve_rad']),
+        search_offset_m=float(p['search_offset_m']),
         heading_gain=float(p['heading_gain']),
         heading_integral_gain=float(p['heading_integral_gain']),
         max_turn_rad=twin.config.max_turn_per_step if heading else 0.0,
@@ -223,7 +225,7 @@ class TwinPlanner:
 
     def _cached_limits(self, check, step_length):
         """Offset limits at a step length, interpolated between a 5 mm grid of step lengths
-        (each found once, by bisection at zero turn: up to ~0.7 s). Phase seeking varies the
+        (each found once, by bisection at zero turn: up to ~0.7 s). The step search varies the
         step by up to a period; the limits only guide the search (the plan's own stroke, with
         its turn, is checked exactly)."""
         grid = self._LIMITS_GRID_M
