@@ -290,3 +290,29 @@ def test_bad_commands_are_rejected_and_the_last_one_is_held():
 def test_fk_must_return_six_feet():
     with pytest.raises(ValueError, match='forward kinematics'):
         FakeRobot(lambda q: np.zeros((5, 3)), far_world(), np.zeros((6, 3)))
+
+
+
+def test_a_body_left_on_feet_that_do_not_surround_it_tips_onto_the_next_foot():
+    # The state a late foot leaves at a tripod handover: lm, lr and rr in stance, the body's
+    # centre beyond the lm-rr edge, lf, rf and rm held 1 cm up. (Released by hand: the
+    # release rule alone reaches it only when feet land and lift within one physics step.)
+    neutral = MODEL.feet_at_yaw(MODEL.hip_yaw)
+    robot = FakeRobot.from_model(MODEL, far_world(), ik(neutral), config=IDEAL_SERVOS)
+    up = [0, 1, 3]
+    lifted = neutral.copy()
+    lifted[up, 2] += 0.01
+    robot.set_command(ik(lifted))
+    robot._contact[up] = False
+    robot._armed[up] = True
+    rows = robot.advance(0.2)
+    # It falls over the lm-rr edge onto rf, the foot farthest from it (0.277 m), and lr
+    # lifts off: the body stands on the rf, lm, rr tripod, which surrounds its centre.
+    assert rows[:, COL['leg']].tolist() == [1.0]
+    assert robot.contacts.tolist() == [False, True, True, False, False, True]
+    (ax, ay), (px, py) = neutral[5, :2] - neutral[2, :2], neutral[1, :2] - neutral[2, :2]
+    distance = abs(ax * py - ay * px) / math.hypot(ax, ay)
+    turned = robot.body_rotation @ np.array([0.0, 0.0, 1.0])
+    assert math.acos(turned[2]) == pytest.approx(math.asin(0.01 / distance), rel=0.02)
+    assert robot.summary()['tips'] == 1
+    assert robot.body_path[-1, BODY_PATH_COLUMNS.index('support_margin_m')] > 0.04

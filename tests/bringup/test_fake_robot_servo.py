@@ -129,3 +129,13 @@ def test_support_margin_of_a_square():
     assert rigid.support_margin(square, (0.9, 0.5)) == pytest.approx(0.1)
     assert rigid.support_margin(square, (1.5, 0.5)) == pytest.approx(-0.5)
     assert rigid.support_margin(square[:2], (0.5, 0.5)) == -math.inf
+
+
+def test_tipping_edge_is_the_hull_edge_a_point_lies_beyond():
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]])
+    assert rigid.tipping_edge(square, (0.5, 0.5)) is None  # inside: nothing to tip over
+    assert rigid.tipping_edge(square, (1.5, 0.5)) == (1, 2)  # beyond the right edge, CCW
+    assert rigid.tipping_edge(square, (0.5, -0.2)) == (0, 1)
+    # Beyond two edges: the one it lies furthest outside of.
+    assert rigid.tipping_edge(square, (1.3, -0.1)) == (1, 2)
+    assert rigid.tipping_edge(square[:2], (0.5, 5.0)) is None  # no polygon

@@ -20,8 +20,10 @@ quasi-static and kinematic, stepped at a fixed physics step:
    Slip noise (random plus a backward bias) moves a foot at touchdown; the footfall is judged
    where the foot comes to rest.
 
-The body's centre of mass is taken at the ``base_link`` origin only to report static stability
-(support-polygon margin); tipping over is not simulated.
+The body's centre of mass is taken at the ``base_link`` origin. When it lies outside the
+stance feet's support polygon the body tips over the polygon edge at once, onto the next foot
+that meets the ground (quasi-static: no fall dynamics); the logged support margin reports how
+close the walk came.
 """
 
 import dataclasses
@@ -37,6 +39,8 @@ from .world import NoiseConfig, StartPose
 
 NUM_LEGS = 6
 FRONT_LEGS = (0, 1)
+MAX_TIP_RAD = math.radians(30.0)
+"""Farthest an unstable body tips over a support edge looking for a foot to fall onto."""
 
 BODY_PATH_COLUMNS = ('t_s', 'x_m', 'y_m', 'z_m', 'roll_rad', 'pitch_rad', 'yaw_rad',
                      'stance_feet', 'support_margin_m')
@@ -160,6 +164,8 @@ class FakeRobot:
         """Time (s) with fewer than three stance feet, when the body had to drop."""
         self.unstable_time_s = 0.0
         """Logged time (s) with the body centre outside the support polygon."""
+        self.tips = 0
+        """How often the body tipped over a support edge onto another foot."""
         self._log_path()
 
     @classmethod
@@ -261,6 +267,8 @@ class FakeRobot:
         if not self._supported():
             self.unsupported_time_s += dt
             self._drop()
+        else:
+            self._tip()
         self._feet_world = feet_b @ self._R.T + self._t
         self._track_residual()
         self._slide()
@@ -354,6 +362,63 @@ class FakeRobot:
             gaps = world_feet[:, 2] - support - self.config.touch_tolerance_m
             self._t = self._t - np.array([0.0, 0.0, max(float(gaps.min()), 0.0)])
             self._touch_down()
+
+    def _tip(self):
+        """Tip a body whose centre lies outside its support polygon onto its next foot.
+
+        Quasi-static, like the rest: a real robot on stance feet that do not surround its
+        centre of mass falls over the polygon edge until another foot meets the ground. The
+        body turns about that edge (through the two anchors) as far as the first free foot on
+        the falling side needs to touch down, at most ``MAX_TIP_RAD``; stance feet the turn
+        lifts off their anchors lift off. Without it, the least-squares fit would hold the
+        body on such a tripod however the legs move, tilting it as they lift.
+        """
+        idx = np.flatnonzero(self._contact)
+        free = np.flatnonzero(~self._contact)
+        if idx.size < 3 or not free.size:
+            return
+        edge = rigid.tipping_edge(self._anchor[idx, :2], self._t[:2])
+        if edge is None:
+            return
+        a, b = self._anchor[idx[edge[0]]], self._anchor[idx[edge[1]]]
+        axis = (b - a) / np.linalg.norm(b - a)
+        radius = self.config.foot_radius_m
+        feet = self._world_feet()
+
+        def turned(points, angle):
+            """Points (..., 3) turned by ``angle`` (rad) about the edge (Rodrigues)."""
+            r = points - a
+            return a + r * math.cos(angle) + np.cross(axis, r) * math.sin(angle) + \
+                np.outer(r @ axis, axis).reshape(r.shape) * (1.0 - math.cos(angle))
+
+        # The sense that lowers the body centre is the falling one.
+        sense = 1.0 if turned(self._t, 1e-3)[2] < self._t[2] else -1.0
+        support = np.where(self._armed[free], 0.0,
+                           self.world.support_height(feet[free, :2], radius))
+        touch = self.config.touch_tolerance_m
+
+        def lowest_gap(angle):
+            return float(np.min(turned(feet[free], sense * angle)[:, 2] - support))
+
+        if lowest_gap(MAX_TIP_RAD) > 0.5 * touch:
+            return  # no foot to fall onto within reach: it stands as the fit says
+        lo, hi = 0.0, MAX_TIP_RAD
+        if lowest_gap(lo) > 0.5 * touch:
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if lowest_gap(mid) > 0.5 * touch else (lo, mid)
+        angle = sense * hi
+        c, s_ = math.cos(angle), math.sin(angle)
+        k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
+                      [-axis[1], axis[0], 0.0]])
+        turn = np.eye(3) + s_ * k + (1.0 - c) * (k @ k)
+        self._R = turn @ self._R
+        self._t = a + turn @ (self._t - a)
+        self.tips += 1
+        lifted = self._world_feet()[idx, 2] - self._anchor[idx, 2] > self.config.release_height_m
+        self._contact[idx[lifted]] = False
+        self._touch_down()
+        self._fit()
 
     def _slip(self):
         sigma, bias = self.noise.foot_slip_sigma_m, self.noise.foot_slip_bias_m
@@ -491,6 +556,7 @@ class FakeRobot:
             'slide_distance_m': self.slide_distance_m,
             'unsupported_time_s': self.unsupported_time_s,
             'unstable_time_s': self.unstable_time_s,
+            'tips': self.tips,
             'clipped_commands': int(self.servos.clipped_commands),
         }
 

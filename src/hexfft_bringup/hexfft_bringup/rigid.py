@@ -166,6 +166,41 @@ def support_margin(points_xy, query_xy):
                       for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True)))
 
 
+def tipping_edge(points_xy, query_xy):
+    """The support-polygon edge a point lies beyond: the axis a body would tip over.
+
+    Parameters
+    ----------
+    points_xy : array_like, shape (N, 2)
+        Stance foot positions on the ground (m).
+    query_xy : array_like, shape (2,)
+        The body centre's ground projection (m).
+
+    Returns
+    -------
+    tuple of int or None
+        Indices ``(i, j)`` into ``points_xy`` of the hull edge whose line the point lies
+        furthest outside of, ordered counter-clockwise (the outside is to the right of
+        ``i -> j``); None when the point lies inside the polygon or there is no polygon (fewer
+        than 3 points, or collinear ones).
+    """
+    pts = np.asarray(points_xy, dtype=np.float64)
+    q = np.asarray(query_xy, dtype=np.float64)
+    if pts.shape[0] < 3:
+        return None
+    hull = _convex_hull(pts)
+    if len(hull) < 3:
+        return None
+    index = [int(np.argmin(np.hypot(*(pts - h).T))) for h in hull]
+    worst, edge = 0.0, None
+    for k, (a, b) in enumerate(zip(hull, np.roll(hull, -1, axis=0), strict=True)):
+        ab = b - a
+        cross = (ab[0] * (q[1] - a[1]) - ab[1] * (q[0] - a[0])) / math.hypot(ab[0], ab[1])
+        if cross < worst:
+            worst, edge = cross, (index[k], index[(k + 1) % len(hull)])
+    return edge
+
+
 def _segment_distance(q, a, b):
     ab = b - a
     s = np.clip(np.dot(q - a, ab) / max(np.dot(ab, ab), 1e-300), 0.0, 1.0)
