@@ -195,6 +195,7 @@ class FakeHexaPeer:
         self.counters = collections.Counter()
         self.receive_log = collections.deque(maxlen=4096)
         self.capture_log = collections.deque(maxlen=4096)
+        self.frame_gaps = collections.deque(maxlen=256)
         self.delay_s = 0.0
         self.refuse_token = False
         self.held = True
@@ -337,6 +338,7 @@ class FakeHexaPeer:
                 'command_deg': self.mapper.to_hexa(self._move_to).tolist(),
                 'joint_deg': self.mapper.to_hexa(robot.joint_positions).tolist(),
                 'counters': dict(self.counters),
+                'frame_gaps': list(self.frame_gaps),
                 'summary': robot.summary(),
             }
 
@@ -344,6 +346,11 @@ class FakeHexaPeer:
         """Every footfall so far (list of rows, see ``FakeRobot.footfalls``; thread-safe)."""
         with self._lock:
             return np.asarray(self.simulation.robot.footfalls).tolist()
+
+    def body_path(self):
+        """The body path so far (list of rows, see ``FakeRobot.body_path``; thread-safe)."""
+        with self._lock:
+            return np.asarray(self.simulation.robot.body_path).tolist()
 
     @property
     def violations(self):
@@ -495,6 +502,14 @@ class FakeHexaPeer:
                 proto.RATE_EXCEEDED, f'more than {self.config.max_rate_hz:g} joint frames/s',
                 seq=seq))
             return
+        if self.receive_log and self.counters['joint_frames']:
+            gap_ms = (received_ns - self.receive_log[-1][1]) * 1e-6
+            if gap_ms > 50.0:
+                self.counters['joint_frame_gaps_over_50ms'] += 1
+                self.frame_gaps.append((round(self.simulation.robot.time_s, 3),
+                                        round(gap_ms, 1)))
+            self.counters['joint_frame_max_gap_ms'] = max(
+                self.counters['joint_frame_max_gap_ms'], int(gap_ms))
         self.receive_log.append((seq, received_ns))
         self.counters['joint_frames'] += 1
         target = self.mapper.from_hexa(np.asarray(msg['deg']))
@@ -545,8 +560,19 @@ class FakeHexaPeer:
                         now - session.last_heard > session.hold_timeout_s:
                     self._hold_locked('watchdog')
                 robot = self.simulation.robot
-                robot.set_command(self._command_at(now))
-                robot.advance(min(now - last, 0.1))
+                # A late wake-up (a loaded machine) is simulated in physics periods, each with
+                # the command of its own time: MoveLegs ramps on the robot whatever this
+                # process's scheduling, and one long step would jump the servos instead.
+                span = min(now - last, 0.1)
+                pieces = max(1, math.ceil(span / period - 0.5))
+                for k in range(1, pieces + 1):
+                    robot.set_command(self._command_at(now - span + span * k / pieces))
+                    robot.advance(span / pieces)
+                gap_ms = int((now - last) * 1e3)
+                if gap_ms > 5 * period * 1e3:
+                    self.counters['physics_gaps_over_5_periods'] += 1
+                self.counters['physics_max_gap_ms'] = max(self.counters['physics_max_gap_ms'],
+                                                          gap_ms)
             last = now
 
     async def _feedback(self):
@@ -616,7 +642,7 @@ def _serve_in_child(conn, token, config, peer_kwargs):
     del token
     conn.send(('ok', peer.port))
     requests = {'snapshot': peer.snapshot, 'drop_link': peer.drop_link,
-                'footfalls': peer.footfalls,
+                'footfalls': peer.footfalls, 'body_path': peer.body_path,
                 'set_delay_s': lambda value: setattr(peer, 'delay_s', float(value))}
     try:
         while True:
@@ -703,6 +729,10 @@ class FakeHexaPeerProcess:
     def footfalls(self):
         """:meth:`FakeHexaPeer.footfalls` of the child."""
         return self._request('footfalls')
+
+    def body_path(self):
+        """:meth:`FakeHexaPeer.body_path` of the child."""
+        return self._request('body_path')
 
     def drop_link(self):
         """:meth:`FakeHexaPeer.drop_link` in the child."""
