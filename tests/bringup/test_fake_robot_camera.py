@@ -120,3 +120,19 @@ def test_simulation_camera_follows_the_robot():
     npt.assert_allclose(sim.robot.body_rpy, (0.0, 0.15, 0.0), atol=1e-6)
     assert sim.robot.contacts.all()
     assert np.abs(sim.image().astype(int) - before.astype(int)).mean() > 5
+
+
+def test_a_still_camera_reuses_its_optical_image_and_draws_fresh_noise():
+    mount = mount_from_body((0.08, 0.0, 0.07), math.radians(30))
+    effects = render.Effects(blur_sigma=0.7, noise_sigma=3.0, jpeg_quality=85)
+    camera = FakeCamera(DEFAULT_INTRINSICS, mount, world(), effects=effects, seed=5)
+    still = body(x=0.1)
+    moved = body(x=0.1 + 1e-3)  # 1 mm: about a pixel on the ground
+    frames = [camera.render(still), camera.render(still + 1e-8), camera.render(moved)]
+    assert camera.optical_reused == 1  # the second frame; the moved one is rendered anew
+    # Bit for bit what rendering every frame gives, noise included.
+    rng = np.random.default_rng(5)
+    for frame, pose in zip(frames, (still, still + 1e-8, moved), strict=True):
+        npt.assert_array_equal(frame, render.render(DEFAULT_INTRINSICS, pose @ camera.true_mount,
+                                                    camera.scene, effects, rng=rng))
+    assert not np.array_equal(frames[0], frames[1])  # the sensor noise is new in every frame

@@ -1,9 +1,10 @@
 """The fake robot's camera: what a camera rigidly mounted on the body sees of the hole world.
 
-Pure (no rclpy). Images come from :func:`hexfft_perception.render.render`, the perception
-package's pinhole renderer, with the camera pose ``T_world_camera = T_world_base_link @
-T_base_link_camera`` taken from the simulated body pose, so body height, roll, pitch and yaw
-(the photograph posture included) all show in the image.
+Pure (no rclpy). Images come from :mod:`hexfft_perception.render`, the perception package's
+pinhole renderer (optical image, then the sensor's noise and JPEG; a camera that stands still
+reuses its optical image and only draws new noise), with the camera pose
+``T_world_camera = T_world_base_link @ T_base_link_camera`` taken from the simulated body pose,
+so body height, roll, pitch and yaw (the photograph posture included) all show in the image.
 
 The *true* mount differs from the nominal one by a small calibration error (pitched further down
 by ``pitch_error_rad``, raised by ``height_error_m``): perception only ever knows the nominal
@@ -93,6 +94,11 @@ def mount_from_body(xyz, pitch_rad):
     return pitch_mount(T, pitch_rad)
 
 
+STILL_POSE = 1e-6
+"""Largest change of the camera pose matrix (m, and rotation-matrix entries) for which a new
+frame reuses the previous optical image: 1 um, 1 urad."""
+
+
 class FakeCamera:
     """Renders the hole world from a camera rigidly mounted on the body.
 
@@ -124,6 +130,10 @@ class FakeCamera:
         self.scene = scene_from_world(world, chessboard)
         self._rng = np.random.default_rng(seed)
         self.frames = 0
+        self.optical_reused = 0
+        """Frames exposed from the previous frame's optical image (the camera stood still)."""
+        self._optical = None
+        self._optical_pose = None
 
     def pose_in_world(self, T_world_base):
         """True camera pose ``T_world_camera`` (4, 4) for a body pose ``T_world_base`` (4, 4)."""
@@ -146,5 +156,13 @@ class FakeCamera:
             If the camera is not above the ground (the renderer needs z > 0).
         """
         self.frames += 1
-        return render.render(self.intrinsics, self.pose_in_world(T_world_base), self.scene,
-                             self.effects, rng=self._rng)
+        pose = self.pose_in_world(T_world_base)
+        # A camera that has not moved sees the same scene: only the sensor's noise is new. A
+        # standing robot's servos settle asymptotically, so "not moved" is within STILL_POSE,
+        # far below what one pixel sees (about a millimetre on the ground).
+        if self._optical is not None and np.abs(pose - self._optical_pose).max() <= STILL_POSE:
+            self.optical_reused += 1
+        else:
+            self._optical = render.render_optical(self.intrinsics, pose, self.scene, self.effects)
+            self._optical_pose = pose
+        return render.expose(self._optical, self.effects, rng=self._rng)

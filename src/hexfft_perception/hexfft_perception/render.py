@@ -39,8 +39,10 @@ __all__ = [
     'GroundBox',
     'HoleField',
     'Scene',
+    'expose',
     'ground_footprints',
     'render',
+    'render_optical',
 ]
 
 ORANGE_BGR = (20, 120, 245)
@@ -467,6 +469,8 @@ def _take(arr, rows, cols):
 def render(intrinsics, T_ref_camera, scene, effects=None, rng=None):
     """Render a BGR camera image of a scene on the ground plane.
 
+    The same as :func:`render_optical` followed by :func:`expose`.
+
     Parameters
     ----------
     intrinsics : CameraIntrinsics
@@ -488,13 +492,25 @@ def render(intrinsics, T_ref_camera, scene, effects=None, rng=None):
     numpy.ndarray, shape (height, width, 3), uint8
         The image, BGR.
     """
+    effects = Effects() if effects is None else effects
+    return expose(render_optical(intrinsics, T_ref_camera, scene, effects), effects, rng)
+
+
+def render_optical(intrinsics, T_ref_camera, scene, effects=None):
+    """The deterministic part of :func:`render`: the scene through the lens, with the
+    lighting and the blur of ``effects``, before the sensor adds noise and quantises.
+
+    Returns
+    -------
+    numpy.ndarray, shape (height, width, 3), float32
+        Grey levels (0..255 scale, not clipped), BGR. :func:`expose` does not modify it, so a
+        still camera can expose the same optical image many times.
+    """
     if not isinstance(scene, Scene):
         raise ValueError(f'scene must be a Scene, got {type(scene).__name__}')
     effects = Effects() if effects is None else effects
     if not isinstance(effects, Effects):
         raise ValueError(f'effects must be an Effects, got {type(effects).__name__}')
-    if not isinstance(rng, np.random.Generator):
-        rng = np.random.default_rng(0 if rng is None else rng)
     x0, x1, y0, y1, misses = ground_footprints(intrinsics, T_ref_camera)
     h, w = intrinsics.height, intrinsics.width
     canvas = np.empty((h, w, 3), dtype=np.float32)
@@ -513,12 +529,45 @@ def render(intrinsics, T_ref_camera, scene, effects=None, rng=None):
         canvas *= (1.0 + effects.lighting_gradient * ramp)[..., None]
     if effects.blur_sigma > 0:
         canvas = cv2.GaussianBlur(canvas, (0, 0), effects.blur_sigma)
+    return canvas
+
+
+def expose(optical, effects=None, rng=None):
+    """The sensor's part of :func:`render`: noise, quantisation to uint8 and JPEG.
+
+    Parameters
+    ----------
+    optical : numpy.ndarray, shape (height, width, 3), float32
+        From :func:`render_optical` (not modified).
+    effects : Effects, optional
+        Only ``noise_sigma`` and ``jpeg_quality`` are used here.
+    rng : numpy.random.Generator or int, optional
+        As for :func:`render`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (height, width, 3), uint8
+    """
+    effects = Effects() if effects is None else effects
+    if not isinstance(effects, Effects):
+        raise ValueError(f'effects must be an Effects, got {type(effects).__name__}')
+    optical = np.asarray(optical)
+    if optical.ndim != 3 or optical.shape[2] != 3 or optical.dtype != np.float32:
+        raise ValueError(f'optical must be a (height, width, 3) float32 image, got '
+                         f'{optical.shape} {optical.dtype}')
+    if not isinstance(rng, np.random.Generator):
+        rng = np.random.default_rng(0 if rng is None else rng)
     if effects.noise_sigma > 0:
-        noise = np.empty_like(canvas)
+        canvas = np.empty_like(optical)
         cv2.setRNGSeed(int(rng.integers(0, 2**31 - 1)))
-        cv2.randn(noise, 0.0, float(effects.noise_sigma))
-        canvas += noise
-    image = np.clip(np.rint(canvas), 0, 255).astype(np.uint8)
+        cv2.randn(canvas, 0.0, float(effects.noise_sigma))
+        canvas += optical
+    else:
+        canvas = optical.copy()
+    # In place: a full frame of float32 temporaries costs more than the arithmetic.
+    np.rint(canvas, out=canvas)
+    np.clip(canvas, 0, 255, out=canvas)
+    image = canvas.astype(np.uint8)
     if effects.jpeg_quality is not None:
         ok, data = cv2.imencode('.jpg', image, [cv2.IMWRITE_JPEG_QUALITY,
                                                 int(effects.jpeg_quality)])
