@@ -653,9 +653,10 @@ class FootfallPlanner:
             score = np.minimum(now(shifts), values(shifts))
             return shifts, score - penalty
         # The entry from the ready posture moves each leg by its own share of the step (the
-        # touchdowns come from forecasts on a grid); the steps after it follow the model.
+        # touchdowns come from forecasts on a 2 cm grid, over which they are all but linear;
+        # each forecast is a simulated walk); the steps after it follow the model.
         grid, entry = [], []
-        for s in np.unique(np.concatenate([shifts[::4], shifts[-1:]])):
+        for s in np.unique(np.concatenate([shifts[::8], shifts[-1:]])):
             try:
                 entry.append(self._held_forecast(period + s)[0])
             except ValueError:
