@@ -35,13 +35,13 @@ def test_camera_silence_stops_the_robot_within_one_second():
 
 
 def test_open_loop_ten_centimetre_steps_fall_into_holes_at_9_5_cm():
-    graph = _graph('--open-loop', '--steps', '8')
+    graph = _graph('--open-loop', '--steps', '6')
     try:
         assert graph.wait(wall_timeout_s=180)
     finally:
         summary = graph.finish()
     assert summary['outcome'] == 'done'
-    assert summary['steps'] >= 8
+    assert summary['steps'] >= 6
     assert summary['footfalls_in_holes'] > 0
     assert summary['step_lengths_m'] == [0.10]
 

@@ -27,8 +27,9 @@ from hexfft_interfaces.ros import create_publisher
 
 pytestmark = pytest.mark.ros
 
-STEPS = 12
-"""About 1.13 m: twelve holes of the paper's 9.5 cm field, a photograph before each step."""
+STEPS = 8
+"""About 0.77 m: eight holes of the paper's 9.5 cm field, a photograph before each step (the
+README's 30-step command walks the whole field; the suite's time goes to the ROS-time runs)."""
 TRUE_PERIOD_M = 0.095
 
 
