@@ -43,11 +43,15 @@ def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path):
     from hexfft_cpg.config import config_path
 
     world = yaml.safe_load(config_path('world.yaml').read_text())
-    world['world']['segments'] = [{'period_m': 0.095, 'holes': 8}, {'period_m': 0.12,
+    world['world']['segments'] = [{'period_m': 0.095, 'holes': 5}, {'period_m': 0.12,
                                                                     'holes': 20}]
     world_file = tmp_path / 'world_change.yaml'
     world_file.write_text(yaml.safe_dump(world))
-    summary, footfalls = _run('--world', str(world_file), '--steps', '18')
+    # Nine steps: about three on the 9.5 cm holes (the photographs show the 12 cm ones from
+    # the second or third), then six on the 12 cm field, which a walk that crosses must
+    # estimate; the whole robot is past the change at the end. (The first plan on a new
+    # spacing takes 15-30 s of wall time: the suite cannot afford a longer walk.)
+    summary, footfalls = _run('--world', str(world_file), '--steps', '9')
     assert summary['footfalls_in_holes'] == 0, summary
     if summary['outcome'] == 'done':
         # Crossed: it re-estimated the new spacing and walked on it.
