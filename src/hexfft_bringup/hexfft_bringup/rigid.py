@@ -144,24 +144,13 @@ def support_margin(points_xy, query_xy):
         Positive inside the support polygon, negative outside; ``-inf`` for fewer than 3
         points or a degenerate (collinear) hull.
     """
-    pts = np.asarray(points_xy, dtype=np.float64)
     q = np.asarray(query_xy, dtype=np.float64)
-    if pts.shape[0] < 3:
+    edges = _edge_distances(points_xy, q)
+    if edges is None:
         return -math.inf
-    hull = _convex_hull(pts)
-    if len(hull) < 3:
-        return -math.inf
-    margin = math.inf
-    inside = True
-    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
-        edge = b - a
-        length = math.hypot(edge[0], edge[1])
-        # Hull is counter-clockwise: the inside is to the left of every edge.
-        cross = (edge[0] * (q[1] - a[1]) - edge[1] * (q[0] - a[0])) / length
-        margin = min(margin, cross)
-        inside &= cross >= 0
-    if inside:
-        return float(margin)
+    hull, _, cross = edges
+    if np.all(cross >= 0):
+        return float(cross.min())
     return -float(min(_segment_distance(q, a, b)
                       for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True)))
 
@@ -169,12 +158,8 @@ def support_margin(points_xy, query_xy):
 def tipping_edge(points_xy, query_xy):
     """The support-polygon edge a point lies beyond: the axis a body would tip over.
 
-    Parameters
-    ----------
-    points_xy : array_like, shape (N, 2)
-        Stance foot positions on the ground (m).
-    query_xy : array_like, shape (2,)
-        The body centre's ground projection (m).
+    Parameters are those of :func:`support_margin` (stance feet (N, 2) m, and the body
+    centre's ground projection (2,) m).
 
     Returns
     -------
@@ -184,6 +169,20 @@ def tipping_edge(points_xy, query_xy):
         ``i -> j``); None when the point lies inside the polygon or there is no polygon (fewer
         than 3 points, or collinear ones).
     """
+    edges = _edge_distances(points_xy, query_xy)
+    if edges is None:
+        return None
+    _, index, cross = edges
+    k = int(np.argmin(cross))
+    if cross[k] >= 0:
+        return None
+    return index[k], index[(k + 1) % len(index)]
+
+
+def _edge_distances(points_xy, query_xy):
+    """Counter-clockwise hull of the points, the index of each hull vertex in ``points_xy``,
+    and the signed distance (m) of the query from each edge's line (positive inside); None
+    for fewer than 3 points or a collinear hull."""
     pts = np.asarray(points_xy, dtype=np.float64)
     q = np.asarray(query_xy, dtype=np.float64)
     if pts.shape[0] < 3:
@@ -192,13 +191,10 @@ def tipping_edge(points_xy, query_xy):
     if len(hull) < 3:
         return None
     index = [int(np.argmin(np.hypot(*(pts - h).T))) for h in hull]
-    worst, edge = 0.0, None
-    for k, (a, b) in enumerate(zip(hull, np.roll(hull, -1, axis=0), strict=True)):
-        ab = b - a
-        cross = (ab[0] * (q[1] - a[1]) - ab[1] * (q[0] - a[0])) / math.hypot(ab[0], ab[1])
-        if cross < worst:
-            worst, edge = cross, (index[k], index[(k + 1) % len(hull)])
-    return edge
+    edge = np.roll(hull, -1, axis=0) - hull
+    cross = (edge[:, 0] * (q[1] - hull[:, 1]) - edge[:, 1] * (q[0] - hull[:, 0])) / \
+        np.hypot(edge[:, 0], edge[:, 1])
+    return hull, index, cross
 
 
 def _segment_distance(q, a, b):
