@@ -385,11 +385,16 @@ class FakeRobot:
         radius = self.config.foot_radius_m
         feet = self._world_feet()
 
+        k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
+                      [-axis[1], axis[0], 0.0]])
+
+        def rotation(angle):
+            """Rotation (3, 3) by ``angle`` (rad) about the edge's direction (Rodrigues)."""
+            return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+
         def turned(points, angle):
-            """Points (..., 3) turned by ``angle`` (rad) about the edge (Rodrigues)."""
-            r = points - a
-            return a + r * math.cos(angle) + np.cross(axis, r) * math.sin(angle) + \
-                np.outer(r @ axis, axis).reshape(r.shape) * (1.0 - math.cos(angle))
+            """Points (..., 3) turned by ``angle`` about the edge."""
+            return a + (points - a) @ rotation(angle).T
 
         # The sense that lowers the body centre is the falling one.
         sense = 1.0 if turned(self._t, 1e-3)[2] < self._t[2] else -1.0
@@ -407,11 +412,7 @@ class FakeRobot:
             for _ in range(40):
                 mid = 0.5 * (lo + hi)
                 lo, hi = (mid, hi) if lowest_gap(mid) > 0.5 * touch else (lo, mid)
-        angle = sense * hi
-        c, s_ = math.cos(angle), math.sin(angle)
-        k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
-                      [-axis[1], axis[0], 0.0]])
-        turn = np.eye(3) + s_ * k + (1.0 - c) * (k @ k)
+        turn = rotation(sense * hi)
         self._R = turn @ self._R
         self._t = a + turn @ (self._t - a)
         self.tips += 1

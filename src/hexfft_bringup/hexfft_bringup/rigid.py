@@ -187,10 +187,10 @@ def _edge_distances(points_xy, query_xy):
     q = np.asarray(query_xy, dtype=np.float64)
     if pts.shape[0] < 3:
         return None
-    hull = _convex_hull(pts)
-    if len(hull) < 3:
+    index = _convex_hull(pts)
+    if len(index) < 3:
         return None
-    index = [int(np.argmin(np.hypot(*(pts - h).T))) for h in hull]
+    hull = pts[index]
     edge = np.roll(hull, -1, axis=0) - hull
     cross = (edge[:, 0] * (q[1] - hull[:, 1]) - edge[:, 1] * (q[0] - hull[:, 0])) / \
         np.hypot(edge[:, 0], edge[:, 1])
@@ -204,20 +204,22 @@ def _segment_distance(q, a, b):
 
 
 def _convex_hull(pts):
-    """Counter-clockwise convex hull (Andrew's monotone chain) of (N, 2) points."""
-    order = np.lexsort((pts[:, 1], pts[:, 0]))
-    p = [tuple(pts[i]) for i in order]
+    """Indices into ``pts`` (N, 2) of its counter-clockwise convex hull (Andrew's monotone
+    chain; plain Python floats: the fake robot calls this every physics step)."""
+    xy = pts.tolist()
+    order = sorted(range(len(xy)), key=lambda i: (xy[i][0], xy[i][1]))
 
     def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+        (ox, oy), (ax, ay), (bx, by) = xy[o], xy[a], xy[b]
+        return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
 
     lower, upper = [], []
-    for pt in p:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], pt) <= 1e-15:
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= 1e-15:
             lower.pop()
-        lower.append(pt)
-    for pt in reversed(p):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], pt) <= 1e-15:
+        lower.append(i)
+    for i in reversed(order):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= 1e-15:
             upper.pop()
-        upper.append(pt)
-    return np.asarray(lower[:-1] + upper[:-1])
+        upper.append(i)
+    return lower[:-1] + upper[:-1]
