@@ -10,6 +10,8 @@ fake_robot:
     # World overrides (m); 0 keeps the world file. A period override makes the field uniform.
     override_hole_period_m: 0.0
     override_hole_width_m: 0.0
+    # > 0: the field becomes one uniform segment of this many holes (longer walks).
+    override_hole_count: 0
     # false switches off every noise and calibration error of the world file.
     noise: true
     # Random seed; -1 takes the world file's.

@@ -142,6 +142,7 @@ def test_owns_sim_time_on_clock_faster_than_real_time(graph, executor):
     ({'real_time_factor': 2.0}, 'publish_clock'),
     ({'publish_clock': True, 'use_sim_time': True}, 'use_sim_time'),
     ({'override_hole_period_m': -0.1}, 'override_hole_period_m'),
+    ({'override_hole_count': -1}, 'override_hole_count'),
     ({'world_file': '/nonexistent/world.yaml'}, 'world.yaml'),
     ({'seed': -5}, 'seed'),
 ])
@@ -152,9 +153,10 @@ def test_bad_parameters_fail_at_start(ros_context, params, match):
 
 def test_world_overrides_reach_the_simulation(ros_context):
     node = make_node(ros_context, override_hole_period_m=0.11, override_hole_width_m=0.03,
-                     camera_enabled=False)
+                     override_hole_count=130, camera_enabled=False)
     try:
         world = node.simulation.world
+        assert world.num_holes == 130
         npt.assert_allclose(np.diff(world.centres_x), 0.11)
         npt.assert_allclose(world.widths, 0.03)
     finally:

@@ -120,6 +120,21 @@ def test_overrides_make_a_uniform_field():
     assert HoleWorld.from_dict(world.to_dict()).to_dict() == world.to_dict()
 
 
+def test_hole_count_override_makes_one_uniform_segment():
+    world = HoleWorld([HoleSegment(0.095, 3, 0.03), HoleSegment(0.12, 2)], 0.04, 0.6, 0.3)
+    longer = world.with_overrides(holes=7)
+    assert longer.num_holes == 7
+    npt.assert_allclose(np.diff(longer.centres_x), 0.095)
+    npt.assert_allclose(longer.widths, 0.03)  # the first segment's own width
+    both = world.with_overrides(period_m=0.105, width_m=0.035, holes=5)
+    npt.assert_allclose(np.diff(both.centres_x), 0.105)
+    npt.assert_allclose(both.widths, 0.035)
+    assert both.centres_x[0] == world.centres_x[0]
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match='holes must be a positive integer'):
+            world.with_overrides(holes=bad)
+
+
 def test_config_file_loads_and_has_the_paper_spacing_and_a_sudden_change():
     config = load_world_config(CONFIG)
     world = config.world

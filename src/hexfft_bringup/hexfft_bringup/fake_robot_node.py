@@ -41,6 +41,7 @@ _PARAMETERS = {
     'camera_file': '',
     'override_hole_period_m': 0.0,
     'override_hole_width_m': 0.0,
+    'override_hole_count': 0,
     'noise': True,
     'seed': -1,
     'physics_dt_s': 0.002,
@@ -177,6 +178,10 @@ class FakeRobotNode(Node):
         if self._publish_clock and self.get_parameter('use_sim_time').value:
             raise ValueError('publish_clock: true with use_sim_time: true would make the node '
                              'wait for its own clock; leave use_sim_time false on the fake robot')
+        holes = int(p['override_hole_count'])
+        if holes < 0:
+            raise ValueError(f'override_hole_count must be >= 1, or 0 to keep the world file '
+                             f'field, got {holes}')
         seed = int(p['seed'])
         if seed < -1:
             raise ValueError(f'seed must be >= 0, or -1 for the world file seed, got {seed}')
@@ -195,6 +200,7 @@ class FakeRobotNode(Node):
             camera_file=p['camera_file'] or None, robot_config=robot_config,
             period_override_m=override('override_hole_period_m'),
             width_override_m=override('override_hole_width_m'),
+            holes_override=holes or None,
             noise=bool(p['noise']), seed=None if seed == -1 else seed,
             initial_q=self._initial_q(p['initial_joint_positions']))
 

@@ -65,6 +65,9 @@ def parse_args(argv=None):
                                                          'config/world.yaml)')
     parser.add_argument('--spacing', type=float, help='hole period of the fake world (m)')
     parser.add_argument('--hole-width', type=float, help='hole width of the fake world (m)')
+    parser.add_argument('--holes', type=int,
+                        help='make the fake world one uniform field of this many holes (at '
+                             '--spacing, or the first segment\'s period), for longer walks')
     parser.add_argument('--open-loop', action='store_true',
                         help=f'paper baseline: fixed {OPEN_LOOP_STEP_M} m step, no photographs')
     parser.add_argument('--no-phase-correction', action='store_true',
@@ -87,6 +90,8 @@ def parse_args(argv=None):
         value = getattr(args, name)
         if value is not None and not (math.isfinite(value) and value > 0):
             parser.error(f'--{name.replace("_", "-")} must be a positive length in metres')
+    if args.holes is not None and args.holes < 1:
+        parser.error('--holes must be >= 1')
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0):
         parser.error('--real-time-factor must be positive')
     if args.robot == 'hexa' and not args.hexa_url:
@@ -122,6 +127,8 @@ def build_nodes(args, context, calibration_file, initial_q):
             overrides.append(Parameter('override_hole_period_m', value=float(args.spacing)))
         if args.hole_width:
             overrides.append(Parameter('override_hole_width_m', value=float(args.hole_width)))
+        if args.holes:
+            overrides.append(Parameter('override_hole_count', value=int(args.holes)))
         nodes['fake_robot'] = FakeRobotNode(parameter_overrides=overrides, **common)
     if 'hexa_bridge' in args.nodes:
         from .hexa_bridge_node import HexaBridgeNode
@@ -192,7 +199,8 @@ def _world_for(args):
     from .world import load_world_config
 
     world = load_world_config(args.world or config_path('world.yaml')).world
-    return world.with_overrides(period_m=args.spacing, width_m=args.hole_width)
+    return world.with_overrides(period_m=args.spacing, width_m=args.hole_width,
+                                holes=args.holes)
 
 
 def summarise(args, nodes, monitor, world):

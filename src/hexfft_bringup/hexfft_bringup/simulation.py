@@ -56,7 +56,7 @@ def camera_effects(noise):
 
 def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_config=None,
                      period_override_m=None, width_override_m=None, noise=True, seed=None,
-                     initial_q=None, start=None):
+                     initial_q=None, start=None, holes_override=None):
     """Build the fake robot's simulation from configuration files.
 
     Parameters
@@ -67,6 +67,9 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
     robot_config : FakeRobotConfig, optional
     period_override_m, width_override_m : float, optional
         Replace every segment's period (uniform field) and/or every hole's width (m).
+    holes_override : int, optional
+        Make the field one uniform segment of this many holes (see
+        :meth:`hexfft_bringup.world.HoleWorld.with_overrides`).
     noise : bool
         False turns off every noise and calibration error of the world file.
     seed : int, optional
@@ -88,8 +91,9 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
     world_file = config_path('world.yaml') if world_file is None else world_file
     config = load_world_config(world_file)
     world = config.world
-    if period_override_m is not None or width_override_m is not None:
-        world = world.with_overrides(period_m=period_override_m, width_m=width_override_m)
+    if (period_override_m, width_override_m, holes_override) != (None, None, None):
+        world = world.with_overrides(period_m=period_override_m, width_m=width_override_m,
+                                     holes=holes_override)
     noise_config = config.noise if noise else config.noise.without_noise()
     if seed is not None:
         noise_config = dataclasses.replace(noise_config, seed=int(seed))

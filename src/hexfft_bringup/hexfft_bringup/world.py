@@ -181,7 +181,7 @@ class HoleWorld:
                    config.get('hole_bgr', DEFAULT_HOLE_BGR),
                    config.get('ground_bgr', DEFAULT_GROUND_BGR))
 
-    def with_overrides(self, period_m=None, width_m=None):
+    def with_overrides(self, period_m=None, width_m=None, holes=None):
         """A copy with every segment's period and/or every hole's width replaced.
 
         Parameters
@@ -190,10 +190,24 @@ class HoleWorld:
             New period (m) for all segments: the field becomes uniform, same hole count.
         width_m : float, optional
             New width (m) for all holes (per-segment widths are dropped).
+        holes : int, optional
+            Number of holes: the field becomes one uniform segment of this many holes, at
+            ``period_m`` or else the first segment's period (and its width unless ``width_m``
+            is given). For walks longer than the world file's field.
+
+        Raises
+        ------
+        ValueError
+            If ``holes`` is not a positive integer.
         """
         segs = [HoleSegment(s.period_m if period_m is None else period_m, s.count,
                             None if width_m is not None else s.width_m)
                 for s in self.segments]
+        if holes is not None:
+            if isinstance(holes, bool) or int(holes) != holes or holes < 1:
+                raise ValueError(f'holes must be a positive integer, got {holes!r}')
+            first = next(s for s in segs if s.count > 0)
+            segs = [HoleSegment(first.period_m, int(holes), first.width_m)]
         return HoleWorld(segs, self.hole_width_m if width_m is None else width_m,
                          self.lateral_extent_m, self.first_hole_centre_x_m, self.hole_depth_m,
                          self.hole_bgr, self.ground_bgr)
