@@ -21,3 +21,17 @@ def test_a_short_walk_at_the_papers_spacing_keeps_every_foot_on_ground():
     assert result['steps'] == 3 and result['footfalls'] >= 18
     assert result['footfalls_in_holes'] == 0 and not result['unsafe']
     assert result['min_margin_m'] > 0.0
+
+
+def test_the_real_pipeline_on_rendered_frames_measures_the_holes_within_a_millimetre():
+    result = planning_loop.walk(0.11, 2, seed=3, perception='camera')
+    assert result['outcome'] == 'done', result['reason']
+    assert result['footfalls_in_holes'] == 0
+    errors = result['hole_errors_m']
+    assert errors['mean'] is not None, 'no settled frame was measured'
+    assert abs(errors['mean']) < 0.001 and errors['max_abs'] < 0.002, errors
+
+
+def test_perception_choice_is_checked():
+    with pytest.raises(ValueError, match='perception'):
+        planning_loop.walk(0.11, 1, perception='lidar')

@@ -9,6 +9,12 @@ bird's-eye region (``region_x_m``) of the photograph's footprint, with 0.3 mm of
 centre, the true heading with 0.06 degrees, and the true period with 0.1 mm. Planning takes
 ``plan_time_s`` of robot time (the robot holds meanwhile), so runs are repeatable.
 
+With ``--perception camera`` the fake camera renders each frame of the photograph posture and
+the real pipeline (``hexfft_perception.pipeline.HolePipeline``, calibrated in the loop as the
+demo is) measures it, as the perception node would; the summary then says how far the
+measured hole centres lay from the true ones (``hole_errors_m``: mean, spread and the largest,
+per hole seen), which the stand-in leaves out.
+
 It runs about 5 times faster than the ROS graph (a 50-step walk in about 45 s on one core), so
 a sweep of planner settings takes minutes. What it does not test: perception, DDS, timing.
 The figures it prints are the fake robot's own (footfalls in holes, least margin).
@@ -56,7 +62,7 @@ def gait_manager_parameters(path=None, overrides=None):
 
 
 def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
-         log=None):
+         log=None, perception='truth', holes=None):
     """Walk ``steps`` on a uniform field of period ``spacing_m``; returns a summary dict.
 
     Parameters
@@ -74,7 +80,13 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         Robot time after which the walk is abandoned (s).
     log : callable, optional
         ``log(text)`` for the manager's state changes and plans.
+    perception : {'truth', 'camera'}
+        The stand-in (true holes with small noise) or the rendered camera and real pipeline.
+    holes : int, optional
+        Holes in the field (default: the world file's count).
     """
+    if perception not in ('truth', 'camera'):
+        raise ValueError(f"perception must be 'truth' or 'camera', got {perception!r}")
     params = dict(gait_manager_parameters() if params is None else params)
     params['total_steps'] = int(steps)
     twin = build_twin(params)
@@ -83,10 +95,11 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
                           on_standing=planning.record_feet)
     cpg = build_twin(params)  # the CPG node's controller, ticked
     sim = build_simulation(period_override_m=spacing_m, noise=True, seed=seed,
-                           initial_q=cpg.ready_q)
+                           initial_q=cpg.ready_q, holes_override=holes)
     robot, world = sim.robot, sim.world
+    camera = _CameraPerception(sim) if perception == 'camera' else None
     rng = np.random.default_rng(seed + 7)
-    pending, state, footprint = {}, None, None
+    pending, state, footprint, settled_at = {}, None, None, math.inf
     t, next_frame, busy_until = 0.0, 0.0, 0.0
     while manager.phase not in (Phase.DONE, Phase.STOPPED) and t < max_time_s:
         if cpg.state_name != state:
@@ -95,6 +108,8 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
             if state == 'to_photograph':
                 pose = robot.body_transform
                 footprint = (pose[0, 3], math.atan2(pose[1, 0], pose[0, 0]))
+            elif state == 'photograph':
+                settled_at = t + manager.config.settle_time_s
         manager.on_step_count(cpg.step_count, t)
         planning.set_joints(robot.measured_joint_positions())
         manager.on_robot_alive(t)
@@ -102,7 +117,10 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
             next_frame += 1.0 / CAMERA_RATE_HZ
             manager.on_camera_frame(t)
             if state == 'photograph' and footprint is not None:
-                _observe(manager, world, footprint, t, rng)
+                if camera is None:
+                    _observe(manager, world, footprint, t, rng)
+                else:
+                    camera.observe(manager, footprint, t, settled=t >= settled_at - 1e-9)
         if t >= busy_until and round(t / DT_S) % 2 == 0:  # the node's 50 Hz timer
             for action in manager.update(t):
                 if action.kind == 'state' and log is not None:
@@ -115,7 +133,8 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         t += DT_S
     summary = robot.summary()
     falls = robot.footfalls
-    return {
+    extra = {} if camera is None else camera.summary()
+    return {**extra,
         'spacing_m': spacing_m, 'steps': manager.steps_done, 'outcome': manager.phase.value,
         'reason': manager.reason, 'footfalls': summary['footfalls'],
         'footfalls_in_holes': summary['footfalls_in_holes'],
@@ -140,6 +159,49 @@ def _observe(manager, world, footprint, t, rng):
     manager.on_estimate(Estimate(period_m=period + rng.normal(0, 0.0001),
                                  spacing_m=period - world.hole_width_m + rng.normal(0, 0.0001),
                                  confidence=0.9, stamp_s=t))
+
+
+class _CameraPerception:
+    """The rendered camera and the real pipeline in place of the perception node."""
+
+    def __init__(self, sim):
+        from hexfft_perception.birdseye import load_calibration
+        from hexfft_perception.pipeline import HolePipeline, PipelineConfig
+
+        from .calibration_loop import calibrate_fake_robot_camera
+
+        self._sim = sim
+        self._pipeline = HolePipeline(load_calibration(calibrate_fake_robot_camera()),
+                                      PipelineConfig())
+        self._min_confidence = 0.5  # config/perception.yaml
+        self.errors = []   # measured minus true centre (m), every hole of every settled frame
+        self.rejected = 0
+
+    def observe(self, manager, footprint, t, settled=True):
+        """Measure a frame and hand it to the manager (which drops frames taken before the
+        posture settled, by their stamp: only settled frames count in ``errors``)."""
+        result = self._pipeline.process(self._sim.camera.render(self._sim.robot.body_transform))
+        if not result.ok or result.confidence < self._min_confidence:
+            self.rejected += 1
+            return
+        x0, yaw = footprint
+        measured = np.asarray(result.hole_centres_x, dtype=float)
+        truth = (self._sim.world.centres_x - x0) / math.cos(yaw)
+        nearest = truth[np.argmin(np.abs(truth[None, :] - measured[:, None]), axis=1)]
+        if settled:
+            self.errors.extend((measured - nearest).tolist())
+        manager.on_holes(HolesObservation(
+            centres_x=measured, stamp_s=t, centres_y=np.asarray(result.hole_centres_y, float),
+            line_yaw_rad=result.line_yaw_rad))
+        manager.on_estimate(Estimate(period_m=result.period_m, spacing_m=result.spacing_m,
+                                     confidence=result.confidence, stamp_s=t))
+
+    def summary(self):
+        errors = np.asarray(self.errors)
+        stats = {'mean': None, 'std': None, 'max_abs': None} if errors.size == 0 else {
+            'mean': round(float(errors.mean()), 5), 'std': round(float(errors.std()), 5),
+            'max_abs': round(float(np.abs(errors).max()), 5)}
+        return {'hole_errors_m': stats, 'frames_rejected': self.rejected}
 
 
 def _apply(cpg, action, pending):
@@ -169,6 +231,11 @@ def main(argv=None):
     parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                         help='override gait_manager parameters')
     parser.add_argument('--no-phase-correction', action='store_true')
+    parser.add_argument('--perception', choices=('truth', 'camera'), default='truth',
+                        help='true holes with small noise (default), or the rendered camera '
+                             'and the real pipeline')
+    parser.add_argument('--holes', type=int, help='holes in the field (default: the world '
+                                                  "file's count)")
     parser.add_argument('--verbose', action='store_true', help='print states and plans')
     args = parser.parse_args(argv)
     overrides = dict(item.split('=', 1) for item in args.set)
@@ -179,7 +246,8 @@ def main(argv=None):
     failed = False
     for spacing in args.spacing:
         result = walk(spacing, args.steps, seed=args.seed, params=params,
-                      log=print if args.verbose else None)
+                      log=print if args.verbose else None, perception=args.perception,
+                      holes=args.holes)
         print(json.dumps(result), flush=True)
         failed |= result['footfalls_in_holes'] > 0
     return 1 if failed else 0
