@@ -2,8 +2,10 @@
 
 ``python -m hexfft_bringup.bench_closed_loop [--spacings 0.09 0.10 ...] [--steps 50]`` runs the
 whole graph with the fake robot (noise on) once closed loop and once open loop (the paper's
-fixed 10 cm step) per period, each on a fresh graph in its own ROS domain, and prints the table:
-spacing, unsafe footfalls closed/open, mean estimate error, mean photograph pause (robot time).
+fixed 10 cm step) per period, on a uniform field of ``steps + 30`` holes, each on a fresh graph,
+and prints the table:
+spacing, unsafe footfalls closed/open, least margin, mean estimate error, mean photograph pause
+(robot time).
 """
 
 import argparse
@@ -38,7 +40,9 @@ def main(argv=None):
     os.environ.setdefault('ROS_DOMAIN_ID', str(args.domain))
     rows = []
     for spacing in args.spacings:
-        common = ['--spacing', str(spacing)]
+        # A uniform field long enough for the walk (a step crosses one period; the camera
+        # looks about five holes ahead).
+        common = ['--spacing', str(spacing), '--holes', str(max(args.steps, args.open_steps) + 30)]
         # Robot time runs at most as fast as the wall clock, slower on a busy machine.
         closed = run_once(common + ['--steps', str(args.steps)], 120 + 15 * args.steps)
         opened = run_once(common + ['--steps', str(args.open_steps), '--open-loop'],
@@ -50,16 +54,19 @@ def main(argv=None):
               f'open {opened["footfalls_in_holes"]}/{opened["footfalls"]} over '
               f'{opened["steps"]} steps', flush=True)
     print()
-    print('| spacing (m) | steps closed | unsafe closed | blind steps | steps open | '
-          'unsafe open | mean estimate error (mm) | mean photograph pause (s) | '
-          'closed-loop outcome |')
-    print('|---|---|---|---|---|---|---|---|---|')
+    print('| spacing (m) | steps closed | unsafe closed | least margin closed (mm) | '
+          'blind steps | steps open | unsafe open | mean estimate error (mm) | '
+          'mean photograph pause (s) | closed-loop outcome |')
+    print('|---|---|---|---|---|---|---|---|---|---|')
     for spacing, closed, opened, error in rows:
         pause = closed['mean_photograph_pause_s']
         outcome = closed['outcome'] if closed['outcome'] == 'done' else \
             f'{closed["outcome"]}: {closed["reason"]}'
+        margin = closed['min_margin_m']
+        margin = '-' if margin is None else f'{margin * 1e3:.1f}'
         print(f'| {spacing:.3f} | {closed["steps"]} | {closed["footfalls_in_holes"]} of '
-              f'{closed["footfalls"]} | {closed.get("blind_steps", 0)} | {opened["steps"]} | '
+              f'{closed["footfalls"]} | {margin} | {closed.get("blind_steps", 0)} | '
+              f'{opened["steps"]} | '
               f'{opened["footfalls_in_holes"]} of {opened["footfalls"]} | {error * 1e3:.2f} | '
               f'{pause if pause is None else round(pause, 2)} | {outcome} |')
     return 0
