@@ -26,7 +26,10 @@ gait_manager:
     # Footfall planning (hexfft_bringup.footfall_planner).
     phase_correction: true
     foot_radius_m: 0.01
-    min_margin_m: 0.005
+    # Least solid ground (m) a planned foot keeps beyond its radius, else the robot stops. 5 mm
+    # stopped 2 of 9 planning-loop walks at 10.5-12 cm (camera perception, seeds 2-4) on plans
+    # of 4.8-4.99 mm; with 4 mm all 9 walked 50 steps, least margin at touchdown 3.3 mm.
+    min_margin_m: 0.004
     max_step_correction_m: 0.02
     # Offsets that leave a pause able to take the photograph posture are preferred while every
     # foot keeps preferred_margin_m of ground; otherwise the next step is planned blind (from

@@ -35,7 +35,7 @@ GAIT_MANAGER_PARAMETERS = {
     'phase_correction': True,
     'open_loop_step_m': 0.0,
     'foot_radius_m': 0.01,
-    'min_margin_m': 0.005,
+    'min_margin_m': 0.004,
     'max_step_correction_m': 0.02,
     'max_blind_steps': 4,
     'max_offset_change_m': 0.0,
