@@ -269,3 +269,26 @@ def test_bad_turns_are_refused_and_the_last_one_kept(controller_factory, bad):
     with pytest.raises(ValueError, match='turn'):
         controller.set_turn(bad)
     assert controller.turn_per_step == 0.01
+
+
+def test_stroke_request_merges_pieces_with_the_current_stroke_until_cleared(controller_factory):
+    from hexfft_cpg.controller import StrokeRequest
+
+    controller = controller_factory()
+    request = StrokeRequest()
+    offsets = np.array([0.01, -0.01, 0.0, 0.0, 0.005, -0.005])
+    length, merged, turn = request.combine(controller, 'stroke_offsets', offsets)
+    assert length == controller.step_length and turn == controller.turn_per_step
+    assert_allclose(merged, offsets)
+    length, merged, turn = request.combine(controller, 'step_length', 0.11)
+    assert length == 0.11
+    assert_allclose(merged, offsets)  # the pending offsets, not the controller's
+    assert request.pending == ['step_length', 'stroke_offsets']
+    controller.set_stroke_request(length, merged, turn)
+    request.clear()
+    assert request.pending == []
+    length, merged, turn = request.combine(controller, 'step_turn', 0.01)
+    assert length == pytest.approx(0.11) and turn == 0.01
+    assert_allclose(merged, controller.stroke_offsets)
+    with pytest.raises(ValueError, match='stroke piece'):
+        request.combine(controller, 'turn', 0.0)

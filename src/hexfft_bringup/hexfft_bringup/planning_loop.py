@@ -29,6 +29,7 @@ import numpy as np
 import yaml
 
 from hexfft_cpg.config import config_path
+from hexfft_cpg.controller import StrokeRequest
 from hexfft_interfaces.gait import GaitCommand
 
 from .footfall_planner import HolesObservation
@@ -99,7 +100,7 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
     robot, world = sim.robot, sim.world
     camera = _CameraPerception(sim) if perception == 'camera' else None
     rng = np.random.default_rng(seed + 7)
-    pending, state, footprint, settled_at = {}, None, None, math.inf
+    pending, state, footprint, settled_at = StrokeRequest(), None, None, math.inf
     t, next_frame, busy_until = 0.0, 0.0, 0.0
     while manager.phase not in (Phase.DONE, Phase.STOPPED) and t < max_time_s:
         if cpg.state_name != state:
@@ -204,16 +205,18 @@ class _CameraPerception:
         return {'hole_errors_m': stats, 'frames_rejected': self.rejected}
 
 
+_STROKE_PIECES = {'step_length': 'step_length', 'stroke_offsets': 'stroke_offsets',
+                  'turn': 'step_turn'}
+"""Gait manager action kinds -> :class:`hexfft_cpg.controller.StrokeRequest` pieces."""
+
+
 def _apply(cpg, action, pending):
     """Hand an action to the CPG as cpg_node does (step, offsets and turn as one stroke)."""
     if action.kind == 'gait_command':
         command, count = GaitCommand.parse(action.value)
         cpg.command(str(command), count)
-    elif action.kind in ('step_length', 'stroke_offsets', 'turn'):
-        pending[action.kind] = action.value
-        length = pending.get('step_length', cpg.step_length)
-        offsets = pending.get('stroke_offsets', cpg.stroke_offsets)
-        turn = pending.get('turn', cpg.turn_per_step)
+    elif action.kind in _STROKE_PIECES:
+        length, offsets, turn = pending.combine(cpg, _STROKE_PIECES[action.kind], action.value)
         try:
             cpg.check_stroke_request(length, offsets, turn)
         except ValueError:

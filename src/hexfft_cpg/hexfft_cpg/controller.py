@@ -216,6 +216,57 @@ class PausedState:
     turn: float = 0.0
 
 
+class StrokeRequest:
+    """Step length, stroke offsets and turn that arrive one by one, applied as one stroke.
+
+    The gait manager sends the three for one step on separate topics. Each may be infeasible
+    with the others' old values yet feasible with their new ones, so a piece is not refused on
+    its own: :meth:`combine` merges it with the pieces still pending and the controller's
+    current values, and the caller applies the result if the controller accepts it (then
+    :meth:`clear`), else keeps it pending until a later piece makes it feasible.
+    """
+
+    NAMES = ('step_length', 'stroke_offsets', 'step_turn')
+
+    def __init__(self):
+        self._pending = {}
+
+    @property
+    def pending(self):
+        """list of str: names of the pieces not applied yet, sorted."""
+        return sorted(self._pending)
+
+    def combine(self, controller, name, value):
+        """Add a piece and return the stroke it asks for with the others.
+
+        Parameters
+        ----------
+        controller : GaitController
+            Supplies the current value of a piece not pending.
+        name : str
+            One of :data:`NAMES`.
+        value : float or array_like
+            Step length (m), offsets (6,) (m) or turn per step (rad).
+
+        Returns
+        -------
+        step_length : float
+        offsets : numpy.ndarray, shape (6,)
+        turn : float
+        """
+        if name not in self.NAMES:
+            raise ValueError(f'stroke piece must be one of {self.NAMES}, got {name!r}')
+        self._pending[name] = value
+        return (self._pending.get('step_length', controller.step_length),
+                np.asarray(self._pending.get('stroke_offsets', controller.stroke_offsets),
+                           dtype=float),
+                self._pending.get('step_turn', controller.turn_per_step))
+
+    def clear(self):
+        """Forget the pending pieces (they were applied)."""
+        self._pending.clear()
+
+
 @dataclasses.dataclass(frozen=True)
 class Touchdown:
     """One predicted touchdown.

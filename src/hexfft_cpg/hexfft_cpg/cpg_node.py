@@ -64,7 +64,7 @@ from hexfft_interfaces import GaitCommand, topics
 from hexfft_interfaces.joints import joint_state_from_array
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
-from .controller import ControllerConfig, GaitController
+from .controller import ControllerConfig, GaitController, StrokeRequest
 from .kinematics import load_hexa_model
 from .ticker import DeadlineTicker
 
@@ -155,7 +155,7 @@ class CpgNode(Node):
         self._published_state = None
         self._published_count = None
         self._ahead = None  # (JointState, gait state, step count) for the next tick
-        self._pending = {}  # stroke inputs not applied yet (see _request_stroke)
+        self._stroke = StrokeRequest()  # stroke pieces not applied yet (see _request_stroke)
         self._deferred = 0
         self._zero_stamp = TimeMsg()
         self._ticks = 0
@@ -369,7 +369,7 @@ class CpgNode(Node):
             'step_length_clamped': self._step_clamps,
             'rejected': dict(self._rejected),
             'deferred_stroke_requests': self._deferred,
-            'pending_stroke_request': sorted(self._pending),
+            'pending_stroke_request': self._stroke.pending,
         })
         return status
 
@@ -422,11 +422,8 @@ class CpgNode(Node):
         soon as a later piece makes the combination feasible (until then the CPG walks the
         last feasible stroke, and says so).
         """
-        self._pending[name] = value
         controller = self._controller
-        length = self._pending.get('step_length', controller.step_length)
-        offsets = self._pending.get('stroke_offsets', controller.stroke_offsets)
-        turn = self._pending.get('step_turn', controller.turn_per_step)
+        length, offsets, turn = self._stroke.combine(controller, name, value)
         try:
             # The kinematic check (a few ms, cached) runs outside the lock, so the ticks go
             # on; the locked call then only looks it up.
@@ -444,7 +441,7 @@ class CpgNode(Node):
                 f'stroke_offsets or step_turn makes the request feasible',
                 throttle_duration_sec=self._warn_period)
             return
-        self._pending.clear()
+        self._stroke.clear()
         self.get_logger().info(f'stroke: step {controller.step_length:.4f} m (a = '
                                f'{controller.a[0]:.4f}/{controller.a[2]:.4f} rad end/middle), '
                                f'offsets {controller.stroke_offsets.round(4).tolist()} m, '
