@@ -79,3 +79,12 @@ def test_prediction_matches_touchdowns_with_default_servo_lag(model):
     np.testing.assert_allclose(measured, prediction.next_touchdowns, atol=1e-3)
     advance = robot.body_position[0] - start_body[0]
     assert abs(advance - prediction.body_advance) <= 1e-3
+
+
+def test_a_commanded_turn_turns_the_body_the_same_way_but_less():
+    from hexfft_bringup.turn_response import turn_response
+
+    left = turn_response(0.11, math.radians(2.0), steps=2)
+    right = turn_response(0.11, math.radians(-2.0), steps=2)
+    assert 0.0 < left < math.radians(2.0)  # counter-clockwise, and less than asked
+    assert right == pytest.approx(-left, rel=0.05)  # the robot is symmetric
