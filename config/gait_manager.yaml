@@ -75,6 +75,9 @@ gait_manager:
     # The heading is measured at each photograph and the turn acts over the next step, so a
     # gain of 1 corrects it in one step; 2 (before) turned it as far past square as it was off.
     heading_gain: 1.0
+    # A blind step (no photograph, so no new heading) repeats the last photograph's turn: the
+    # CPG walks only 12-35 % of a turn per step (python -m hexfft_bringup.turn_response).
+    turn_when_blind: false
     heading_integral_gain: 0.1
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0

@@ -359,3 +359,27 @@ def test_a_steady_slip_goes_into_the_step_length():
     steps, offsets = walk_short(PlannerConfig(drift_window=0))
     assert np.ptp(offsets[5:], axis=0).max() > np.ptp(walk_short(PlannerConfig())[1][5:],
                                                       axis=0).max()
+
+
+@pytest.mark.parametrize('turn_when_blind', [True, False])
+def test_a_blind_step_repeats_the_photographs_turn_or_walks_straight(turn_when_blind):
+    def limits(step):  # as above: the first plan cannot photograph next
+        return np.full(6, -0.005), np.full(6, 0.005)
+
+    def can_photograph(step, offsets):
+        return bool(np.all(np.abs(offsets) <= 0.005 + 1e-9))
+
+    turns = []
+    config = PlannerConfig(max_turn_rad=np.radians(3.0), max_blind_steps=2,
+                           turn_when_blind=turn_when_blind)
+    planner = FootfallPlanner(config, ideal_predictor, photograph_limits=limits,
+                              photograph_check=can_photograph, turn_hook=turns.append)
+    heading = np.radians(0.5)
+    holes = dataclasses.replace(holes_from(0.2215), line_yaw_rad=np.pi / 2 - heading)
+    first = planner.plan(PERIOD, PERIOD - WIDTH, holes, FEET)
+    assert not first.photograph_next and first.turn_rad < 0
+    feet = first.touchdowns_x_m - first.body_advance_m
+    blind = planner.plan(PERIOD, PERIOD - WIDTH, None, feet, blind=True)
+    assert blind.blind
+    assert blind.turn_rad == pytest.approx(first.turn_rad if turn_when_blind else 0.0)
+    assert turns == [first.turn_rad, blind.turn_rad]

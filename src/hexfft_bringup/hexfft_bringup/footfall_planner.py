@@ -154,6 +154,10 @@ class PlannerConfig:
     heading_integral_gain : float
         Turn per step (rad) per rad of heading error summed over the photographs (removes a
         steady drift, e.g. from unequal strokes).
+    turn_when_blind : bool
+        A blind step repeats the turn of the last photograph's plan (the CPG walks only a
+        fraction of a turn per step, so one step leaves most of it to do); False walks it
+        straight.
     max_turn_rad : float
         Largest turn per step (rad; the CPG's ``max_turn_per_step``); 0 disables heading hold.
     carry_uncertainty_m : float
@@ -180,6 +184,7 @@ class PlannerConfig:
     max_blind_steps: int = 4
     preferred_margin_m: float = 0.006
     heading_gain: float = 1.0
+    turn_when_blind: bool = False
     heading_integral_gain: float = 0.1
     max_turn_rad: float = 0.0
     turn_room_m: float = 0.0
@@ -348,6 +353,7 @@ class FootfallPlanner:
         self._turn_hook = turn_hook
         self._shares = step_shares
         self._turn = 0.0
+        self._photograph_turn = 0.0  # the turn of the last plan made from a photograph
         self._turn_room = config.turn_room_m
         self._heading = None
         self._heading_sum = 0.0
@@ -502,8 +508,13 @@ class FootfallPlanner:
         fresh = holes is not None and len(holes.centres_x) and not blind
         if fresh and holes.heading_rad is not None:
             self._heading = holes.heading_rad
-        # No photograph, no heading measurement: walk straight rather than repeat the last turn.
-        turn = self._hold_heading(self._heading) if fresh else 0.0
+        # No photograph, no new heading: walk straight, or go on with the last photograph's
+        # turn (the CPG walks a fifth of a turn per step: one step leaves most of it to do).
+        if fresh:
+            turn = self._hold_heading(self._heading)
+            self._photograph_turn = turn
+        else:
+            turn = self._photograph_turn if cfg.turn_when_blind else 0.0
         self._forecasts = {}  # the predictor's state (the pause it starts from) moves on
         if self._turn_hook is not None:
             applied = self._turn_hook(turn)

@@ -53,6 +53,7 @@ GAIT_MANAGER_PARAMETERS = {
     'search_offset_m': 0.045,
     'heading_hold': True,
     'heading_gain': 1.0,
+    'turn_when_blind': False,
     'heading_integral_gain': 0.1,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
@@ -134,6 +135,7 @@ def planner_config(p, twin):
         turn_reserve_rad=float(p['turn_reserve_rad']),
         search_offset_m=float(p['search_offset_m']),
         heading_gain=float(p['heading_gain']),
+        turn_when_blind=bool(p['turn_when_blind']),
         heading_integral_gain=float(p['heading_integral_gain']),
         max_turn_rad=twin.config.max_turn_per_step if heading else 0.0,
     )
