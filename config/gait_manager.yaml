@@ -76,8 +76,10 @@ gait_manager:
     # gain of 1 corrects it in one step; 2 (before) turned it as far past square as it was off.
     heading_gain: 1.0
     # A blind step (no photograph, so no new heading) repeats the last photograph's turn: the
-    # CPG walks only 12-35 % of a turn per step (python -m hexfft_bringup.turn_response).
-    turn_when_blind: false
+    # CPG walks only 12-35 % of a turn per step (python -m hexfft_bringup.turn_response). Off,
+    # the heading reached 1.1 deg and 11 cm stopped after 12 steps (ROS graph); on, it walked
+    # 50 of 50 (one run each), and the planning loop's 10.5 and 11 cm walks kept their margins.
+    turn_when_blind: true
     heading_integral_gain: 0.1
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0

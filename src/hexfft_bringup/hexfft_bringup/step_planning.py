@@ -53,7 +53,7 @@ GAIT_MANAGER_PARAMETERS = {
     'search_offset_m': 0.045,
     'heading_hold': True,
     'heading_gain': 1.0,
-    'turn_when_blind': False,
+    'turn_when_blind': True,
     'heading_integral_gain': 0.1,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
