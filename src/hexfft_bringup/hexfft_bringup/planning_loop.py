@@ -16,7 +16,8 @@ measured hole centres lay from the true ones (``hole_errors_m``: mean, spread an
 per hole seen), which the stand-in leaves out.
 
 It runs about 5 times faster than the ROS graph (a 50-step walk in about 45 s on one core), so
-a sweep of planner settings takes minutes. What it does not test: perception, DDS, timing.
+a sweep of planner settings takes minutes. What it does not test: DDS, timing, and perception
+unless ``--perception camera``.
 The figures it prints are the fake robot's own (footfalls in holes, least margin).
 """
 
@@ -166,15 +167,22 @@ class _CameraPerception:
     """The rendered camera and the real pipeline in place of the perception node."""
 
     def __init__(self, sim):
+        from hexfft_cpg.config import node_parameters
         from hexfft_perception.birdseye import load_calibration
         from hexfft_perception.pipeline import HolePipeline, PipelineConfig
+        from hexfft_perception.segmentation import SegmentationConfig
 
         from .calibration_loop import calibrate_fake_robot_camera
 
         self._sim = sim
+        # The perception node's own settings (config/perception.yaml).
+        p = node_parameters(config_path('perception.yaml'), 'perception_node')
+        segmentation = SegmentationConfig(hsv_lower=tuple(p['hsv_lower']),
+                                          hsv_upper=tuple(p['hsv_upper']))
         self._pipeline = HolePipeline(load_calibration(calibrate_fake_robot_camera()),
-                                      PipelineConfig())
-        self._min_confidence = 0.5  # config/perception.yaml
+                                      PipelineConfig(segmentation=segmentation,
+                                                     method=p['method']))
+        self._min_confidence = float(p['min_confidence'])
         self.errors = []   # measured minus true centre (m), every hole of every settled frame
         self.rejected = 0
 
