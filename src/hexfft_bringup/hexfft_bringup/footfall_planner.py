@@ -157,7 +157,7 @@ class PlannerConfig:
     turn_when_blind : bool
         A blind step repeats the turn of the last photograph's plan (the CPG walks only a
         fraction of a turn per step, so one step leaves most of it to do); False walks it
-        straight.
+        straight (the node's default is ``config/gait_manager.yaml``'s, true as here).
     max_turn_rad : float
         Largest turn per step (rad; the CPG's ``max_turn_per_step``); 0 disables heading hold.
     carry_uncertainty_m : float
@@ -184,7 +184,7 @@ class PlannerConfig:
     max_blind_steps: int = 4
     preferred_margin_m: float = 0.006
     heading_gain: float = 1.0
-    turn_when_blind: bool = False
+    turn_when_blind: bool = True
     heading_integral_gain: float = 0.1
     max_turn_rad: float = 0.0
     turn_room_m: float = 0.0

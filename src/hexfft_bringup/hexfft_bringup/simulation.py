@@ -91,9 +91,8 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
     world_file = config_path('world.yaml') if world_file is None else world_file
     config = load_world_config(world_file)
     world = config.world
-    if (period_override_m, width_override_m, holes_override) != (None, None, None):
-        world = world.with_overrides(period_m=period_override_m, width_m=width_override_m,
-                                     holes=holes_override)
+    world = world.with_overrides(period_m=period_override_m, width_m=width_override_m,
+                                 holes=holes_override)
     noise_config = config.noise if noise else config.noise.without_noise()
     if seed is not None:
         noise_config = dataclasses.replace(noise_config, seed=int(seed))

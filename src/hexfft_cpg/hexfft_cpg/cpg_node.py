@@ -414,14 +414,10 @@ class CpgNode(Node):
         self._request_stroke('step_turn', value)
 
     def _request_stroke(self, name, value):
-        """Apply a step length, offsets or turn together with the latest of the other two.
-
-        The gait manager sends the three for one step on separate topics. Each may be
-        infeasible with the others' old values yet feasible with their new ones, so an
-        infeasible combination is not refused outright: the request is kept and applied as
-        soon as a later piece makes the combination feasible (until then the CPG walks the
-        last feasible stroke, and says so).
-        """
+        """Apply a step length, offsets or turn together with the latest of the other two
+        (:class:`~hexfft_cpg.controller.StrokeRequest`): an infeasible combination is kept
+        until a later piece makes it feasible; until then the CPG walks the last feasible
+        stroke, and says so."""
         controller = self._controller
         length, offsets, turn = self._stroke.combine(controller, name, value)
         try:
