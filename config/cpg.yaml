@@ -48,6 +48,11 @@ cpg_node:
     photograph_dz_m: 0.005
     photograph_dx_m: -0.0175
     photograph_time_s: 0.25
+    # walk in the photograph posture starts the step at once and brings the body back to level
+    # over its first photograph_time_s (the feet take the same paths in the world as from the
+    # pause, so the planner's touchdowns hold); false, or where the blend would leave the joint
+    # limits (cpg/status blend_fallbacks), the body returns to the pause first.
+    walk_from_photograph: true
     # Body shift left, roll and yaw of the photograph posture (m, rad). Roll +5 deg, yaw -3 deg
     # and 20 mm left widen the narrowest per-leg offset window that still pitches from 34 to
     # 41 mm at 11-13 cm, but moved the windows so that at 10 cm lr found no ground: not used.

@@ -141,9 +141,11 @@ def test_resume_from_pause_has_no_jump_and_feet_stay_put(model):
 
 
 def test_photograph_from_the_pause_keeps_feet_and_returns_exactly(model):
-    # A pitch the handover pose can take (the default 25 degrees falls back to ready).
+    # A pitch the handover pose can take (the default 25 degrees falls back to ready); the
+    # body returns to the pause before it walks.
     controller = GaitController(model, ControllerConfig(step_length=PERIOD,
-                                                        photograph_pitch=math.radians(8.0)))
+                                                        photograph_pitch=math.radians(8.0),
+                                                        walk_from_photograph=False))
     walk_until_paused(controller, 1)
     paused = controller.q.copy()
     controller.command('photograph')
@@ -159,6 +161,71 @@ def test_photograph_from_the_pause_keeps_feet_and_returns_exactly(model):
     while controller.state_name != 'walking':
         back.append(controller.tick())
     assert np.array_equal(back[-1], paused)
+    walk_until_paused(controller, 1)
+    assert controller.step_count == 2
+
+
+def _world_feet(controller, q, fraction):
+    """Feet (6, 3) in the pause's footprint for joints ``q`` with the body ``fraction`` of
+    the way to the photograph posture."""
+    posture = controller.photograph
+    return posture.pose_at(fraction).to_footprint(controller.model.forward_kinematics(q))
+
+
+def test_walk_from_the_photograph_posture_keeps_the_feet_paths_of_a_walk_from_the_pause(model):
+    config = ControllerConfig(step_length=PERIOD, photograph_pitch=math.radians(8.0),
+                              photograph_time=0.25)
+    level = GaitController(model, config)
+    walk_until_paused(level, 1)
+    pitched = GaitController(model, config)
+    walk_until_paused(pitched, 1)
+    pitched.command('photograph')
+    while pitched.state_name != 'photograph':
+        pitched.tick()
+    in_posture = pitched.tick()
+    level.command('walk', 1)
+    pitched.command('walk', 1)
+    assert pitched.state_name == 'walking'  # no return to the pause first
+    ticks = int(round(config.photograph_time / pitched.dt))
+    for k in range(ticks + 5):
+        q_level, q_pitched = level.tick(), pitched.tick()
+        if k == 0:  # the first command is a small move from the posture, not a jump
+            assert np.abs(q_pitched - in_posture).max() < 0.05
+        elapsed = min((k + 1) * pitched.dt, config.photograph_time)
+        fraction = 1.0 - pitched.photograph.fraction(elapsed, config.photograph_time)
+        np.testing.assert_allclose(_world_feet(pitched, q_pitched, fraction),
+                                   _world_feet(level, q_level, 0.0), atol=1e-9)
+    # Level again: the walk goes on exactly as the one from the pause.
+    np.testing.assert_array_equal(q_pitched, q_level)
+    assert pitched.status()['blend_fallbacks'] == 0
+    walk_until_paused(pitched, 1)
+    walk_until_paused(level, 1)
+    np.testing.assert_array_equal(pitched.q, level.q)
+
+
+def test_walk_from_the_photograph_posture_returns_first_where_the_blend_leaves_the_limits(
+        model, monkeypatch):
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD,
+                                                        photograph_pitch=math.radians(8.0)))
+    walk_until_paused(controller, 1)
+    controller.command('photograph')
+    while controller.state_name != 'photograph':
+        controller.tick()
+    # Make every blended pose look infeasible: the check on the copy must refuse the blend.
+    original = type(model).inverse_kinematics
+    calls = []
+
+    def failing(self, feet):
+        calls.append(1)
+        solution = original(self, feet)
+        return type(solution)(q=solution.q, reachable=np.zeros_like(solution.reachable),
+                              within_limits=solution.within_limits)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(type(model), 'inverse_kinematics', failing)
+        controller.command('walk', 1)
+    assert calls and controller.state_name == 'from_photograph'
+    assert controller.status()['blend_fallbacks'] == 1
     walk_until_paused(controller, 1)
     assert controller.step_count == 2
 

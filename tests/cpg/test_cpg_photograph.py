@@ -39,11 +39,16 @@ def test_shipped_photograph_is_feasible_from_the_pause(shipped, step_length, off
     # Same body (so camera) pose in base_footprint as the photograph from ready.
     assert posture.target == shipped.ready_photograph.target
     assert posture.slippage(q[-1], 1.0).max() <= 1e-9
-    twin.command('walk', 1)
+    # The step starts in the posture (the body levels during it) within the joint limits.
+    walking = twin._clone()
+    walking.command('walk', 1)
+    assert walking.state_name == 'walking' and walking.blend_fallbacks == 0
+    # And hold returns to exactly the pause.
+    twin.command('hold')
     back = []
-    while twin.state_name != 'walking':
+    while twin.state_name != 'standing':
         back.append(twin.tick())
-    assert np.array_equal(back[-1], paused)
+    assert np.array_equal(twin.q, paused)
 
 
 def test_prediction_from_a_photographed_pause_is_unchanged(shipped):
@@ -55,16 +60,24 @@ def test_prediction_from_a_photographed_pause_is_unchanged(shipped):
     while twin.state_name != 'photograph':
         twin.tick()
     twin.command('walk', 1)
-    while twin.state_name != 'walking':
-        twin.tick()
-    touchdowns = 0
-    feet = twin.model.forward_kinematics(twin.q)
+    assert twin.state_name == 'walking' and twin.blend_fallbacks == 0
+    # Foot heights above the ground, with the body levelling from the posture during the step.
+    posture, duration = twin.photograph, twin.config.photograph_time
+
+    def heights(q, elapsed):
+        fraction = 1.0 - posture.fraction(min(elapsed, duration), duration)
+        return posture.pose_at(fraction).to_footprint(twin.model.forward_kinematics(q))[:, 2]
+
+    touchdowns, ticks = [], 0
+    feet = heights(twin.q, 0.0)
     while not (twin.state_name == 'standing' and twin.pose == 'paused'):
-        new = twin.model.forward_kinematics(twin.tick())
-        ground = twin.model.ground_z + 1e-6
-        touchdowns += int(np.sum((new[:, 2] < ground) & (feet[:, 2] >= ground)))
+        ticks += 1
+        new = heights(twin.tick(), ticks * twin.dt)
+        for leg in np.flatnonzero((new < 1e-6) & (feet >= 1e-6)):
+            touchdowns.append((int(leg), round(ticks * twin.dt, 6)))
         feet = new
-    assert touchdowns == len(predicted.touchdowns) == 6
+    assert sorted(touchdowns) == sorted((t.leg, round(t.time_s, 6)) for t in predicted.touchdowns)
+    assert len(touchdowns) == 6
 
 
 def test_body_pose_with_roll_and_yaw_round_trips():

@@ -147,6 +147,11 @@ class ControllerConfig:
         Body roll and yaw in the photograph posture (rad).
     photograph_time : float
         Duration of each photograph transition (s).
+    walk_from_photograph : bool
+        ``walk`` in the photograph posture taken from a pause starts the step at once and
+        brings the body back to level over its first ``photograph_time`` (the feet follow the
+        same paths in the world as from the pause, so touchdowns do not change); when that
+        blend would leave the joint limits, or with False, the body returns first.
     max_turn_per_step : float
         Largest accepted ``|turn|`` of :meth:`GaitController.set_turn` (rad of body yaw per
         gait cycle).
@@ -174,6 +179,7 @@ class ControllerConfig:
     photograph_dy: float = 0.0
     photograph_roll: float = 0.0
     photograph_yaw: float = 0.0
+    walk_from_photograph: bool = True
     max_turn_per_step: float = math.radians(3.0)
 
     def __post_init__(self):
@@ -384,6 +390,8 @@ class GaitController:
         self.ticks = 0
         self.last_error = None
         self.photograph_fallbacks = 0
+        self.blend_fallbacks = 0        # walks that returned to the pause first (blend infeasible)
+        self._blend_elapsed = None      # s into the blend out of the photograph posture, or None
         self._steps_left = None
         self._pause_requested = False
         self._after_pause = None        # None (stay), STANDING (exit to ready) or TO_PHOTOGRAPH
@@ -822,6 +830,9 @@ class GaitController:
                 self._start_entry()
             else:
                 self._resume_cpg()
+        elif state == PHOTOGRAPH and self._can_walk_from_photograph():
+            self._blend_elapsed = 0.0
+            self._resume_cpg()
         elif state in (PHOTOGRAPH, TO_PHOTOGRAPH):
             self._leave_photograph(then=WALKING)
         elif state == FROM_PHOTOGRAPH:
@@ -967,6 +978,43 @@ class GaitController:
         self._photo_direction = 1.0
         self._after_photograph = None
 
+    def _can_walk_from_photograph(self):
+        """Whether the step can start from the photograph posture (see ``walk_from_photograph``):
+        the blend is ticked once on a copy, and every tick must keep the joints within their
+        limits."""
+        if not self.config.walk_from_photograph or self.pose != PAUSED or self._cpg_state is None:
+            return False
+        twin = self._clone()
+        twin._blend_elapsed = 0.0
+        twin._resume_cpg()
+        while twin._blend_elapsed is not None:
+            twin.tick()
+            if twin.blend_fallbacks:
+                self.blend_fallbacks += 1
+                self.last_error = ('walk from the photograph posture infeasible (joint limits), '
+                                   'returned to the pause first')
+                return False
+        return True
+
+    def _blend_from_photograph(self, q):
+        """Joints ``q`` of the level walk, with the body still a fraction of the way to the
+        photograph posture: the same feet in the world, the body pitched by a min-jerk blend
+        from the posture to level over ``photograph_time``."""
+        duration = self.config.photograph_time
+        self._blend_elapsed = min(self._blend_elapsed + self.dt, duration)
+        if self._blend_elapsed >= duration - 1e-12:
+            self._blend_elapsed = None
+            return q
+        fraction = 1.0 - float(min_jerk(self._blend_elapsed / duration))
+        posture = self.photograph
+        feet = posture.ready_pose.to_footprint(self.model.forward_kinematics(q))
+        solution = self.model.inverse_kinematics(posture.pose_at(fraction).to_body(feet))
+        if not solution.ok:  # only on a copy: _can_walk_from_photograph checks it first
+            self.blend_fallbacks += 1
+            self._blend_elapsed = None
+            return q
+        return solution.q
+
     def _leave_photograph(self, then):
         if self.state_name == PHOTOGRAPH:
             self._photo_elapsed = 0.0
@@ -1070,7 +1118,10 @@ class GaitController:
         self._cpg_state = state
         self._update_latches(phase, v)
         a, o = self._leg_strokes(phase)
-        return self._finish(self._pose_joints(u, v, a, o))
+        q = self._pose_joints(u, v, a, o)
+        if self._blend_elapsed is not None:
+            q = self._blend_from_photograph(q)
+        return self._finish(q)
 
     # ------------------------------------------------------------------ prediction
     def _clone(self):
@@ -1239,6 +1290,7 @@ class GaitController:
             'step_length_m': round(self.step_length, 6),
             'a_rad': [round(float(v), 6) for v in self.a],
             'stroke_offsets_m': [round(float(v), 6) for v in self.stroke_offsets],
+            'turn_rad': float(self.turn_per_step),
             'stance_offsets_m': [round(float(v), 6) for v in self._o_cur],
             'max_stroke_offset_m': self.config.max_stroke_offset,
             'feasible_step_length_m': [round(self.step_range.minimum, 4),
@@ -1250,6 +1302,7 @@ class GaitController:
             'gait': self.config.gait,
             'period_s': round(self.cycle_time, 6),
             'photograph_fallbacks': self.photograph_fallbacks,
+            'blend_fallbacks': self.blend_fallbacks,
             'last_error': self.last_error,
         }
 

@@ -41,7 +41,7 @@ Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``,
 ``max_turn_per_step_rad``,
 ``network_a``, ``start_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``,
 ``photograph_dx_m``, ``photograph_dy_m``, ``photograph_roll_rad``, ``photograph_yaw_rad``,
-``photograph_time_s``, ``hexa_model_file``, ``status_period_s``,
+``photograph_time_s``, ``walk_from_photograph``, ``hexa_model_file``, ``status_period_s``,
 ``warn_period_s``, ``tick_thread_priority``, ``tick_spin_s``.
 """
 
@@ -110,6 +110,9 @@ _PARAMETERS = {
                            'body yaw in the photograph posture (rad)'),
     'photograph_time_s': ('photograph_time', _DEFAULTS.photograph_time,
                           'duration of each photograph transition (s)'),
+    'walk_from_photograph': ('walk_from_photograph', _DEFAULTS.walk_from_photograph,
+                             'walk starts the step in the photograph posture and levels the '
+                             'body during it (false: return to the pause first)'),
     'hexa_model_file': (None, '', 'HEXA model YAML (empty: config/hexa.yaml)'),
     'status_period_s': (None, 1.0, 'period of cpg/status (s)'),
     'warn_period_s': (None, 5.0, 'seconds between repeated warnings of one kind'),
