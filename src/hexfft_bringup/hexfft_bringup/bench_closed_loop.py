@@ -4,8 +4,8 @@
 whole graph with the fake robot (noise on) once closed loop and once open loop (the paper's
 fixed 10 cm step) per period, on a uniform field of ``steps + 30`` holes, each on a fresh graph,
 and prints the table:
-spacing, unsafe footfalls closed/open, least margin, mean estimate error, mean photograph pause
-(robot time).
+spacing, unsafe footfalls closed/open, least margin, mean estimate error, mean and median
+photograph pause (robot time; the mean includes the first plan on the field, seconds long).
 """
 
 import argparse
@@ -56,10 +56,11 @@ def main(argv=None):
     print()
     print('| spacing (m) | steps closed | unsafe closed | least margin closed (mm) | '
           'blind steps | steps open | unsafe open | mean estimate error (mm) | '
-          'mean photograph pause (s) | closed-loop outcome |')
-    print('|---|---|---|---|---|---|---|---|---|---|')
+          'mean photograph pause (s) | median pause (s) | closed-loop outcome |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|')
     for spacing, closed, opened, error in rows:
         pause = closed['mean_photograph_pause_s']
+        median = closed.get('median_photograph_pause_s')
         outcome = closed['outcome'] if closed['outcome'] == 'done' else \
             f'{closed["outcome"]}: {closed["reason"]}'
         margin = closed['min_margin_m']
@@ -68,7 +69,8 @@ def main(argv=None):
               f'{closed["footfalls"]} | {margin} | {closed.get("blind_steps", 0)} | '
               f'{opened["steps"]} | '
               f'{opened["footfalls_in_holes"]} of {opened["footfalls"]} | {error * 1e3:.2f} | '
-              f'{pause if pause is None else round(pause, 2)} | {outcome} |')
+              f'{pause if pause is None else round(pause, 2)} | '
+              f'{median if median is None else round(median, 2)} | {outcome} |')
     return 0
 
 

@@ -222,6 +222,9 @@ def summarise(args, nodes, monitor, world):
         'true_period_m': float(world.segments[0].period_m) if world is not None else None,
         'mean_photograph_pause_s': float(np.mean(pauses)) if pauses else None,
         'photograph_pauses_s': [float(p) for p in pauses],
+        # The first plan on a spacing takes seconds (the robot holds): the median shows the
+        # pause of a settled walk.
+        'median_photograph_pause_s': float(np.median(pauses)) if pauses else None,
         'blind_steps': int(manager.blind_steps) if manager else 0,
         'mean_blind_pause_s': (float(np.mean(manager.blind_pauses))
                                if manager and manager.blind_pauses else None),
@@ -230,6 +233,8 @@ def summarise(args, nodes, monitor, world):
         'mean_pause_breakdown_s': ({key: float(np.mean([b[key] for b in manager.pause_breakdowns]))
                                     for key in manager.pause_breakdowns[0]}
                                    if manager and manager.pause_breakdowns else None),
+        'pause_breakdowns_s': ([{key: round(float(value), 3) for key, value in b.items()}
+                                for b in manager.pause_breakdowns] if manager else []),
         'outcome': manager.phase.value if manager else 'no gait manager in this process',
         'reason': manager.reason if manager else '',
         'robot_time_s': monitor.robot_time_s(),
