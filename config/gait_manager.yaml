@@ -5,11 +5,14 @@ gait_manager:
     steps_per_photograph: 1
     total_steps: 0
     # Frames stamped less than this after the photograph posture is reached are ignored (the
-    # servos are still catching up: 0.05 s gave 0.4 mm of period error, 0.1 s none).
-    settle_time_s: 0.1
-    # Estimates: how long to wait, how many, how good, how close to each other.
+    # servos are still catching up: 0.05 s gave 0.4 mm of period error, 0.1 s none; with 0.07
+    # s the hole centres of the frames used were as close to the truth as with 0.1 s: spread
+    # 0.52 mm, largest 1.10 mm, planning loop --perception camera at 11 cm, 20 steps).
+    settle_time_s: 0.07
+    # Estimates: how long to wait, how many (the median; 2 agreeing frames, not 3, save a
+    # frame, 67 ms at 15 Hz, of every pause), how good, how close to each other.
     estimate_timeout_s: 1.5
-    min_estimates: 3
+    min_estimates: 2
     min_confidence: 0.5
     max_estimate_spread_m: 0.003
     # A period this far from the last accepted one is a sudden change, confirmed by a new batch.
@@ -22,6 +25,9 @@ gait_manager:
     camera_timeout_s: 0.5
     robot_timeout_s: 0.5
     transition_timeout_s: 5.0
+    # walk goes out once the CPG reports (cpg/status) the planned step, offsets and turn in
+    # effect; no report within this long stops the robot.
+    stroke_timeout_s: 1.0
     update_rate_hz: 50.0
     # Footfall planning (hexfft_bringup.footfall_planner).
     phase_correction: true
@@ -80,6 +86,11 @@ gait_manager:
     # the heading reached 1.1 deg and 11 cm stopped after 12 steps (ROS graph); on, it walked
     # 50 of 50 (one run each), and the planning loop's 10.5 and 11 cm walks kept their margins.
     turn_when_blind: true
+    # While the robot takes the photograph posture, plan the step from the photograph the
+    # carried map predicts and send its stroke; once the estimate is in, that plan is checked
+    # against the real photograph and kept while every foot keeps preferred_margin_m (else
+    # the step is searched as before). This takes planning out of the pause.
+    plan_ahead: true
     heading_integral_gain: 0.1
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0

@@ -383,3 +383,66 @@ def test_a_blind_step_repeats_the_photographs_turn_or_walks_straight(turn_when_b
     assert blind.blind
     assert blind.turn_rad == pytest.approx(first.turn_rad if turn_when_blind else 0.0)
     assert turns == [first.turn_rad, blind.turn_rad]
+
+
+def _walked_planner():
+    """A planner two photographed steps into the field (its map, offsets and drift set)."""
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    body, feet = 0.0, FEET.copy()
+    for k in range(2):
+        rel = WORLD_HOLES - body
+        plan = planner.plan(PERIOD, PERIOD - WIDTH,
+                            HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k)),
+                            feet - body)
+        feet = body + plan.touchdowns_x_m
+        body += plan.body_advance_m
+    return planner, body, feet
+
+
+def test_a_plan_made_between_snapshot_and_restore_leaves_no_trace():
+    planner, body, feet = _walked_planner()
+    twin, _, _ = _walked_planner()
+    state = planner.snapshot()
+    planner.plan(PERIOD, PERIOD - WIDTH, None, feet - body, blind=True)
+    planner.restore(state)
+    rel = WORLD_HOLES - body
+    seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 2.0)
+    after, untouched = (p.plan(PERIOD, PERIOD - WIDTH, seen, feet - body) for p in (planner, twin))
+    assert after.step_length_m == untouched.step_length_m
+    npt.assert_array_equal(after.offsets_m, untouched.offsets_m)
+    npt.assert_array_equal(after.margins_m, untouched.margins_m)
+    assert planner._blind_steps == twin._blind_steps == 0
+
+
+def test_a_plan_made_ahead_is_taken_while_it_holds_and_searched_again_when_not():
+    planner, body, feet = _walked_planner()
+    state = planner.snapshot()
+    ahead = planner.plan(PERIOD, PERIOD - WIDTH, None, feet - body, blind=True)
+    planner.restore(state)
+    rel = WORLD_HOLES - body
+    seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 2.0)
+    taken = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet - body, hint=ahead)
+    assert taken.step_length_m == ahead.step_length_m
+    npt.assert_array_equal(taken.offsets_m, ahead.offsets_m)
+    assert not taken.blind and taken.margins_m.min() >= PlannerConfig().preferred_margin_m
+    # The photograph shows the field 15 mm nearer than the carried map had it: the hint would
+    # put feet near the holes, so the step is searched again and lands them well.
+    planner.restore(state)
+    shifted = HolesObservation(seen.centres_x - 0.015, 2.0)
+    hint_margins = hole_margins(ahead.touchdowns_x_m, shifted.centres_x - WIDTH / 2,
+                                shifted.centres_x + WIDTH / 2, 0.01)
+    assert hint_margins.min() < PlannerConfig().preferred_margin_m
+    searched = planner.plan(PERIOD, PERIOD - WIDTH, shifted, feet - body, hint=ahead)
+    assert not np.array_equal(searched.offsets_m, ahead.offsets_m)
+    assert searched.margins_m.min() >= PlannerConfig().preferred_margin_m
+
+
+def test_the_expected_view_is_the_next_photograph_of_a_walk_without_slip():
+    planner, body, feet = _walked_planner()
+    assert FootfallPlanner(PlannerConfig(), ideal_predictor).expected_view(PERIOD) is None
+    expected = planner.expected_view(PERIOD)
+    rel = WORLD_HOLES - body
+    photograph = rel[(rel >= 0.2) & (rel <= 0.57)]
+    # The carried map and the field continued at the period, across the last view.
+    npt.assert_allclose(expected.centres_x, photograph, atol=1e-9)
+    assert expected.heading_rad is None

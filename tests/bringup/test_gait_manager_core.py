@@ -8,8 +8,11 @@ from hexfft_bringup.gait_manager import Estimate, GaitManager, ManagerConfig, Ph
 class ScriptedRobot:
     """Answers the manager's commands like the CPG node would, after fixed delays."""
 
-    def __init__(self, manager, posture_time=0.2, step_time=1.0):
+    def __init__(self, manager, posture_time=0.2, step_time=1.0, report_strokes=True):
         self.manager = manager
+        self.report_strokes = report_strokes
+        self.stroke = [0.1, [0.0] * 6, 0.0]
+        self.step_sent_in = []  # the robot's state when each step length was sent
         self.posture_time = posture_time
         self.step_time = step_time
         self.state = 'standing'
@@ -36,8 +39,14 @@ class ScriptedRobot:
                 elif word == 'stop':
                     self.state = 'stopped'
                     self.pending = None
-            elif action.kind == 'step_length':
-                self.step_lengths.append(action.value)
+            elif action.kind in ('step_length', 'stroke_offsets', 'turn'):
+                if action.kind == 'step_length':
+                    self.step_lengths.append(action.value)
+                    self.step_sent_in.append(self.state)
+                index = ('step_length', 'stroke_offsets', 'turn').index(action.kind)
+                self.stroke[index] = action.value
+                if self.report_strokes:  # as cpg_node does on cpg/status
+                    self.manager.on_stroke_applied(*self.stroke, now)
 
     def tick(self, now):
         if self.pending and now >= self.pending[0]:
@@ -76,9 +85,33 @@ def test_full_cycle_walks_the_requested_steps_with_step_equal_to_period():
     assert manager.phase is Phase.DONE, manager.reason
     assert robot.steps == 5
     assert robot.step_lengths == pytest.approx([0.095] * 5)
-    assert robot.commands[:4] == ['photograph', 'hold', 'walk 1', 'photograph']
+    # The CPG walks straight out of the photograph posture: no hold in between.
+    assert robot.commands[:3] == ['photograph', 'walk 1', 'photograph']
     assert len(manager.photograph_pauses) == 5
     assert all(p < 1.0 for p in manager.photograph_pauses)
+
+
+def test_walk_waits_for_the_cpg_to_report_the_planned_stroke():
+    manager, robot = make(stroke_timeout_s=0.5)
+    robot.report_strokes = False
+    run(manager, robot, lambda t: 0.095, until=20)
+    assert manager.phase is Phase.STOPPED
+    assert 'did not take the planned stroke' in manager.reason
+    assert 'no stroke report' in manager.reason
+    assert not any(c.startswith('walk') for c in robot.commands)
+    # A report of another step is not the planned one either.
+    manager, robot = make(stroke_timeout_s=0.5)
+    robot.report_strokes = False
+    manager.on_stroke_applied(0.1, [0.0] * 6, 0.0, 0.0)
+    run(manager, robot, lambda t: 0.095, until=20)
+    assert 'the CPG has step 0.1000 m, planned 0.0950 m' in manager.reason
+
+
+def test_return_while_planning_holds_as_soon_as_the_estimate_is_accepted():
+    manager, robot = make(return_while_planning=True)
+    run(manager, robot, lambda t: 0.095, until=60)
+    assert manager.phase is Phase.DONE, manager.reason
+    assert robot.commands[:4] == ['photograph', 'hold', 'walk 1', 'photograph']
 
 
 def test_no_estimate_stops_with_a_reason():
@@ -183,10 +216,41 @@ def test_a_pause_that_cannot_photograph_is_followed_by_a_blind_step():
     assert manager.phase is Phase.DONE, manager.reason
     assert robot.steps == 4
     assert calls == [False, True, False, True]
-    assert robot.commands == ['photograph', 'hold', 'walk 1', 'walk 1', 'photograph', 'hold',
-                              'walk 1', 'walk 1']
+    assert robot.commands == ['photograph', 'walk 1', 'walk 1', 'photograph', 'walk 1',
+                              'walk 1']
     assert manager.blind_steps == 2 and len(manager.blind_pauses) == 2
     assert len(manager.photograph_pauses) == 2
     assert set(manager.pause_breakdowns[0]) == {'posture_s', 'estimate_s', 'commit_s', 'leave_s'}
     assert sum(manager.pause_breakdowns[0].values()) == pytest.approx(
         manager.photograph_pauses[0])
+
+
+def test_the_stroke_planned_ahead_goes_out_during_the_posture_and_is_not_sent_twice():
+    import types
+
+    def stroke(step):
+        return types.SimpleNamespace(step_length_m=step, offsets_m=[0.0] * 6, turn_rad=0.0,
+                                     photograph_next=True)
+
+    hints = []
+
+    def planner(period, spacing, holes, blind=False, hint=None):
+        hints.append(hint)
+        # The first photograph's plan is searched; later ones keep the plan made ahead,
+        # except the fourth (the photograph showed it no longer holds).
+        if hint is not None and len(hints) != 4:
+            return hint
+        return stroke(period + 0.001 * len(hints))
+
+    manager = GaitManager(ManagerConfig(total_steps=5), planner,
+                          plan_ahead=lambda period, spacing: stroke(period))
+    robot = ScriptedRobot(manager)
+    run(manager, robot, lambda t: 0.095, until=60)
+    assert manager.phase is Phase.DONE, manager.reason
+    assert hints[0] is None and all(h is not None for h in hints[1:])
+    assert manager.hints_taken == 3 and manager.hints_refused == 1
+    # Sent once per pause, ahead, while the robot takes the posture; twice where refused.
+    assert robot.step_sent_in == ['photograph'] + ['to_photograph'] * 2 + \
+        ['to_photograph', 'photograph'] + ['to_photograph']
+    assert robot.step_lengths == pytest.approx([0.096, 0.095, 0.095, 0.095, 0.099, 0.095])
+    assert robot.commands[:3] == ['photograph', 'walk 1', 'photograph']

@@ -59,6 +59,7 @@ predicted body advance, without a photograph. At most ``max_blind_steps`` blind 
 each other; after that the step must end in a pause that can photograph, or the planner refuses.
 """
 
+import copy
 import dataclasses
 import math
 
@@ -368,6 +369,21 @@ class FootfallPlanner:
         self._forecasts, self._turn_key = {}, None
         self._planned_once = False
         self.last_plan = None
+        self._view = None  # (nearest, farthest) hole centre of the last photograph (m)
+        # Everything above that plan() changes (restore() puts it back).
+        self._state_names = tuple(name for name in vars(self) if name not in (
+            'config', '_predict', '_offset_limits', '_offset_check', '_photograph_limits',
+            '_photograph_check', '_turn_hook', '_shares'))
+
+    def snapshot(self):
+        """The planner's state (hole map, heading, offsets, counters), for :meth:`restore`:
+        a plan made between the two leaves no trace (the node plans ahead with it)."""
+        return {name: copy.copy(getattr(self, name)) for name in self._state_names}
+
+    def restore(self, state):
+        """Return to a :meth:`snapshot`."""
+        for name, value in state.items():
+            setattr(self, name, copy.copy(value))
 
     @property
     def slip_bias_m(self):
@@ -431,6 +447,38 @@ class FootfallPlanner:
         if seen.size:
             # Ground is known up to half a period past the farthest hole seen.
             self._known_x = float(seen[-1] + period / 2)
+            self._view = (float(seen[0]), float(seen[-1]))
+
+    def expected_view(self, period_m):
+        """The holes the next photograph should show, from the carried map: those within the
+        last photograph's view once the planned step is walked, as far on as the foot slip of
+        the last photographs makes the map drift per step, and the field continued at
+        ``period_m`` to the far end of the view (where the last photograph saw beyond what
+        the map carries).
+
+        Parameters
+        ----------
+        period_m : float
+            Hole period (m).
+
+        Returns
+        -------
+        HolesObservation or None
+            Centres in the rows' coordinate (no heading: the last one holds); None before a
+            photograph, or when no walked plan is pending.
+        """
+        if self._view is None or self.last_plan is None or self._map_lo.size == 0:
+            return None
+        centres = 0.5 * (self._map_lo + self._map_hi) - self.last_plan.body_advance_m + \
+            self.slip_bias_m
+        nearest, farthest = self._view
+        seen = np.sort(centres[(centres >= nearest - period_m / 4) &
+                               (centres <= farthest + period_m / 4)])
+        if seen.size == 0:
+            return None
+        more = np.arange(1, int((farthest - seen[-1]) / period_m + 0.25) + 1)
+        return HolesObservation(centres_x=np.concatenate([seen, seen[-1] + period_m * more]),
+                                stamp_s=math.nan)
 
     def advance_map(self, body_advance_m):
         """Carry the hole map into the next footprint after the body moved forward (done by
@@ -464,7 +512,7 @@ class FootfallPlanner:
         turn = -(cfg.heading_gain * heading + cfg.heading_integral_gain * self._heading_sum)
         return float(np.clip(turn, -limit, limit))
 
-    def plan(self, period_m, spacing_m, holes, feet_x, blind=False, feet_y=None):
+    def plan(self, period_m, spacing_m, holes, feet_x, blind=False, feet_y=None, hint=None):
         """Plan the next step.
 
         Parameters
@@ -480,6 +528,12 @@ class FootfallPlanner:
             False): plan from the carried map alone.
         feet_y : array_like, shape (6,), optional
             Lateral foot positions (m), for the heading correction of the rows.
+        hint : Plan, optional
+            A plan made ahead for this pause (blind, from the carried map, on a
+            :meth:`snapshot`), whose stroke the robot may already have: with a photograph, it
+            is forecast again, with its own turn, against the fresh map, and taken when every
+            foot keeps ``preferred_margin_m`` and its pause can photograph; else the step is
+            searched as without it. The heading measured now then turns the next step.
 
         Returns
         -------
@@ -513,6 +567,8 @@ class FootfallPlanner:
         if fresh:
             turn = self._hold_heading(self._heading)
             self._photograph_turn = turn
+            if hint is not None:
+                turn = float(hint.turn_rad)  # the stroke made ahead, which the CPG may have
         else:
             turn = self._photograph_turn if cfg.turn_when_blind else 0.0
         self._forecasts = {}  # the predictor's state (the pause it starts from) moves on
@@ -541,6 +597,11 @@ class FootfallPlanner:
             holes = dataclasses.replace(holes, centres_x=centres)
             self._update_map(holes, width, period_m, reach_x=float(feet_x.min()), feet_x=feet_x)
             self._steps_since_photo = 0
+        if fresh and hint is not None:
+            checked = self._check_hint(hint, feet_x)
+            if checked is not None:
+                return self._adopt(dataclasses.replace(
+                    checked, turn_rad=turn, heading_rad=self._heading), blind=False)
         step = float(period_m)
         centred = (period_m - width) / 2 - cfg.foot_radius_m
         try:
@@ -575,12 +636,30 @@ class FootfallPlanner:
             raise ValueError(f'a blind step would land '
                              f'{np.max(plan.touchdowns_x_m) - self._known_x:.3f} m beyond the '
                              f'ground the last photograph showed')
-        offsets = plan.offsets_m
+        return self._adopt(plan, blind)
+
+    def _adopt(self, plan, blind):
+        """Make ``plan`` the one walked next."""
         self._blind_steps = self._blind_steps + 1 if blind else 0
-        self._turn = turn
-        self._offsets = offsets
+        self._turn = plan.turn_rad
+        self._offsets = plan.offsets_m
         self._planned_once = True
         self.last_plan = plan
+        return plan
+
+    def _check_hint(self, hint, feet_x):
+        """The hint's stroke forecast against the current map: the plan, or None when a
+        foot keeps less than ``preferred_margin_m`` or its pause cannot photograph."""
+        step = float(hint.step_length_m)
+        offsets = np.asarray(hint.offsets_m, dtype=float)
+        try:
+            moved, advance, earlier = self._forecast(step, self._offsets, offsets)
+        except ValueError:
+            return None
+        plan = self._evaluate(step, offsets, feet_x + moved, advance,
+                              earlier_x=_earlier_x(feet_x, earlier))
+        if not plan.photograph_next or plan.margins_m.min() < self.config.preferred_margin_m:
+            return None
         return plan
 
     def _search_steps(self, period, feet_x, centred, allow_blind):

@@ -17,9 +17,12 @@ The cycle (paper section 4.4, with the guards the paper lacked)::
 - A period outside the feasible range stops the robot before the holes. A sudden change of
   the period (beyond ``change_threshold_m`` from the last accepted one) is re-estimated from a
   fresh batch before it is believed.
-- PLAN: with the estimate accepted, ``hold`` sends the body back from the photograph posture
-  to the pause while the planner (:mod:`.footfall_planner`) chooses the step length, the
-  per-leg stroke offsets and the turn; COMMIT sends them, then ``walk``.
+- PLAN: with the estimate accepted, the planner (:mod:`.footfall_planner`) chooses the step
+  length, the per-leg stroke offsets and the turn while the robot keeps the posture; COMMIT
+  sends them, waits until the CPG reports them in effect (``confirm_stroke``), then sends
+  ``walk``, and the CPG levels the body during the step. With
+  ``return_while_planning`` (a CPG that returns to the pause before it walks), ``hold`` sends
+  the body back while the planner works instead.
 - A plan whose ``photograph_next`` is False ends in a pause that cannot take the photograph
   posture: the next step is planned blind (``planner(..., blind=True)``, from the last accepted
   period and the planner's carried hole map) and walked without a photograph.
@@ -34,6 +37,25 @@ import math
 import statistics
 
 from hexfft_interfaces import GaitCommand, GaitState
+
+STROKE_MATCH_M = 2e-6
+"""A reported step length or offset this close to the planned one is the planned one (m)."""
+STROKE_MATCH_RAD = 1e-6
+"""The same for the turn (rad)."""
+
+
+HINT_PERIOD_MATCH_M = 0.001
+"""A plan made ahead is checked only for an estimate this close to the period it was made
+with (m)."""
+
+
+def _stroke_of(plan):
+    """(step m, offsets tuple or None, turn rad or None) of a plan or a bare step length."""
+    offsets = getattr(plan, 'offsets_m', None)
+    turn = getattr(plan, 'turn_rad', None)
+    return (float(getattr(plan, 'step_length_m', plan)),
+            None if offsets is None else tuple(float(o) for o in offsets),
+            None if turn is None else float(turn))
 
 
 class Phase(enum.StrEnum):
@@ -109,14 +131,27 @@ class ManagerConfig:
     open_loop_step_m : float or None
         When set, the paper's open-loop baseline: this fixed step, no photographs, no estimates.
     command_settle_s : float
-        Delay between sending the step length and offsets and sending ``walk``.
+        Delay between sending the step length and offsets and sending ``walk`` when
+        ``confirm_stroke`` is False.
+    confirm_stroke : bool
+        Send ``walk`` only once the CPG reports (:meth:`GaitManager.on_stroke_applied`) the
+        planned step length, offsets and turn in effect: topics are not ordered against each
+        other, and the first tripod takes its stroke as it lifts, at once. A delay is no
+        guarantee: robot time can jump while a busy process catches up.
+    stroke_timeout_s : float
+        Longest wait for that report; then the robot stops.
+    return_while_planning : bool
+        Send ``hold`` as soon as the estimate is accepted, so the body returns to the pause
+        while the planner works; for a CPG that does not walk straight out of the photograph
+        posture (``walk_from_photograph`` false). False: the robot keeps the posture until
+        ``walk``, and the CPG levels the body during the step.
     """
 
     steps_per_photograph: int = 1
     total_steps: int = 0
-    settle_time_s: float = 0.1
+    settle_time_s: float = 0.07
     estimate_timeout_s: float = 1.5
-    min_estimates: int = 3
+    min_estimates: int = 2
     min_confidence: float = 0.5
     max_estimate_spread_m: float = 0.003
     change_threshold_m: float = 0.004
@@ -126,11 +161,14 @@ class ManagerConfig:
     transition_timeout_s: float = 5.0
     open_loop_step_m: float | None = None
     command_settle_s: float = 0.05
+    return_while_planning: bool = False
+    confirm_stroke: bool = True
+    stroke_timeout_s: float = 1.0
 
     def __post_init__(self):
         positive = ('settle_time_s', 'estimate_timeout_s', 'max_estimate_spread_m',
                     'change_threshold_m', 'camera_timeout_s', 'robot_timeout_s',
-                    'transition_timeout_s', 'command_settle_s')
+                    'transition_timeout_s', 'command_settle_s', 'stroke_timeout_s')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -167,12 +205,21 @@ class GaitManager:
         stops).
     on_standing : callable, optional
         Called when the robot stands still before a photograph (the node records the feet).
+    plan_ahead : callable, optional
+        ``plan_ahead(period_m, spacing_m)`` returning a plan made, without side effects, from
+        what the planner already knows (ValueError: none). Called while the robot takes the
+        photograph posture; its stroke is sent at once, and the plan goes to
+        ``planner(..., hint=plan)`` once the estimate is in, so a plan that still holds costs
+        the pause no planning and no wait for the CPG.
     """
 
-    def __init__(self, config, planner, on_standing=None):
+    def __init__(self, config, planner, on_standing=None, plan_ahead=None):
         self.config = config
         self._planner = planner
         self.on_standing = on_standing
+        self._plan_ahead = plan_ahead
+        self.hints_taken = 0
+        self.hints_refused = 0
         self.phase = Phase.WAIT_READY
         self.reason = 'waiting for the CPG to stand'
         self.gait_state = None
@@ -205,12 +252,21 @@ class GaitManager:
         self._posture_reached = None
         self._holes = None
         self._accepted = None
+        self._applied_stroke = None   # (step m, offsets (6,) m, turn rad) the CPG reports
+        self._committed = None        # the same, as planned (None where the plan has none)
+        self._commit_since = None     # robot time of the first update after the plan
+        self._gait_state_since = None # robot time the CPG's gait_state last changed
+        self._ahead_due = False       # plan ahead at the next update (the posture started)
+        self._hint = None             # (plan made ahead, its period) or None
+        self._sent_ahead = None       # the stroke sent ahead in this pause, as _committed
         self._actions = []
         self._started = None
 
     # ------------------------------------------------------------------ observations
     def on_gait_state(self, state, now):
         """The CPG node's ``gait_state``."""
+        if str(state) != self.gait_state:
+            self._gait_state_since = now
         self.gait_state = str(state)
         if self.phase is Phase.WALK and self.gait_state == GaitState.WALKING.value and \
                 not self._seen_walking:
@@ -268,6 +324,38 @@ class GaitManager:
         self._holes = holes
 
     # ------------------------------------------------------------------ driving
+    def on_stroke_applied(self, step_length_m, offsets_m, turn_rad, now):
+        """The stroke the CPG has in effect (it reports each one it applies).
+
+        Parameters
+        ----------
+        step_length_m : float
+        offsets_m : array_like, shape (6,)
+        turn_rad : float
+        now : float
+            Robot time (s).
+        """
+        self._applied_stroke = (float(step_length_m), tuple(float(o) for o in offsets_m),
+                                float(turn_rad))
+
+    def _stroke_mismatch(self):
+        """None when the CPG reports the committed stroke, else what differs (text)."""
+        if self._applied_stroke is None:
+            return 'no stroke report from the CPG'
+        step, offsets, turn = self._committed
+        applied_step, applied_offsets, applied_turn = self._applied_stroke
+        # The CPG reports to the micrometre (cpg/status rounds to 6 decimals).
+        if abs(applied_step - step) > STROKE_MATCH_M:
+            return f'the CPG has step {applied_step:.4f} m, planned {step:.4f} m'
+        if offsets is not None and max(abs(a - b) for a, b in zip(
+                applied_offsets, offsets, strict=True)) > STROKE_MATCH_M:
+            return (f'the CPG has offsets {[round(o, 4) for o in applied_offsets]} m, planned '
+                    f'{[round(o, 4) for o in offsets]} m')
+        if turn is not None and abs(applied_turn - turn) > STROKE_MATCH_RAD:
+            return (f'the CPG has turn {math.degrees(applied_turn):+.2f} deg, planned '
+                    f'{math.degrees(turn):+.2f} deg')
+        return None
+
     def start(self, now):
         """Begin (call once, with the current robot time)."""
         self._started = now
@@ -376,13 +464,21 @@ class GaitManager:
         if self.on_standing is not None:
             self.on_standing()
         self._posture_reached = None
+        self._hint, self._sent_ahead = None, None
+        self._ahead_due = self._plan_ahead is not None and bool(self.accepted_periods)
         self._emit('gait_command', GaitCommand.PHOTOGRAPH.value)
         self._enter(Phase.PHOTOGRAPH, now, 'taking the photograph posture')
 
     def _do_photograph(self, now):
+        if self._ahead_due:
+            # The photograph command went out with the last update: plan while the CPG moves.
+            self._ahead_due = False
+            self._make_hint()
         if self.gait_state == GaitState.PHOTOGRAPH.value:
-            self._posture_reached = now
-            self._mark('posture', now)
+            # When it arrived, not now: planning ahead may have kept this update waiting.
+            reached = self._gait_state_since if self._gait_state_since is not None else now
+            self._posture_reached = reached
+            self._mark('posture', reached)
             self._estimates = []
             self._enter(Phase.ESTIMATE, now, 'collecting estimates')
         elif self._timed_out(now, self.config.transition_timeout_s):
@@ -427,16 +523,38 @@ class GaitManager:
             return
         self._pending_change = None
         self._mark('accepted', now)
-        # Leave the photograph posture now and plan while the body returns (the plan needs
-        # only the estimate and where the feet stand, which the posture does not change).
-        self._emit('gait_command', GaitCommand.HOLD.value)
+        if self.config.return_while_planning:
+            # Leave the photograph posture now and plan while the body returns (the plan needs
+            # only the estimate and where the feet stand, which the posture does not change).
+            self._emit('gait_command', GaitCommand.HOLD.value)
         self._accepted = (period, spacing)
         self._enter(Phase.PLAN, now, f'period {period:.4f} m; planning the step')
+        if not self.config.return_while_planning:
+            self._do_plan(now)  # nothing to send first: plan in this update
+
+    def _make_hint(self):
+        period, spacing = self.accepted_periods[-1], self.accepted_spacings[-1]
+        try:
+            plan = self._plan_ahead(period, spacing)
+        except ValueError:
+            return  # no blind step possible: the photograph's plan is searched as before
+        self._hint = (plan, period)
+        self._sent_ahead = self._send_stroke(plan)
 
     def _do_plan(self, now):
         period, spacing = self._accepted
+        hint, self._hint = self._hint, None
+        if hint is not None and abs(hint[1] - period) > HINT_PERIOD_MATCH_M:
+            hint = None  # planned for another period (a sudden change)
         try:
-            plan = self._planner(period, spacing, self._holes)
+            if hint is None:
+                plan = self._planner(period, spacing, self._holes)
+            else:
+                plan = self._planner(period, spacing, self._holes, hint=hint[0])
+                if plan is hint[0] or _stroke_of(plan) == _stroke_of(hint[0]):
+                    self.hints_taken += 1
+                else:
+                    self.hints_refused += 1
         except ValueError as exc:
             self._stop(now, f'no safe step: {exc}')
             return
@@ -444,20 +562,32 @@ class GaitManager:
         self.accepted_spacings.append(spacing)
         self._commit(plan, now, f'period {period:.4f} m')
 
+    def _send_stroke(self, plan):
+        """Send the plan's step length, offsets and turn (what the plan has of them)."""
+        step, offsets, turn = stroke = _stroke_of(plan)
+        self._emit('step_length', step)
+        if offsets is not None:
+            self._emit('stroke_offsets', list(offsets))
+        if turn is not None:
+            self._emit('turn', turn)
+        return stroke
+
     def _commit(self, plan, now, why):
-        step = float(getattr(plan, 'step_length_m', plan))
+        self._committed = _stroke_of(plan)
+        step = self._committed[0]
         self.step_lengths.append(step)
         self.plans.append(plan)
-        self._emit('step_length', step)
-        offsets = getattr(plan, 'offsets_m', None)
-        if offsets is not None:
-            self._emit('stroke_offsets', [float(o) for o in offsets])
-        turn = getattr(plan, 'turn_rad', None)
-        if turn is not None:
-            self._emit('turn', float(turn))
-        # The CPG leaves the photograph posture by itself on ``walk``. Topics are not ordered
-        # against each other, so the walk follows the step and offsets after a short delay.
+        # A stroke sent ahead, during the posture, is not sent again once the CPG has it.
+        resend = self._committed != self._sent_ahead or self._stroke_mismatch() is not None
+        if resend:
+            self._send_stroke(plan)
+        self._sent_ahead = None
+        self._commit_since = None
+        # The CPG leaves the photograph posture by itself on ``walk``, once it has the stroke
+        # (_do_commit waits for its report).
         self._enter(Phase.COMMIT, now, f'{why}, step {step:.4f} m')
+        if not resend and self.config.confirm_stroke:
+            self._start_walk(now)  # the CPG reported this stroke already
 
     def _plan_blind(self, now):
         """Plan the next step without a photograph (the pause cannot take the posture)."""
@@ -474,8 +604,22 @@ class GaitManager:
         self._commit(plan, now, 'blind (this pause cannot photograph)')
 
     def _do_commit(self, now):
-        if self._timed_out(now, self.config.command_settle_s):
+        cfg = self.config
+        if self._commit_since is None:
+            # The plan was made in the update that entered COMMIT, whose ``now`` is from
+            # before the planner ran (seconds, on a first plan): wait from this update on.
+            self._commit_since = now
+        waited = now - self._commit_since
+        if not cfg.confirm_stroke:
+            if waited >= cfg.command_settle_s:
+                self._start_walk(now)
+            return
+        mismatch = self._stroke_mismatch()
+        if mismatch is None:
             self._start_walk(now)
+        elif waited > cfg.stroke_timeout_s:
+            self._stop(now, f'the CPG did not take the planned stroke within '
+                            f'{cfg.stroke_timeout_s:.2f} s ({mismatch}); not walking')
 
     def _start_walk(self, now, why=''):
         remaining = (self.config.total_steps - self.steps_done

@@ -5,6 +5,7 @@ boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes 
 """
 
 import collections
+import json
 import math
 import sys
 
@@ -56,7 +57,8 @@ class GaitManagerNode(Node):
         except (TypeError, ValueError) as exc:
             raise ValueError(f'gait_manager: bad parameter: {exc}') from exc
         self.manager = GaitManager(self._config, self._plan,
-                                   on_standing=self._planning.record_feet)
+                                   on_standing=self._planning.record_feet,
+                                   plan_ahead=self._plan_ahead if p['plan_ahead'] else None)
 
         self._command_pub = create_publisher(self, topics.GAIT_COMMAND)
         self._step_pub = create_publisher(self, topics.STEP_LENGTH)
@@ -77,7 +79,8 @@ class GaitManagerNode(Node):
                                (topics.HOLE_SPACING, self._on_spacing),
                                (topics.HOLE_CONFIDENCE, self._on_confidence),
                                (topics.HOLE_PERIOD, self._on_period),
-                               (topics.LINK_STATE, self._on_link_state)):
+                               (topics.LINK_STATE, self._on_link_state),
+                               (topics.CPG_STATUS, self._on_cpg_status)):
             create_subscription(self, spec, callback, callback_group=inputs)
         self._timer = self.create_timer(1.0 / rate, self._tick,
                                         callback_group=MutuallyExclusiveCallbackGroup())
@@ -88,9 +91,17 @@ class GaitManagerNode(Node):
             f'closed loop, hole periods {low:.3f}-{high:.3f} m'))
 
     # ------------------------------------------------------------------ planning
-    def _plan(self, period, spacing, holes, blind=False):
-        plan = self._planning.plan(period, spacing, holes, blind=blind)
-        self.get_logger().info(describe_plan(plan, self._planning.planner.map_drift_m))
+    def _plan(self, period, spacing, holes, blind=False, hint=None):
+        plan = self._planning.plan(period, spacing, holes, blind=blind, hint=hint)
+        taken = ' (the plan made ahead holds)' if hint is not None and \
+            plan.step_length_m == hint.step_length_m and \
+            np.array_equal(plan.offsets_m, hint.offsets_m) else ''
+        self.get_logger().info(describe_plan(plan, self._planning.planner.map_drift_m) + taken)
+        return plan
+
+    def _plan_ahead(self, period, spacing):
+        plan = self._planning.plan_ahead(period, spacing)
+        self.get_logger().debug('planned ahead: ' + describe_plan(plan, 0.0))
         return plan
 
     # ------------------------------------------------------------------ boundary
@@ -143,6 +154,20 @@ class GaitManagerNode(Node):
             spacing_m=float(spacing) if spacing is not None else float('nan'),
             confidence=float(self._latest['confidence']),
             stamp_s=holes.stamp_s))
+
+    def _on_cpg_status(self, msg):
+        try:
+            status = json.loads(msg.data)
+            stroke = (float(status['step_length_m']),
+                      [float(o) for o in status['stroke_offsets_m']],
+                      float(status['turn_rad']))
+            if len(stroke[1]) != 6:
+                raise ValueError(f'{len(stroke[1])} stroke offsets, expected 6')
+        except (TypeError, ValueError, KeyError) as exc:
+            self.get_logger().warning(f'ignoring cpg/status without a stroke: {exc!r}',
+                                      throttle_duration_sec=5.0)
+            return
+        self._post(self.manager.on_stroke_applied, *stroke, self._now())
 
     def _on_link_state(self, msg):
         self._post(self.manager.on_link_state, msg.data == 'up', self._now())

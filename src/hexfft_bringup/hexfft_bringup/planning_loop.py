@@ -94,7 +94,8 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
     twin = build_twin(params)
     planning = TwinPlanner(twin, planner_config(params, twin))
     manager = GaitManager(manager_config(params, twin), planning.plan,
-                          on_standing=planning.record_feet)
+                          on_standing=planning.record_feet,
+                          plan_ahead=planning.plan_ahead if params['plan_ahead'] else None)
     cpg = build_twin(params)  # the CPG node's controller, ticked
     sim = build_simulation(period_override_m=spacing_m, noise=True, seed=seed,
                            initial_q=cpg.ready_q, holes_override=holes)
@@ -130,6 +131,9 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
                 if action.kind == 'step_length' and plan_time_s > 0:
                     busy_until = t + plan_time_s
                 _apply(cpg, action, pending)
+                if action.kind in _STROKE_PIECES:  # cpg_node reports each stroke it applies
+                    manager.on_stroke_applied(cpg.step_length, cpg.stroke_offsets,
+                                              cpg.turn_per_step, t)
         robot.set_command(cpg.tick())
         robot.advance(DT_S)
         t += DT_S
@@ -142,7 +146,11 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         'footfalls_in_holes': summary['footfalls_in_holes'],
         'min_margin_m': summary['min_margin_m'], 'blind_steps': manager.blind_steps,
         'step_lengths_m': [round(s, 5) for s in manager.step_lengths],
-        'photograph_fallbacks': cpg.photograph_fallbacks, 'robot_time_s': round(t, 2),
+        'photograph_fallbacks': cpg.photograph_fallbacks,
+        'blend_fallbacks': cpg.blend_fallbacks, 'robot_time_s': round(t, 2),
+        'plans_ahead_taken': manager.hints_taken, 'plans_ahead_refused': manager.hints_refused,
+        'median_photograph_pause_s': (round(float(np.median(manager.photograph_pauses)), 3)
+                                      if manager.photograph_pauses else None),
         'unsafe': [{'t_s': round(f[0], 2), 'leg': int(f[1]), 'x_m': round(f[2], 4),
                     'margin_m': round(f[6], 4)} for f in falls[falls[:, 5] > 0]],
     }
@@ -247,8 +255,12 @@ def main(argv=None):
                              'and the real pipeline')
     parser.add_argument('--holes', type=int, help='holes in the field (default: the world '
                                                   "file's count)")
+    parser.add_argument('--plan-time', type=float, default=0.3, metavar='S',
+                        help='robot time each plan takes (default 0.3 s)')
     parser.add_argument('--verbose', action='store_true', help='print states and plans')
     args = parser.parse_args(argv)
+    if not (math.isfinite(args.plan_time) and args.plan_time >= 0):
+        parser.error('--plan-time must be >= 0 s')
     overrides = dict(item.split('=', 1) for item in args.set)
     overrides = {name: yaml.safe_load(value) for name, value in overrides.items()}
     if args.no_phase_correction:
@@ -257,6 +269,7 @@ def main(argv=None):
     failed = False
     for spacing in args.spacing:
         result = walk(spacing, args.steps, seed=args.seed, params=params,
+                      plan_time_s=args.plan_time,
                       log=print if args.verbose else None, perception=args.perception,
                       holes=args.holes)
         print(json.dumps(result), flush=True)

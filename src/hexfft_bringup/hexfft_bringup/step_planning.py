@@ -20,9 +20,9 @@ from .gait_manager import ManagerConfig
 GAIT_MANAGER_PARAMETERS = {
     'steps_per_photograph': 1,
     'total_steps': 0,
-    'settle_time_s': 0.1,
+    'settle_time_s': 0.07,
     'estimate_timeout_s': 1.5,
-    'min_estimates': 3,
+    'min_estimates': 2,
     'min_confidence': 0.5,
     'max_estimate_spread_m': 0.003,
     'change_threshold_m': 0.004,
@@ -31,6 +31,7 @@ GAIT_MANAGER_PARAMETERS = {
     'camera_timeout_s': 0.5,
     'robot_timeout_s': 0.5,
     'transition_timeout_s': 5.0,
+    'stroke_timeout_s': 1.0,
     'update_rate_hz': 50.0,
     'phase_correction': True,
     'open_loop_step_m': 0.0,
@@ -54,6 +55,7 @@ GAIT_MANAGER_PARAMETERS = {
     'heading_hold': True,
     'heading_gain': 1.0,
     'turn_when_blind': True,
+    'plan_ahead': True,
     'heading_integral_gain': 0.1,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
@@ -103,7 +105,10 @@ def manager_config(p, twin):
         camera_timeout_s=float(p['camera_timeout_s']),
         robot_timeout_s=float(p['robot_timeout_s']),
         transition_timeout_s=float(p['transition_timeout_s']),
+        stroke_timeout_s=float(p['stroke_timeout_s']),
         open_loop_step_m=float(p['open_loop_step_m']) or None,
+        # The twin has the CPG node's configuration: whether its walk leaves the posture.
+        return_while_planning=not twin.config.walk_from_photograph,
     )
 
 
@@ -263,18 +268,38 @@ class TwinPlanner:
             feet = self._twin.model.forward_kinematics(self._q)
             self._feet_x, self._feet_y = feet[:, 0].copy(), feet[:, 1].copy()
 
-    def plan(self, period, spacing, holes, blind=False):
-        """The plan of the next step (:meth:`FootfallPlanner.plan` from where the feet stand);
-        ValueError when it cannot plan one."""
+    def plan(self, period, spacing, holes, blind=False, hint=None):
+        """The plan of the next step (:meth:`FootfallPlanner.plan` from where the feet stand,
+        with its ``hint``); ValueError when it cannot plan one."""
         if self._feet_x is None:
             self.record_feet()  # joint feedback may have come after the robot stood
         if self._feet_x is None:
             raise ValueError('no joint feedback from the robot: the feet are not known')
         plan = self.planner.plan(period, spacing, holes, self._feet_x, blind=blind,
-                                 feet_y=self._feet_y)
+                                 feet_y=self._feet_y, hint=hint)
         self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m),
                                         float(plan.turn_rad))
         return plan
+
+    def plan_ahead(self, period, spacing):
+        """The plan this pause's photograph is expected to give, made without changing
+        anything: the ``hint`` for :meth:`plan` once the photograph is in (made while the
+        robot takes the posture, so the plan after the photograph is usually only a check).
+
+        It plans from the photograph the carried map predicts
+        (:meth:`FootfallPlanner.expected_view`), as the photograph's own plan would; with no
+        such prediction, blind. ValueError when it cannot plan. The predictions it made stay
+        in the twin's cache, so checking the hint is quick.
+        """
+        planner = self.planner
+        state, pause, turn = planner.snapshot(), self._pause_state, self._twin.turn_per_step
+        try:
+            expected = planner.expected_view(period)
+            return self.plan(period, spacing, expected, blind=expected is None)
+        finally:
+            self.planner.restore(state)
+            self._pause_state = pause
+            self._twin.set_turn(turn)
 
 
 def describe_plan(plan, map_drift_m):
