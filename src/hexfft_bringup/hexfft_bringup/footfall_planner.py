@@ -529,8 +529,9 @@ class FootfallPlanner:
         feet_y : array_like, shape (6,), optional
             Lateral foot positions (m), for the heading correction of the rows.
         hint : Plan, optional
-            A plan made ahead for this pause (blind, from the carried map, on a
-            :meth:`snapshot`), whose stroke the robot may already have: with a photograph, it
+            A plan made ahead for this pause (on a :meth:`snapshot`, from the
+            :meth:`expected_view` or blind), whose stroke the robot may already have: with a
+            photograph, it
             is forecast again, with its own turn, against the fresh map, and taken when every
             foot keeps ``preferred_margin_m`` and its pause can photograph; else the step is
             searched as without it. The heading measured now then turns the next step.

@@ -42,8 +42,6 @@ STROKE_MATCH_M = 2e-6
 """A reported step length or offset this close to the planned one is the planned one (m)."""
 STROKE_MATCH_RAD = 1e-6
 """The same for the turn (rad)."""
-
-
 HINT_PERIOD_MATCH_M = 0.001
 """A plan made ahead is checked only for an estimate this close to the period it was made
 with (m)."""
@@ -202,7 +200,8 @@ class GaitManager:
         ``planner(period_m, spacing_m, holes)`` returning the step length (m) or a plan with
         ``step_length_m`` and ``offsets_m`` (:class:`~.footfall_planner.Plan`); ``holes`` is
         the latest ``HolesObservation`` (or None). Raise ValueError to refuse (the robot
-        stops).
+        stops). It is also called with ``blind=True`` (no photograph) and, with
+        ``plan_ahead``, with ``hint=`` the plan made ahead.
     on_standing : callable, optional
         Called when the robot stands still before a photograph (the node records the feet).
     plan_ahead : callable, optional
@@ -537,7 +536,7 @@ class GaitManager:
         try:
             plan = self._plan_ahead(period, spacing)
         except ValueError:
-            return  # no blind step possible: the photograph's plan is searched as before
+            return  # nothing to plan ahead with: the photograph's plan is searched as before
         self._hint = (plan, period)
         self._sent_ahead = self._send_stroke(plan)
 
