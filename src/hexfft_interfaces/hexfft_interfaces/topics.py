@@ -91,7 +91,9 @@ STEP_COUNT = TopicSpec(
     'Completed gait cycles since the CPG node started.')
 CPG_STATUS = TopicSpec(
     'cpg/status', String, qos.LATCHED, 'JSON object',
-    'CPG diagnostics: step length and a, feasible range, overruns, clamp counts.')
+    'CPG diagnostics: the stroke in effect (step length, a, offsets, turn; published again '
+    'each time one is applied, and the gait manager sends `walk` only once it reports the '
+    'planned one), feasible range, overruns, clamp counts.')
 JOINT_COMMANDS = TopicSpec(
     'joint_commands', JointState, qos.COMMAND, 'rad, 18 joints, 100 Hz',
     'Commanded joint angles from the CPG node.')
