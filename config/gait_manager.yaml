@@ -92,6 +92,12 @@ gait_manager:
     # the step is searched as before). This takes planning out of the pause.
     plan_ahead: true
     heading_integral_gain: 0.1
+    # Plan in a child process (planning_process.py): a search of seconds then does not hold
+    # the interpreter lock the CPG, the bridge and the executors need (in-process, the HEXA
+    # held on its watchdog during first plans). A plan longer than planning_timeout_s (s), or
+    # a child that died, stops the robot.
+    planning_process: true
+    planning_timeout_s: 120.0
     # > 0: the paper's open-loop baseline with this fixed step, no photographs.
     open_loop_step_m: 0.0
     # CPG parameters and HEXA model the touchdown prediction uses (empty: config/cpg.yaml and

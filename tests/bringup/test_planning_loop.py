@@ -35,3 +35,13 @@ def test_the_real_pipeline_on_rendered_frames_measures_the_holes_within_a_millim
 def test_perception_choice_is_checked():
     with pytest.raises(ValueError, match='perception'):
         planning_loop.walk(0.11, 1, perception='lidar')
+
+
+def test_the_planner_in_its_own_process_plans_what_it_plans_in_this_one():
+    here = planning_loop.walk(0.095, 2, seed=2)
+    child = planning_loop.walk(0.095, 2, seed=2, planning_process=True)
+    assert child['outcome'] == 'done', child['reason']
+    assert child['step_lengths_m'] == here['step_lengths_m']
+    assert child['footfalls'] == here['footfalls']
+    assert child['min_margin_m'] == here['min_margin_m']
+    assert child['plans_ahead_taken'] == here['plans_ahead_taken']

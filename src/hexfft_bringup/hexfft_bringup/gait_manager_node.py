@@ -22,6 +22,7 @@ from hexfft_interfaces.stamps import stamp_to_seconds
 
 from .footfall_planner import HolesObservation
 from .gait_manager import Estimate, GaitManager, Phase
+from .planning_process import PlanningProcess
 from .step_planning import (
     GAIT_MANAGER_PARAMETERS,
     TwinPlanner,
@@ -50,12 +51,17 @@ class GaitManagerNode(Node):
         try:
             self._twin = build_twin(p)
             self._config = manager_config(p, self._twin)
-            self._planning = TwinPlanner(self._twin, planner_config(p, self._twin))
+            planning = TwinPlanner(self._twin, planner_config(p, self._twin))
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
                 raise ValueError(f'update_rate_hz must be positive, got {rate}')
+            timeout = float(p['planning_timeout_s'])
+            if not (math.isfinite(timeout) and timeout > 0):
+                raise ValueError(f'planning_timeout_s must be positive, got {timeout}')
         except (TypeError, ValueError) as exc:
             raise ValueError(f'gait_manager: bad parameter: {exc}') from exc
+        # Validated above in this process; the child builds the same planner from ``p``.
+        self._planning = PlanningProcess(p, timeout) if p['planning_process'] else planning
         self.manager = GaitManager(self._config, self._plan,
                                    on_standing=self._planning.record_feet,
                                    plan_ahead=self._plan_ahead if p['plan_ahead'] else None)
@@ -96,7 +102,10 @@ class GaitManagerNode(Node):
         taken = ' (the plan made ahead holds)' if hint is not None and \
             plan.step_length_m == hint.step_length_m and \
             np.array_equal(plan.offsets_m, hint.offsets_m) else ''
-        self.get_logger().info(describe_plan(plan, self._planning.planner.map_drift_m) + taken)
+        drift = getattr(self._planning, 'map_drift_m', None)
+        if drift is None:
+            drift = self._planning.planner.map_drift_m
+        self.get_logger().info(describe_plan(plan, drift) + taken)
         return plan
 
     def _plan_ahead(self, period, spacing):
@@ -192,6 +201,11 @@ class GaitManagerNode(Node):
                     self.get_logger().warning(action.value)
                 else:
                     self.get_logger().info(action.value)
+
+    def destroy_node(self):
+        if isinstance(self._planning, PlanningProcess):
+            self._planning.close()
+        return super().destroy_node()
 
     @property
     def finished(self):

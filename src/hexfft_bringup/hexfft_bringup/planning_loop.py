@@ -35,6 +35,7 @@ from hexfft_interfaces.gait import GaitCommand
 
 from .footfall_planner import HolesObservation
 from .gait_manager import Estimate, GaitManager, Phase
+from .planning_process import PlanningProcess
 from .simulation import build_simulation
 from .step_planning import (
     GAIT_MANAGER_PARAMETERS,
@@ -64,7 +65,7 @@ def gait_manager_parameters(path=None, overrides=None):
 
 
 def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
-         log=None, perception='truth', holes=None):
+         log=None, perception='truth', holes=None, planning_process=False):
     """Walk ``steps`` on a uniform field of period ``spacing_m``; returns a summary dict.
 
     Parameters
@@ -86,13 +87,27 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         The stand-in (true holes with small noise) or the rendered camera and real pipeline.
     holes : int, optional
         Holes in the field (default: the world file's count).
+    planning_process : bool
+        Plan in a child process (:class:`~.planning_process.PlanningProcess`), as the node does
+        by default; the plans are the same.
     """
     if perception not in ('truth', 'camera'):
         raise ValueError(f"perception must be 'truth' or 'camera', got {perception!r}")
     params = dict(gait_manager_parameters() if params is None else params)
     params['total_steps'] = int(steps)
     twin = build_twin(params)
-    planning = TwinPlanner(twin, planner_config(params, twin))
+    planning = PlanningProcess(params) if planning_process else \
+        TwinPlanner(twin, planner_config(params, twin))
+    try:
+        return _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes,
+                     twin, planning)
+    finally:
+        if planning_process:
+            planning.close()
+
+
+def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes, twin,
+          planning):
     manager = GaitManager(manager_config(params, twin), planning.plan,
                           on_standing=planning.record_feet,
                           plan_ahead=planning.plan_ahead if params['plan_ahead'] else None)

@@ -57,6 +57,8 @@ GAIT_MANAGER_PARAMETERS = {
     'turn_when_blind': True,
     'plan_ahead': True,
     'heading_integral_gain': 0.1,
+    'planning_process': True,
+    'planning_timeout_s': 120.0,
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
     'hexa_model_file': '',

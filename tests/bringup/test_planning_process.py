@@ -1,0 +1,69 @@
+"""The planner's child process: start-up errors, the planner's refusals and a dead child reach
+the gait manager as ValueError (it stops the robot); planner bugs as RuntimeError."""
+
+import os
+import signal
+
+import pytest
+
+from hexfft_bringup.planning_loop import gait_manager_parameters
+from hexfft_bringup.planning_process import PlanningProcess
+from hexfft_bringup.step_planning import TwinPlanner, build_twin, planner_config
+
+
+@pytest.fixture
+def planning():
+    process = PlanningProcess(gait_manager_parameters(), timeout_s=60.0)
+    yield process
+    process.close()
+
+
+def _ready_joints():
+    return build_twin(gait_manager_parameters()).ready_q
+
+
+def test_a_bad_configuration_fails_at_start_saying_why(tmp_path):
+    params = gait_manager_parameters()
+    params['cpg_params_file'] = str(tmp_path / 'missing.yaml')
+    process = PlanningProcess(params, timeout_s=60.0)
+    try:
+        with pytest.raises(ValueError, match='could not start.*missing.yaml'):
+            process.wait_ready()
+    finally:
+        process.close()
+
+
+def test_the_planners_refusal_is_a_value_error(planning):
+    with pytest.raises(ValueError, match='no joint feedback'):
+        planning.plan(0.095, 0.06, None, blind=True)
+
+
+def test_a_refusal_in_the_child_is_the_in_process_refusal(planning):
+    # The equality of real plans is tested on a walk (test_planning_loop.py); here a blind
+    # plan with no photograph yet, which the planner refuses.
+    params = gait_manager_parameters()
+    twin = build_twin(params)
+    here = TwinPlanner(twin, planner_config(params, twin))
+    for planner in (here, planning):
+        planner.set_joints(twin.ready_q)
+        planner.record_feet()
+    with pytest.raises(ValueError, match='beyond the ground') as in_process:
+        here.plan(0.095, 0.06, None, blind=True)
+    with pytest.raises(ValueError) as in_child:
+        planning.plan(0.095, 0.06, None, blind=True)
+    assert str(in_child.value) == str(in_process.value)
+
+
+def test_a_dead_child_is_a_value_error_not_a_hang(planning):
+    planning.wait_ready()
+    os.kill(planning.pid, signal.SIGKILL)
+    planning.set_joints(_ready_joints())
+    with pytest.raises(ValueError, match='planning process ended'):
+        planning.plan(0.095, 0.06, None, blind=True)
+    planning.close()
+    planning.close()  # idempotent
+
+
+def test_the_timeout_must_be_positive():
+    with pytest.raises(ValueError, match='timeout_s'):
+        PlanningProcess(gait_manager_parameters(), timeout_s=0.0)
