@@ -228,6 +228,15 @@ def test_walk_from_the_photograph_posture_returns_first_where_the_blend_leaves_t
     assert controller.status()['blend_fallbacks'] == 1
     walk_until_paused(controller, 1)
     assert controller.step_count == 2
+    # One refused blend does not refuse the next: this photograph's walk blends again.
+    controller.command('photograph')
+    while controller.state_name != 'photograph':
+        controller.tick()
+    controller.command('walk', 1)
+    assert controller.state_name == 'walking', controller.state_name
+    assert controller.status()['blend_fallbacks'] == 1
+    walk_until_paused(controller, 1)
+    assert controller.step_count == 3
 
 
 def test_photograph_fallback_steps_to_ready_when_the_pause_cannot_pitch(model):

@@ -987,14 +987,18 @@ class GaitController:
         twin = self._clone()
         twin._blend_elapsed = 0.0
         twin._resume_cpg()
-        while twin._blend_elapsed is not None:
+        before = twin.blend_fallbacks  # the copy carries this controller's count
+        # The blend ends after photograph_time, or at the pause of a step as short as it.
+        for _ in range(math.ceil(self.config.photograph_time / self.dt) + 2):
             twin.tick()
-            if twin.blend_fallbacks:
-                self.blend_fallbacks += 1
-                self.last_error = ('walk from the photograph posture infeasible (joint limits), '
-                                   'returned to the pause first')
-                return False
-        return True
+            if twin.blend_fallbacks > before:
+                break
+            if twin._blend_elapsed is None or twin.state_name != WALKING:
+                return True
+        self.blend_fallbacks += 1
+        self.last_error = ('walk from the photograph posture infeasible (joint limits), '
+                           'returned to the pause first')
+        return False
 
     def _blend_from_photograph(self, q):
         """Joints ``q`` of the level walk, with the body still a fraction of the way to the
@@ -1111,6 +1115,8 @@ class GaitController:
                 if self._steps_left <= 0:
                     self._pause_requested = True
             if self._pause_requested:
+                # A blend as long as the step ends here: the pause is level by construction.
+                self._blend_elapsed = None
                 q, then = self._pause_at_handover()
                 out = self._finish(q)
                 self._on_paused(then)
