@@ -25,11 +25,10 @@ from .gait_manager import Estimate, GaitManager, Phase
 from .planning_process import PlanningProcess
 from .step_planning import (
     GAIT_MANAGER_PARAMETERS,
-    TwinPlanner,
+    build_planner,
     build_twin,
     describe_plan,
     manager_config,
-    planner_config,
 )
 
 _PARAMETERS = GAIT_MANAGER_PARAMETERS
@@ -51,7 +50,7 @@ class GaitManagerNode(Node):
         try:
             self._twin = build_twin(p)
             self._config = manager_config(p, self._twin)
-            planning = TwinPlanner(self._twin, planner_config(p, self._twin))
+            planning = build_planner(p, self._twin)
             rate = float(p['update_rate_hz'])
             if not (math.isfinite(rate) and rate > 0):
                 raise ValueError(f'update_rate_hz must be positive, got {rate}')
@@ -94,7 +93,7 @@ class GaitManagerNode(Node):
         self.get_logger().info('gait manager ready: ' + (
             f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
             if self._config.open_loop_step_m else
-            f'closed loop, hole periods {low:.3f}-{high:.3f} m'))
+            f'closed loop, hole periods {low:.3f}-{high:.3f} m; {planning.limits_loaded}'))
 
     # ------------------------------------------------------------------ planning
     def _plan(self, period, spacing, holes, blind=False, hint=None):

@@ -39,10 +39,9 @@ from .planning_process import PlanningProcess
 from .simulation import build_simulation
 from .step_planning import (
     GAIT_MANAGER_PARAMETERS,
-    TwinPlanner,
+    build_planner,
     build_twin,
     manager_config,
-    planner_config,
 )
 
 DT_S = 0.01             # CPG tick (s)
@@ -97,7 +96,7 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
     params['total_steps'] = int(steps)
     twin = build_twin(params)
     planning = PlanningProcess(params) if planning_process else \
-        TwinPlanner(twin, planner_config(params, twin))
+        build_planner(params, twin)
     try:
         return _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes,
                      twin, planning)

@@ -16,14 +16,14 @@ import traceback
 
 import numpy as np
 
-from .step_planning import TwinPlanner, build_twin, planner_config
+from .step_planning import build_planner, build_twin
 
 
 def _serve(conn, parameters):
     """The child: a TwinPlanner of ``parameters``, answering requests until ``stop``."""
     try:
         twin = build_twin(parameters)
-        planning = TwinPlanner(twin, planner_config(parameters, twin))
+        planning = build_planner(parameters, twin)
     except Exception as exc:  # noqa: BLE001 -- reported to the parent, which raises it
         conn.send(('value_error', f'the planning process could not start: {exc}'))
         return

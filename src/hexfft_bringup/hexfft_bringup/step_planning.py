@@ -6,10 +6,15 @@ twin of the CPG controller (pure: no rclpy).
 from the YAML file, without ROS.
 """
 
+import hashlib
+import json
 import math
+import pathlib
 
 import numpy as np
+import yaml
 
+from hexfft_cpg.config import config_path, load_yaml
 from hexfft_cpg.controller import GaitController, PausedState
 from hexfft_cpg.kinematics import load_hexa_model
 
@@ -59,6 +64,8 @@ GAIT_MANAGER_PARAMETERS = {
     'heading_integral_gain': 0.1,
     'planning_process': True,
     'planning_timeout_s': 120.0,
+    # Precomputed offset limits (offset_limits_file, below; empty: config/offset_limits.yaml).
+    'offset_limits_file': '',
     # The CPG parameters the touchdown prediction uses (must match the CPG node's).
     'cpg_params_file': '',
     'hexa_model_file': '',
@@ -158,7 +165,7 @@ class TwinPlanner:
     config : PlannerConfig
     """
 
-    def __init__(self, twin, config):
+    def __init__(self, twin, config, limits_key=None, limits_file=None):
         self._twin = twin
         self.planner = FootfallPlanner(
             config, self._predict, offset_limits=self._offset_limits,
@@ -166,6 +173,11 @@ class TwinPlanner:
             photograph_check=self._can_photograph, turn_hook=self._set_twin_turn,
             step_shares=self._step_shares)
         self._limits_cache = {}
+        self.limits_key = limits_key
+        self.limits_loaded = 'no table'
+        """What :meth:`load_limits` did with ``limits_file`` (for the node's start-up log)."""
+        if limits_file is not None:
+            self.load_limits(limits_file)
         self._shares_cache = {}
         self._pause_state = 'ready'  # where the next walk starts, for the prediction
         self._q = None
@@ -258,6 +270,44 @@ class TwinPlanner:
         return tuple((1 - weight) * a + weight * b
                      for a, b in zip(ends[0], ends[1], strict=True))
 
+    def _limits_indices(self):
+        steps = self._twin.step_range
+        return range(math.floor((steps.maximum - steps.minimum) / self._LIMITS_GRID_M) + 2)
+
+    def fill_limits(self):
+        """Find the offset limits at every grid step length (~15 s) and return them as a
+        table for :meth:`load_limits` (plain Python, YAML-ready)."""
+        steps = self._twin.step_range
+        for check in (self._check_stroke, self._check_photograph):
+            for index in self._limits_indices():
+                self._cached_limits(check, steps.minimum + index * self._LIMITS_GRID_M)
+        return {'key': self.limits_key, 'grid_m': self._LIMITS_GRID_M,
+                'limits': {name: [[[round(float(v), 6) for v in side] for side in
+                                   self._limits_cache[(name, index)]]
+                                  for index in self._limits_indices()]
+                           for name in ('_check_stroke', '_check_photograph')}}
+
+    def load_limits(self, path):
+        """Take the offset limits of a table written by :meth:`fill_limits` when it was made
+        for this twin (same ``limits_key``); otherwise they are found when first needed.
+        Returns (and keeps in :attr:`limits_loaded`) what happened, for a log line."""
+        path = pathlib.Path(path)
+        if not path.is_file():
+            self.limits_loaded = f'no table at {path}'
+        else:
+            table = load_yaml(path)
+            if self.limits_key is None or table.get('key') != self.limits_key or \
+                    table.get('grid_m') != self._LIMITS_GRID_M:
+                self.limits_loaded = (f'{path} is for another CPG configuration or model '
+                                      f'(regenerate: python -m hexfft_bringup.step_planning)')
+            else:
+                for name, rows in table['limits'].items():
+                    for index, (lower, upper) in enumerate(rows):
+                        self._limits_cache[(name, index)] = (np.asarray(lower, dtype=float),
+                                                             np.asarray(upper, dtype=float))
+                self.limits_loaded = f'offset limits from {path}'
+        return self.limits_loaded
+
     def _offset_limits(self, step_length):
         return self._cached_limits(self._check_stroke, step_length)
 
@@ -304,6 +354,39 @@ class TwinPlanner:
             self._twin.set_turn(turn)
 
 
+LIMITS_TABLE_VERSION = 1
+"""Part of the offset-limits key: raise it when the CPG's stroke or photograph checks change
+(``test_the_shipped_offset_limits_are_those_of_the_shipped_cpg`` recomputes some entries)."""
+
+
+def limits_key(p, twin):
+    """The key of the twin's offset limits: the CPG configuration, the HEXA model file and
+    :data:`LIMITS_TABLE_VERSION` (hex digest, 16 characters)."""
+    model_file = pathlib.Path(p['hexa_model_file'] or config_path('hexa.yaml'))
+    text = json.dumps({'version': LIMITS_TABLE_VERSION, 'controller': repr(twin.config),
+                       'model': hashlib.sha256(model_file.read_bytes()).hexdigest()},
+                      sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def limits_file(p):
+    """The offset-limits table of the parameters (``offset_limits_file``; empty: the
+    configuration directory's ``offset_limits.yaml``, None when there is none)."""
+    if p.get('offset_limits_file'):
+        return pathlib.Path(p['offset_limits_file'])
+    try:
+        return config_path('offset_limits.yaml')
+    except FileNotFoundError:
+        return None
+
+
+def build_planner(p, twin):
+    """The :class:`TwinPlanner` of the parameters, with the precomputed offset limits that
+    match its twin (a first plan then skips ~1 s of bisections per 5 mm of step)."""
+    return TwinPlanner(twin, planner_config(p, twin), limits_key=limits_key(p, twin),
+                       limits_file=limits_file(p))
+
+
 def describe_plan(plan, map_drift_m):
     """One log line for a plan."""
     margins = ', '.join(f'{m * 1e3:.0f}' if np.isfinite(m) else '-' for m in plan.margins_m)
@@ -313,3 +396,38 @@ def describe_plan(plan, map_drift_m):
             f'{np.round(plan.offsets_m * 1e3, 1).tolist()} mm, margins [{margins}] mm, turn '
             f'{math.degrees(plan.turn_rad):+.2f} deg{heading}, map drift '
             f'{map_drift_m * 1e3:+.1f} mm{"" if plan.photograph_next else "; next step blind"}')
+
+
+def main(argv=None):
+    """``python -m hexfft_bringup.step_planning [--cpg FILE] [--model FILE] [--output FILE]``:
+    write the offset-limits table of a CPG configuration (default: the shipped one, to
+    ``config/offset_limits.yaml``)."""
+    import argparse
+    import time
+
+    parser = argparse.ArgumentParser(
+        prog='python -m hexfft_bringup.step_planning',
+        description='Precompute the footfall planner\'s offset limits for a CPG configuration.')
+    parser.add_argument('--cpg', default='', help='CPG parameters (default config/cpg.yaml)')
+    parser.add_argument('--model', default='', help='HEXA model (default config/hexa.yaml)')
+    parser.add_argument('--output', default='', help='table file (default: '
+                        'config/offset_limits.yaml beside config/cpg.yaml)')
+    args = parser.parse_args(argv)
+    p = dict(GAIT_MANAGER_PARAMETERS, cpg_params_file=args.cpg, hexa_model_file=args.model)
+    twin = build_twin(p)
+    planner = TwinPlanner(twin, planner_config(p, twin), limits_key=limits_key(p, twin))
+    started = time.perf_counter()
+    table = planner.fill_limits()
+    output = pathlib.Path(args.output or config_path('cpg.yaml').with_name('offset_limits.yaml'))
+    header = ('# Offset limits of the footfall planner (hexfft_bringup.step_planning), per 5 mm\n'
+              '# of step length from the CPG\'s minimum: [lower (6), upper (6)] m per leg.\n'
+              '# Generated by `python -m hexfft_bringup.step_planning`; used only while `key`\n'
+              '# matches the CPG configuration and HEXA model.\n')
+    output.write_text(header + yaml.safe_dump(table, default_flow_style=None, sort_keys=False))
+    print(f'{output}: {len(table["limits"]["_check_stroke"])} step lengths, key '
+          f'{table["key"]}, {time.perf_counter() - started:.1f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
