@@ -13,6 +13,11 @@ gait_manager:
     # frame, 67 ms at 15 Hz, of every pause), how good, how close to each other.
     estimate_timeout_s: 1.5
     min_estimates: 2
+    # Once a period is accepted, this many estimates suffice when each lies within
+    # known_period_tolerance_m (m) of it (the accepted median is the other vote; one frame less
+    # per pause); a farther one is collected to min_estimates, and a sudden change confirmed.
+    known_period_estimates: 1
+    known_period_tolerance_m: 0.001
     min_confidence: 0.5
     max_estimate_spread_m: 0.003
     # A period this far from the last accepted one is a sudden change, confirmed by a new batch.
@@ -104,3 +109,6 @@ gait_manager:
     # config/hexa.yaml); they must match the CPG node's.
     cpg_params_file: ""
     hexa_model_file: ""
+    # Precomputed offset limits for that CPG (python -m hexfft_bringup.step_planning writes
+    # them; used only while their key matches; empty: config/offset_limits.yaml).
+    offset_limits_file: ""

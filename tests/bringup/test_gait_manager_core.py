@@ -254,3 +254,59 @@ def test_the_stroke_planned_ahead_goes_out_during_the_posture_and_is_not_sent_tw
         ['to_photograph', 'photograph'] + ['to_photograph']
     assert robot.step_lengths == pytest.approx([0.096, 0.095, 0.095, 0.095, 0.099, 0.095])
     assert robot.commands[:3] == ['photograph', 'walk 1', 'photograph']
+
+
+def _estimates_per_pause(manager, robot, period_at, until=30):
+    """Run, counting the estimates each pause took (fed one per 0.05 s in the posture)."""
+    counts = []
+    fed = []
+    real_on_estimate = manager.on_estimate
+
+    def on_estimate(estimate):
+        if manager.phase is Phase.ESTIMATE:
+            fed.append(estimate.period_m)
+        real_on_estimate(estimate)
+
+    manager.on_estimate = on_estimate
+    accepted = 0
+    now = 0.0
+    robot.apply(manager.start(now), now)
+    while now < until and manager.phase not in (Phase.DONE, Phase.STOPPED):
+        now = round(now + 0.01, 6)
+        robot.tick(now)
+        manager.on_camera_frame(now)
+        if robot.state == 'photograph' and round(now / 0.05, 6).is_integer():
+            manager.on_estimate(Estimate(period_at(len(fed)), 0.05, 0.9, now))
+        robot.apply(manager.update(now), now)
+        if len(manager.accepted_periods) > accepted:
+            accepted = len(manager.accepted_periods)
+            counts.append(len(fed))
+            fed.clear()
+    return counts
+
+
+def test_one_estimate_suffices_on_a_known_field_and_two_otherwise():
+    # (A short settle time: every estimate in the ESTIMATE phase counts.)
+    manager, robot = make(total_steps=3, settle_time_s=0.001)
+    counts = _estimates_per_pause(manager, robot, lambda k: 0.095 + 0.0004 * (k % 2))
+    assert manager.phase is Phase.DONE, manager.reason
+    assert counts == [2, 1, 1]  # the first photograph of the field takes min_estimates
+    assert manager.accepted_periods[1:] == pytest.approx([0.095, 0.095])
+    # An estimate 2 mm off the accepted period is not enough alone: a second is collected and
+    # the two agreeing frames' median taken, as on a new field.
+    manager, robot = make(total_steps=2, settle_time_s=0.001)
+    periods = iter([0.095, 0.095, 0.097, 0.097])
+    counts = _estimates_per_pause(manager, robot, lambda k: next(periods, 0.097))
+    assert counts == [2, 2]
+    assert manager.accepted_periods == pytest.approx([0.095, 0.097])
+    # known_period_estimates = min_estimates: always as many.
+    manager, robot = make(total_steps=2, settle_time_s=0.001, known_period_estimates=2)
+    counts = _estimates_per_pause(manager, robot, lambda k: 0.095)
+    assert counts == [2, 2]
+
+
+def test_known_period_estimates_is_checked():
+    with pytest.raises(ValueError, match='known_period_estimates'):
+        ManagerConfig(known_period_estimates=3, min_estimates=2)
+    with pytest.raises(ValueError, match='known_period_estimates'):
+        ManagerConfig(known_period_estimates=0)

@@ -12,7 +12,9 @@ The cycle (paper section 4.4, with the guards the paper lacked)::
 
 - PHOTOGRAPH: command the photograph posture and wait until the CPG reports it.
 - ESTIMATE: collect estimates from frames stamped at least ``settle_time_s`` after the posture
-  was reached; take the median once ``min_estimates`` agree within ``max_estimate_spread_m``.
+  was reached; take the median once ``min_estimates`` agree within ``max_estimate_spread_m``
+  (on a field whose period is already accepted, ``known_period_estimates`` within
+  ``known_period_tolerance_m`` of it).
   Low confidence, disagreement or silence until ``estimate_timeout_s`` stops the robot.
 - A period outside the feasible range stops the robot before the holes. A sudden change of
   the period (beyond ``change_threshold_m`` from the last accepted one) is re-estimated from a
@@ -113,6 +115,12 @@ class ManagerConfig:
         Longest wait for enough good estimates.
     min_estimates : int
         Estimates whose median is taken.
+    known_period_estimates : int
+        Estimates enough once a period is accepted, when every one of them lies within
+        ``known_period_tolerance_m`` of it (the field has not changed: the accepted period,
+        itself a median, is the other vote); otherwise ``min_estimates`` are collected as on a
+        new field. Equal to ``min_estimates``: always as many.
+    known_period_tolerance_m : float
     min_confidence : float
         Estimates below this confidence are ignored (and counted).
     max_estimate_spread_m : float
@@ -150,6 +158,8 @@ class ManagerConfig:
     settle_time_s: float = 0.07
     estimate_timeout_s: float = 1.5
     min_estimates: int = 2
+    known_period_estimates: int = 1
+    known_period_tolerance_m: float = 0.001
     min_confidence: float = 0.5
     max_estimate_spread_m: float = 0.003
     change_threshold_m: float = 0.004
@@ -166,7 +176,8 @@ class ManagerConfig:
     def __post_init__(self):
         positive = ('settle_time_s', 'estimate_timeout_s', 'max_estimate_spread_m',
                     'change_threshold_m', 'camera_timeout_s', 'robot_timeout_s',
-                    'transition_timeout_s', 'command_settle_s', 'stroke_timeout_s')
+                    'transition_timeout_s', 'command_settle_s', 'stroke_timeout_s',
+                    'known_period_tolerance_m')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -179,6 +190,10 @@ class ManagerConfig:
             raise ValueError(f'total_steps must be an integer >= 0, got {self.total_steps!r}')
         if int(self.min_estimates) != self.min_estimates or self.min_estimates < 1:
             raise ValueError(f'min_estimates must be an integer >= 1, got {self.min_estimates!r}')
+        if int(self.known_period_estimates) != self.known_period_estimates or \
+                not 1 <= self.known_period_estimates <= self.min_estimates:
+            raise ValueError('known_period_estimates must be an integer in [1, min_estimates], '
+                             f'got {self.known_period_estimates!r}')
         if not (0.0 <= self.min_confidence <= 1.0):
             raise ValueError(f'min_confidence must be in [0, 1], got {self.min_confidence!r}')
         if self.open_loop_step_m is not None and not (
@@ -485,6 +500,15 @@ class GaitManager:
 
     def _do_estimate(self, now):
         cfg = self.config
+        known = cfg.known_period_estimates
+        if self.accepted_periods and self._pending_change is None and \
+                known < cfg.min_estimates and len(self._estimates) >= known:
+            batch = self._estimates[-known:]
+            if all(abs(e.period_m - self.accepted_periods[-1]) <= cfg.known_period_tolerance_m
+                   for e in batch):
+                self._accept(statistics.median(e.period_m for e in batch),
+                             statistics.median(e.spacing_m for e in batch), now)
+                return
         if len(self._estimates) >= cfg.min_estimates:
             batch = self._estimates[-cfg.min_estimates:]
             periods = [e.period_m for e in batch]
