@@ -67,3 +67,18 @@ def test_a_dead_child_is_a_value_error_not_a_hang(planning):
 def test_the_timeout_must_be_positive():
     with pytest.raises(ValueError, match='timeout_s'):
         PlanningProcess(gait_manager_parameters(), timeout_s=0.0)
+
+
+def test_a_plan_over_the_timeout_ends_the_child_so_no_late_answer_is_mistaken():
+    process = PlanningProcess(gait_manager_parameters(), timeout_s=60.0)
+    try:
+        process.wait_ready()
+        process.timeout_s = 1e-9  # no plan answers this fast
+        process.set_joints(_ready_joints())
+        with pytest.raises(ValueError, match='did not answer'):
+            process.plan(0.095, 0.06, None, blind=True)
+        process.timeout_s = 60.0
+        with pytest.raises(ValueError, match='planning process ended'):
+            process.plan(0.095, 0.06, None, blind=True)
+    finally:
+        process.close()

@@ -2,9 +2,9 @@
 
 A first plan, or the first on a new spacing, searches for seconds. In the gait manager's own
 process that search holds the interpreter lock the CPG's 100 Hz thread, the HEXA bridge and
-every executor need, and their threads wait their turn behind it: on a loaded 2-core machine
-the joint commands to the robot then had gaps of 0.1-0.25 s, and the robot held on its watchdog
-in the middle of the photograph posture. :class:`PlanningProcess` keeps the
+every executor need, and their threads wait their turn behind it: on 2 cores a thread sleeping
+5 ms woke up to 97 ms late during a first plan, and through the HEXA bridge the robot held on
+its 250 ms watchdog in the middle of the photograph posture. :class:`PlanningProcess` keeps the
 :class:`~.step_planning.TwinPlanner` in a child process and has the same methods, so the gait
 manager's thread waits on a pipe (which frees the lock) while the child plans.
 """
@@ -100,8 +100,10 @@ class PlanningProcess:
 
     def _receive(self, what):
         if not self._conn.poll(self.timeout_s):
+            # Its late answer would be taken for the next request's: end it for good.
+            self._process.terminate()
             raise ValueError(f'the planning process did not answer {what} within '
-                             f'{self.timeout_s:.0f} s')
+                             f'{self.timeout_s:.0f} s (ended it)')
         return self._conn.recv()
 
     def _answer(self, status, value):
