@@ -14,6 +14,7 @@ import statistics
 import sys
 
 from hexfft_interfaces import ensure_local_discovery
+from hexfft_interfaces.network import reserve_domain_id
 
 from .run import Graph, parse_args
 
@@ -34,10 +35,20 @@ def main(argv=None):
     parser.add_argument('--steps', type=int, default=50)
     parser.add_argument('--open-steps', type=int, default=10,
                         help='steps of the open-loop baseline (it needs few to fail)')
-    parser.add_argument('--domain', type=int, default=87, help='ROS_DOMAIN_ID to use')
+    parser.add_argument('--domain', type=int, default=None,
+                        help='ROS_DOMAIN_ID to use (default: $ROS_DOMAIN_ID, else one that no '
+                             'other hexfft process on this machine holds)')
     args = parser.parse_args(argv)
     ensure_local_discovery()
-    os.environ.setdefault('ROS_DOMAIN_ID', str(args.domain))
+    lock = None
+    if args.domain is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain)
+    elif not os.environ.get('ROS_DOMAIN_ID'):
+        # Two sweeps at once on one domain would drive each other's robots (a fixed default,
+        # 87, did until this was found).
+        domain, lock = reserve_domain_id()
+        os.environ['ROS_DOMAIN_ID'] = str(domain)
+    print(f'bench_closed_loop: ROS_DOMAIN_ID {os.environ["ROS_DOMAIN_ID"]}', flush=True)
     rows = []
     for spacing in args.spacings:
         # A uniform field long enough for the walk (a step crosses one period; the camera
@@ -71,6 +82,8 @@ def main(argv=None):
               f'{opened["footfalls_in_holes"]} of {opened["footfalls"]} | {error * 1e3:.2f} | '
               f'{pause if pause is None else round(pause, 2)} | '
               f'{median if median is None else round(median, 2)} | {outcome} |')
+    if lock is not None:
+        lock.close()  # the domain is free again
     return 0
 
 
