@@ -1,6 +1,5 @@
 """Footfall planner: every next touchdown centred in a gap, refusal when impossible."""
 
-import contextlib
 import dataclasses
 
 import numpy as np
@@ -415,7 +414,7 @@ def test_a_plan_made_between_snapshot_and_restore_leaves_no_trace():
     assert planner._blind_steps == twin._blind_steps == 0
 
 
-def test_a_plan_made_ahead_is_taken_while_it_holds_and_planned_again_when_not():
+def test_a_plan_made_ahead_is_taken_while_it_holds_and_searched_again_when_not():
     planner, body, feet = _walked_planner()
     state = planner.snapshot()
     ahead = planner.plan(PERIOD, PERIOD - WIDTH, None, feet - body, blind=True)
@@ -427,8 +426,7 @@ def test_a_plan_made_ahead_is_taken_while_it_holds_and_planned_again_when_not():
     npt.assert_array_equal(taken.offsets_m, ahead.offsets_m)
     assert not taken.blind and taken.margins_m.min() >= PlannerConfig().preferred_margin_m
     # The photograph shows the field 15 mm nearer than the carried map had it: the hint would
-    # put feet near the holes, so it is not taken as it is, and the new plan lands them well
-    # (its offsets planned again: the next test).
+    # put feet near the holes, so the step is searched again and lands them well.
     planner.restore(state)
     shifted = HolesObservation(seen.centres_x - 0.015, 2.0)
     hint_margins = hole_margins(ahead.touchdowns_x_m, shifted.centres_x - WIDTH / 2,
@@ -437,37 +435,6 @@ def test_a_plan_made_ahead_is_taken_while_it_holds_and_planned_again_when_not():
     searched = planner.plan(PERIOD, PERIOD - WIDTH, shifted, feet - body, hint=ahead)
     assert not np.array_equal(searched.offsets_m, ahead.offsets_m)
     assert searched.margins_m.min() >= PlannerConfig().preferred_margin_m
-
-
-def test_a_plan_made_ahead_that_no_longer_holds_keeps_its_step_with_new_offsets(monkeypatch):
-    planner, body, feet = _walked_planner()
-    state = planner.snapshot()
-    ahead = planner.plan(PERIOD, PERIOD - WIDTH, None, feet - body, blind=True)
-    rel = WORLD_HOLES - body
-    seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 2.0)
-    searches = []
-    real_search = planner._search_steps
-
-    def search(*args):
-        searches.append(args)
-        return real_search(*args)
-
-    monkeypatch.setattr(planner, '_search_steps', search)
-    # 15 mm nearer than the carried map had it: the offsets alone take it up, no search.
-    planner.restore(state)
-    repaired = planner.plan(PERIOD, PERIOD - WIDTH, HolesObservation(seen.centres_x - 0.015, 2.0),
-                            feet - body, hint=ahead)
-    assert not searches and planner.hints_repaired == 1
-    assert repaired.step_length_m == ahead.step_length_m
-    assert not np.array_equal(repaired.offsets_m, ahead.offsets_m)
-    assert repaired.photograph_next
-    assert repaired.margins_m.min() >= PlannerConfig().preferred_margin_m
-    # Half a period off: no offsets within their limits land every foot; the step is searched.
-    planner.restore(state)
-    with contextlib.suppress(ValueError):
-        planner.plan(PERIOD, PERIOD - WIDTH, HolesObservation(seen.centres_x - PERIOD / 2, 2.0),
-                     feet - body, hint=ahead)
-    assert len(searches) == 1 and planner.hints_repaired == 1
 
 
 def test_the_expected_view_is_the_next_photograph_of_a_walk_without_slip():

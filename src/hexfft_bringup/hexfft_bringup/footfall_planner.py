@@ -374,8 +374,6 @@ class FootfallPlanner:
         self._state_names = tuple(name for name in vars(self) if name not in (
             'config', '_predict', '_offset_limits', '_offset_check', '_photograph_limits',
             '_photograph_check', '_turn_hook', '_shares'))
-        self.hints_repaired = 0
-        """Plans made ahead that no longer held and were kept with new offsets."""
 
     def snapshot(self):
         """The planner's state (hole map, heading, offsets, counters), for :meth:`restore`:
@@ -602,8 +600,6 @@ class FootfallPlanner:
             self._steps_since_photo = 0
         if fresh and hint is not None:
             checked = self._check_hint(hint, feet_x)
-            if checked is None:
-                checked = self._repair_hint(hint, feet_x, period_m, width)
             if checked is not None:
                 return self._adopt(dataclasses.replace(
                     checked, turn_rad=turn, heading_rad=self._heading), blind=False)
@@ -665,28 +661,6 @@ class FootfallPlanner:
                               earlier_x=_earlier_x(feet_x, earlier))
         if not plan.photograph_next or plan.margins_m.min() < self.config.preferred_margin_m:
             return None
-        return plan
-
-    def _repair_hint(self, hint, feet_x, period, width):
-        """The hint's step length with the offsets planned again against the fresh map: one
-        trial of :meth:`_search_steps` (tenths of a second) instead of up to
-        ``max_step_trials`` (seconds, in the pause). The hint's step was searched on the view
-        the carried map predicted; where the photograph differs by millimetres the offsets
-        take it up. The plan, or None when a foot keeps less than ``preferred_margin_m`` or
-        its pause cannot photograph (then the step is searched as without a hint)."""
-        cfg = self.config
-        if not cfg.phase_correction:
-            return None
-        step = float(hint.step_length_m)
-        centred = (period - width) / 2 - cfg.foot_radius_m
-        try:
-            moved, advance, _ = self._held_forecast(step)
-            plan = self._attempt(step, feet_x, moved, advance, centred, allow_blind=False)
-        except ValueError:
-            return None
-        if not plan.photograph_next or plan.margins_m.min() < cfg.preferred_margin_m:
-            return None
-        self.hints_repaired += 1
         return plan
 
     def _search_steps(self, period, feet_x, centred, allow_blind):

@@ -163,9 +163,6 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
         'photograph_fallbacks': cpg.photograph_fallbacks,
         'blend_fallbacks': cpg.blend_fallbacks, 'robot_time_s': round(t, 2),
         'plans_ahead_taken': manager.hints_taken, 'plans_ahead_refused': manager.hints_refused,
-        # Of those refused, kept with new offsets (known only with the planner in-process).
-        'plans_ahead_repaired': getattr(getattr(planning, 'planner', None), 'hints_repaired',
-                                        None),
         'median_photograph_pause_s': (round(float(np.median(manager.photograph_pauses)), 3)
                                       if manager.photograph_pauses else None),
         'unsafe': [{'t_s': round(f[0], 2), 'leg': int(f[1]), 'x_m': round(f[2], 4),
