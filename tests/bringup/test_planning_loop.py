@@ -15,10 +15,17 @@ def test_parameters_come_from_the_yaml_and_overrides_are_checked():
         planning_loop.gait_manager_parameters(overrides={'min_margin': 0.004})
 
 
-def test_a_short_walk_at_the_papers_spacing_keeps_every_foot_on_ground():
-    result = planning_loop.walk(0.095, 3, seed=2)
+@pytest.fixture(scope='module')
+def short_walk():
+    """Two steps at the paper's spacing, planned in this process."""
+    return planning_loop.walk(0.095, 2, seed=2)
+
+
+def test_a_short_walk_at_the_papers_spacing_keeps_every_foot_on_ground(short_walk):
+    result = short_walk
     assert result['outcome'] == 'done', result['reason']
-    assert result['steps'] == 3 and result['footfalls'] >= 18
+    assert result['steps'] == 2 and result['footfalls'] >= 12
+    assert result['plans_ahead_taken'] == 1  # the second step's plan was made ahead
     assert result['footfalls_in_holes'] == 0 and not result['unsafe']
     assert result['min_margin_m'] > 0.0
 
@@ -37,8 +44,8 @@ def test_perception_choice_is_checked():
         planning_loop.walk(0.11, 1, perception='lidar')
 
 
-def test_the_planner_in_its_own_process_plans_what_it_plans_in_this_one():
-    here = planning_loop.walk(0.095, 2, seed=2)
+def test_the_planner_in_its_own_process_plans_what_it_plans_in_this_one(short_walk):
+    here = short_walk
     child = planning_loop.walk(0.095, 2, seed=2, planning_process=True)
     assert child['outcome'] == 'done', child['reason']
     assert child['step_lengths_m'] == here['step_lengths_m']

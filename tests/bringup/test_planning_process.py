@@ -18,6 +18,14 @@ def planning():
     process.close()
 
 
+@pytest.fixture(scope='module')
+def shared():
+    """One child for the tests that leave it alive (a start-up costs a second or two)."""
+    process = PlanningProcess(gait_manager_parameters(), timeout_s=60.0)
+    yield process
+    process.close()
+
+
 def _ready_joints():
     return build_twin(gait_manager_parameters()).ready_q
 
@@ -33,24 +41,34 @@ def test_a_bad_configuration_fails_at_start_saying_why(tmp_path):
         process.close()
 
 
-def test_the_planners_refusal_is_a_value_error(planning):
-    with pytest.raises(ValueError, match='no joint feedback'):
-        planning.plan(0.095, 0.06, None, blind=True)
+def test_the_planners_refusal_is_a_value_error():
+    # Its own child: the shared one may have joints already.
+    process = PlanningProcess(gait_manager_parameters(), timeout_s=60.0)
+    try:
+        with pytest.raises(ValueError, match='no joint feedback'):
+            process.plan(0.095, 0.06, None, blind=True)
+    finally:
+        process.close()
 
 
-def test_a_refusal_in_the_child_is_the_in_process_refusal(planning):
+def test_a_planner_bug_is_a_runtime_error_with_the_childs_traceback(shared):
+    with pytest.raises(RuntimeError, match='(?s)planning process failed.*unknown request'):
+        shared._call('no_such_request')
+
+
+def test_a_refusal_in_the_child_is_the_in_process_refusal(shared):
     # The equality of real plans is tested on a walk (test_planning_loop.py); here a blind
     # plan with no photograph yet, which the planner refuses.
     params = gait_manager_parameters()
     twin = build_twin(params)
     here = TwinPlanner(twin, planner_config(params, twin))
-    for planner in (here, planning):
+    for planner in (here, shared):
         planner.set_joints(twin.ready_q)
         planner.record_feet()
     with pytest.raises(ValueError, match='beyond the ground') as in_process:
         here.plan(0.095, 0.06, None, blind=True)
     with pytest.raises(ValueError) as in_child:
-        planning.plan(0.095, 0.06, None, blind=True)
+        shared.plan(0.095, 0.06, None, blind=True)
     assert str(in_child.value) == str(in_process.value)
 
 
