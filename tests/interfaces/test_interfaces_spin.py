@@ -182,3 +182,12 @@ def test_switch_interval_is_set_while_running_and_restored(ros_context):
     finally:
         spinners.shutdown()
     assert sys.getswitchinterval() == pytest.approx(before)
+
+
+def test_an_executor_whose_start_was_interrupted_is_collected_quietly():
+    # A Ctrl-C can land inside rclpy's Executor.__init__, before it sets _sigint_gc, which
+    # its __del__ reads: that printed "Exception ignored ... no attribute '_sigint_gc'".
+    from hexfft_interfaces.ros import _group_executor_class
+
+    half_built = _group_executor_class().__new__(_group_executor_class())
+    half_built.__del__()  # raised AttributeError before

@@ -102,6 +102,11 @@ def _group_executor_class():
         wake-up anyway.
         """
 
+        # rclpy's Executor.__del__ reads this attribute, which its __init__ sets near the end:
+        # a Ctrl-C during start-up that interrupts __init__ otherwise prints a traceback from
+        # the garbage collector ("no attribute '_sigint_gc'", seen in a CI run).
+        _sigint_gc = None
+
         def __init__(self, *, context=None, include=None, exclude=None):
             super().__init__(context=context)
             self._include = include
