@@ -101,10 +101,7 @@ class GaitManagerNode(Node):
         taken = ' (the plan made ahead holds)' if hint is not None and \
             plan.step_length_m == hint.step_length_m and \
             np.array_equal(plan.offsets_m, hint.offsets_m) else ''
-        drift = getattr(self._planning, 'map_drift_m', None)
-        if drift is None:
-            drift = self._planning.planner.map_drift_m
-        self.get_logger().info(describe_plan(plan, drift) + taken)
+        self.get_logger().info(describe_plan(plan, self._planning.map_drift_m) + taken)
         return plan
 
     def _plan_ahead(self, period, spacing):

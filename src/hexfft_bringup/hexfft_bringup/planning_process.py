@@ -47,7 +47,7 @@ def _serve(conn, parameters):
                 value = planning.plan_ahead(*args, **kwargs)
             else:
                 raise RuntimeError(f'unknown request {name!r}')
-            reply = ('ok', (value, planning.planner.map_drift_m))
+            reply = ('ok', (value, planning.map_drift_m))
         except ValueError as exc:
             reply = ('value_error', str(exc))
         except Exception:  # noqa: BLE001 -- a planner bug: the parent raises it with the trace

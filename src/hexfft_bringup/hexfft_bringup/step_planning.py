@@ -192,6 +192,12 @@ class TwinPlanner:
         """The robot's measured joint angles (6, 3) rad, as they arrive."""
         self._q = q
 
+    @property
+    def map_drift_m(self):
+        """float: the planner's map drift after the last plan (m), as
+        :class:`~.planning_process.PlanningProcess` reports it."""
+        return self.planner.map_drift_m
+
     def _predict(self, step_length, offsets_from, offsets_to):
         """Each leg's last touchdown in the next step, the body advance, and the touchdowns
         before a leg's last (the entry from the ready posture steps each leg twice)."""
