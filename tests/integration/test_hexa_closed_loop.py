@@ -23,6 +23,7 @@ from hexfft_bringup.run import Graph, parse_args
 from hexfft_bringup.world import load_world_config
 from hexfft_cpg.config import config_path
 from hexfft_interfaces import GaitCommand, topics
+from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS
 from hexfft_interfaces.ros import create_publisher
 
 pytestmark = pytest.mark.ros
@@ -126,9 +127,17 @@ def test_the_closed_loop_runs_through_the_bridge(closed_loop_run):
 
 
 def test_no_footfall_in_a_hole_through_the_bridge(closed_loop_run):
-    summary = closed_loop_run['peer']['summary']
+    run = closed_loop_run
+    summary = run['peer']['summary']
     assert summary['footfalls'] > 0
-    assert summary['footfalls_in_holes'] == 0, summary
+    # On a failure, say which foot, where and when, beside what the gait manager did, so a
+    # one-off in CI can be diagnosed from its log alone.
+    in_holes = [dict(zip(FOOTFALL_COLUMNS, row, strict=True))
+                for row in run['footfalls'] if row[5]]
+    assert summary['footfalls_in_holes'] == 0, {
+        'summary': summary, 'in_holes': in_holes, 'periods': run['periods'],
+        'steps': run['steps'], 'bridge': run['bridge'],
+        'pauses': run['summary'].get('photograph_pauses_s')}
 
 
 def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
