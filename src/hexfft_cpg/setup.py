@@ -1,8 +1,17 @@
 """ament_python setup for hexfft_cpg (works with colcon and with pip install -e)."""
 
+import glob
+import os
+
 from setuptools import find_packages, setup
 
 PACKAGE = 'hexfft_cpg'
+HERE = os.path.dirname(os.path.abspath(__file__))
+# The repository's config/ (two levels up), installed to share/hexfft_cpg/config: there
+# hexfft_cpg.config.config_path finds it in a workspace built without --symlink-install.
+# Relative to the working directory, as setuptools wants data_files sources.
+CONFIG_FILES = sorted(os.path.relpath(path) for path in
+                      glob.glob(os.path.join(HERE, '..', '..', 'config', '*.yaml')))
 
 setup(
     name=PACKAGE,
@@ -11,6 +20,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', CONFIG_FILES),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

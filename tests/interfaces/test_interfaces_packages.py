@@ -30,3 +30,27 @@ def test_console_scripts_resolve(name):
                if ep.group == 'console_scripts']
     for ep in scripts:
         assert callable(ep.load()), ep
+
+
+def test_hexfft_cpg_installs_the_configuration(tmp_path):
+    """A workspace built without --symlink-install finds config/ in share/hexfft_cpg/config,
+    where ``config_path`` looks: the wheel of hexfft_cpg carries every config/*.yaml."""
+    import shutil
+    import subprocess
+    import sys
+    import zipfile
+
+    # Build from a copy, so the checkout gets no build/ directory.
+    shutil.copytree(ROOT / 'src' / 'hexfft_cpg', tmp_path / 'src' / 'hexfft_cpg',
+                    ignore=shutil.ignore_patterns('*.egg-info', 'build', '__pycache__'))
+    shutil.copytree(ROOT / 'config', tmp_path / 'config',
+                    ignore=shutil.ignore_patterns('calibration'))
+    subprocess.run([sys.executable, '-m', 'pip', 'wheel', '-q', '--no-deps',
+                    '--no-build-isolation', '--disable-pip-version-check', '-w',
+                    str(tmp_path / 'wheel'), str(tmp_path / 'src' / 'hexfft_cpg')],
+                   check=True, capture_output=True, timeout=120)
+    (wheel,) = (tmp_path / 'wheel').glob('hexfft_cpg-*.whl')
+    prefix = 'hexfft_cpg-0.1.0.data/data/share/hexfft_cpg/config/'
+    names = {name[len(prefix):] for name in zipfile.ZipFile(wheel).namelist()
+             if name.startswith(prefix)}
+    assert names == {path.name for path in (ROOT / 'config').glob('*.yaml')}

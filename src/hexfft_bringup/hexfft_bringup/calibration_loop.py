@@ -17,6 +17,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import pathlib
 
 import numpy as np
@@ -71,6 +72,24 @@ def _cache_key(world, controller_config, files):
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def default_cache_dir():
+    """Where fake-robot calibrations are cached when no ``cache_dir`` is given.
+
+    Returns
+    -------
+    pathlib.Path
+        ``config/calibration`` beside the configuration files when that can be written (a source
+        checkout), else the user's cache directory: an installed workspace's share directory
+        is read-only to its users, and must not collect files.
+    """
+    config_dir = config_path('camera.yaml').parent
+    in_config = config_dir / CACHE_DIR_NAME
+    if os.access(in_config if in_config.is_dir() else config_dir, os.W_OK):
+        return in_config
+    base = os.environ.get('XDG_CACHE_HOME') or pathlib.Path.home() / '.cache'
+    return pathlib.Path(base) / 'hexfft' / CACHE_DIR_NAME
+
+
 def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cache_dir=None,
                                 log=None):
     """Calibrate the fake robot's camera from a rendered chessboard, with caching.
@@ -83,7 +102,9 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     cpg_file, world_file : path, optional
         Parameter files (default ``config/cpg.yaml``, ``config/world.yaml``).
     cache_dir : path, optional
-        Default ``config/calibration`` next to the other configuration files.
+        Default ``config/calibration`` next to the other configuration files, or, where that
+        directory cannot be written (an installed share directory),
+        ``$XDG_CACHE_HOME/hexfft/calibration`` (``~/.cache/hexfft/calibration``).
     log : callable, optional
         Progress messages.
 
@@ -119,8 +140,7 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
              'world': world_path}
     world = yaml.safe_load(world_path.read_text()) if noise else {}
     key = _cache_key(world, config, files)
-    cache = pathlib.Path(cache_dir) if cache_dir else config_path('camera.yaml').parent / \
-        CACHE_DIR_NAME
+    cache = pathlib.Path(cache_dir) if cache_dir else default_cache_dir()
     target = cache / f'fake_robot_{key}.yaml'
     if target.is_file():
         log(f'calibration: cached {target}')

@@ -1,0 +1,35 @@
+"""Where the fake robot's calibration is cached: beside the configuration, or the user's cache."""
+
+import pathlib
+
+from hexfft_bringup import calibration_loop
+from hexfft_cpg.config import CONFIG_DIR_ENV
+
+
+def _config_dir(tmp_path):
+    config = tmp_path / 'share' / 'config'
+    config.mkdir(parents=True)
+    (config / 'camera.yaml').write_text('{}\n')
+    return config
+
+
+def test_cache_beside_a_writable_configuration(tmp_path, monkeypatch):
+    config = _config_dir(tmp_path)
+    monkeypatch.setenv(CONFIG_DIR_ENV, str(config))
+    assert calibration_loop.default_cache_dir() == config / 'calibration'
+
+
+def test_cache_in_the_user_cache_when_the_configuration_is_read_only(tmp_path, monkeypatch):
+    # An installed share directory: not writable by its user. (Tests run as root in CI, where
+    # a chmod would not stop a write, so the permission answer is what is replaced here.)
+    config = _config_dir(tmp_path)
+    monkeypatch.setenv(CONFIG_DIR_ENV, str(config))
+    monkeypatch.setenv('XDG_CACHE_HOME', str(tmp_path / 'cache'))
+    writable = calibration_loop.os.access
+    monkeypatch.setattr(calibration_loop.os, 'access',
+                        lambda path, mode: (pathlib.Path(path) != config and
+                                            writable(path, mode)))
+    assert calibration_loop.default_cache_dir() == tmp_path / 'cache' / 'hexfft' / 'calibration'
+    monkeypatch.delenv('XDG_CACHE_HOME')
+    assert calibration_loop.default_cache_dir() == (pathlib.Path.home() / '.cache' / 'hexfft' /
+                                                    'calibration')
