@@ -1,6 +1,7 @@
 """Closed-loop integration tests of the whole graph (fake robot, CPG, perception, gait manager)
 through real DDS on loopback, on simulated time. Timing is robot time, never wall time."""
 
+import gc
 import os
 import subprocess
 import sys
@@ -20,6 +21,7 @@ def _graph(*argv):
 def test_camera_silence_stops_the_robot_within_one_second():
     graph = _graph('--steps', '50')
     try:
+        assert gc.get_freeze_count() > 0  # the start-up heap is kept from the collector
         assert graph.wait(until=lambda: (graph.monitor.step_count or 0) >= 1,
                           wall_timeout_s=120), 'the robot never completed a step'
         silenced_at = graph.monitor.robot_time_s()
@@ -31,6 +33,7 @@ def test_camera_silence_stops_the_robot_within_one_second():
         assert manager._phase_since - silenced_at <= 1.0
     finally:
         summary = graph.finish()
+    assert gc.get_freeze_count() == 0  # and given back when the graph ends
     assert summary['outcome'] == 'stopped'
 
 

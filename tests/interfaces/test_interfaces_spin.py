@@ -6,6 +6,7 @@ docstring). These tests count timer ticks against the node's ROS time; the only 
 figures are generous deadlines.
 """
 
+import gc
 import threading
 import time
 
@@ -21,7 +22,9 @@ from hexfft_interfaces.ros import (
     ExecutorSet,
     create_publisher,
     create_subscription,
+    freeze_startup_heap,
     spin_nodes_in_threads,
+    thaw_heap,
 )
 
 pytestmark = pytest.mark.ros
@@ -191,3 +194,24 @@ def test_an_executor_whose_start_was_interrupted_is_collected_quietly():
 
     half_built = _group_executor_class().__new__(_group_executor_class())
     half_built.__del__()  # raised AttributeError before
+
+
+class _Cycle:
+    def __init__(self):
+        self.me = self
+
+
+def test_the_start_up_heap_is_kept_from_the_collector_and_given_back():
+    assert gc.get_freeze_count() == 0
+    freeze_startup_heap()
+    try:
+        frozen = gc.get_freeze_count()
+        assert frozen > 1000  # the interpreter, numpy and rclpy modules of this process
+        # What is made later is collected as before, cycles included.
+        cycle = _Cycle()
+        del cycle
+        assert gc.collect() >= 1
+        assert gc.get_freeze_count() == frozen
+    finally:
+        thaw_heap()
+    assert gc.get_freeze_count() == 0

@@ -33,7 +33,7 @@ import threading
 import time
 
 from hexfft_interfaces import ensure_local_discovery
-from hexfft_interfaces.ros import ExecutorSet
+from hexfft_interfaces.ros import ExecutorSet, freeze_startup_heap, thaw_heap
 
 NODE_KEYS = ('fake_robot', 'hexa_bridge', 'cpg', 'perception', 'gait_manager')
 OPEN_LOOP_STEP_M = 0.10  # the paper's open-loop step (section 4.4)
@@ -316,6 +316,7 @@ class Graph:
         self.monitor = None
         self.context = None
         self._spinners = None
+        self._frozen = False
         self.world = _world_for(args) if args.robot == 'fake' else None
         self.calibration_file = args.calibration
 
@@ -358,6 +359,8 @@ class Graph:
         self._spinners = ExecutorSet(context=self.context)
         for node in list(self.nodes.values()) + [self.monitor]:
             self._spinners.add_node(node)
+        freeze_startup_heap()  # full collections of the start-up heap stalled CPG ticks
+        self._frozen = True
         self._spinners.start()
         print(f'hexfft: running {", ".join(self.nodes)} ({args.robot} robot'
               + (', open loop' if args.open_loop else '') + ')', flush=True)
@@ -400,6 +403,9 @@ class Graph:
         for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []):
             node.destroy_node()
         self.nodes, self.monitor, self._spinners = {}, None, None
+        if self._frozen:
+            thaw_heap()
+            self._frozen = False
         if self.context is not None:
             import rclpy
 

@@ -1,8 +1,10 @@
 """Small helpers that create publishers and subscriptions from a :class:`TopicSpec`, the shared
 ``main()`` body of every node (:func:`run_node`), and the way to spin nodes so a 100 Hz timer
-keeps its rate next to CPU-heavy callbacks (:class:`ExecutorSet`).
+keeps its rate next to CPU-heavy callbacks (:class:`ExecutorSet`), with the cyclic garbage
+collector kept off the start-up heap (:func:`freeze_startup_heap`).
 """
 
+import gc
 import sys
 import threading
 import time
@@ -16,6 +18,28 @@ def create_publisher(node, spec, **kwargs):
 def create_subscription(node, spec, callback, **kwargs):
     """``node.create_subscription`` with the spec's type, name and QoS."""
     return node.create_subscription(spec.msg_type, spec.name, callback, spec.qos, **kwargs)
+
+
+def freeze_startup_heap():
+    """Keep the cyclic garbage collector off every object alive now (``gc.freeze``).
+
+    A node's start-up leaves a heap of long-lived objects (rclpy, numpy, OpenCV, the nodes),
+    and every full collection scans all of it while holding the interpreter lock: 26-86 ms in
+    the whole graph's process, during which the CPG's 100 Hz tick thread cannot run (measured
+    through the HEXA bridge: 12 full collections in an 8-step walk, CPG tick intervals up to
+    100 ms, touchdowns up to 9 mm from the plan). Frozen, those objects are still freed by
+    reference counting; only cycles among them wait for :func:`thaw_heap`.
+
+    Call it once the nodes are built, before spinning. Returns nothing.
+    """
+    gc.collect()  # what is garbage now is not frozen with the rest
+    gc.freeze()
+
+
+def thaw_heap():
+    """Undo :func:`freeze_startup_heap` (``gc.unfreeze``), so cycles among the frozen objects
+    are collected again: for a process that starts graphs one after another (tests)."""
+    gc.unfreeze()
 
 
 def run_node(node_class, args=None, config_errors=(), multithreaded=False):
@@ -57,6 +81,7 @@ def run_node(node_class, args=None, config_errors=(), multithreaded=False):
     status = 0
     try:
         node = node_class()
+        freeze_startup_heap()
         if multithreaded:
             spinners = ExecutorSet()
             spinners.add_node(node)
