@@ -9,6 +9,8 @@ WebSocket protocol. The calibration is the fake robot's own
 the same posture with the same noise. Footfalls are judged by the peer's simulation.
 """
 
+import json
+import math
 import os
 import time
 
@@ -94,7 +96,8 @@ def closed_loop_run():
           f'{feet["footfalls_in_holes"]} in holes, body x {start["body_x_m"]:.3f} -> '
           f'{feet["body_x_m"]:.3f} m, {result["peer"]["counters"].get("joint_frames", 0)} '
           f'joint frames, {result["peer"]["counters"].get("camera_frames", 0)} camera frames, '
-          f'least margin {min(r[6] for r in result["footfalls"]) * 1e3:.1f} mm; bridge: '
+          f'least margin {min((r[6] for r in result["footfalls"]), default=math.nan) * 1e3:.1f}'
+          f' mm; bridge: '
           f'{result["bridge"].get("camera_stamped_capture", 0)} frames stamped at capture, '
           f'clock offset {result["bridge"]["clock_offset_s"]} s')
     return result
@@ -134,10 +137,12 @@ def test_no_footfall_in_a_hole_through_the_bridge(closed_loop_run):
     # one-off in CI can be diagnosed from its log alone.
     in_holes = [dict(zip(FOOTFALL_COLUMNS, row, strict=True))
                 for row in run['footfalls'] if row[5]]
-    assert summary['footfalls_in_holes'] == 0, {
+    # A string: pytest shortens the repr of a dict message.
+    assert summary['footfalls_in_holes'] == 0, json.dumps({
         'summary': summary, 'in_holes': in_holes, 'periods': run['periods'],
-        'steps': run['steps'], 'bridge': run['bridge'],
-        'pauses': run['summary'].get('photograph_pauses_s')}
+        'steps': run['steps'], 'phase': run['phase'].value, 'reason': run['reason'],
+        'bridge': run['bridge'], 'peer_counters': run['peer']['counters'],
+        'pauses': run['summary'].get('photograph_pauses_s')}, default=str)
 
 
 def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
