@@ -385,9 +385,9 @@ def test_a_blind_step_repeats_the_photographs_turn_or_walks_straight(turn_when_b
     assert turns == [first.turn_rad, blind.turn_rad]
 
 
-def _walked_planner():
+def _walked_planner(predictor=ideal_predictor):
     """A planner two photographed steps into the field (its map, offsets and drift set)."""
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner = FootfallPlanner(PlannerConfig(), predictor)
     body, feet = 0.0, FEET.copy()
     for k in range(2):
         rel = WORLD_HOLES - body
@@ -435,6 +435,40 @@ def test_a_plan_made_ahead_is_taken_while_it_holds_and_searched_again_when_not()
     searched = planner.plan(PERIOD, PERIOD - WIDTH, shifted, feet - body, hint=ahead)
     assert not np.array_equal(searched.offsets_m, ahead.offsets_m)
     assert searched.margins_m.min() >= PlannerConfig().preferred_margin_m
+
+
+def test_trial_steps_come_from_the_phase_model_and_the_plan_is_forecast_exactly():
+    calls = []
+
+    def curved(step, offsets_from, offsets_to):
+        """The ideal walk, a little nonlinear in the step (as the CPG's is)."""
+        calls.append((step, tuple(np.round(offsets_to, 9))))
+        moved, advance = ideal_predictor(step, offsets_from, offsets_to)
+        return moved + 2.0 * (step - PERIOD) ** 2, advance
+
+    # Offsets that change by 3 mm a step at most: the step itself must move the feet.
+    planner, body, feet = _walked_planner(curved)
+    planner.config = dataclasses.replace(planner.config, max_offset_change_m=0.003)
+    held = tuple(np.round(planner.offsets, 9))
+    # The photograph shows the field 12 mm on: the search tries other steps than the period.
+    rel = WORLD_HOLES - body + 0.012
+    seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 2.0)
+    calls.clear()
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet - body)
+    trials = {step for step, _ in calls
+              if min(abs(step - PERIOD), abs(step - PERIOD - 0.005)) > 1e-9}
+    assert trials, 'the search tried no step but the period'
+    # The held stroke is forecast at the period (and for the shares, 5 mm on), never at a
+    # trial step: there the model stands in; each trial's chosen offsets are forecast.
+    held_at = [step for step, offsets in calls if offsets == held]
+    assert all(abs(step - PERIOD) < 1e-9 or abs(step - PERIOD - 0.005) < 1e-9
+               for step in held_at), held_at
+    # The plan's touchdowns and margins are those of the exact forecast of its stroke.
+    moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
+    npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)
+    lo, hi = planner._holes()
+    npt.assert_allclose(plan.margins_m, hole_margins(plan.touchdowns_x_m, lo, hi, 0.01),
+                        atol=1e-12)
 
 
 def test_the_expected_view_is_the_next_photograph_of_a_walk_without_slip():

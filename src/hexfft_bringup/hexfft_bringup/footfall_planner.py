@@ -676,11 +676,26 @@ class FootfallPlanner:
         # so the phase stays where the search puts it and the offsets do not creep to their
         # limits.
         bias = self.slip_bias_m
+        # Where the held stroke lands at a trial step comes from the phase model (the touchdowns
+        # at the period plus k_i times the change, linear within 0.01 of k_i over the step
+        # range): a forecast per trial would double the search's cost. The offsets chosen on it
+        # are then forecast exactly, so every margin of the plan is exact. The first step from
+        # the ready posture (entry touchdowns) is forecast at each trial.
+        base, held_advance, earlier = self._held_forecast(period)
+        modelled = self._planned_once and earlier.size == 0
+        if modelled:
+            k = np.asarray(self._shares(period), dtype=float) if self._shares is not None \
+                else self._step_shares(period, base)
         for index in order[:cfg.max_step_trials]:
             trial = period + float(shifts[index]) + bias
             try:
-                moved, advance, _ = self._held_forecast(trial)
-                plan = self._attempt(trial, feet_x, moved, advance, centred, allow_blind)
+                if modelled:
+                    change = trial - period
+                    moved, advance = base + k * change, held_advance + change
+                else:
+                    moved, advance, _ = self._held_forecast(trial)
+                plan = self._attempt(trial, feet_x, moved, advance, centred, allow_blind,
+                                     earlier=earlier if modelled else None)
             except ValueError as exc:
                 first_error = first_error or exc
                 continue
@@ -828,11 +843,12 @@ class FootfallPlanner:
             return values[np.round(np.asarray(shifts) / res).astype(int) % size]
         return now, onward_from
 
-    def _attempt(self, step, feet_x, base, advance, centred, allow_blind):
-        """The plan for one step length, or ValueError saying which foot finds no ground."""
+    def _attempt(self, step, feet_x, base, advance, centred, allow_blind, earlier=None):
+        """The plan for one step length, or ValueError saying which foot finds no ground
+        (``earlier``: see :meth:`_plan_within`)."""
         cfg = self.config
         if cfg.phase_correction or not self._planned_once:
-            plan = self._best_plan(step, feet_x, base, centred, allow_blind)
+            plan = self._best_plan(step, feet_x, base, centred, allow_blind, earlier)
         else:
             plan = self._evaluate(step, self._offsets.copy(), feet_x + base, advance)
         bad = np.flatnonzero(plan.margins_m < cfg.min_margin_m)
@@ -908,8 +924,11 @@ class FootfallPlanner:
         return Plan(step_length_m=step, offsets_m=offsets, touchdowns_x_m=touchdowns,
                     margins_m=margins, body_advance_m=float(advance), photograph_next=photograph)
 
-    def _plan_within(self, step, feet_x, base, centred, lower, upper):
-        _, _, earlier = self._held_forecast(step)
+    def _plan_within(self, step, feet_x, base, centred, lower, upper, earlier=None):
+        """The plan with offsets chosen from the held stroke's touchdowns ``feet_x + base`` and
+        its earlier touchdowns ``earlier`` (K, 2) (default: forecast), forecast exactly."""
+        if earlier is None:
+            _, _, earlier = self._held_forecast(step)
         # Ground beyond ample_margin_m is no better: the smallest offset change that gives it
         # keeps the legs away from their limits and from each other.
         enough = min(centred, self.config.ample_margin_m) if self.config.ample_margin_m > 0 \
@@ -920,7 +939,7 @@ class FootfallPlanner:
         return self._evaluate(step, offsets, feet_x + moved, advance,
                               earlier_x=_earlier_x(feet_x, earlier))
 
-    def _best_plan(self, step, feet_x, base, centred, allow_blind):
+    def _best_plan(self, step, feet_x, base, centred, allow_blind, earlier=None):
         """The best offsets whose pause can photograph; if they leave a foot less than the
         preferred ground and a blind step is allowed, the best within the CPG's whole range."""
         cfg = self.config
@@ -928,7 +947,8 @@ class FootfallPlanner:
         if self._photograph_limits is not None or self._photograph_check is not None:
             try:
                 restricted = self._plan_within(step, feet_x, base, centred,
-                                               *self._limits(self._photograph_limits, step))
+                                               *self._limits(self._photograph_limits, step),
+                                               earlier=earlier)
             except ValueError:
                 restricted = None
             if restricted is not None and not restricted.photograph_next:
@@ -936,7 +956,8 @@ class FootfallPlanner:
         if restricted is not None and (
                 not allow_blind or restricted.margins_m.min() >= cfg.preferred_margin_m):
             return restricted
-        free = self._plan_within(step, feet_x, base, centred, *self._limits(None, step))
+        free = self._plan_within(step, feet_x, base, centred, *self._limits(None, step),
+                                 earlier=earlier)
         if restricted is not None and \
                 restricted.margins_m.min() >= min(free.margins_m.min(), cfg.preferred_margin_m):
             return restricted
