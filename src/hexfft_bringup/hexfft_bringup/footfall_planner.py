@@ -274,6 +274,8 @@ def _earlier_x(feet_x, earlier):
 # A blind step's touchdowns must stay this far within the photographed ground (slack for
 # the offsets the next plan may change).
 _BLIND_SLACK_M = 0.01
+ENTRY_GRID_M = 0.02
+"""Step lengths (m) at which ``entry_forecast`` is asked: its multiples."""
 
 
 def _lookup(table, x, reference, res, size):
@@ -339,11 +341,17 @@ class FootfallPlanner:
         each leg's next touchdown moves per metre of step change (see
         :meth:`_step_scores`). Without it they are measured with the predictor from the
         current pause, which for the first step (from the ready posture) is not a pause.
+    entry_forecast : callable, optional
+        ``entry_forecast(step_length) -> (6,)``: each leg's last touchdown (displacement, m)
+        in a walk from the ready posture at that step, zero offsets and no turn, asked only at
+        multiples of :data:`ENTRY_GRID_M` (so it can be made ahead and kept; ValueError for a
+        step the CPG cannot walk). The first step's search scores its step lengths on it.
+        Without it the predictor is asked, on a grid anchored at the period.
     """
 
     def __init__(self, config, predictor, offset_limits=None, offset_check=None,
                  photograph_limits=None, photograph_check=None, turn_hook=None,
-                 step_shares=None):
+                 step_shares=None, entry_forecast=None):
         self.config = config
         self._predict = predictor
         self._offset_limits = offset_limits
@@ -353,6 +361,7 @@ class FootfallPlanner:
         self._blind_steps = 0
         self._turn_hook = turn_hook
         self._shares = step_shares
+        self._entry_forecast = entry_forecast
         self._turn = 0.0
         self._photograph_turn = 0.0  # the turn of the last plan made from a photograph
         self._turn_room = config.turn_room_m
@@ -373,7 +382,7 @@ class FootfallPlanner:
         # Everything above that plan() changes (restore() puts it back).
         self._state_names = tuple(name for name in vars(self) if name not in (
             'config', '_predict', '_offset_limits', '_offset_check', '_photograph_limits',
-            '_photograph_check', '_turn_hook', '_shares'))
+            '_photograph_check', '_turn_hook', '_shares', '_entry_forecast'))
 
     def snapshot(self):
         """The planner's state (hole map, heading, offsets, counters), for :meth:`restore`:
@@ -760,11 +769,23 @@ class FootfallPlanner:
             return shifts, score - penalty
         # The entry from the ready posture moves each leg by its own share of the step (the
         # touchdowns come from forecasts on a 2 cm grid, over which they are all but linear;
-        # each forecast is a simulated walk); the steps after it follow the model.
+        # each forecast is a simulated walk); the steps after it follow the model. With an
+        # entry_forecast the grid is the fixed one it may have made ahead (the first plan then
+        # waits for none of those walks).
+        if self._entry_forecast is not None:
+            lengths = period + shifts
+            lattice = ENTRY_GRID_M * np.arange(math.floor(lengths.min() / ENTRY_GRID_M),
+                                               math.ceil(lengths.max() / ENTRY_GRID_M) + 1)
+            points = [(float(length) - period,
+                       lambda length=float(length): self._entry_forecast(length))
+                      for length in lattice]
+        else:
+            points = [(float(s), lambda s=float(s): self._held_forecast(period + s)[0])
+                      for s in np.unique(np.concatenate([shifts[::8], shifts[-1:]]))]
         grid, entry = [], []
-        for s in np.unique(np.concatenate([shifts[::8], shifts[-1:]])):
+        for s, forecast in points:
             try:
-                entry.append(self._held_forecast(period + s)[0])
+                entry.append(np.asarray(forecast(), dtype=float))
             except ValueError:
                 continue  # outside the step lengths the CPG can walk
             grid.append(s)

@@ -28,6 +28,9 @@ def _serve(conn, parameters):
         conn.send(('value_error', f'the planning process could not start: {exc}'))
         return
     conn.send(('ok', None))
+    # The robot is still starting: make the first plan's entry forecasts now (the first
+    # request waits for them only if it comes within the ~1 s they take).
+    planning.warm_up()
     while True:
         try:
             name, (standing_q, q), args, kwargs = conn.recv()

@@ -6,6 +6,7 @@ twin of the CPG controller (pure: no rclpy).
 from the YAML file, without ROS.
 """
 
+import contextlib
 import hashlib
 import json
 import math
@@ -19,7 +20,12 @@ from hexfft_cpg.controller import GaitController, PausedState
 from hexfft_cpg.kinematics import load_hexa_model
 
 from .calibration_loop import controller_config_from_file
-from .footfall_planner import FootfallPlanner, PlannerConfig, offset_limits_by_bisection
+from .footfall_planner import (
+    ENTRY_GRID_M,
+    FootfallPlanner,
+    PlannerConfig,
+    offset_limits_by_bisection,
+)
 from .gait_manager import ManagerConfig
 
 GAIT_MANAGER_PARAMETERS = {
@@ -175,7 +181,8 @@ class TwinPlanner:
             config, self._predict, offset_limits=self._offset_limits,
             offset_check=self._check_stroke, photograph_limits=self._photograph_limits,
             photograph_check=self._can_photograph, turn_hook=self._set_twin_turn,
-            step_shares=self._step_shares)
+            step_shares=self._step_shares, entry_forecast=self._entry_forecast)
+        self._entry_cache = {}
         self._limits_cache = {}
         self.limits_key = limits_key
         self.limits_loaded = 'no table'
@@ -224,6 +231,35 @@ class TwinPlanner:
                 self._twin.set_turn(turn)
             self._shares_cache[key] = (moved - base) / delta
         return self._shares_cache[key]
+
+    def _entry_forecast(self, step_length):
+        """Each leg's last touchdown in the walk from the ready posture at ``step_length``,
+        zero offsets and no turn (the first step's search scores on these; kept, as they
+        depend on the CPG alone). ValueError for a step the CPG cannot walk."""
+        key = round(float(step_length), 6)
+        steps = self._twin.step_range
+        if not steps.minimum <= key <= steps.maximum:
+            # The CPG would walk the nearest step it can: not a forecast of this one.
+            raise ValueError(f'step {key} m is outside {steps.minimum}-{steps.maximum} m')
+        if key not in self._entry_cache:
+            turn = self._twin.turn_per_step
+            self._twin.set_turn(0.0)
+            try:
+                walk = self._twin.predict_walk(key, np.zeros(6), 'ready', steps=1)
+            finally:
+                self._twin.set_turn(turn)
+            self._entry_cache[key] = _last_touchdowns(walk)[0]
+        return self._entry_cache[key].copy()
+
+    def warm_up(self):
+        """Make the first step's entry forecasts ahead, on every grid step the CPG can walk
+        (8 simulated walks, about 1.2 s): the planning process does it while the robot
+        starts, so the first photograph's plan waits for none of them."""
+        steps = self._twin.step_range
+        for index in range(math.ceil(steps.minimum / ENTRY_GRID_M),
+                           math.floor(steps.maximum / ENTRY_GRID_M) + 1):
+            with contextlib.suppress(ValueError):
+                self._entry_forecast(index * ENTRY_GRID_M)
 
     def _set_twin_turn(self, turn):
         """The CPG twin walks the planned turn, so its predictions and checks match the CPG's;

@@ -1,0 +1,53 @@
+"""TwinPlanner.warm_up: the first step's entry forecasts made ahead (the planning process does
+it while the robot starts), so the first photograph's plan waits for fewer simulated walks."""
+
+import numpy as np
+import numpy.testing as npt
+
+from hexfft_bringup.footfall_planner import ENTRY_GRID_M, HolesObservation
+from hexfft_bringup.planning_loop import gait_manager_parameters
+from hexfft_bringup.step_planning import _last_touchdowns, build_planner, build_twin
+from hexfft_cpg.controller import GaitController
+
+PERIOD, WIDTH = 0.095, 0.04
+
+
+def _first_plan(warm, monkeypatch):
+    params = gait_manager_parameters()
+    twin = build_twin(params)
+    planner = build_planner(params, twin)
+    if warm:
+        planner.warm_up()
+    walks = []
+    simulate = GaitController._simulate_walk
+
+    def counted(self, steps):
+        walks.append(steps)
+        return simulate(self, steps)
+
+    monkeypatch.setattr(GaitController, '_simulate_walk', counted)
+    planner.set_joints(twin.ready_q)
+    # The field's first hole 0.27 m ahead of base_footprint, as the photograph shows it.
+    holes = HolesObservation(centres_x=0.27 + PERIOD * np.arange(4), stamp_s=0.0)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes)
+    monkeypatch.undo()
+    return planner, twin, plan, len(walks)
+
+
+def test_warm_up_makes_the_entry_forecasts_and_the_first_plan_uses_them(monkeypatch):
+    warm, twin, warm_plan, warm_walks = _first_plan(True, monkeypatch)
+    steps = twin.step_range
+    lattice = [round(k * ENTRY_GRID_M, 6) for k in range(int(np.ceil(steps.minimum /
+                                                                     ENTRY_GRID_M)),
+                                                        int(steps.maximum / ENTRY_GRID_M) + 1)]
+    assert sorted(warm._entry_cache) == lattice
+    # Each is the walk from the ready posture with zero offsets and no turn.
+    direct = twin.predict_walk(lattice[2], np.zeros(6), 'ready', steps=1)
+    npt.assert_allclose(warm._entry_cache[lattice[2]], _last_touchdowns(direct)[0])
+    cold, _, cold_plan, cold_walks = _first_plan(False, monkeypatch)
+    # The same first plan; the cold planner simulated the entry walks it needed on the way.
+    assert cold_plan.step_length_m == warm_plan.step_length_m
+    npt.assert_array_equal(cold_plan.offsets_m, warm_plan.offsets_m)
+    used = len(cold._entry_cache)
+    assert used >= 4
+    assert cold_walks - warm_walks == used
