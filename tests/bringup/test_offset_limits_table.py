@@ -35,6 +35,18 @@ def test_the_shipped_offset_limits_are_those_of_the_shipped_cpg(shipped):
                                        atol=1.5e-6, err_msg=f'{name} at {length:.3f} m')
 
 
+def test_the_shipped_entry_forecasts_are_those_of_the_shipped_cpg(shipped):
+    params, twin, planner = shipped
+    table = yaml.safe_load(limits_file(params).read_text())
+    entries = table['entry_touchdowns']
+    assert len(entries) >= 6
+    length = sorted(entries)[3]
+    np.testing.assert_allclose(planner._entry_cache[round(length, 6)], entries[length])
+    # Found again from scratch (a walk from the ready posture, zero offsets, no turn).
+    planner._entry_cache.pop(round(length, 6))
+    np.testing.assert_allclose(planner._entry_forecast(length), entries[length], atol=2e-9)
+
+
 def test_a_table_for_another_configuration_is_not_used(shipped, tmp_path):
     params, twin, _ = shipped
     table = yaml.safe_load(limits_file(params).read_text())

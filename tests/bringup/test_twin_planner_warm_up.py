@@ -1,5 +1,6 @@
-"""TwinPlanner.warm_up: the first step's entry forecasts made ahead (the planning process does
-it while the robot starts), so the first photograph's plan waits for fewer simulated walks."""
+"""TwinPlanner.warm_up: the first step's entry forecasts made ahead (the shipped offset-limits
+table carries them; without it the planning process makes them while the robot starts), so the
+first photograph's plan waits for fewer simulated walks."""
 
 import numpy as np
 import numpy.testing as npt
@@ -16,6 +17,8 @@ def _first_plan(warm, monkeypatch):
     params = gait_manager_parameters()
     twin = build_twin(params)
     planner = build_planner(params, twin)
+    assert len(planner._entry_cache) >= 6  # the shipped table carries them
+    planner._entry_cache.clear()  # as without the table
     if warm:
         planner.warm_up()
     walks = []
