@@ -774,21 +774,21 @@ class FootfallPlanner:
         # waits for none of those walks).
         if self._entry_forecast is not None:
             lengths = period + shifts
-            lattice = ENTRY_GRID_M * np.arange(math.floor(lengths.min() / ENTRY_GRID_M),
-                                               math.ceil(lengths.max() / ENTRY_GRID_M) + 1)
-            points = [(float(length) - period,
-                       lambda length=float(length): self._entry_forecast(length))
-                      for length in lattice]
+            at = ENTRY_GRID_M * np.arange(math.floor(lengths.min() / ENTRY_GRID_M),
+                                          math.ceil(lengths.max() / ENTRY_GRID_M) + 1) - period
+            forecast = self._entry_forecast
         else:
-            points = [(float(s), lambda s=float(s): self._held_forecast(period + s)[0])
-                      for s in np.unique(np.concatenate([shifts[::8], shifts[-1:]]))]
+            at = np.unique(np.concatenate([shifts[::8], shifts[-1:]]))
+
+            def forecast(length):
+                return self._held_forecast(length)[0]
         grid, entry = [], []
-        for s, forecast in points:
+        for s in at:
             try:
-                entry.append(np.asarray(forecast(), dtype=float))
+                entry.append(np.asarray(forecast(period + float(s)), dtype=float))
             except ValueError:
                 continue  # outside the step lengths the CPG can walk
-            grid.append(s)
+            grid.append(float(s))
         if not grid:
             return shifts, -penalty
         grid, entry = np.array(grid), np.array(entry)

@@ -28,8 +28,8 @@ def _serve(conn, parameters):
         conn.send(('value_error', f'the planning process could not start: {exc}'))
         return
     conn.send(('ok', None))
-    # The robot is still starting: make the first plan's entry forecasts now (the first
-    # request waits for them only if it comes within the ~1 s they take).
+    # The robot is still starting: make the first plan's entry forecasts now, unless the
+    # offset-limits table carried them (without it the first request may wait up to ~1 s).
     planning.warm_up()
     while True:
         try:

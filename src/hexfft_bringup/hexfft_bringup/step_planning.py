@@ -212,6 +212,17 @@ class TwinPlanner:
         final, earlier = _last_touchdowns(walk)
         return final, walk.body_advance, earlier
 
+    @contextlib.contextmanager
+    def _walking_straight(self):
+        """The twin at zero turn for the block, then back at its turn: the tables it feeds
+        (shares, entry forecasts, offset limits) are made for a straight walk."""
+        turn = self._twin.turn_per_step
+        self._twin.set_turn(0.0)
+        try:
+            yield
+        finally:
+            self._twin.set_turn(turn)
+
     def _step_shares(self, period):
         """Per leg, how far the next touchdown moves per metre of step change, from a pause
         after a step of ``period`` (the planner's phase model; constant within 0.01 over the
@@ -219,16 +230,12 @@ class TwinPlanner:
         key = round(float(period), 3)
         if key not in self._shares_cache:
             delta = 0.005
-            turn = self._twin.turn_per_step
-            self._twin.set_turn(0.0)
-            try:
+            with self._walking_straight():
                 pause = PausedState(key, (0.0,) * 6)
                 lengths = (key, key + delta) if key + delta <= self._twin.step_range.maximum \
                     else (key - delta, key)
                 base, moved = (_last_touchdowns(self._twin.predict_walk(
                     length, np.zeros(6), pause, steps=1))[0] for length in lengths)
-            finally:
-                self._twin.set_turn(turn)
             self._shares_cache[key] = (moved - base) / delta
         return self._shares_cache[key]
 
@@ -242,19 +249,15 @@ class TwinPlanner:
             # The CPG would walk the nearest step it can: not a forecast of this one.
             raise ValueError(f'step {key} m is outside {steps.minimum}-{steps.maximum} m')
         if key not in self._entry_cache:
-            turn = self._twin.turn_per_step
-            self._twin.set_turn(0.0)
-            try:
+            with self._walking_straight():
                 walk = self._twin.predict_walk(key, np.zeros(6), 'ready', steps=1)
-            finally:
-                self._twin.set_turn(turn)
             self._entry_cache[key] = _last_touchdowns(walk)[0]
         return self._entry_cache[key].copy()
 
     def warm_up(self):
         """Make the first step's entry forecasts ahead, on every grid step the CPG can walk
-        (8 simulated walks, about 1.2 s): the planning process does it while the robot
-        starts, so the first photograph's plan waits for none of them."""
+        (7 simulated walks, about 1 s; none when the offset-limits table carried them): the
+        planning process does it while the robot starts."""
         steps = self._twin.step_range
         for index in range(math.ceil(steps.minimum / ENTRY_GRID_M),
                            math.floor(steps.maximum / ENTRY_GRID_M) + 1):
@@ -305,13 +308,9 @@ class TwinPlanner:
             key = (check.__name__, index)
             if key not in self._limits_cache:
                 length = min(max(steps.minimum + index * grid, steps.minimum), steps.maximum)
-                turn = self._twin.turn_per_step
-                self._twin.set_turn(0.0)
-                try:
+                with self._walking_straight():
                     self._limits_cache[key] = offset_limits_by_bisection(
                         check, length, self._twin.config.max_stroke_offset)
-                finally:
-                    self._twin.set_turn(turn)
             ends.append(self._limits_cache[key])
         return tuple((1 - weight) * a + weight * b
                      for a, b in zip(ends[0], ends[1], strict=True))
