@@ -269,3 +269,24 @@ def test_step_length_solve_is_closed_form(controller):
     for length in (0.06, 0.1, 0.18):
         a = controller.kinematics.amplitude_for(length)
         np.testing.assert_allclose(controller.kinematics.step_length_of(a), length, atol=1e-12)
+
+
+@pytest.mark.parametrize('start', ['ready', PausedState(0.11, (0.01, -0.01, 0.0, 0.005, -0.005,
+                                                                0.0), 0.004)])
+def test_predictions_share_the_oscillator_memo_and_equal_a_ticked_walk(model, start):
+    # Predictions memoise the autonomous network's steps; the answer is bit for bit that of a
+    # copy ticked without the memo, and the live controller keeps none.
+    live = GaitController(model, ControllerConfig(step_length=PERIOD))
+    live.set_turn(0.004)
+    offsets = np.array([0.004, -0.006, 0.002, 0.0, -0.003, 0.005])
+    first = live.predict_walk(0.1, offsets, start)
+    assert live._network_memo is None and len(live._twin_network_memo) > 50
+    again = live.predict_walk(0.102, offsets, start)  # another stroke, the same oscillators
+    live._twin_network_memo = None  # copies now tick without a memo
+    for answer, step in ((first, 0.1), (again, 0.102)):
+        live._prediction_cache.clear()
+        plain = live.predict_walk(step, offsets, start)
+        np.testing.assert_array_equal(answer.next_touchdowns, plain.next_touchdowns)
+        assert answer.body_advance == plain.body_advance
+        assert [(t.leg, t.time_s) for t in answer.touchdowns] == \
+            [(t.leg, t.time_s) for t in plain.touchdowns]

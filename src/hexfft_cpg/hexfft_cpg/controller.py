@@ -103,6 +103,7 @@ TRIPOD_A = (0, 3, 4)
 TRIPOD_B = (1, 2, 5)
 _CONTACT_TOL = 1e-6  # m: a commanded foot this close to the ground is on it (prediction)
 _ARM_HEIGHT = 5e-4   # m: a foot must rise this high before its next touchdown counts
+_NETWORK_MEMO_SIZE = 4096  # oscillator states a prediction memo keeps (~100 per walk)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -405,6 +406,12 @@ class GaitController:
         self._photo_direction = 1.0
         self._prediction_cache = {}
         self._stroke_checks = {}
+        # Predictions tick copies of this controller; the network is autonomous, so every walk
+        # from a pause (or from the ready posture) runs through the same oscillator states:
+        # the copies share this memo of the network's step (None: the live controller ticks
+        # without one).
+        self._network_memo = None
+        self._twin_network_memo = {}
 
     # ------------------------------------------------------------------ set-up helpers
     def _locked_handover_state(self, start=None, cycles=LOCK_CYCLES):
@@ -1099,9 +1106,27 @@ class GaitController:
                 return out
         return self._finish(q)
 
+    def _network_step(self):
+        """The network's next state and its :meth:`_unit` (phase, u, v), memoised in
+        predictions (exactly the same arithmetic, done once per state)."""
+        memo = self._network_memo
+        if memo is None:
+            state = self.network.step(self._cpg_state, self.dt)
+            return (state, *self._unit(state))
+        key = self._cpg_state.tobytes()
+        entry = memo.get(key)
+        if entry is None:
+            if len(memo) >= _NETWORK_MEMO_SIZE:
+                memo.clear()
+            state = self.network.step(self._cpg_state, self.dt)
+            entry = (state, *self._unit(state))
+            for array in entry:
+                array.setflags(write=False)  # shared by every prediction
+            memo[key] = entry
+        return entry
+
     def _tick_walk(self):
-        state = self.network.step(self._cpg_state, self.dt)
-        phase, u, v = self._unit(state)
+        state, phase, u, v = self._network_step()
         self._cycle_ticks += 1
         # A handover needs most of a cycle since the last one (guards the resume instant).
         crossed = (_crossed(self._previous_phase, phase[0], HANDOVER_PHASE) and
@@ -1138,7 +1163,10 @@ class GaitController:
         if self._script is not None:
             twin._script = dict(self._script)
         twin._prediction_cache = {}
-        twin._stroke_checks = dict(self._stroke_checks)
+        # One cache of stroke checks for the controller and its copies (a pure function of
+        # the stroke): each prediction checks the pause's stroke and its own.
+        twin._stroke_checks = self._stroke_checks
+        twin._network_memo = self._twin_network_memo
         return twin
 
     def predict_walk(self, step_length=None, offsets=None, state=None, steps=1):
