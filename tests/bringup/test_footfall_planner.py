@@ -480,3 +480,28 @@ def test_the_expected_view_is_the_next_photograph_of_a_walk_without_slip():
     # The carried map and the field continued at the period, across the last view.
     npt.assert_allclose(expected.centres_x, photograph, atol=1e-9)
     assert expected.heading_rad is None
+
+
+def test_a_search_forecasts_only_the_trials_the_model_makes_best():
+    calls = []
+
+    def curved(step, offsets_from, offsets_to):
+        calls.append((step, tuple(np.round(offsets_to, 9))))
+        moved, advance = ideal_predictor(step, offsets_from, offsets_to)
+        return moved + 2.0 * (step - PERIOD) ** 2, advance
+
+    planner, body, feet = _walked_planner(curved)
+    # Asking more ground than any gap has: no trial passes, so every trial is tried.
+    planner.config = dataclasses.replace(planner.config, preferred_margin_m=0.05,
+                                         max_offset_change_m=0.003)
+    held = tuple(np.round(planner.offsets, 9))
+    rel = WORLD_HOLES - body + 0.012
+    seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 2.0)
+    calls.clear()
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet - body)
+    forecast_trials = {step for step, offsets in calls if offsets != held}
+    # Before, every trial's chosen offsets were forecast (max_step_trials of them); now only
+    # those the model ranks best so far.
+    assert 1 <= len(forecast_trials) < planner.config.max_step_trials / 2, forecast_trials
+    moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
+    npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)

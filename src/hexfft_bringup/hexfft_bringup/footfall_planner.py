@@ -687,14 +687,21 @@ class FootfallPlanner:
         bias = self.slip_bias_m
         # Where the held stroke lands at a trial step comes from the phase model (the touchdowns
         # at the period plus k_i times the change, linear within 0.01 of k_i over the step
-        # range): a forecast per trial would double the search's cost. The offsets chosen on it
-        # are then forecast exactly, so every margin of the plan is exact. The first step from
-        # the ready posture (entry touchdowns) is forecast at each trial.
+        # range), and so do the offsets chosen on it (an offset moves its leg's touchdown by
+        # itself: within 0.09 mm of the forecast, measured at 8 and 11 cm). A trial is forecast
+        # exactly only when the model makes it the best so far, so a search costs a forecast or
+        # two instead of two per trial, and every margin of the plan it returns is still exact.
+        # The first step from the ready posture (entry touchdowns) is forecast at each trial.
         base, held_advance, earlier = self._held_forecast(period)
         modelled = self._planned_once and earlier.size == 0
         if modelled:
             k = np.asarray(self._shares(period), dtype=float) if self._shares is not None \
                 else self._step_shares(period, base)
+
+        def search_key(plan, score):
+            return (plan.photograph_next,
+                    min(float(plan.margins_m.min()), cfg.preferred_margin_m), score)
+
         for index in order[:cfg.max_step_trials]:
             trial = period + float(shifts[index]) + bias
             try:
@@ -704,15 +711,19 @@ class FootfallPlanner:
                 else:
                     moved, advance, _ = self._held_forecast(trial)
                 plan = self._attempt(trial, feet_x, moved, advance, centred, allow_blind,
-                                     earlier=earlier if modelled else None)
+                                     earlier=earlier if modelled else None, exact=not modelled)
+                key = search_key(plan, scores[index])
+                if best_key is not None and key <= best_key:
+                    continue
+                if modelled:
+                    plan = self._validated(self._exact(plan, feet_x), allow_blind)
+                    key = search_key(plan, scores[index])
             except ValueError as exc:
                 first_error = first_error or exc
                 continue
-            margin = float(plan.margins_m.min())
-            key = (plan.photograph_next, min(margin, cfg.preferred_margin_m), scores[index])
             if best_key is None or key > best_key:
                 best, best_key = plan, key
-            if plan.photograph_next and margin >= cfg.preferred_margin_m:
+            if plan.photograph_next and plan.margins_m.min() >= cfg.preferred_margin_m:
                 break
         if best is None:
             raise first_error
@@ -864,14 +875,23 @@ class FootfallPlanner:
             return values[np.round(np.asarray(shifts) / res).astype(int) % size]
         return now, onward_from
 
-    def _attempt(self, step, feet_x, base, advance, centred, allow_blind, earlier=None):
+    def _attempt(self, step, feet_x, base, advance, centred, allow_blind, earlier=None,
+                 exact=True):
         """The plan for one step length, or ValueError saying which foot finds no ground
-        (``earlier``: see :meth:`_plan_within`)."""
+        (``earlier``: see :meth:`_plan_within`; ``exact=False``: the offsets' touchdowns from
+        the model, see :meth:`_plan_within`)."""
         cfg = self.config
         if cfg.phase_correction or not self._planned_once:
-            plan = self._best_plan(step, feet_x, base, centred, allow_blind, earlier)
+            plan = self._best_plan(step, feet_x, base, advance, centred, allow_blind, earlier,
+                                   exact=exact)
         else:
             plan = self._evaluate(step, self._offsets.copy(), feet_x + base, advance)
+        return self._validated(plan, allow_blind)
+
+    def _validated(self, plan, allow_blind):
+        """``plan``, or ValueError when a foot keeps less than ``min_margin_m`` or its pause
+        cannot photograph and no blind step is left."""
+        cfg = self.config
         bad = np.flatnonzero(plan.margins_m < cfg.min_margin_m)
         if bad.size and (cfg.phase_correction or not self._planned_once):
             legs = ', '.join(f'{LEGS[i]} ({plan.margins_m[i] * 1e3:+.1f} mm)' for i in bad)
@@ -885,6 +905,13 @@ class FootfallPlanner:
             raise ValueError('no footfall with solid ground leaves a pause that can take the '
                              'photograph posture, and no blind step is left')
         return plan
+
+    def _exact(self, plan, feet_x):
+        """``plan`` with its touchdowns, margins and body advance forecast exactly."""
+        moved, advance, earlier = self._forecast(plan.step_length_m, self._offsets,
+                                                 plan.offsets_m)
+        return self._evaluate(plan.step_length_m, plan.offsets_m, feet_x + moved, advance,
+                              earlier_x=_earlier_x(feet_x, earlier))
 
     def _limits(self, source, step, room=None):
         cfg = self.config
@@ -945,9 +972,12 @@ class FootfallPlanner:
         return Plan(step_length_m=step, offsets_m=offsets, touchdowns_x_m=touchdowns,
                     margins_m=margins, body_advance_m=float(advance), photograph_next=photograph)
 
-    def _plan_within(self, step, feet_x, base, centred, lower, upper, earlier=None):
+    def _plan_within(self, step, feet_x, base, advance, centred, lower, upper, earlier=None,
+                     exact=True):
         """The plan with offsets chosen from the held stroke's touchdowns ``feet_x + base`` and
-        its earlier touchdowns ``earlier`` (K, 2) (default: forecast), forecast exactly."""
+        its earlier touchdowns ``earlier`` (K, 2) (default: forecast), forecast exactly; with
+        ``exact=False`` the model's instead (each leg's touchdown moved by its offset change,
+        the body by the held stroke's ``advance``), for a search to rank trials by."""
         if earlier is None:
             _, _, earlier = self._held_forecast(step)
         # Ground beyond ample_margin_m is no better: the smallest offset change that gives it
@@ -956,20 +986,26 @@ class FootfallPlanner:
             else centred
         offsets = self._feasible(step, self._choose_offsets(
             feet_x + base, enough, lower, upper, earlier_x=_earlier_x(feet_x, earlier)))
+        if not exact:
+            if earlier.size:
+                raise ValueError('the offset model covers only walks that step each leg once')
+            return self._evaluate(step, offsets, feet_x + base + (offsets - self._offsets),
+                                  advance)
         moved, advance, earlier = self._forecast(step, self._offsets, offsets)
         return self._evaluate(step, offsets, feet_x + moved, advance,
                               earlier_x=_earlier_x(feet_x, earlier))
 
-    def _best_plan(self, step, feet_x, base, centred, allow_blind, earlier=None):
+    def _best_plan(self, step, feet_x, base, advance, centred, allow_blind, earlier=None,
+                   exact=True):
         """The best offsets whose pause can photograph; if they leave a foot less than the
         preferred ground and a blind step is allowed, the best within the CPG's whole range."""
         cfg = self.config
         restricted = None
         if self._photograph_limits is not None or self._photograph_check is not None:
             try:
-                restricted = self._plan_within(step, feet_x, base, centred,
+                restricted = self._plan_within(step, feet_x, base, advance, centred,
                                                *self._limits(self._photograph_limits, step),
-                                               earlier=earlier)
+                                               earlier=earlier, exact=exact)
             except ValueError:
                 restricted = None
             if restricted is not None and not restricted.photograph_next:
@@ -977,8 +1013,8 @@ class FootfallPlanner:
         if restricted is not None and (
                 not allow_blind or restricted.margins_m.min() >= cfg.preferred_margin_m):
             return restricted
-        free = self._plan_within(step, feet_x, base, centred, *self._limits(None, step),
-                                 earlier=earlier)
+        free = self._plan_within(step, feet_x, base, advance, centred, *self._limits(None, step),
+                                 earlier=earlier, exact=exact)
         if restricted is not None and \
                 restricted.margins_m.min() >= min(free.margins_m.min(), cfg.preferred_margin_m):
             return restricted
