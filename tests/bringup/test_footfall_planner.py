@@ -505,3 +505,20 @@ def test_a_search_forecasts_only_the_trials_the_model_makes_best():
     assert 1 <= len(forecast_trials) < planner.config.max_step_trials / 2, forecast_trials
     moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
     npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)
+
+
+def test_a_hole_between_the_carried_map_and_a_later_view_is_inferred():
+    # Blind steps carry the map on; the next photograph's view begins two periods past the
+    # last hole carried, so the hole between was seen by no photograph. It is continued from
+    # the view at the period, and no foot is planned onto it.
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.0315, 3), FEET)
+    feet = plan.touchdowns_x_m - plan.body_advance_m
+    last = 0.0315 + 2 * PERIOD - plan.body_advance_m   # the farthest hole carried
+    missing = last + PERIOD
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(missing + PERIOD, 3), feet)
+    centres = 0.5 * (planner._map_lo + planner._map_hi)
+    assert np.min(np.abs(centres - missing)) < 1e-9
+    assert np.min(np.abs(np.diff(np.sort(centres)) - PERIOD)) < 1e-9
+    assert hole_margins(plan.touchdowns_x_m, [missing - WIDTH / 2], [missing + WIDTH / 2],
+                        0.01).min() > 0

@@ -436,6 +436,16 @@ class FootfallPlanner:
         lo = np.concatenate([self._map_lo[keep], seen - width / 2])
         hi = np.concatenate([self._map_hi[keep], seen + width / 2])
         age = np.concatenate([self._map_age[keep], np.zeros(seen.size)])
+        behind = old[keep][old[keep] < seen[0]] if seen.size and keep.any() else np.zeros(0)
+        if behind.size:
+            # After blind steps the view can begin more than a period past the last hole
+            # carried: a hole between them was seen by no photograph, and its ground looked
+            # solid (8 cm, planning loop, seed 2: lf planned 21.8 mm clear, landed -4.3 mm in
+            # it). The field goes on at the period there (an inferred hole only forbids ground).
+            fill = np.arange(seen[0] - period, behind.max() + period / 2, -period)
+            lo = np.concatenate([lo, fill - width / 2])
+            hi = np.concatenate([hi, fill + width / 2])
+            age = np.concatenate([age, np.zeros(fill.size)])
         if not keep.any() and seen.size >= 1 and reach_x is not None:
             # Nothing known nearer than the view: holes may hide between the feet and the
             # view's near edge, so extend the seen pattern towards the robot, past the
