@@ -522,3 +522,27 @@ def test_a_hole_between_the_carried_map_and_a_later_view_is_inferred():
     assert np.min(np.abs(np.diff(np.sort(centres)) - PERIOD)) < 1e-9
     assert hole_margins(plan.touchdowns_x_m, [missing - WIDTH / 2], [missing + WIDTH / 2],
                         0.01).min() > 0
+
+
+def test_a_search_works_from_the_held_stroke_at_the_nearest_half_millimetre():
+    # The plan made ahead and the plan after the photograph differ in period by the
+    # estimate's noise; both work from the held stroke forecast at the same grid step (which
+    # the CPG twin keeps between plans), moved by the phase model. The plan is exact.
+    calls = []
+
+    def curved(step, offsets_from, offsets_to):
+        calls.append((step, tuple(np.round(offsets_to, 9))))
+        moved, advance = ideal_predictor(step, offsets_from, offsets_to)
+        return moved + 2.0 * (step - PERIOD) ** 2, advance
+
+    planner, body, feet = _walked_planner(curved)
+    held = tuple(np.round(planner.offsets, 9))
+    rel = WORLD_HOLES - body + 0.004
+    seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 2.0)
+    calls.clear()
+    plan = planner.plan(PERIOD + 0.0001, PERIOD + 0.0001 - WIDTH, seen, feet - body)
+    held_at = {round(step, 9) for step, offsets in calls if offsets == held}
+    assert round(PERIOD + 0.0001, 9) not in held_at
+    assert round(PERIOD, 9) in held_at
+    moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
+    npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)

@@ -54,3 +54,25 @@ def test_warm_up_makes_the_entry_forecasts_and_the_first_plan_uses_them(monkeypa
     used = len(cold._entry_cache)
     assert used >= 4
     assert cold_walks - warm_walks == used
+
+
+def test_a_pause_photograph_check_is_made_once_per_stroke(monkeypatch):
+    # A search asks whether a trial's pause can photograph on the model, then again for the
+    # trial it forecasts: the CPG's check runs once.
+    params = gait_manager_parameters()
+    twin = build_twin(params)
+    planner = build_planner(params, twin)
+    checks = []
+    check = GaitController.check_photograph_from_pause
+
+    def counted(self, step_length, offsets):
+        checks.append(step_length)
+        return check(self, step_length, offsets)
+
+    monkeypatch.setattr(GaitController, 'check_photograph_from_pause', counted)
+    offsets = np.array([0.01, -0.01, 0.0, 0.005, -0.005, 0.0])
+    answers = [planner._can_photograph(0.1, offsets) for _ in range(3)]
+    assert answers == [answers[0]] * 3 and len(checks) == 1
+    twin.set_turn(0.01)  # another turn is another stroke
+    planner._can_photograph(0.1, offsets)
+    assert len(checks) == 2

@@ -624,8 +624,10 @@ class FootfallPlanner:
                     checked, turn_rad=turn, heading_rad=self._heading), blind=False)
         step = float(period_m)
         centred = (period_m - width) / 2 - cfg.foot_radius_m
+        # Held offsets without phase correction are the plan itself: forecast exactly.
+        held = self._held_near if cfg.phase_correction else self._held_forecast
         try:
-            base, advance, _ = self._held_forecast(step)
+            base, advance, _ = held(step)
         except ValueError:
             if turn == 0.0 or self._turn_hook is None:
                 raise
@@ -633,7 +635,7 @@ class FootfallPlanner:
             turn = 0.0
             self._turn_hook(0.0)
             self._turn_key = 0.0
-            base, advance, _ = self._held_forecast(step)
+            base, advance, _ = held(step)
         base = np.asarray(base, dtype=float)
         blind = bool(blind)
         if blind and self._blind_steps >= cfg.max_blind_steps:
@@ -702,7 +704,7 @@ class FootfallPlanner:
         # exactly only when the model makes it the best so far, so a search costs a forecast or
         # two instead of two per trial, and every margin of the plan it returns is still exact.
         # The first step from the ready posture (entry touchdowns) is forecast at each trial.
-        base, held_advance, earlier = self._held_forecast(period)
+        base, held_advance, earlier = self._held_near(period)
         modelled = self._planned_once and earlier.size == 0
         if modelled:
             k = np.asarray(self._shares(period), dtype=float) if self._shares is not None \
@@ -780,7 +782,7 @@ class FootfallPlanner:
             lower = np.maximum(lower, -cfg.search_offset_m)
             upper = np.minimum(upper, cfg.search_offset_m)
         table = self._landing_table(period, width, reference, lower, upper, centred, size, res)
-        base, _, _ = self._held_forecast(period)
+        base, _, _ = self._held_near(period)
         landing = feet_x + np.asarray(base, dtype=float)
         k = np.asarray(self._shares(period), dtype=float) if self._shares is not None else \
             self._step_shares(period, base)
@@ -949,6 +951,26 @@ class FootfallPlanner:
                                     earlier)
         final, advance, earlier = self._forecasts[key]
         return final.copy(), advance, earlier.copy()
+
+    _HELD_GRID_M = 0.0005
+
+    def _held_near(self, period):
+        """The held stroke at ``period`` for a search to work from, as :meth:`_held_forecast`:
+        the forecast at the nearest 0.5 mm of step moved by the phase model (``k_i`` times
+        the difference). The predictor keeps that forecast across plans, so the plan made
+        ahead and the plan after the photograph (whose periods differ by the estimate's
+        noise) share it. It only guides: each plan's own stroke is forecast exactly. From
+        the ready posture (a first plan), exact."""
+        grid = self._HELD_GRID_M
+        reference = round(float(period) / grid) * grid
+        if not self._planned_once or abs(reference - period) < 1e-12:
+            return self._held_forecast(period)
+        base, advance, earlier = self._held_forecast(reference)
+        if earlier.size:
+            return self._held_forecast(period)
+        k = np.asarray(self._shares(reference), dtype=float) if self._shares is not None \
+            else self._step_shares(reference, base)
+        return base + k * (period - reference), advance + (period - reference), earlier
 
     def _held_forecast(self, step):
         """:meth:`_forecast` of a step with the offsets held, as (final, advance, earlier).

@@ -190,6 +190,7 @@ class TwinPlanner:
         if limits_file is not None:
             self.load_limits(limits_file)
         self._shares_cache = {}
+        self._photograph_cache = {}
         self._pause_state = 'ready'  # where the next walk starts, for the prediction
         self._q = None
         self._feet_x = None
@@ -285,11 +286,20 @@ class TwinPlanner:
         self._twin.check_photograph_from_pause(step_length, offsets)
 
     def _can_photograph(self, step_length, offsets):
-        try:
-            self._check_photograph(step_length, offsets)
-        except ValueError:
-            return False
-        return True
+        # Cached: a search asks for each trial on the model, then again for the one forecast.
+        key = (round(float(step_length), 12), tuple(np.round(np.asarray(offsets, float), 12)),
+               round(float(self._twin.turn_per_step), 12))
+        known = self._photograph_cache.get(key)
+        if known is None:
+            try:
+                self._check_photograph(step_length, offsets)
+                known = True
+            except ValueError:
+                known = False
+            if len(self._photograph_cache) >= 1024:
+                self._photograph_cache.clear()
+            self._photograph_cache[key] = known
+        return known
 
     _LIMITS_GRID_M = 0.005
 
