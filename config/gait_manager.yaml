@@ -9,6 +9,10 @@ gait_manager:
     # s the hole centres of the frames used were as close to the truth as with 0.1 s: spread
     # 0.52 mm, largest 1.10 mm, planning loop --perception camera at 11 cm, 20 steps).
     settle_time_s: 0.07
+    # ... and only from the first joint measurement in which every joint is within this of its
+    # command (rad): the CPG reports the posture it commands, and a lagging robot or link can
+    # still be on its way (0: the settle time alone, for a robot without joint feedback).
+    posture_tolerance_rad: 0.01
     # Estimates: how long to wait, how many (the median; 2 agreeing frames, not 3, save a
     # frame, 67 ms at 15 Hz, of every pause), how good, how close to each other.
     estimate_timeout_s: 1.5

@@ -2,14 +2,18 @@
 
 import pytest
 
+from hexfft_bringup.footfall_planner import HolesObservation
 from hexfft_bringup.gait_manager import Estimate, GaitManager, ManagerConfig, Phase
 
 
 class ScriptedRobot:
     """Answers the manager's commands like the CPG node would, after fixed delays."""
 
-    def __init__(self, manager, posture_time=0.2, step_time=1.0, report_strokes=True):
+    def __init__(self, manager, posture_time=0.2, step_time=1.0, report_strokes=True,
+                 joints_settle_s=0.0):
         self.manager = manager
+        self.joints_settle_s = joints_settle_s  # measured joints reach the posture this late
+        self.reached_at = None
         self.report_strokes = report_strokes
         self.stroke = [0.1, [0.0] * 6, 0.0]
         self.step_sent_in = []  # the robot's state when each step length was sent
@@ -53,9 +57,13 @@ class ScriptedRobot:
             _, self.state, n = self.pending
             self.steps += n
             self.pending = None
+            self.reached_at = now if self.state == 'photograph' else None
         self.manager.on_gait_state(self.state, now)
         self.manager.on_step_count(self.steps, now)
         self.manager.on_robot_alive(now)
+        # Measured joints against the command: on the posture once they have caught up.
+        settled = self.reached_at is not None and now >= self.reached_at + self.joints_settle_s
+        self.manager.on_posture_error(0.002 if settled else 0.2, now)
 
 
 def run(manager, robot, period_at, until, dt=0.01, camera=lambda t: True, confidence=0.9):
@@ -310,3 +318,52 @@ def test_known_period_estimates_is_checked():
         ManagerConfig(known_period_estimates=3, min_estimates=2)
     with pytest.raises(ValueError, match='known_period_estimates'):
         ManagerConfig(known_period_estimates=0)
+
+
+def _photograph_frames(robot, now):
+    return robot.state == 'photograph' and round(now / 0.05, 6).is_integer()
+
+
+def test_frames_count_only_once_the_measured_joints_stand_in_the_posture():
+    # The CPG reports the posture at once, the robot's joints get there 0.3 s later: frames
+    # before that are not used, and the holes the planner gets are from a settled frame.
+    holes_given = []  # (stamp of the holes the planner got, when the posture was reported)
+
+    def planner(period, spacing, holes):
+        holes_given.append((holes.stamp_s, robot.reached_at))
+        return period
+
+    manager = GaitManager(ManagerConfig(total_steps=2), planner=planner)
+    robot = ScriptedRobot(manager, joints_settle_s=0.3)
+    now, accepted_at = 0.0, []
+    robot.apply(manager.start(now), now)
+    while now < 20 and manager.phase not in (Phase.DONE, Phase.STOPPED):
+        now = round(now + 0.01, 6)
+        robot.tick(now)
+        manager.on_camera_frame(now)
+        if _photograph_frames(robot, now):
+            manager.on_holes(HolesObservation(centres_x=[0.3, 0.395], stamp_s=now))
+            manager.on_estimate(Estimate(0.095, 0.055, 0.9, now))
+        before = len(manager.accepted_periods)
+        robot.apply(manager.update(now), now)
+        if len(manager.accepted_periods) > before:
+            accepted_at.append(now - robot.reached_at)
+    assert manager.phase is Phase.DONE, manager.reason
+    assert all(0.3 <= t < 0.5 for t in accepted_at), accepted_at
+    assert len(holes_given) == 2
+    assert all(stamp >= reached + 0.3 - 1e-9 for stamp, reached in holes_given), holes_given
+
+
+def test_joints_that_never_reach_the_posture_stop_the_robot_saying_so():
+    manager, robot = make()
+    robot.joints_settle_s = 1e9
+    run(manager, robot, lambda t: 0.095, until=20)
+    assert manager.phase is Phase.STOPPED
+    assert 'measured joints did not come within 0.010 rad' in manager.reason
+    # Without joint feedback (tolerance 0) the settle time alone gates the frames.
+    manager, robot = make(posture_tolerance_rad=0.0)
+    robot.joints_settle_s = 1e9
+    run(manager, robot, lambda t: 0.095, until=60)
+    assert manager.phase is Phase.DONE, manager.reason
+    with pytest.raises(ValueError, match='posture_tolerance_rad'):
+        ManagerConfig(posture_tolerance_rad=-0.1)

@@ -142,7 +142,8 @@ def test_no_footfall_in_a_hole_through_the_bridge(closed_loop_run):
         'summary': summary, 'in_holes': in_holes, 'periods': run['periods'],
         'steps': run['steps'], 'phase': run['phase'].value, 'reason': run['reason'],
         'bridge': run['bridge'], 'peer_counters': run['peer']['counters'],
-        'pauses': run['summary'].get('photograph_pauses_s')}, default=str)
+        'pauses': run['summary'].get('photograph_pauses_s'),
+        'posture_settled_after': run['summary'].get('posture_settled_after_s')}, default=str)
 
 
 def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):

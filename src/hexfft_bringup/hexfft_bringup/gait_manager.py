@@ -33,6 +33,7 @@ The cycle (paper section 4.4, with the guards the paper lacked)::
   that goes down, stops the robot and says why.
 """
 
+import collections
 import dataclasses
 import enum
 import math
@@ -111,6 +112,12 @@ class ManagerConfig:
         Steps to walk before DONE; 0 walks until stopped.
     settle_time_s : float
         Frames stamped less than this after the posture was reached are ignored.
+    posture_tolerance_rad : float
+        Frames count only from the first joint measurement, after the CPG reports the posture
+        reached, in which every measured joint is within this of its command
+        (:meth:`GaitManager.on_posture_error`): the CPG reports its commanded posture, and a
+        lagging robot or link can still be on its way. 0: the settle time alone (a robot
+        without joint feedback).
     estimate_timeout_s : float
         Longest wait for enough good estimates.
     min_estimates : int
@@ -156,6 +163,7 @@ class ManagerConfig:
     steps_per_photograph: int = 1
     total_steps: int = 0
     settle_time_s: float = 0.07
+    posture_tolerance_rad: float = 0.01
     estimate_timeout_s: float = 1.5
     min_estimates: int = 2
     known_period_estimates: int = 1
@@ -194,6 +202,10 @@ class ManagerConfig:
                 not 1 <= self.known_period_estimates <= self.min_estimates:
             raise ValueError('known_period_estimates must be an integer in [1, min_estimates], '
                              f'got {self.known_period_estimates!r}')
+        if not (isinstance(self.posture_tolerance_rad, (int, float)) and
+                math.isfinite(self.posture_tolerance_rad) and self.posture_tolerance_rad >= 0):
+            raise ValueError('posture_tolerance_rad must be a number >= 0 (0: no joint check), '
+                             f'got {self.posture_tolerance_rad!r}')
         if not (0.0 <= self.min_confidence <= 1.0):
             raise ValueError(f'min_confidence must be in [0, 1], got {self.min_confidence!r}')
         if self.open_loop_step_m is not None and not (
@@ -248,6 +260,9 @@ class GaitManager:
         self.photograph_pauses = []
         self.pause_breakdowns = []
         self.rejected_low_confidence = 0
+        self.posture_settled_after = []
+        """Per accepted photograph, how long after the CPG reported the posture the measured
+        joints were on it (s; None without the joint check)."""
         self._phase_since = None
         self._estimates = []
         self._pending_change = None
@@ -264,7 +279,9 @@ class GaitManager:
         self._pause_marks = {}
         self._blind_started = None
         self._posture_reached = None
+        self._posture_samples = collections.deque(maxlen=256)  # (stamp, within tolerance)
         self._holes = None
+        self._recent_holes = collections.deque(maxlen=16)
         self._accepted = None
         self._applied_stroke = None   # (step m, offsets (6,) m, turn rad) the CPG reports
         self._committed = None        # the same, as planned (None where the plan has none)
@@ -334,8 +351,32 @@ class GaitManager:
         self._estimates.append(estimate)
 
     def on_holes(self, holes):
-        """The latest ``holes`` observation (kept for the planner)."""
-        self._holes = holes
+        """A ``holes`` observation (the planner gets the latest from a settled frame)."""
+        self._recent_holes.append(holes)
+
+    def on_posture_error(self, error_rad, stamp_s):
+        """The largest difference (rad) between a joint measurement stamped ``stamp_s`` and
+        the joint command: from the first one within ``posture_tolerance_rad`` after the
+        posture was reached, frames count (see :class:`ManagerConfig`)."""
+        if self.phase in (Phase.PHOTOGRAPH, Phase.ESTIMATE):
+            self._posture_samples.append(
+                (stamp_s, math.isfinite(error_rad) and
+                 error_rad <= self.config.posture_tolerance_rad))
+
+    def _posture_settled(self):
+        """Stamp of the first joint measurement on the posture since it was reached, or None."""
+        return min((stamp for stamp, ok in self._posture_samples
+                    if ok and stamp >= self._posture_reached), default=None)
+
+    def _frames_from(self):
+        """The earliest stamp of a frame that may count in this pause (inf: none yet)."""
+        start = self._posture_reached + self.config.settle_time_s
+        if self.config.posture_tolerance_rad > 0:
+            settled = self._posture_settled()
+            if settled is None:
+                return math.inf
+            start = max(start, settled)
+        return start
 
     # ------------------------------------------------------------------ driving
     def on_stroke_applied(self, step_length_m, offsets_m, turn_rad, now):
@@ -478,6 +519,7 @@ class GaitManager:
         if self.on_standing is not None:
             self.on_standing()
         self._posture_reached = None
+        self._posture_samples.clear()
         self._hint, self._sent_ahead = None, None
         self._ahead_due = self._plan_ahead is not None and bool(self.accepted_periods)
         self._emit('gait_command', GaitCommand.PHOTOGRAPH.value)
@@ -500,26 +542,40 @@ class GaitManager:
 
     def _do_estimate(self, now):
         cfg = self.config
+        # Only frames taken once the robot really stood in the posture count; the planner
+        # gets the holes of the latest such frame (perception sends holes and the period of a
+        # frame together; until the joints are seen settled, estimates wait here).
+        frames_from = self._frames_from()
+        estimates = [e for e in self._estimates if e.stamp_s >= frames_from]
+        if self._recent_holes:
+            settled = [h for h in self._recent_holes if h.stamp_s >= frames_from]
+            self._holes = settled[-1] if settled else None
+            if self._holes is None:
+                estimates = []
         known = cfg.known_period_estimates
         if self.accepted_periods and self._pending_change is None and \
-                known < cfg.min_estimates and len(self._estimates) >= known:
-            batch = self._estimates[-known:]
+                known < cfg.min_estimates and len(estimates) >= known:
+            batch = estimates[-known:]
             if all(abs(e.period_m - self.accepted_periods[-1]) <= cfg.known_period_tolerance_m
                    for e in batch):
                 self._accept(statistics.median(e.period_m for e in batch),
                              statistics.median(e.spacing_m for e in batch), now)
                 return
-        if len(self._estimates) >= cfg.min_estimates:
-            batch = self._estimates[-cfg.min_estimates:]
+        if len(estimates) >= cfg.min_estimates:
+            batch = estimates[-cfg.min_estimates:]
             periods = [e.period_m for e in batch]
             if max(periods) - min(periods) <= cfg.max_estimate_spread_m:
                 self._accept(statistics.median(periods),
                              statistics.median(e.spacing_m for e in batch), now)
                 return
             # Disagreeing estimates: drop the oldest and keep collecting.
-            self._estimates = self._estimates[1:]
+            self._estimates.remove(estimates[0])
         if self._timed_out(now, cfg.estimate_timeout_s):
-            if self.rejected_low_confidence and not self._estimates:
+            if cfg.posture_tolerance_rad > 0 and self._posture_settled() is None:
+                why = ('the measured joints did not come within '
+                       f'{cfg.posture_tolerance_rad:.3f} rad of the photograph posture '
+                       '(posture_tolerance_rad; 0 for a robot without joint feedback)')
+            elif self.rejected_low_confidence and not self._estimates:
                 why = f'only low-confidence estimates (< {cfg.min_confidence:.2f})'
             elif self._estimates:
                 why = 'estimates disagree by more than ' \
@@ -546,6 +602,9 @@ class GaitManager:
             return
         self._pending_change = None
         self._mark('accepted', now)
+        settled = self._posture_settled() if self.config.posture_tolerance_rad > 0 else None
+        self.posture_settled_after.append(
+            None if settled is None else settled - self._posture_reached)
         if self.config.return_while_planning:
             # Leave the photograph posture now and plan while the body returns (the plan needs
             # only the estimate and where the feet stand, which the posture does not change).

@@ -70,7 +70,8 @@ class GaitManagerNode(Node):
         self._offsets_pub = create_publisher(self, topics.STROKE_OFFSETS)
         self._turn_pub = create_publisher(self, topics.STEP_TURN)
         self._state_pub = create_publisher(self, topics.GAIT_MANAGER_STATE)
-        self._latest = {'period': None, 'spacing': None, 'confidence': 1.0, 'holes': None}
+        self._latest = {'period': None, 'spacing': None, 'confidence': 1.0, 'holes': None,
+                        'command': None}
         # Inputs run in their own callback group (their own thread under ExecutorSet) and only
         # hand events over, stamped on arrival: a planning step that takes a while in the timer
         # then delays no input, and the silence watchdogs see when frames really arrived.
@@ -80,6 +81,7 @@ class GaitManagerNode(Node):
                                (topics.STEP_COUNT, self._on_step_count),
                                (topics.CAMERA_INFO, self._on_camera_info),
                                (topics.JOINT_STATES, self._on_joint_states),
+                               (topics.JOINT_COMMANDS, self._on_joint_commands),
                                (topics.HOLES, self._on_holes),
                                (topics.HOLE_SPACING, self._on_spacing),
                                (topics.HOLE_CONFIDENCE, self._on_confidence),
@@ -126,14 +128,28 @@ class GaitManagerNode(Node):
     def _on_camera_info(self, msg):
         self._post(self.manager.on_camera_frame, self._now())
 
+    def _on_joint_commands(self, msg):
+        self._latest['command'] = msg  # converted only while a photograph needs it
+
     def _on_joint_states(self, msg):
         try:
             q = array_from_joint_state(msg)
         except ValueError as exc:
             self.get_logger().warning(f'ignoring joint_states: {exc}', throttle_duration_sec=2.0)
             return
-        self._post(self.manager.on_robot_alive, self._now())
+        now = self._now()
+        self._post(self.manager.on_robot_alive, now)
         self._planning.set_joints(q)
+        command = self._latest['command']
+        if command is not None and self.manager.phase in (Phase.PHOTOGRAPH, Phase.ESTIMATE):
+            # How far the robot's joints are from the posture the CPG commands: frames count
+            # only once they are there (the CPG reports the posture as it commands it).
+            try:
+                error = float(np.max(np.abs(q - array_from_joint_state(command))))
+            except ValueError:
+                return
+            stamp = stamp_to_seconds(msg.header.stamp) or now
+            self._post(self.manager.on_posture_error, error, stamp)
 
     def _on_holes(self, msg):
         centres, yaw = pose_array_to_holes(msg)

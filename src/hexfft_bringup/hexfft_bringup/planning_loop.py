@@ -117,7 +117,7 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
     camera = _CameraPerception(sim) if perception == 'camera' else None
     rng = np.random.default_rng(seed + 7)
     pending, state, footprint, settled_at = StrokeRequest(), None, None, math.inf
-    t, next_frame, busy_until = 0.0, 0.0, 0.0
+    t, next_frame, busy_until, command = 0.0, 0.0, 0.0, None
     while manager.phase not in (Phase.DONE, Phase.STOPPED) and t < max_time_s:
         if cpg.state_name != state:
             state = cpg.state_name
@@ -128,7 +128,10 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
             elif state == 'photograph':
                 settled_at = t + manager.config.settle_time_s
         manager.on_step_count(cpg.step_count, t)
-        planning.set_joints(robot.measured_joint_positions())
+        measured = robot.measured_joint_positions()
+        planning.set_joints(measured)
+        if command is not None:  # as gait_manager_node: measured joints against the command
+            manager.on_posture_error(float(np.max(np.abs(measured - command))), t)
         manager.on_robot_alive(t)
         if t >= next_frame - 1e-9:
             next_frame += 1.0 / CAMERA_RATE_HZ
@@ -148,7 +151,8 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
                 if action.kind in _STROKE_PIECES:  # cpg_node reports each stroke it applies
                     manager.on_stroke_applied(cpg.step_length, cpg.stroke_offsets,
                                               cpg.turn_per_step, t)
-        robot.set_command(cpg.tick())
+        command = cpg.tick()
+        robot.set_command(command)
         robot.advance(DT_S)
         t += DT_S
     summary = robot.summary()

@@ -226,6 +226,10 @@ def summarise(args, nodes, monitor, world):
         # pause of a settled walk.
         'median_photograph_pause_s': float(np.median(pauses)) if pauses else None,
         'blind_steps': int(manager.blind_steps) if manager else 0,
+        # How long after the CPG reported the photograph posture the robot's measured joints
+        # were on it, per photograph (s; frames before that do not count).
+        'posture_settled_after_s': ([None if t is None else round(float(t), 3)
+                                     for t in manager.posture_settled_after] if manager else []),
         'mean_blind_pause_s': (float(np.mean(manager.blind_pauses))
                                if manager and manager.blind_pauses else None),
         # Mean of each part of the pause: to the posture, estimating, planning and committing,
