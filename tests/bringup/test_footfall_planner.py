@@ -437,14 +437,22 @@ def test_a_plan_made_ahead_is_taken_while_it_holds_and_searched_again_when_not()
     assert searched.margins_m.min() >= PlannerConfig().preferred_margin_m
 
 
-def test_trial_steps_come_from_the_phase_model_and_the_plan_is_forecast_exactly():
-    calls = []
+class CurvedPredictor:
+    """The ideal walk, a little nonlinear in the step (as the CPG's is); ``calls`` records
+    each forecast's (step, offsets_to)."""
 
-    def curved(step, offsets_from, offsets_to):
-        """The ideal walk, a little nonlinear in the step (as the CPG's is)."""
-        calls.append((step, tuple(np.round(offsets_to, 9))))
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, step, offsets_from, offsets_to):
+        self.calls.append((step, tuple(np.round(offsets_to, 9))))
         moved, advance = ideal_predictor(step, offsets_from, offsets_to)
         return moved + 2.0 * (step - PERIOD) ** 2, advance
+
+
+def test_trial_steps_come_from_the_phase_model_and_the_plan_is_forecast_exactly():
+    curved = CurvedPredictor()
+    calls = curved.calls
 
     # Offsets that change by 3 mm a step at most: the step itself must move the feet.
     planner, body, feet = _walked_planner(curved)
@@ -483,12 +491,8 @@ def test_the_expected_view_is_the_next_photograph_of_a_walk_without_slip():
 
 
 def test_a_search_forecasts_only_the_trials_the_model_makes_best():
-    calls = []
-
-    def curved(step, offsets_from, offsets_to):
-        calls.append((step, tuple(np.round(offsets_to, 9))))
-        moved, advance = ideal_predictor(step, offsets_from, offsets_to)
-        return moved + 2.0 * (step - PERIOD) ** 2, advance
+    curved = CurvedPredictor()
+    calls = curved.calls
 
     planner, body, feet = _walked_planner(curved)
     # Asking more ground than any gap has: no trial passes, so every trial is tried.
@@ -528,12 +532,8 @@ def test_a_search_works_from_the_held_stroke_at_the_nearest_half_millimetre():
     # The plan made ahead and the plan after the photograph differ in period by the
     # estimate's noise; both work from the held stroke forecast at the same grid step (which
     # the CPG twin keeps between plans), moved by the phase model. The plan is exact.
-    calls = []
-
-    def curved(step, offsets_from, offsets_to):
-        calls.append((step, tuple(np.round(offsets_to, 9))))
-        moved, advance = ideal_predictor(step, offsets_from, offsets_to)
-        return moved + 2.0 * (step - PERIOD) ** 2, advance
+    curved = CurvedPredictor()
+    calls = curved.calls
 
     planner, body, feet = _walked_planner(curved)
     held = tuple(np.round(planner.offsets, 9))
