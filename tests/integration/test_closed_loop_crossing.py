@@ -49,8 +49,8 @@ def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path):
     world_file.write_text(yaml.safe_dump(world))
     # Nine steps: about three on the 9.5 cm holes (the photographs show the 12 cm ones from
     # the second or third), then six on the 12 cm field, which a walk that crosses must
-    # estimate; the whole robot is past the change at the end. (The first plan on a new
-    # spacing takes 15-30 s of wall time: the suite cannot afford a longer walk.)
+    # estimate; the whole robot is past the change at the end. (Nine steps keep the suite
+    # short: the run takes about 50 s of wall time.)
     summary, footfalls = _run('--world', str(world_file), '--steps', '9')
     assert summary['footfalls_in_holes'] == 0, summary
     if summary['outcome'] == 'done':
