@@ -546,3 +546,31 @@ def test_a_search_works_from_the_held_stroke_at_the_nearest_half_millimetre():
     assert round(PERIOD, 9) in held_at
     moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
     npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)
+
+
+def test_a_first_plan_forecasts_only_the_trials_the_model_makes_best():
+    # From the ready posture each leg steps twice; an offset moves both touchdowns (as the
+    # CPG's entry does). The held stroke is forecast at each trial step, the chosen offsets
+    # only where the model makes a trial the best so far; the plan's margins are exact.
+    calls = []
+
+    def entry(step, offsets_from, offsets_to):
+        calls.append((step, tuple(np.round(offsets_to, 9))))
+        final, advance = ideal_predictor(step, offsets_from, offsets_to)
+        final = final + 2.0 * (step - PERIOD) ** 2
+        return final, advance, [(leg, final[leg] - step) for leg in range(6)]
+
+    config = PlannerConfig(preferred_margin_m=0.05)  # no trial passes: all are tried
+    planner = FootfallPlanner(config, entry)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
+    held = {step for step, offsets in calls if not any(offsets)}
+    chosen = {step for step, offsets in calls if any(offsets)}
+    assert len(held) >= config.max_step_trials
+    assert 1 <= len(chosen) < config.max_step_trials / 2, chosen
+    final, _, earlier = entry(plan.step_length_m, np.zeros(6), plan.offsets_m)
+    lo, hi = planner._holes()
+    margins = hole_margins(FEET + final, lo, hi, 0.01)
+    for leg, x in earlier:
+        margins[leg] = min(margins[leg], hole_margins(np.array([FEET[leg] + x]), lo, hi,
+                                                      0.01)[0])
+    npt.assert_allclose(plan.margins_m, margins, atol=1e-12)

@@ -703,7 +703,9 @@ class FootfallPlanner:
         # itself: within 0.09 mm of the forecast, measured at 8 and 11 cm). A trial is forecast
         # exactly only when the model makes it the best so far, so a search costs a forecast or
         # two instead of two per trial, and every margin of the plan it returns is still exact.
-        # The first step from the ready posture (entry touchdowns) is forecast at each trial.
+        # The first step from the ready posture (whose entry steps each leg twice) has its held
+        # stroke forecast at each trial; its offsets move both touchdowns of a leg by
+        # themselves (exactly, measured at 8, 9.5 and 12 cm), so they come from the model too.
         base, held_advance, earlier = self._held_near(period)
         modelled = self._planned_once and earlier.size == 0
         if modelled:
@@ -723,13 +725,12 @@ class FootfallPlanner:
                 else:
                     moved, advance, _ = self._held_forecast(trial)
                 plan = self._attempt(trial, feet_x, moved, advance, centred, allow_blind,
-                                     earlier=earlier if modelled else None, exact=not modelled)
+                                     earlier=earlier if modelled else None, exact=False)
                 key = search_key(plan, scores[index])
                 if best_key is not None and key <= best_key:
                     continue
-                if modelled:
-                    plan = self._validated(self._exact(plan, feet_x), allow_blind)
-                    key = search_key(plan, scores[index])
+                plan = self._validated(self._exact(plan, feet_x), allow_blind)
+                key = search_key(plan, scores[index])
             except ValueError as exc:
                 first_error = first_error or exc
                 continue
@@ -1019,10 +1020,12 @@ class FootfallPlanner:
         offsets = self._feasible(step, self._choose_offsets(
             feet_x + base, enough, lower, upper, earlier_x=_earlier_x(feet_x, earlier)))
         if not exact:
-            if earlier.size:
-                raise ValueError('the offset model covers only walks that step each leg once')
-            return self._evaluate(step, offsets, feet_x + base + (offsets - self._offsets),
-                                  advance)
+            change = offsets - self._offsets
+            moved_earlier = earlier.copy()
+            if moved_earlier.size:
+                moved_earlier[:, 1] += change[moved_earlier[:, 0].astype(int)]
+            return self._evaluate(step, offsets, feet_x + base + change, advance,
+                                  earlier_x=_earlier_x(feet_x, moved_earlier))
         moved, advance, earlier = self._forecast(step, self._offsets, offsets)
         return self._evaluate(step, offsets, feet_x + moved, advance,
                               earlier_x=_earlier_x(feet_x, earlier))
