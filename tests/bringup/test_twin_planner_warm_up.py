@@ -65,9 +65,9 @@ def test_a_pause_photograph_check_is_made_once_per_stroke(monkeypatch):
     checks = []
     check = GaitController.check_photograph_from_pause
 
-    def counted(self, step_length, offsets):
+    def counted(self, step_length, offsets, **kwargs):
         checks.append(step_length)
-        return check(self, step_length, offsets)
+        return check(self, step_length, offsets, **kwargs)
 
     monkeypatch.setattr(GaitController, 'check_photograph_from_pause', counted)
     offsets = np.array([0.01, -0.01, 0.0, 0.005, -0.005, 0.0])

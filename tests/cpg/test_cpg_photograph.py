@@ -139,3 +139,23 @@ def test_a_pause_reached_with_a_turn_is_reset_with_it(shipped):
     assert np.abs(without.q - walker.q).max() > 1e-3
     # Predictions from the pause keep the walk's own turn.
     assert with_turn.turn_per_step == shipped.turn_per_step
+
+
+def test_an_infeasible_posture_explains_itself_only_when_asked(monkeypatch):
+    # The largest feasible pitch (a bisection) is for the message; a planner that only needs
+    # to know whether asks without it, and gets the same answer.
+    from hexfft_cpg import posture
+
+    model = load_hexa_model()
+    controller = GaitController(model, controller_config_from_file())
+    steep = BodyPose(pitch=math.radians(60.0), height=model.standing_height)
+    searches = []
+    search = posture.max_feasible_pitch
+    monkeypatch.setattr(posture, 'max_feasible_pitch',
+                        lambda *a, **k: searches.append(1) or search(*a, **k))
+    with pytest.raises(ValueError, match='infeasible') as quiet:
+        posture.PhotographPosture(model, controller.ready_q, steep, explain=False)
+    assert not searches and 'largest feasible pitch' not in str(quiet.value)
+    with pytest.raises(ValueError, match='the largest feasible pitch at this height is'):
+        posture.PhotographPosture(model, controller.ready_q, steep)
+    assert searches == [1]

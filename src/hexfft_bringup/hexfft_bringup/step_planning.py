@@ -285,7 +285,8 @@ class TwinPlanner:
         """The CPG accepts the stroke, and the pause it ends in can take the photograph posture
         (else the CPG would step to the ready posture first, with touchdowns nobody planned)."""
         self._twin.check_stroke_offsets(offsets, step_length)
-        self._twin.check_photograph_from_pause(step_length, offsets)
+        # Only whether: the largest feasible pitch, for a message, costs 20 checks.
+        self._twin.check_photograph_from_pause(step_length, offsets, explain=False)
 
     def _can_photograph(self, step_length, offsets):
         # Cached: a search asks for each trial on the model, then again for the one forecast.

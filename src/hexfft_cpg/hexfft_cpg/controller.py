@@ -619,7 +619,7 @@ class GaitController:
             raise ValueError(f'stroke offsets {np.round(o, 4).tolist()} m infeasible with step '
                              f'length {length:.4f} m: {problem}')
 
-    def check_photograph_from_pause(self, step_length, offsets):
+    def check_photograph_from_pause(self, step_length, offsets, explain=True):
         """Raise ValueError unless the photograph posture can be taken from the pause that
         ``walk`` with this step length and these offsets ends in (feet at the ends of their
         strokes reach less far than at mid-stroke; an infeasible pause makes the controller
@@ -629,10 +629,12 @@ class GaitController:
         ----------
         step_length : float
         offsets : array_like, shape (6,)
+        explain : bool
+            Give the largest feasible pitch in the message (costs about 20 more checks).
         """
         twin = self._clone()
         twin._reset_to_pause(float(step_length), tuple(np.asarray(offsets, dtype=float)))
-        PhotographPosture(self.model, twin.q, self._photograph_target)
+        PhotographPosture(self.model, twin.q, self._photograph_target, explain=explain)
 
     def set_stroke_offsets(self, offsets):
         """Request per-leg stroke offsets; each leg takes them up during its next swing.

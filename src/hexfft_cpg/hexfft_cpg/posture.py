@@ -153,6 +153,9 @@ class PhotographPosture:
         Joints of the ready posture (rad); the feet are on the ground.
     target : BodyPose
         Body pose of the photograph posture (:func:`photograph_body_pose`).
+    explain : bool
+        On failure, find the largest feasible pitch for the message (a bisection: about 20
+        times the check itself); False for callers that only need to know.
 
     Raises
     ------
@@ -161,7 +164,7 @@ class PhotographPosture:
         within the joint limits; the message gives the largest feasible pitch.
     """
 
-    def __init__(self, model, ready_q, target):
+    def __init__(self, model, ready_q, target, explain=True):
         self.model = model
         self.ready_q = np.array(ready_q, dtype=np.float64)
         if self.ready_q.shape != (6, 3):
@@ -172,6 +175,9 @@ class PhotographPosture:
         fractions = np.linspace(0.0, 1.0, 41)
         solution = self._solve(fractions)
         if not solution.ok:
+            if not explain:
+                raise ValueError(f'photograph posture with pitch '
+                                 f'{math.degrees(target.pitch):.1f} deg infeasible')
             best = max_feasible_pitch(model, self.ready_q, target.height - model.standing_height,
                                       target.x)
             raise ValueError(
