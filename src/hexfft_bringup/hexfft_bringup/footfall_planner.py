@@ -1019,16 +1019,13 @@ class FootfallPlanner:
             else centred
         offsets = self._feasible(step, self._choose_offsets(
             feet_x + base, enough, lower, upper, earlier_x=_earlier_x(feet_x, earlier)))
-        if not exact:
-            change = offsets - self._offsets
-            moved_earlier = earlier.copy()
-            if moved_earlier.size:
-                moved_earlier[:, 1] += change[moved_earlier[:, 0].astype(int)]
-            return self._evaluate(step, offsets, feet_x + base + change, advance,
-                                  earlier_x=_earlier_x(feet_x, moved_earlier))
-        moved, advance, earlier = self._forecast(step, self._offsets, offsets)
-        return self._evaluate(step, offsets, feet_x + moved, advance,
-                              earlier_x=_earlier_x(feet_x, earlier))
+        change = offsets - self._offsets
+        moved_earlier = earlier.copy()
+        if moved_earlier.size:
+            moved_earlier[:, 1] += change[moved_earlier[:, 0].astype(int)]
+        plan = self._evaluate(step, offsets, feet_x + base + change, advance,
+                              earlier_x=_earlier_x(feet_x, moved_earlier))
+        return self._exact(plan, feet_x) if exact else plan
 
     def _best_plan(self, step, feet_x, base, advance, centred, allow_blind, earlier=None,
                    exact=True):
