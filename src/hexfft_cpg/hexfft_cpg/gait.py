@@ -54,6 +54,8 @@ LEG_NAMES = ('lf', 'rf', 'lm', 'rm', 'lr', 'rr')
 
 # Neighbouring legs whose segments may meet: along each side, and across the front and rear.
 NEIGHBOUR_PAIRS = ((0, 2), (2, 4), (1, 3), (3, 5), (0, 1), (4, 5))
+_PAIR_FIRST = np.array([i for i, _ in NEIGHBOUR_PAIRS])
+_PAIR_SECOND = np.array([j for _, j in NEIGHBOUR_PAIRS])
 
 TRIPOD_SUPPORT_DWELL = 0.25
 """Half-width (rad of oscillator phase) of the tripod's double-support dwell around each
@@ -370,13 +372,18 @@ class GaitKinematics:
         femur = pts[..., 0:1, :] + w * (pts[..., 1:2, :] - pts[..., 0:1, :])
         tibia = pts[..., 1:2, :] + w * (pts[..., 2:3, :] - pts[..., 1:2, :])
         poly = np.concatenate([femur, tibia], axis=-2)  # (samples, 6, 18, 3)
-        best, pair = np.inf, None
-        for i, j in NEIGHBOUR_PAIRS:
-            diff = poly[:, i, :, None, :] - poly[:, j, None, :, :]
-            distance = float(np.sqrt((diff ** 2).sum(-1)).min())
-            if distance < best:
-                best, pair = distance, (i, j)
-        return (best, pair) if return_pair else best
+        # Every pair at once, per coordinate (a planner checks strokes by the hundred): squared
+        # distances summed in the order a sum over the last axis takes, and the root taken of
+        # each pair's least only (the root is monotonic): the same figures as pair by pair.
+        squared = None
+        for coordinate in np.moveaxis(poly, -1, 0):  # (samples, 6, 18)
+            d = coordinate[:, _PAIR_FIRST, :, None] - coordinate[:, _PAIR_SECOND, None, :]
+            np.multiply(d, d, out=d)
+            squared = d if squared is None else np.add(squared, d, out=squared)
+        least = squared.min(axis=(0, 2, 3))  # (pairs,)
+        index = int(np.argmin(least))
+        best = float(np.sqrt(least[index]))
+        return (best, NEIGHBOUR_PAIRS[index]) if return_pair else best
 
     def stroke_problem(self, a, b, phase_offsets, offsets, min_clearance, lift_margin=1.0,
                        samples=181):
