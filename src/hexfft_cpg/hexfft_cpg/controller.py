@@ -465,7 +465,7 @@ class GaitController:
         x = kin.c_x + a * u
         y = kin.c_y + self.network.params.b * v
         q = kin.joint_angles(x, y, o).q
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             # Should not happen inside the checked strokes; keep the last command (safe hold).
             q = np.where(np.isfinite(q), q, self.q)
         return q
@@ -474,19 +474,19 @@ class GaitController:
         """Latch a new stroke at lift-off and make it current at touchdown."""
         swing = v > 0
         start = swing & ~self._latched
-        if np.any(start):
+        if start.any():
             self._a_from[start], self._o_from[start] = self._a_cur[start], self._o_cur[start]
             self._a_to[start], self._o_to[start] = self.a[start], self.stroke_offsets[start]
             self._latched |= start
         land = ~swing & self._latched
-        if np.any(land):
+        if land.any():
             self._a_cur[land], self._o_cur[land] = self._a_to[land], self._o_to[land]
             self._latched &= ~land
 
     def _leg_strokes(self, phase):
         """Half-widths and offsets in effect at the given phases (the swing blends)."""
         leg_phase = support_phase(phase, self._support_dwell)
-        s = np.where(self._latched, min_jerk(np.clip(leg_phase / math.pi, 0.0, 1.0)), 0.0)
+        s = np.where(self._latched, min_jerk(leg_phase / math.pi), 0.0)  # clips to [0, 1]
         a = np.where(self._latched, self._a_from + (self._a_to - self._a_from) * s, self._a_cur)
         o = np.where(self._latched, self._o_from + (self._o_to - self._o_from) * s, self._o_cur)
         return a, o

@@ -103,7 +103,7 @@ def support_phase(theta, dwell):
     shifted = np.mod(theta + dwell, 2.0 * math.pi)
     half = np.minimum(np.floor(shifted / math.pi), 1.0)
     within = shifted - half * math.pi  # [0, pi): dwell, motion, dwell
-    s = np.clip((within - 2.0 * dwell) / (math.pi - 2.0 * dwell), 0.0, 1.0)
+    s = np.minimum(np.maximum((within - 2.0 * dwell) / (math.pi - 2.0 * dwell), 0.0), 1.0)
     return np.mod(half * math.pi + math.pi * s, 2.0 * math.pi)
 
 
@@ -205,11 +205,15 @@ class GaitKinematics:
             t = (self.line_y - self._hip_xy[:, 1]) / s
         t = np.where(t > 0, t, np.nan)
         fx = self._hip_xy[:, 0] + t * np.cos(phi)
-        fy = np.where(np.isfinite(t), self.line_y + 0.0 * t, np.nan)
-        fz = np.where(np.isfinite(t), self.model.ground_z, np.nan)
         if offsets is not None:
             fx = fx + np.asarray(offsets, dtype=np.float64)
-        return np.stack([fx, fy, fz], axis=-1)
+        # Filled in place: np.stack's checks cost more than the arithmetic on one pose.
+        feet = np.empty(fx.shape + (3,))
+        feet[..., 0] = fx
+        feet[..., 1] = self.line_y + 0.0 * t
+        feet[..., 2] = self.model.ground_z
+        feet[~np.isfinite(t), 1:] = np.nan
+        return feet
 
     def joint_angles(self, x, y, offsets=None):
         """Joint angles for CPG outputs.
@@ -229,7 +233,7 @@ class GaitKinematics:
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         feet = self.stance_feet(x, offsets)
-        finite = np.all(np.isfinite(feet), axis=-1)
+        finite = np.isfinite(feet).all(axis=-1)
         safe_feet = np.where(finite[..., None], feet, self.model.hip_positions + [0.1, 0, 0])
         solution = self.model.inverse_kinematics(safe_feet)
         q = np.where(finite[..., None], solution.q, np.nan)

@@ -25,6 +25,7 @@ then flag.
 """
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -172,12 +173,16 @@ class HexaModel:
             raise ValueError('femur + tibia cannot reach the ground at standing_height')
 
     # ------------------------------------------------------------------ geometry helpers
-    @property
+    @functools.cached_property
     def hip_positions(self):
-        """numpy.ndarray, shape (6, 3): coxa axis positions in ``base_link`` (m)."""
-        return np.stack([self.hip_radius * np.cos(self.hip_yaw),
+        """numpy.ndarray, shape (6, 3), read-only: coxa axis positions in ``base_link`` (m)."""
+        # Made once: every forward and inverse kinematics call needs it (a predicted walk
+        # makes some 200 of them).
+        hips = np.stack([self.hip_radius * np.cos(self.hip_yaw),
                          self.hip_radius * np.sin(self.hip_yaw),
                          np.full(NUM_LEGS, self.hip_height)], axis=-1)
+        hips.setflags(write=False)
+        return hips
 
     @property
     def ground_z(self):
@@ -235,7 +240,12 @@ class HexaModel:
         z_foot = z_knee + self.tibia_length * np.sin(tibia_pitch)
 
         def at(radial, z):
-            return hip + np.stack([radial * c, radial * s, z], axis=-1)
+            # np.stack's checks cost more than the arithmetic on one pose of 6 legs.
+            point = np.empty(q.shape)
+            point[..., 0] = radial * c
+            point[..., 1] = radial * s
+            point[..., 2] = z
+            return hip + point
 
         return hip, at(self.coxa_length, 0.0 * z_knee), at(radial_knee, z_knee), \
             at(radial_foot, z_foot)
@@ -256,7 +266,7 @@ class HexaModel:
             :meth:`IKSolution.raise_if_invalid` to turn a problem into a ValueError.
         """
         feet = _check_legs_array(feet, 'feet')
-        if not np.all(np.isfinite(feet)):
+        if not np.isfinite(feet).all():
             raise ValueError('feet must be finite')
         rel = feet - self.hip_positions
         horizontal = np.hypot(rel[..., 0], rel[..., 1])
@@ -268,10 +278,11 @@ class HexaModel:
         cos_q2 = (r * r + z * z - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
         # The yaw is undefined on the coxa axis itself; treat it as unreachable.
         reachable = (np.abs(cos_q2) <= 1.0 + 1e-12) & (horizontal > 1e-9)
-        q2 = np.arccos(np.clip(cos_q2, -1.0, 1.0))
+        q2 = np.arccos(np.minimum(np.maximum(cos_q2, -1.0), 1.0))
         q1 = np.arctan2(z, r) + np.arctan2(L2 * np.sin(q2), L1 + L2 * np.cos(q2))
-        q = np.stack([q0, q1, q2], axis=-1)
-        q = np.where(reachable[..., None], q, np.nan)
+        q = np.empty(feet.shape)
+        q[..., 0], q[..., 1], q[..., 2] = q0, q1, q2
+        q[~reachable] = np.nan
         with np.errstate(invalid='ignore'):
             within = (q >= self.joint_lower - _LIMIT_TOL) & (q <= self.joint_upper + _LIMIT_TOL)
         return IKSolution(q=q, reachable=reachable, within_limits=within)
@@ -308,9 +319,9 @@ class HexaModel:
         was_clamped : numpy.ndarray of bool, shape (..., 6, 3)
         """
         q = _check_legs_array(q, 'q')
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             raise ValueError('q must be finite to be clamped')
-        clamped = np.clip(q, self.joint_lower, self.joint_upper)
+        clamped = np.minimum(np.maximum(q, self.joint_lower), self.joint_upper)
         return clamped, clamped != q
 
     def is_reachable(self, feet):

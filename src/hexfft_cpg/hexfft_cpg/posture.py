@@ -32,7 +32,7 @@ def min_jerk(tau):
     float or numpy.ndarray
         Blend in [0, 1], with zero velocity and acceleration at both ends.
     """
-    t = np.clip(tau, 0.0, 1.0)
+    t = np.minimum(np.maximum(tau, 0.0), 1.0)  # as np.clip, without its overhead (per tick)
     return t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
 
 
