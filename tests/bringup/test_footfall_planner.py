@@ -7,6 +7,7 @@ import numpy.testing as npt
 import pytest
 
 from hexfft_bringup.footfall_planner import (
+    ENTRY_GRID_M,
     FootfallPlanner,
     HolesObservation,
     PlannerConfig,
@@ -574,3 +575,45 @@ def test_a_first_plan_forecasts_only_the_trials_the_model_makes_best():
         margins[leg] = min(margins[leg], hole_margins(np.array([FEET[leg] + x]), lo, hi,
                                                       0.01)[0])
     npt.assert_allclose(plan.margins_m, margins, atol=1e-12)
+
+
+def test_a_first_plan_within_the_step_range_forecasts_the_held_stroke_on_the_grid_only():
+    # With the CPG's step range known, the held stroke at a trial step is interpolated between
+    # its forecasts at the neighbouring multiples of ENTRY_GRID_M: a few walks, not one per
+    # trial. The plan returned is still the exact forecast of its own stroke.
+    calls = []
+
+    def entry(step, offsets_from, offsets_to):
+        calls.append((step, tuple(np.round(offsets_to, 9))))
+        final, advance = ideal_predictor(step, offsets_from, offsets_to)
+        final = final + 2.0 * (step - PERIOD) ** 2
+        return final, advance, [(leg, final[leg] - step) for leg in range(6)]
+
+    config = PlannerConfig(preferred_margin_m=0.05)  # no trial passes: all are tried
+    def entry_forecast(step):  # the scores' grid, as the twin planner keeps it
+        return entry(step, np.zeros(6), np.zeros(6))[0]
+
+    planner = FootfallPlanner(config, entry, step_range=(0.06, 0.19),
+                              entry_forecast=entry_forecast)
+    plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
+    held = {round(step, 9) for step, offsets in calls if not any(offsets)}
+    # The period itself (the search's reference), and grid steps (the scores' and the
+    # model's), never a trial step between them.
+    on_grid = {round(k * ENTRY_GRID_M, 9) for k in range(11)} | {round(PERIOD, 9)}
+    assert held <= on_grid, held - on_grid
+    final, _, earlier = entry(plan.step_length_m, np.zeros(6), plan.offsets_m)
+    lo, hi = planner._holes()
+    margins = hole_margins(FEET + final, lo, hi, 0.01)
+    for leg, x in earlier:
+        margins[leg] = min(margins[leg], hole_margins(np.array([FEET[leg] + x]), lo, hi,
+                                                      0.01)[0])
+    npt.assert_allclose(plan.margins_m, margins, atol=1e-12)
+    # Without the step range every trial's held stroke is forecast (these trials are off the
+    # grid), and the plan is the same: the model ranks the trials alike.
+    calls.clear()
+    exact = FootfallPlanner(config, entry, entry_forecast=entry_forecast).plan(
+        PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
+    forecast_held = {round(step, 9) for step, offsets in calls if not any(offsets)}
+    assert len(forecast_held - on_grid) > config.max_step_trials / 2
+    assert exact.step_length_m == plan.step_length_m
+    npt.assert_array_equal(exact.offsets_m, plan.offsets_m)

@@ -347,11 +347,15 @@ class FootfallPlanner:
         multiples of :data:`ENTRY_GRID_M` (so it can be made ahead and kept; ValueError for a
         step the CPG cannot walk). The first step's search scores its step lengths on it.
         Without it the predictor is asked, on a grid anchored at the period.
+    step_range : (float, float), optional
+        The shortest and longest step the CPG walks (m). With it the first step's search
+        ranks its trials on the held stroke interpolated between forecasts at the multiples
+        of :data:`ENTRY_GRID_M` within it, instead of forecasting each trial's.
     """
 
     def __init__(self, config, predictor, offset_limits=None, offset_check=None,
                  photograph_limits=None, photograph_check=None, turn_hook=None,
-                 step_shares=None, entry_forecast=None):
+                 step_shares=None, entry_forecast=None, step_range=None):
         self.config = config
         self._predict = predictor
         self._offset_limits = offset_limits
@@ -362,6 +366,7 @@ class FootfallPlanner:
         self._turn_hook = turn_hook
         self._shares = step_shares
         self._entry_forecast = entry_forecast
+        self._step_range = None if step_range is None else tuple(float(v) for v in step_range)
         self._turn = 0.0
         self._photograph_turn = 0.0  # the turn of the last plan made from a photograph
         self._turn_room = config.turn_room_m
@@ -382,7 +387,7 @@ class FootfallPlanner:
         # Everything above that plan() changes (restore() puts it back).
         self._state_names = tuple(name for name in vars(self) if name not in (
             'config', '_predict', '_offset_limits', '_offset_check', '_photograph_limits',
-            '_photograph_check', '_turn_hook', '_shares', '_entry_forecast'))
+            '_photograph_check', '_turn_hook', '_shares', '_entry_forecast', '_step_range'))
 
     def snapshot(self):
         """The planner's state (hole map, heading, offsets, counters), for :meth:`restore`:
@@ -704,8 +709,9 @@ class FootfallPlanner:
         # exactly only when the model makes it the best so far, so a search costs a forecast or
         # two instead of two per trial, and every margin of the plan it returns is still exact.
         # The first step from the ready posture (whose entry steps each leg twice) has its held
-        # stroke forecast at each trial; its offsets move both touchdowns of a leg by
-        # themselves (exactly, measured at 8, 9.5 and 12 cm), so they come from the model too.
+        # stroke interpolated between forecasts on the entry grid (:meth:`_held_on_grid`); its
+        # offsets move both touchdowns of a leg by themselves (exactly, measured at 8, 9.5 and
+        # 12 cm), so they come from the model too.
         base, held_advance, earlier = self._held_near(period)
         modelled = self._planned_once and earlier.size == 0
         if modelled:
@@ -723,9 +729,10 @@ class FootfallPlanner:
                     change = trial - period
                     moved, advance = base + k * change, held_advance + change
                 else:
-                    moved, advance, _ = self._held_forecast(trial)
+                    moved, advance, trial_earlier = self._held_on_grid(trial)
                 plan = self._attempt(trial, feet_x, moved, advance, centred, allow_blind,
-                                     earlier=earlier if modelled else None, exact=False)
+                                     earlier=earlier if modelled else trial_earlier,
+                                     exact=False)
                 key = search_key(plan, scores[index])
                 if best_key is not None and key <= best_key:
                     continue
@@ -972,6 +979,33 @@ class FootfallPlanner:
         k = np.asarray(self._shares(reference), dtype=float) if self._shares is not None \
             else self._step_shares(reference, base)
         return base + k * (period - reference), advance + (period - reference), earlier
+
+    def _held_on_grid(self, step):
+        """The held stroke at ``step``, as :meth:`_held_forecast`, interpolated between its
+        forecasts at the multiples of :data:`ENTRY_GRID_M` on either side: the first step's
+        search ranks its trials on it (from the ready posture: within 0.035 mm of the
+        forecast, body advance exact, over the whole step range, measured every 1.5 mm), so
+        it waits for two or three walks instead of one per trial. A forecast where no
+        ``step_range`` is known, or the grid steps leave it, or their touchdowns differ in
+        kind."""
+        if self._step_range is None:
+            return self._held_forecast(step)
+        index = math.floor(step / ENTRY_GRID_M)
+        lower, upper = round(index * ENTRY_GRID_M, 6), round((index + 1) * ENTRY_GRID_M, 6)
+        shortest, longest = self._step_range
+        if lower < shortest or upper > longest:
+            return self._held_forecast(step)
+        try:
+            below, above = self._held_forecast(lower), self._held_forecast(upper)
+        except ValueError:
+            return self._held_forecast(step)
+        if below[2].shape != above[2].shape or np.any(below[2][:, 0] != above[2][:, 0]):
+            return self._held_forecast(step)
+        w = (step - lower) / (upper - lower)
+        earlier = below[2].copy()
+        earlier[:, 1] += w * (above[2][:, 1] - below[2][:, 1])
+        return (below[0] + w * (above[0] - below[0]), below[1] + w * (above[1] - below[1]),
+                earlier)
 
     def _held_forecast(self, step):
         """:meth:`_forecast` of a step with the offsets held, as (final, advance, earlier).

@@ -183,7 +183,8 @@ class TwinPlanner:
             config, self._predict, offset_limits=self._offset_limits,
             offset_check=self._check_stroke, photograph_limits=self._photograph_limits,
             photograph_check=self._can_photograph, turn_hook=self._set_twin_turn,
-            step_shares=self._step_shares, entry_forecast=self._entry_forecast)
+            step_shares=self._step_shares, entry_forecast=self._entry_forecast,
+            step_range=(twin.step_range.minimum, twin.step_range.maximum))
         self._entry_cache = {}
         self._limits_cache = {}
         self.limits_key = limits_key
