@@ -367,3 +367,37 @@ def test_joints_that_never_reach_the_posture_stop_the_robot_saying_so():
     assert manager.phase is Phase.DONE, manager.reason
     with pytest.raises(ValueError, match='posture_tolerance_rad'):
         ManagerConfig(posture_tolerance_rad=-0.1)
+
+
+def test_the_first_photograph_waits_for_the_planner_to_start():
+    clock = [0.0]
+    manager = GaitManager(ManagerConfig(total_steps=2),
+                          planner=lambda period, spacing, holes: period,
+                          planner_ready=lambda: clock[0] >= 1.5)
+    robot = ScriptedRobot(manager)
+    states = []
+
+    def camera(now):
+        clock[0] = now
+        states.append((now, manager.phase, manager.reason, robot.state))
+        return True
+    run(manager, robot, lambda t: 0.095, until=30, camera=camera)
+    assert manager.phase is Phase.DONE, manager.reason
+    waiting = [now for now, _, reason, _ in states if 'waiting for the step planner' in reason]
+    assert waiting and min(waiting) < 0.1 and max(waiting) < 1.52
+    posture = [now for now, _, _, robot_state in states if robot_state == 'to_photograph']
+    assert min(posture) >= 1.5
+    assert robot.commands[0] == 'photograph'
+    assert manager.photograph_pauses[0] < 1.0  # the pause began once the planner was up
+
+
+def test_a_planner_that_cannot_start_stops_the_robot_saying_why():
+    def never():
+        raise ValueError('the planning process ended (exit code 1)')
+    manager = GaitManager(ManagerConfig(total_steps=2),
+                          planner=lambda period, spacing, holes: period, planner_ready=never)
+    robot = ScriptedRobot(manager)
+    run(manager, robot, lambda t: 0.095, until=2)
+    assert manager.phase is Phase.STOPPED
+    assert 'no step planner: the planning process ended' in manager.reason
+    assert 'photograph' not in robot.commands

@@ -3,6 +3,7 @@ the gait manager as ValueError (it stops the robot); planner bugs as RuntimeErro
 
 import os
 import signal
+import time
 
 import pytest
 
@@ -98,5 +99,34 @@ def test_a_plan_over_the_timeout_ends_the_child_so_no_late_answer_is_mistaken():
         process.timeout_s = 60.0
         with pytest.raises(ValueError, match='planning process ended'):
             process.plan(0.095, 0.06, None, blind=True)
+    finally:
+        process.close()
+
+
+def test_poll_ready_answers_at_once_and_turns_true_once_the_child_is_up():
+    process = PlanningProcess(gait_manager_parameters(), timeout_s=60.0)
+    try:
+        started = time.monotonic()
+        first = process.poll_ready()
+        assert time.monotonic() - started < 0.5  # no wait for the child's imports
+        deadline = started + 60.0
+        while not process.poll_ready():
+            assert time.monotonic() < deadline, 'the child never became ready'
+            time.sleep(0.05)
+        assert first is False  # asked within milliseconds of the spawn
+    finally:
+        process.close()
+
+
+def test_poll_ready_reports_a_child_that_could_not_start(tmp_path):
+    params = gait_manager_parameters()
+    params['cpg_params_file'] = str(tmp_path / 'missing.yaml')
+    process = PlanningProcess(params, timeout_s=60.0)
+    try:
+        deadline = time.monotonic() + 60.0
+        with pytest.raises(ValueError, match='could not start.*missing.yaml'):
+            while not process.poll_ready():
+                assert time.monotonic() < deadline
+                time.sleep(0.05)
     finally:
         process.close()

@@ -50,6 +50,9 @@ HINT_PERIOD_MATCH_M = 0.001
 with (m)."""
 
 
+_WAITING_FOR_PLANNER = 'the robot stands; waiting for the step planner to start'
+
+
 def _stroke_of(plan):
     """(step m, offsets tuple or None, turn rad or None) of a plan or a bare step length."""
     offsets = getattr(plan, 'offsets_m', None)
@@ -237,13 +240,18 @@ class GaitManager:
         photograph posture; its stroke is sent at once, and the plan goes to
         ``planner(..., hint=plan)`` once the estimate is in, so a plan that still holds costs
         the pause no planning and no wait for the CPG.
+    planner_ready : callable, optional
+        ``planner_ready() -> bool``, without waiting: whether the planner can answer now
+        (ValueError: it never will; the robot stops saying why). The first photograph waits
+        for it, so the first pause does not wait for a planner that is still starting.
     """
 
-    def __init__(self, config, planner, on_standing=None, plan_ahead=None):
+    def __init__(self, config, planner, on_standing=None, plan_ahead=None, planner_ready=None):
         self.config = config
         self._planner = planner
         self.on_standing = on_standing
         self._plan_ahead = plan_ahead
+        self._planner_ready = planner_ready
         self.hints_taken = 0
         self.hints_refused = 0
         self.phase = Phase.WAIT_READY
@@ -493,9 +501,23 @@ class GaitManager:
             self._enter(Phase.RETURN, now, f'open loop, fixed step '
                                            f'{self.config.open_loop_step_m:.4f} m')
         elif self.gait_state == GaitState.STANDING.value:
-            self._begin_photograph(now)
+            if self._planner_started(now):
+                self._begin_photograph(now)
         elif self._timed_out(now, self.config.transition_timeout_s):
             self._stop(now, 'the CPG did not report standing in time')
+
+    def _planner_started(self, now):
+        """Whether the planner can answer; stops the robot if it never will."""
+        if self._planner_ready is None:
+            return True
+        try:
+            ready = bool(self._planner_ready())
+        except ValueError as exc:
+            self._stop(now, f'no step planner: {exc}')
+            return False
+        if not ready and self.reason != _WAITING_FOR_PLANNER:
+            self._enter(Phase.WAIT_READY, now, _WAITING_FOR_PLANNER)
+        return ready
 
     def _mark(self, name, now):
         if self._pause_started is not None:

@@ -63,7 +63,8 @@ class GaitManagerNode(Node):
         self._planning = PlanningProcess(p, timeout) if p['planning_process'] else planning
         self.manager = GaitManager(self._config, self._plan,
                                    on_standing=self._planning.record_feet,
-                                   plan_ahead=self._plan_ahead if p['plan_ahead'] else None)
+                                   plan_ahead=self._plan_ahead if p['plan_ahead'] else None,
+                                   planner_ready=getattr(self._planning, 'poll_ready', None))
 
         self._command_pub = create_publisher(self, topics.GAIT_COMMAND)
         self._step_pub = create_publisher(self, topics.STEP_LENGTH)

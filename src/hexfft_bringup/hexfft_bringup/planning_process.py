@@ -12,6 +12,7 @@ manager's thread waits on a pipe (which frees the lock) while the child plans.
 import contextlib
 import multiprocessing
 import threading
+import time
 import traceback
 
 import numpy as np
@@ -27,10 +28,14 @@ def _serve(conn, parameters):
     except Exception as exc:  # noqa: BLE001 -- reported to the parent, which raises it
         conn.send(('value_error', f'the planning process could not start: {exc}'))
         return
-    conn.send(('ok', None))
     # The robot is still starting: make the first plan's entry forecasts now, unless the
-    # offset-limits table carried them (without it the first request may wait up to ~1 s).
-    planning.warm_up()
+    # offset-limits table carried them (about 1 s without it), and only then say ready.
+    try:
+        planning.warm_up()
+    except Exception as exc:  # noqa: BLE001 -- reported to the parent, which raises it
+        conn.send(('value_error', f'the planning process could not warm up: {exc!r}'))
+        return
+    conn.send(('ok', None))
     while True:
         try:
             name, (standing_q, q), args, kwargs = conn.recv()
@@ -75,8 +80,10 @@ class PlanningProcess:
     Notes
     -----
     The child is started with ``spawn`` (a fork of a process with DDS threads is not safe) and
-    needs ~1-2 s to import; :meth:`wait_ready` waits for it, and the first request does too.
-    It never imports rclpy and does no networking. :meth:`close` ends it.
+    needs ~1-2 s to import (3 s measured while the rest of the graph starts on 2 cores);
+    :meth:`wait_ready` waits for it, :meth:`poll_ready` asks without waiting (the gait manager
+    takes the first photograph only once it is ready), and the first request waits too. It
+    never imports rclpy and does no networking. :meth:`close` ends it.
     """
 
     def __init__(self, parameters, timeout_s=120.0):
@@ -91,6 +98,7 @@ class PlanningProcess:
         child.close()
         self._lock = threading.Lock()
         self._ready = False
+        self._started = time.monotonic()
         self._q = None
         self._standing_q = None  # the joints when the robot stood, for the child's record_feet
         self.map_drift_m = 0.0
@@ -120,6 +128,28 @@ class PlanningProcess:
         """Wait until the child has built its planner (ValueError if it could not)."""
         with self._lock:
             self._wait_ready_locked()
+
+    def poll_ready(self):
+        """Whether the child has built its planner, without waiting (False while a request
+        is under way). ValueError if it could not, if it ended, or if it is not ready after
+        ``timeout_s``."""
+        if self._ready:
+            return True
+        if not self._lock.acquire(blocking=False):
+            return False
+        try:
+            if not self._conn.poll(0):
+                if not self._process.is_alive():
+                    raise self._ended()
+                if time.monotonic() - self._started > self.timeout_s:
+                    self._process.terminate()
+                    raise ValueError(f'the planning process did not start within '
+                                     f'{self.timeout_s:.0f} s (ended it)')
+                return False
+            self._wait_ready_locked()
+            return True
+        finally:
+            self._lock.release()
 
     def _wait_ready_locked(self):
         if self._ready:
