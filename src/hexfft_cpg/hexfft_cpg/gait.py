@@ -234,15 +234,19 @@ class GaitKinematics:
         y = np.asarray(y, dtype=np.float64)
         feet = self.stance_feet(x, offsets)
         finite = np.isfinite(feet).all(axis=-1)
-        safe_feet = np.where(finite[..., None], feet, self.model.hip_positions + [0.1, 0, 0])
-        solution = self.model.inverse_kinematics(safe_feet)
-        q = np.where(finite[..., None], solution.q, np.nan)
+        if finite.all():  # the usual case, per tick: no placeholder feet to swap in
+            solution = self.model.inverse_kinematics(feet)
+            q = solution.q
+        else:
+            safe_feet = np.where(finite[..., None], feet,
+                                 self.model.hip_positions + [0.1, 0, 0])
+            solution = self.model.inverse_kinematics(safe_feet)
+            q = np.where(finite[..., None], solution.q, np.nan)
         lift = self.lift_gain * np.maximum(y - self.c_y, 0.0)
         q[..., 1] = q[..., 1] + lift
         reachable = solution.reachable & finite
-        with np.errstate(invalid='ignore'):
-            within = self.model.within_limits(np.where(np.isfinite(q), q, 0.0)) & \
-                reachable[..., None]
+        within = self.model.within_limits(np.where(np.isfinite(q), q, 0.0)) & \
+            reachable[..., None]
         return JointTargets(q=q, reachable=reachable, within_limits=within)
 
     def ready_posture(self):
