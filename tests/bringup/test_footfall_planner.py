@@ -549,71 +549,70 @@ def test_a_search_works_from_the_held_stroke_at_the_nearest_half_millimetre():
     npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)
 
 
-def test_a_first_plan_forecasts_only_the_trials_the_model_makes_best():
-    # From the ready posture each leg steps twice; an offset moves both touchdowns (as the
-    # CPG's entry does). The held stroke is forecast at each trial step, the chosen offsets
-    # only where the model makes a trial the best so far; the plan's margins are exact.
-    calls = []
+class EntryPredictor:
+    """The walk from the ready posture: each leg steps twice, an offset moves both touchdowns
+    (as the CPG's entry does), a little nonlinear in the step; ``calls`` records each
+    forecast's (step, offsets_to)."""
 
-    def entry(step, offsets_from, offsets_to):
-        calls.append((step, tuple(np.round(offsets_to, 9))))
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, step, offsets_from, offsets_to):
+        self.calls.append((step, tuple(np.round(offsets_to, 9))))
         final, advance = ideal_predictor(step, offsets_from, offsets_to)
         final = final + 2.0 * (step - PERIOD) ** 2
         return final, advance, [(leg, final[leg] - step) for leg in range(6)]
 
+    def forecast_margins(self, planner, plan):
+        """The margins of the exact forecast of ``plan``'s stroke, both touchdowns of a leg."""
+        final, _, earlier = self(plan.step_length_m, np.zeros(6), plan.offsets_m)
+        lo, hi = planner._holes()
+        margins = hole_margins(FEET + final, lo, hi, 0.01)
+        for leg, x in earlier:
+            margins[leg] = min(margins[leg],
+                               hole_margins(np.array([FEET[leg] + x]), lo, hi, 0.01)[0])
+        return margins
+
+
+def test_a_first_plan_forecasts_only_the_trials_the_model_makes_best():
+    # The held stroke is forecast at each trial step, the chosen offsets only where the model
+    # makes a trial the best so far; the plan's margins are exact.
+    entry = EntryPredictor()
     config = PlannerConfig(preferred_margin_m=0.05)  # no trial passes: all are tried
     planner = FootfallPlanner(config, entry)
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
-    held = {step for step, offsets in calls if not any(offsets)}
-    chosen = {step for step, offsets in calls if any(offsets)}
+    held = {step for step, offsets in entry.calls if not any(offsets)}
+    chosen = {step for step, offsets in entry.calls if any(offsets)}
     assert len(held) >= config.max_step_trials
     assert 1 <= len(chosen) < config.max_step_trials / 2, chosen
-    final, _, earlier = entry(plan.step_length_m, np.zeros(6), plan.offsets_m)
-    lo, hi = planner._holes()
-    margins = hole_margins(FEET + final, lo, hi, 0.01)
-    for leg, x in earlier:
-        margins[leg] = min(margins[leg], hole_margins(np.array([FEET[leg] + x]), lo, hi,
-                                                      0.01)[0])
-    npt.assert_allclose(plan.margins_m, margins, atol=1e-12)
+    npt.assert_allclose(plan.margins_m, entry.forecast_margins(planner, plan), atol=1e-12)
 
 
 def test_a_first_plan_within_the_step_range_forecasts_the_held_stroke_on_the_grid_only():
     # With the CPG's step range known, the held stroke at a trial step is interpolated between
     # its forecasts at the neighbouring multiples of ENTRY_GRID_M: a few walks, not one per
     # trial. The plan returned is still the exact forecast of its own stroke.
-    calls = []
-
-    def entry(step, offsets_from, offsets_to):
-        calls.append((step, tuple(np.round(offsets_to, 9))))
-        final, advance = ideal_predictor(step, offsets_from, offsets_to)
-        final = final + 2.0 * (step - PERIOD) ** 2
-        return final, advance, [(leg, final[leg] - step) for leg in range(6)]
-
+    entry = EntryPredictor()
     config = PlannerConfig(preferred_margin_m=0.05)  # no trial passes: all are tried
+
     def entry_forecast(step):  # the scores' grid, as the twin planner keeps it
         return entry(step, np.zeros(6), np.zeros(6))[0]
 
     planner = FootfallPlanner(config, entry, step_range=(0.06, 0.19),
                               entry_forecast=entry_forecast)
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
-    held = {round(step, 9) for step, offsets in calls if not any(offsets)}
+    held = {round(step, 9) for step, offsets in entry.calls if not any(offsets)}
     # The period itself (the search's reference), and grid steps (the scores' and the
     # model's), never a trial step between them.
     on_grid = {round(k * ENTRY_GRID_M, 9) for k in range(11)} | {round(PERIOD, 9)}
     assert held <= on_grid, held - on_grid
-    final, _, earlier = entry(plan.step_length_m, np.zeros(6), plan.offsets_m)
-    lo, hi = planner._holes()
-    margins = hole_margins(FEET + final, lo, hi, 0.01)
-    for leg, x in earlier:
-        margins[leg] = min(margins[leg], hole_margins(np.array([FEET[leg] + x]), lo, hi,
-                                                      0.01)[0])
-    npt.assert_allclose(plan.margins_m, margins, atol=1e-12)
+    npt.assert_allclose(plan.margins_m, entry.forecast_margins(planner, plan), atol=1e-12)
     # Without the step range every trial's held stroke is forecast (these trials are off the
     # grid), and the plan is the same: the model ranks the trials alike.
-    calls.clear()
+    entry.calls.clear()
     exact = FootfallPlanner(config, entry, entry_forecast=entry_forecast).plan(
         PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
-    forecast_held = {round(step, 9) for step, offsets in calls if not any(offsets)}
+    forecast_held = {round(step, 9) for step, offsets in entry.calls if not any(offsets)}
     assert len(forecast_held - on_grid) > config.max_step_trials / 2
     assert exact.step_length_m == plan.step_length_m
     npt.assert_array_equal(exact.offsets_m, plan.offsets_m)
