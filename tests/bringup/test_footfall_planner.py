@@ -616,3 +616,33 @@ def test_a_first_plan_within_the_step_range_forecasts_the_held_stroke_on_the_gri
     assert len(forecast_held - on_grid) > config.max_step_trials / 2
     assert exact.step_length_m == plan.step_length_m
     npt.assert_array_equal(exact.offsets_m, plan.offsets_m)
+
+
+def test_blind_steps_carry_the_map_with_the_slip_the_photographs_showed():
+    # The body advances 2 mm a step short of the prediction. Photographs show it (the map
+    # drift); over blind steps the carried holes must move by that much less, or every blind
+    # step puts the feet 2 mm further from where their plans had them.
+    slip = 0.002
+    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    body, feet = 0.0, FEET.copy()
+    for k in range(8):
+        rel = WORLD_HOLES - body
+        plan = planner.plan(PERIOD, PERIOD - WIDTH,
+                            HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k)),
+                            feet - body)
+        feet, body = body + plan.touchdowns_x_m - slip, body + plan.body_advance_m - slip
+    assert planner.slip_bias_m == pytest.approx(slip, abs=2e-4)
+    for _ in range(2):
+        plan = planner.plan(PERIOD, PERIOD - WIDTH, None, feet - body, blind=True)
+        feet, body = body + plan.touchdowns_x_m - slip, body + plan.body_advance_m - slip
+    planner.advance_map(plan.body_advance_m, planner.slip_bias_m)  # carried to where it stands
+    carried = 0.5 * (planner._map_lo + planner._map_hi)
+    true = WORLD_HOLES - body
+    nearest = true[np.argmin(np.abs(true[None, :] - carried[:, None]), axis=1)]
+    npt.assert_allclose(carried, nearest, atol=3e-4)
+    # The slip measured after blind steps is the slip, not what is left of it.
+    rel = WORLD_HOLES - body
+    planner.last_plan = None
+    planner.plan(PERIOD, PERIOD - WIDTH,
+                 HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 20.0), feet - body)
+    assert planner.slip_bias_m == pytest.approx(slip, abs=2e-4)

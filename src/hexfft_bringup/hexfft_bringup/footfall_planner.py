@@ -380,6 +380,7 @@ class FootfallPlanner:
         self.map_drift_m = 0.0
         self._drifts = []  # map drift per step at the last photographs (m)
         self._steps_since_photo = 0
+        self._slip_carried = 0.0  # the slip the map was carried with since the photograph (m)
         self._forecasts, self._turn_key = {}, None
         self._planned_once = False
         self.last_plan = None
@@ -431,7 +432,9 @@ class FootfallPlanner:
                 self._map_lo, self._map_hi = self._map_lo + drift, self._map_hi + drift
                 old = old + drift
                 self.map_drift_m = drift
-                self._drifts = (self._drifts + [drift / max(1, self._steps_since_photo)])[
+                # The slip per step: what the map drifted beyond the slip it was carried with.
+                steps = max(1, self._steps_since_photo)
+                self._drifts = (self._drifts + [(drift + self._slip_carried) / steps])[
                     -max(1, self.config.drift_window):]
         if seen.size:
             keep = np.min(np.abs(old[:, None] - seen[None, :]), axis=1) > period / 2 \
@@ -504,14 +507,17 @@ class FootfallPlanner:
         return HolesObservation(centres_x=np.concatenate([seen, seen[-1] + period_m * more]),
                                 stamp_s=math.nan)
 
-    def advance_map(self, body_advance_m):
-        """Carry the hole map into the next footprint after the body moved forward (done by
-        :meth:`plan` itself for the step it planned last)."""
+    def advance_map(self, body_advance_m, slip_m=0.0):
+        """Carry the hole map into the next footprint after the body moved forward by
+        ``body_advance_m`` less ``slip_m`` (m; done by :meth:`plan` itself for the step it
+        planned last, with the slip of the last photographs, :attr:`slip_bias_m`)."""
+        moved = body_advance_m - slip_m
         self._steps_since_photo += 1
-        self._map_lo = self._map_lo - body_advance_m
-        self._map_hi = self._map_hi - body_advance_m
+        self._slip_carried += slip_m
+        self._map_lo = self._map_lo - moved
+        self._map_hi = self._map_hi - moved
         self._map_age = self._map_age + 1
-        self._known_x -= body_advance_m
+        self._known_x -= moved
 
     def _holes(self):
         """Hole extents (lo, hi) grown by how uncertain each carried hole has become."""
@@ -581,8 +587,11 @@ class FootfallPlanner:
         if feet_x.shape != (NUM_LEGS,) or not np.all(np.isfinite(feet_x)):
             raise ValueError(f'feet_x must be 6 finite positions, got {feet_x!r}')
         if self.last_plan is not None:
-            # The previous plan was walked: carry the hole map into this footprint.
-            self.advance_map(self.last_plan.body_advance_m)
+            # The previous plan was walked: carry the hole map into this footprint, by the
+            # advance less the slip the photographs showed (else, over blind steps, the feet
+            # land that much short of their plans, step after step: 8 cm, planning loop, seed
+            # 4: rm kept 9.6, 5.5, 2.1, then -1.0 mm where each plan gave it 8 mm).
+            self.advance_map(self.last_plan.body_advance_m, self.slip_bias_m)
             self.last_plan = None
         fresh = holes is not None and len(holes.centres_x) and not blind
         if fresh and holes.heading_rad is not None:
@@ -622,6 +631,7 @@ class FootfallPlanner:
             holes = dataclasses.replace(holes, centres_x=centres)
             self._update_map(holes, width, period_m, reach_x=float(feet_x.min()), feet_x=feet_x)
             self._steps_since_photo = 0
+            self._slip_carried = 0.0
         if fresh and hint is not None:
             checked = self._check_hint(hint, feet_x)
             if checked is not None:
