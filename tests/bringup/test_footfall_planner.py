@@ -386,17 +386,18 @@ def test_a_blind_step_repeats_the_photographs_turn_or_walks_straight(turn_when_b
     assert turns == [first.turn_rad, blind.turn_rad]
 
 
-def _walked_planner(predictor=ideal_predictor):
-    """A planner two photographed steps into the field (its map, offsets and drift set)."""
+def _walked_planner(predictor=ideal_predictor, steps=2, slip=0.0):
+    """A planner ``steps`` photographed steps into the field (its map, offsets and drift
+    set); the body advances ``slip`` (m) a step short of the prediction, and the feet too."""
     planner = FootfallPlanner(PlannerConfig(), predictor)
     body, feet = 0.0, FEET.copy()
-    for k in range(2):
+    for k in range(steps):
         rel = WORLD_HOLES - body
         plan = planner.plan(PERIOD, PERIOD - WIDTH,
                             HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k)),
                             feet - body)
-        feet = body + plan.touchdowns_x_m
-        body += plan.body_advance_m
+        feet = body + plan.touchdowns_x_m - slip
+        body += plan.body_advance_m - slip
     return planner, body, feet
 
 
@@ -623,14 +624,7 @@ def test_blind_steps_carry_the_map_with_the_slip_the_photographs_showed():
     # drift); over blind steps the carried holes must move by that much less, or every blind
     # step puts the feet 2 mm further from where their plans had them.
     slip = 0.002
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
-    body, feet = 0.0, FEET.copy()
-    for k in range(8):
-        rel = WORLD_HOLES - body
-        plan = planner.plan(PERIOD, PERIOD - WIDTH,
-                            HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k)),
-                            feet - body)
-        feet, body = body + plan.touchdowns_x_m - slip, body + plan.body_advance_m - slip
+    planner, body, feet = _walked_planner(steps=8, slip=slip)
     assert planner.slip_bias_m == pytest.approx(slip, abs=2e-4)
     for _ in range(2):
         plan = planner.plan(PERIOD, PERIOD - WIDTH, None, feet - body, blind=True)
