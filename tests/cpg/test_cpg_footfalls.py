@@ -290,3 +290,63 @@ def test_predictions_share_the_oscillator_memo_and_equal_a_ticked_walk(model, st
         assert answer.body_advance == plain.body_advance
         assert [(t.leg, t.time_s) for t in answer.touchdowns] == \
             [(t.leg, t.time_s) for t in plain.touchdowns]
+
+
+def _infeasible_blend_answer(controller, model, monkeypatch):
+    """Check ahead, with every blended pose made to look infeasible, and record the answer."""
+    key, twin = controller.walk_from_photograph_check()
+    original = type(model).inverse_kinematics
+
+    def failing(self, feet):
+        solution = original(self, feet)
+        return type(solution)(q=solution.q, reachable=np.zeros_like(solution.reachable),
+                              within_limits=solution.within_limits)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(type(model), 'inverse_kinematics', failing)
+        feasible = GaitController.blend_feasible(twin)
+    controller.record_walk_from_photograph(key, feasible)
+    return feasible
+
+
+def test_walk_from_the_photograph_posture_uses_the_check_made_ahead_for_its_stroke(
+        model, monkeypatch):
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD,
+                                                        photograph_pitch=math.radians(8.0)))
+    assert controller.walk_from_photograph_check() is None  # standing ready: no blend
+    walk_until_paused(controller, 1)
+    controller.command('photograph')
+    while controller.state_name != 'photograph':
+        assert controller.walk_from_photograph_check() is None  # not there yet
+        controller.tick()
+    # The answer made ahead decides (here a refusal the walk itself would not make).
+    assert _infeasible_blend_answer(controller, model, monkeypatch) is False
+    controller.command('walk', 1)
+    assert controller.state_name == 'from_photograph'
+    assert controller.status()['blend_fallbacks'] == 1
+    walk_until_paused(controller, 1)
+    # A stroke requested after the check makes it stale: the walk checks again, and blends.
+    controller.command('photograph')
+    while controller.state_name != 'photograph':
+        controller.tick()
+    assert _infeasible_blend_answer(controller, model, monkeypatch) is False
+    controller.set_stroke_offsets(np.full(6, 0.002))
+    controller.command('walk', 1)
+    assert controller.state_name == 'walking'
+    walk_until_paused(controller, 1)
+    # An answer for an earlier photograph posture does not carry over to the next one.
+    controller.command('photograph')
+    while controller.state_name != 'photograph':
+        controller.tick()
+    key, twin = controller.walk_from_photograph_check()
+    assert GaitController.blend_feasible(twin) is True
+    controller.command('hold')
+    while controller.state_name != 'standing':
+        controller.tick()
+    controller.command('photograph')
+    while controller.state_name != 'photograph':
+        controller.tick()
+    controller.record_walk_from_photograph(key, False)
+    controller.command('walk', 1)
+    assert controller.state_name == 'walking'
+    assert controller.status()['blend_fallbacks'] == 1

@@ -307,3 +307,26 @@ def test_a_stroke_sent_in_pieces_is_applied_once_it_is_feasible(harness_factory)
     assert status['stroke_offsets_m'] == pytest.approx(new)
     assert status['pending_stroke_request'] == []
     assert status['rejected']['step_length'] == status['rejected']['stroke_offsets'] == 0
+
+
+def test_the_walk_out_of_the_photograph_posture_is_checked_before_the_command(harness_factory):
+    # The check ticks a copy for ~12 ms: made once the posture is reached and again for a
+    # stroke that arrives there, so 'walk' does not hold the lock (and the next tick) for it.
+    h = harness_factory(photograph_pitch_rad=math.radians(8.0))  # feasible from the pause
+    controller = h.node._controller
+
+    def state_is(name):
+        return h.states.last is not None and h.states.last.data == name
+    h.command_pub.publish(String(data='walk 1'))
+    assert h.spin_until(lambda: 'walking' in [m.data for m in h.states.messages])
+    assert h.spin_until(lambda: state_is('standing'))
+    h.command_pub.publish(String(data='photograph'))
+    assert h.spin_until(lambda: state_is('photograph'))
+    assert h.spin_until(lambda: controller.walk_from_photograph_known)
+    h.offsets_pub.publish(Float64MultiArray(data=[0.002] * 6))
+    assert h.spin_until(lambda: h.node.status()['stroke_offsets_m'] == pytest.approx(
+        [0.002] * 6))
+    assert h.spin_until(lambda: controller.walk_from_photograph_known)
+    h.command_pub.publish(String(data='walk 1'))
+    assert h.spin_until(lambda: state_is('walking'))
+    assert h.node.status()['blend_fallbacks'] == 0

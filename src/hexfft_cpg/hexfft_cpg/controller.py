@@ -393,6 +393,8 @@ class GaitController:
         self.photograph_fallbacks = 0
         self.blend_fallbacks = 0        # walks that returned to the pause first (blend infeasible)
         self._blend_elapsed = None      # s into the blend out of the photograph posture, or None
+        self._photograph_serial = 0     # counts arrivals in the photograph posture
+        self._blend_answer = None       # (key, feasible) of a check made ahead of ``walk``
         self._steps_left = None
         self._pause_requested = False
         self._after_pause = None        # None (stay), STANDING (exit to ready) or TO_PHOTOGRAPH
@@ -990,24 +992,76 @@ class GaitController:
     def _can_walk_from_photograph(self):
         """Whether the step can start from the photograph posture (see ``walk_from_photograph``):
         the blend is ticked once on a copy, and every tick must keep the joints within their
-        limits."""
-        if not self.config.walk_from_photograph or self.pose != PAUSED or self._cpg_state is None:
+        limits. The answer of :meth:`walk_from_photograph_check`, when it was made for this
+        posture and stroke, is used instead of ticking again."""
+        key = self._photograph_walk_key()
+        if key is None:
             return False
-        twin = self._clone()
-        twin._blend_elapsed = 0.0
-        twin._resume_cpg()
-        before = twin.blend_fallbacks  # the copy carries this controller's count
-        # The blend ends after photograph_time, or at the pause of a step as short as it.
-        for _ in range(math.ceil(self.config.photograph_time / self.dt) + 2):
-            twin.tick()
-            if twin.blend_fallbacks > before:
-                break
-            if twin._blend_elapsed is None or twin.state_name != WALKING:
-                return True
+        if self._blend_answer is not None and self._blend_answer[0] == key:
+            feasible = self._blend_answer[1]
+        else:
+            feasible = self.blend_feasible(self._clone())
+        if feasible:
+            return True
         self.blend_fallbacks += 1
         self.last_error = ('walk from the photograph posture infeasible (joint limits), '
                            'returned to the pause first')
         return False
+
+    def walk_from_photograph_check(self):
+        """What :meth:`blend_feasible` needs to say, ahead of ``walk``, whether the step can
+        start from this photograph posture with the stroke requested now: the ticks of the
+        blend (about 12 ms) then need not run inside the command, which holds up the tick
+        that follows it.
+
+        Returns
+        -------
+        (key, GaitController) or None
+            A key for :meth:`record_walk_from_photograph` and a copy of this controller to
+            pass to :meth:`blend_feasible` (it may run in another thread); None when the
+            controller is not in a photograph posture taken from a pause, or
+            ``walk_from_photograph`` is off.
+        """
+        key = self._photograph_walk_key()
+        return None if key is None else (key, self._clone())
+
+    def _photograph_walk_key(self):
+        """The posture and stroke a blend check answers for (None: no blend from here)."""
+        if not self.config.walk_from_photograph or self.pose != PAUSED or \
+                self._cpg_state is None or self.state_name != PHOTOGRAPH:
+            return None
+        return (self._photograph_serial, id(self.config), self.step_length, self.turn_per_step,
+                self.a.tobytes(), self.stroke_offsets.tobytes())
+
+    @staticmethod
+    def blend_feasible(twin):
+        """Tick the blend out of the photograph posture on ``twin`` (a copy from
+        :meth:`walk_from_photograph_check`, which this changes): True when every tick keeps
+        the joints within their limits."""
+        twin._steps_left = None  # the blend ends long before the first pause (a step is a cycle)
+        twin._blend_elapsed = 0.0
+        twin._resume_cpg()
+        before = twin.blend_fallbacks  # the copy carries this controller's count
+        for _ in range(math.ceil(twin.config.photograph_time / twin.dt) + 2):
+            twin.tick()
+            if twin.blend_fallbacks > before:
+                return False
+            if twin._blend_elapsed is None or twin.state_name != WALKING:
+                return True
+        return False
+
+    @property
+    def walk_from_photograph_known(self):
+        """bool: the answer of a check made ahead is held for this posture and stroke."""
+        key = self._photograph_walk_key()
+        return key is not None and self._blend_answer is not None and \
+            self._blend_answer[0] == key
+
+    def record_walk_from_photograph(self, key, feasible):
+        """Keep the answer of :meth:`blend_feasible` for the next ``walk``, if the posture and
+        the stroke are still those of ``key``."""
+        if key is not None and key == self._photograph_walk_key():
+            self._blend_answer = (key, bool(feasible))
 
     def _blend_from_photograph(self, q):
         """Joints ``q`` of the level walk, with the body still a fraction of the way to the
@@ -1094,6 +1148,7 @@ class GaitController:
         if self._photo_elapsed >= duration:
             if self._photo_direction > 0:
                 self.state_name = PHOTOGRAPH
+                self._photograph_serial += 1
             else:
                 then, self._after_photograph = self._after_photograph, None
                 self.state_name = STANDING

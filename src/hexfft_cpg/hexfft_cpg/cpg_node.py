@@ -34,6 +34,9 @@ loaded 2-core machine it was the change that mattered (see docs/cpg.md, Timing).
 
 A new step length is a closed-form solve (tens of microseconds); offsets are checked against
 the kinematics (a few ms) outside the controller lock, in the subscription callback group.
+So is whether a ``walk`` can blend straight out of the photograph posture (about 12 ms of
+ticks on a copy): worked out once the posture is reached and for each stroke applied in it,
+so the command itself only looks the answer up.
 
 Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``, ``omega``,
 ``b``, ``d``, ``gamma``, ``coupling_strength``, ``equalise_periods``, ``lift_gain``,
@@ -64,7 +67,7 @@ from hexfft_interfaces import GaitCommand, topics
 from hexfft_interfaces.joints import joint_state_from_array
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
-from .controller import ControllerConfig, GaitController, StrokeRequest
+from .controller import PHOTOGRAPH, ControllerConfig, GaitController, StrokeRequest
 from .kinematics import load_hexa_model
 from .ticker import DeadlineTicker
 
@@ -197,6 +200,11 @@ class CpgNode(Node):
         # subscriptions in creation order, so a 'walk' is applied after the stroke sent before it.
         self._command_sub = create_subscription(self, topics.GAIT_COMMAND, self._on_command,
                                                 callback_group=self._input_group)
+        # Whether a walk can start from the photograph posture takes ~12 ms of ticks on a copy:
+        # checked once the posture is reached or a stroke arrives there, not inside 'walk',
+        # which would hold the lock (and the next tick) and delay the step by as much.
+        self._blend_guard = self.create_guard_condition(self._check_blend_ahead,
+                                                        callback_group=self._input_group)
         self._publish_changes()
         self._publish_status()
         rng = controller.step_range
@@ -347,6 +355,8 @@ class CpgNode(Node):
         if state != self._published_state:
             self._state_pub.publish(String(data=str(state)))
             self._published_state = state
+            if state == PHOTOGRAPH:
+                self._blend_guard.trigger()
         if count != self._published_count:
             self._count_pub.publish(UInt32(data=int(count)))
             self._published_count = count
@@ -429,6 +439,8 @@ class CpgNode(Node):
             controller.check_stroke_request(length, offsets, turn)
             with self._lock:
                 controller.set_stroke_request(length, offsets, turn)
+                if controller.state_name == PHOTOGRAPH:
+                    self._blend_guard.trigger()
         except ValueError as exc:
             self._deferred += 1
             self.get_logger().warning(
@@ -446,6 +458,18 @@ class CpgNode(Node):
                                f'offsets {controller.stroke_offsets.round(4).tolist()} m, '
                                f'turn {math.degrees(controller.turn_per_step):+.2f} deg')
         self._publish_status()
+
+    def _check_blend_ahead(self):
+        """Work out whether ``walk`` can blend out of this photograph posture with the stroke
+        in effect (see ``GaitController.walk_from_photograph_check``), without the lock."""
+        with self._lock:
+            probe = self._controller.walk_from_photograph_check()
+        if probe is None:
+            return
+        key, twin = probe
+        feasible = GaitController.blend_feasible(twin)
+        with self._lock:
+            self._controller.record_walk_from_photograph(key, feasible)
 
     def _on_command(self, msg):
         try:
