@@ -198,6 +198,36 @@ def test_bad_configuration_is_refused(bad):
         ManagerConfig(**bad)
 
 
+def test_the_pause_begins_when_the_cpg_stands_not_at_the_next_update():
+    manager, robot = make(total_steps=2)
+    now = 0.0
+    robot.apply(manager.start(now), now)
+
+    def advance(until):
+        nonlocal now
+        while until(now):
+            now = round(now + 0.01, 6)
+            robot.tick(now)
+            manager.on_camera_frame(now)
+            if robot.state == 'photograph':
+                manager.on_estimate(Estimate(0.095, 0.055, 0.9, now))
+            robot.apply(manager.update(now), now)
+
+    advance(lambda t: not robot.commands or robot.commands[-1] != 'walk 1')
+    advance(lambda t: t < robot.pending[0] - 0.01)
+    # The step ends between two updates: reported 5 ms after one, seen 15 ms later.
+    stood = now + 0.005
+    robot.state, robot.pending, robot.steps = 'standing', None, 1
+    manager.on_gait_state('standing', stood)
+    now = stood + 0.015
+    robot.apply(manager.update(now), now)
+    assert robot.commands[-1] == 'photograph'
+    advance(lambda t: len(manager.photograph_pauses) < 2)
+    walking_seen = now
+    assert manager.photograph_pauses[1] == pytest.approx(walking_seen - stood)
+    assert sum(manager.pause_breakdowns[1].values()) == pytest.approx(walking_seen - stood)
+
+
 def test_open_loop_walks_a_fixed_step_without_photographs():
     manager, robot = make(open_loop_step_m=0.10, total_steps=4)
     run(manager, robot, lambda t: 0.095, until=60)

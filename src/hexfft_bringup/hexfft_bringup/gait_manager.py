@@ -535,8 +535,8 @@ class GaitManager:
         self.pause_breakdowns.append(parts)
         self._pause_marks = {}
 
-    def _begin_photograph(self, now):
-        self._pause_started = now
+    def _begin_photograph(self, now, since=None):
+        self._pause_started = now if since is None else since
         self._pause_marks = {}
         if self.on_standing is not None:
             self.on_standing()
@@ -758,6 +758,8 @@ class GaitManager:
             if self.plans and getattr(self.plans[-1], 'photograph_next', True) is False:
                 self._plan_blind(now)
                 return
-            self._begin_photograph(now)
+            # The pause began when the CPG stood, not at this update.
+            stood = self._gait_state_since if self._gait_state_since is not None else now
+            self._begin_photograph(now, since=min(stood, now))
         elif self._timed_out(now, self.config.transition_timeout_s * self._walk_count):
             self._stop(now, 'the walk did not finish in time')
