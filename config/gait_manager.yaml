@@ -37,8 +37,6 @@ gait_manager:
     # walk goes out once the CPG reports (cpg/status) the planned step, offsets and turn in
     # effect; no report within this long stops the robot.
     stroke_timeout_s: 1.0
-    # The state machine's timer (timeouts, watchdogs); the CPG's state and stroke reports and
-    # each estimate also run it at once when they arrive.
     update_rate_hz: 50.0
     # Footfall planning (hexfft_bringup.footfall_planner).
     phase_correction: true

@@ -90,12 +90,8 @@ class GaitManagerNode(Node):
                                (topics.LINK_STATE, self._on_link_state),
                                (topics.CPG_STATUS, self._on_cpg_status)):
             create_subscription(self, spec, callback, callback_group=inputs)
-        steps = MutuallyExclusiveCallbackGroup()
-        self._timer = self.create_timer(1.0 / rate, self._tick, callback_group=steps)
-        # What moves the state machine on (the CPG's state and stroke reports, an estimate)
-        # wakes it at once: waiting for the next timer tick added 10 ms on average to each
-        # step of a pause. The timer still runs the timeouts and watchdogs.
-        self._wake = self.create_guard_condition(self._tick, callback_group=steps)
+        self._timer = self.create_timer(1.0 / rate, self._tick,
+                                        callback_group=MutuallyExclusiveCallbackGroup())
         low, high = self._config.feasible_period_m
         self.get_logger().info('gait manager ready: ' + (
             f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
@@ -124,13 +120,8 @@ class GaitManagerNode(Node):
         """Hand an observation to the timer thread (deque appends are thread-safe)."""
         self._events.append((method, args))
 
-    def _post_and_wake(self, method, *args):
-        """As :meth:`_post`, and run the state machine now rather than at the next tick."""
-        self._events.append((method, args))
-        self._wake.trigger()
-
     def _on_gait_state(self, msg):
-        self._post_and_wake(self.manager.on_gait_state, msg.data, self._now())
+        self._post(self.manager.on_gait_state, msg.data, self._now())
 
     def _on_step_count(self, msg):
         self._post(self.manager.on_step_count, msg.data, self._now())
@@ -180,7 +171,7 @@ class GaitManagerNode(Node):
         if holes is None:
             return
         spacing = self._latest['spacing']
-        self._post_and_wake(self.manager.on_estimate, Estimate(
+        self._post(self.manager.on_estimate, Estimate(
             period_m=float(msg.data),
             spacing_m=float(spacing) if spacing is not None else float('nan'),
             confidence=float(self._latest['confidence']),
@@ -198,10 +189,10 @@ class GaitManagerNode(Node):
             self.get_logger().warning(f'ignoring cpg/status without a stroke: {exc!r}',
                                       throttle_duration_sec=5.0)
             return
-        self._post_and_wake(self.manager.on_stroke_applied, *stroke, self._now())
+        self._post(self.manager.on_stroke_applied, *stroke, self._now())
 
     def _on_link_state(self, msg):
-        self._post_and_wake(self.manager.on_link_state, msg.data == 'up', self._now())
+        self._post(self.manager.on_link_state, msg.data == 'up', self._now())
 
     def _tick(self):
         while self._events:
