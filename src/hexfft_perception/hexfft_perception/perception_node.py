@@ -303,9 +303,12 @@ class PerceptionNode(Node):
         if result.confidence < self._min_confidence:
             with self._condition:
                 self._stats['rejected'] += 1
-            log.warning(f'estimate {result.period_m:.4f} m dropped: confidence '
-                        f'{result.confidence:.2f} < min_confidence {self._min_confidence:g}',
-                        throttle_duration_sec=self._warn_period)
+            # Expected for every frame taken out of the photograph posture the bird's-eye view
+            # is calibrated for (while walking): a note, not a warning. The gait manager says
+            # when it waited for an estimate in vain.
+            log.info(f'estimate {result.period_m:.4f} m dropped: confidence '
+                     f'{result.confidence:.2f} < min_confidence {self._min_confidence:g}',
+                     throttle_duration_sec=self._warn_period)
             return
         self._holes_pub.publish(holes_to_pose_array(
             result.hole_centres_x, result.hole_centres_y, line_yaw=result.line_yaw_rad,
