@@ -3,7 +3,13 @@
 import pytest
 
 from hexfft_bringup.footfall_planner import HolesObservation
-from hexfft_bringup.gait_manager import Estimate, GaitManager, ManagerConfig, Phase
+from hexfft_bringup.gait_manager import (
+    Estimate,
+    GaitManager,
+    ManagerConfig,
+    Phase,
+    state_line_phase,
+)
 
 
 class ScriptedRobot:
@@ -431,3 +437,28 @@ def test_a_planner_that_cannot_start_stops_the_robot_saying_why():
     assert manager.phase is Phase.STOPPED
     assert 'no step planner: the planning process ended' in manager.reason
     assert 'photograph' not in robot.commands
+
+
+def test_a_stop_after_planning_reports_the_planning_line_and_then_the_stop():
+    # One update can enter PLAN and then stop (the planner refused): each state line names
+    # its own phase, so the node logs only the stop as a warning.
+    def planner(period, spacing, holes):
+        raise ValueError('no gait puts every foot on solid ground')
+
+    manager = GaitManager(ManagerConfig(total_steps=3), planner)
+    robot = ScriptedRobot(manager)
+    lines = []
+    now = 0.0
+    robot.apply(manager.start(now), now)
+    while now < 20 and manager.phase is not Phase.STOPPED:
+        now = round(now + 0.01, 6)
+        robot.tick(now)
+        manager.on_camera_frame(now)
+        if robot.state == 'photograph':
+            manager.on_estimate(Estimate(0.1, 0.06, 0.9, now))
+        actions = manager.update(now)
+        lines.extend(a.value for a in actions if a.kind == 'state')
+        robot.apply(actions, now)
+    assert [state_line_phase(line) for line in lines[-2:]] == [Phase.PLAN, Phase.STOPPED]
+    with pytest.raises(ValueError):
+        state_line_phase('no phase here')

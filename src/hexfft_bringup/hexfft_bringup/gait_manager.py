@@ -53,6 +53,17 @@ with (m)."""
 _WAITING_FOR_PLANNER = 'the robot stands; waiting for the step planner to start'
 
 
+def state_line_phase(line):
+    """The :class:`Phase` a ``gait_state`` line (``'<phase>: <reason>'``) reports.
+
+    Raises
+    ------
+    ValueError
+        For a line that does not start with a phase.
+    """
+    return Phase(str(line).split(':', 1)[0])
+
+
 def _stroke_of(plan):
     """(step m, offsets tuple or None, turn rad or None) of a plan or a bare step length."""
     offsets = getattr(plan, 'offsets_m', None)

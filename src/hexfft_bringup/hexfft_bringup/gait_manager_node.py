@@ -21,7 +21,7 @@ from hexfft_interfaces.ros import create_publisher, create_subscription, run_nod
 from hexfft_interfaces.stamps import stamp_to_seconds
 
 from .footfall_planner import HolesObservation
-from .gait_manager import Estimate, GaitManager, Phase
+from .gait_manager import Estimate, GaitManager, Phase, state_line_phase
 from .planning_process import PlanningProcess
 from .step_planning import (
     GAIT_MANAGER_PARAMETERS,
@@ -209,8 +209,10 @@ class GaitManagerNode(Node):
                 self._turn_pub.publish(Float64(data=float(action.value)))
             elif action.kind == 'state':
                 self._state_pub.publish(String(data=action.value))
-                # One call site per severity: rclpy refuses to change it at a call site.
-                if self.manager.phase is Phase.STOPPED:
+                # One call site per severity: rclpy refuses to change it at a call site. The
+                # line's own phase decides (an update that plans and then stops also reports
+                # the planning it entered first).
+                if state_line_phase(action.value) is Phase.STOPPED:
                     self.get_logger().warning(action.value)
                 else:
                     self.get_logger().info(action.value)
