@@ -245,3 +245,54 @@ def test_ctrl_c_on_the_process_group_exits_cleanly_child_included(calibration_fi
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 0, out
     assert 'Traceback' not in out, out
+
+
+def test_the_pipeline_child_ends_when_the_node_is_killed_outright(calibration_file):
+    """SIGKILL (or a crash) gives the node no chance to shut its child down: the child must
+    notice and end by itself instead of waiting for frames forever."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from hexfft_cpg.config import config_path
+
+    def children(pid):
+        with open(f'/proc/{pid}/task/{pid}/children') as stream:
+            return [int(c) for c in stream.read().split()]
+
+    def gone(pid):
+        try:
+            with open(f'/proc/{pid}/status') as stream:
+                return any(line.split()[1] in ('Z', 'X') for line in stream
+                           if line.startswith('State:'))
+        except FileNotFoundError:
+            return True
+
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'hexfft_perception.perception_node', '--ros-args',
+         '--params-file', str(config_path('perception.yaml')),
+         '-p', f'calibration_file:={calibration_file}', '-p', 'pipeline_process:=true'],
+        start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    spawned = []
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:  # the log line comes after the child started
+            line = proc.stdout.readline()
+            if 'calibration' in line or not line:
+                break
+        # The pipeline worker (and multiprocessing's resource tracker).
+        spawned = children(proc.pid)
+        assert spawned, 'no child process'
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not all(gone(pid) for pid in spawned):
+            time.sleep(0.1)
+        assert all(gone(pid) for pid in spawned), f'left running: {spawned}'
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        for pid in spawned:
+            if not gone(pid):
+                os.kill(pid, signal.SIGKILL)

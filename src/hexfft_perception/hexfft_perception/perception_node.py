@@ -30,6 +30,7 @@ from __future__ import annotations
 import concurrent.futures
 import math
 import multiprocessing
+import os
 import signal
 import sys
 import threading
@@ -73,6 +74,17 @@ def _init_worker(pipeline):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     cv2.setNumThreads(1)
     _WORKER_PIPELINE = pipeline
+    # The worker holds both ends of its task queue, so a node killed outright (SIGKILL, a
+    # crash) never closes it: without this it waited for frames forever, an orphan.
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True,
+                     name='perception-worker-parent-watch').start()
+
+
+def _exit_with_parent(parent_pid, poll_s=0.5):
+    """Child process: end once the parent has gone (the child is then reparented)."""
+    while os.getppid() == parent_pid:
+        time.sleep(poll_s)
+    os._exit(0)
 
 
 def _process_in_worker(image, keep_images):
