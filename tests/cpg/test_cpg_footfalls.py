@@ -1,5 +1,6 @@
 """Footfall semantics for the planner: stroke offsets, pauses at the handover, prediction."""
 
+import contextlib
 import math
 
 import numpy as np
@@ -165,6 +166,24 @@ def test_photograph_from_the_pause_keeps_feet_and_returns_exactly(model):
     assert controller.step_count == 2
 
 
+@contextlib.contextmanager
+def _unreachable_poses(model, monkeypatch):
+    """Within the block every inverse-kinematics solution reports its feet unreachable;
+    yields the list of calls made."""
+    original = type(model).inverse_kinematics
+    calls = []
+
+    def failing(self, feet):
+        calls.append(1)
+        solution = original(self, feet)
+        return type(solution)(q=solution.q, reachable=np.zeros_like(solution.reachable),
+                              within_limits=solution.within_limits)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(type(model), 'inverse_kinematics', failing)
+        yield calls
+
+
 def _world_feet(controller, q, fraction):
     """Feet (6, 3) in the pause's footprint for joints ``q`` with the body ``fraction`` of
     the way to the photograph posture."""
@@ -212,17 +231,7 @@ def test_walk_from_the_photograph_posture_returns_first_where_the_blend_leaves_t
     while controller.state_name != 'photograph':
         controller.tick()
     # Make every blended pose look infeasible: the check on the copy must refuse the blend.
-    original = type(model).inverse_kinematics
-    calls = []
-
-    def failing(self, feet):
-        calls.append(1)
-        solution = original(self, feet)
-        return type(solution)(q=solution.q, reachable=np.zeros_like(solution.reachable),
-                              within_limits=solution.within_limits)
-
-    with monkeypatch.context() as patch:
-        patch.setattr(type(model), 'inverse_kinematics', failing)
+    with _unreachable_poses(model, monkeypatch) as calls:
         controller.command('walk', 1)
     assert calls and controller.state_name == 'from_photograph'
     assert controller.status()['blend_fallbacks'] == 1
@@ -295,15 +304,7 @@ def test_predictions_share_the_oscillator_memo_and_equal_a_ticked_walk(model, st
 def _infeasible_blend_answer(controller, model, monkeypatch):
     """Check ahead, with every blended pose made to look infeasible, and record the answer."""
     key, twin = controller.walk_from_photograph_check()
-    original = type(model).inverse_kinematics
-
-    def failing(self, feet):
-        solution = original(self, feet)
-        return type(solution)(q=solution.q, reachable=np.zeros_like(solution.reachable),
-                              within_limits=solution.within_limits)
-
-    with monkeypatch.context() as patch:
-        patch.setattr(type(model), 'inverse_kinematics', failing)
+    with _unreachable_poses(model, monkeypatch):
         feasible = GaitController.blend_feasible(twin)
     controller.record_walk_from_photograph(key, feasible)
     return feasible
