@@ -439,6 +439,39 @@ def test_a_plan_made_ahead_is_taken_while_it_holds_and_searched_again_when_not()
     assert searched.margins_m.min() >= PlannerConfig().preferred_margin_m
 
 
+
+def test_an_alternative_made_ahead_is_taken_when_the_plan_made_ahead_fails():
+    planner, body, feet = _walked_planner()
+    state = planner.snapshot()
+    rel = WORLD_HOLES - body
+    seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 2.0)
+    shifted = HolesObservation(seen.centres_x - 0.015, 2.0)
+    # Made ahead: one plan for the map as carried, one for the map 15 mm nearer.
+    ahead = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet - body)
+    planner.restore(state)
+    alternative = planner.plan(PERIOD, PERIOD - WIDTH, shifted, feet - body)
+    planner.restore(state)
+    assert not np.array_equal(alternative.offsets_m, ahead.offsets_m)
+    # The photograph agrees with the carried map: the plan made ahead holds, first.
+    taken = planner.plan(PERIOD, PERIOD - WIDTH, seen, feet - body, hint=[ahead, alternative])
+    npt.assert_array_equal(taken.offsets_m, ahead.offsets_m)
+    assert taken.from_hint == 0
+    # The photograph shows the field 15 mm nearer: the alternative holds and is taken as made.
+    planner.restore(state)
+    taken = planner.plan(PERIOD, PERIOD - WIDTH, shifted, feet - body, hint=[ahead, alternative])
+    assert taken.from_hint == 1
+    assert taken.step_length_m == alternative.step_length_m
+    npt.assert_array_equal(taken.offsets_m, alternative.offsets_m)
+    assert taken.margins_m.min() >= PlannerConfig().preferred_margin_m
+    # An alternative with another turn than the plan made ahead (the stroke the robot has) is
+    # not checked: the step is searched.
+    planner.restore(state)
+    turned = dataclasses.replace(alternative, turn_rad=alternative.turn_rad + 0.01)
+    searched = planner.plan(PERIOD, PERIOD - WIDTH, shifted, feet - body, hint=[ahead, turned])
+    assert searched.from_hint is None
+    assert searched.margins_m.min() >= PlannerConfig().preferred_margin_m
+
+
 class CurvedPredictor:
     """The ideal walk, a little nonlinear in the step (as the CPG's is); ``calls`` records
     each forecast's (step, offsets_to)."""

@@ -251,6 +251,9 @@ class Plan:
         Body yaw per step to command (rad, + counter-clockwise; heading hold).
     heading_rad : float or None
         The heading error it was planned with (rad; None: not measured).
+    from_hint : int or None
+        Which ``hint`` of :meth:`FootfallPlanner.plan` it is (0: the plan made ahead, 1 on:
+        an alternative), None when it was searched.
     """
 
     step_length_m: float
@@ -262,6 +265,7 @@ class Plan:
     blind: bool = False
     turn_rad: float = 0.0
     heading_rad: float | None = None
+    from_hint: int | None = None
 
 
 def _earlier_x(feet_x, earlier):
@@ -558,13 +562,16 @@ class FootfallPlanner:
             False): plan from the carried map alone.
         feet_y : array_like, shape (6,), optional
             Lateral foot positions (m), for the heading correction of the rows.
-        hint : Plan, optional
+        hint : Plan or sequence of Plan, optional
             A plan made ahead for this pause (on a :meth:`snapshot`, from the
             :meth:`expected_view` or blind), whose stroke the robot may already have: with a
-            photograph, it
-            is forecast again, with its own turn, against the fresh map, and taken when every
-            foot keeps ``preferred_margin_m`` and its pause can photograph; else the step is
-            searched as without it. The heading measured now then turns the next step.
+            photograph, it is forecast again, with its own turn, against the fresh map, and
+            taken when every foot keeps ``preferred_margin_m`` and its pause can photograph;
+            else the step is searched as without it. The heading measured now then turns the
+            next step. A sequence is the plan made ahead first, then alternatives made ahead
+            for other maps (``TwinPlanner.plan_alternates``): when the first does not hold,
+            the alternative with the first's turn that holds with the largest least margin is
+            taken.
 
         Returns
         -------
@@ -598,11 +605,12 @@ class FootfallPlanner:
             self._heading = holes.heading_rad
         # No photograph, no new heading: walk straight, or go on with the last photograph's
         # turn (the CPG walks a fifth of a turn per step: one step leaves most of it to do).
+        hints = () if hint is None else (hint,) if isinstance(hint, Plan) else tuple(hint)
         if fresh:
             turn = self._hold_heading(self._heading)
             self._photograph_turn = turn
-            if hint is not None:
-                turn = float(hint.turn_rad)  # the stroke made ahead, which the CPG may have
+            if hints:
+                turn = float(hints[0].turn_rad)  # the stroke made ahead, which the CPG may have
         else:
             turn = self._photograph_turn if cfg.turn_when_blind else 0.0
         self._forecasts = {}  # the predictor's state (the pause it starts from) moves on
@@ -632,8 +640,8 @@ class FootfallPlanner:
             self._update_map(holes, width, period_m, reach_x=float(feet_x.min()), feet_x=feet_x)
             self._steps_since_photo = 0
             self._slip_carried = 0.0
-        if fresh and hint is not None:
-            checked = self._check_hint(hint, feet_x)
+        if fresh and hints:
+            checked = self._check_hints(hints, feet_x)
             if checked is not None:
                 return self._adopt(dataclasses.replace(
                     checked, turn_rad=turn, heading_rad=self._heading), blind=False)
@@ -683,6 +691,23 @@ class FootfallPlanner:
         self._planned_once = True
         self.last_plan = plan
         return plan
+
+    def _check_hints(self, hints, feet_x):
+        """The first hint's plan if it holds (:meth:`_check_hint`; the robot has its stroke
+        already), else that of the alternative that holds with the largest least margin, among
+        those with the first's turn (the twin walks that turn now); or None."""
+        checked = self._check_hint(hints[0], feet_x)
+        if checked is not None:
+            return dataclasses.replace(checked, from_hint=0)
+        best = None
+        for index, hint in enumerate(hints[1:], start=1):
+            if float(hint.turn_rad) != float(hints[0].turn_rad):
+                continue
+            checked = self._check_hint(hint, feet_x)
+            if checked is not None and (best is None or
+                                        checked.margins_m.min() > best.margins_m.min()):
+                best = dataclasses.replace(checked, from_hint=index)
+        return best
 
     def _check_hint(self, hint, feet_x):
         """The hint's stroke forecast against the current map: the plan, or None when a
