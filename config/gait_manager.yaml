@@ -100,6 +100,16 @@ gait_manager:
     # against the real photograph and kept while every foot keeps preferred_margin_m (else
     # the step is searched as before). This takes planning out of the pause.
     plan_ahead: true
+    # The photograph's map scatters about the carried one by a step's foot slip (SD 1.3-1.4
+    # mm), and at 11 cm, where plans keep only 6-7 mm, the plan made ahead then fails about
+    # a third of the time. Between requests the planning process plans alternatives for the
+    # predicted photograph shifted by each of these (m, in this order, until the next request
+    # comes); when the plan made ahead fails, the photograph's plan takes the alternative that
+    # holds with the most ground before it searches. Made only when the plan made ahead keeps
+    # less than preferred_margin_m + twice the largest shift. Planning loop, 11 cm, seeds 1-6,
+    # 50 steps: searched in the pause 86 of 263 photographs without, 41 of 255 with +-2.5 mm,
+    # 24 of 259 with these four. [0.0]: none.
+    plan_ahead_shifts_m: [0.00125, -0.00125, 0.0025, -0.0025]
     heading_integral_gain: 0.1
     # Plan in a child process (planning_process.py): a search of seconds then does not hold
     # the interpreter lock the CPG, the bridge and the executors need (in-process, the HEXA

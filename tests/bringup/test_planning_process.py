@@ -130,3 +130,43 @@ def test_poll_ready_reports_a_child_that_could_not_start(tmp_path):
                 time.sleep(0.05)
     finally:
         process.close()
+
+
+def test_a_failure_between_requests_is_reported_to_the_next_request(monkeypatch):
+    # The child's loop, in a thread of this process (so the planner can be broken).
+    import multiprocessing
+    import threading
+
+    from hexfft_bringup import planning_process
+
+    def broken(self, more=None):
+        raise RuntimeError('alternatives broke')
+
+    monkeypatch.setattr(TwinPlanner, 'plan_alternates', broken)
+    monkeypatch.setattr(TwinPlanner, 'plan_ahead', lambda self, period, spacing: 'ahead')
+    parent, child = multiprocessing.Pipe()
+    server = threading.Thread(target=planning_process._serve,
+                              args=(child, gait_manager_parameters()), daemon=True)
+    server.start()
+    try:
+        assert parent.poll(60.0) and parent.recv() == ('ok', None)
+        parent.send(('plan_ahead', (None, None), (0.095, 0.06), {}))
+        status, (value, _) = parent.recv()
+        assert (status, value) == ('ok', 'ahead')
+        parent.send(('plan', (None, _ready_joints()), (0.095, 0.06, None), {'blind': True}))
+        status, trace = parent.recv()
+        assert status == 'error' and 'alternatives broke' in trace
+    finally:
+        parent.send(('stop', (None, None), (), {}))
+        server.join(10.0)
+    assert not server.is_alive()
+
+
+@pytest.mark.parametrize('shifts', [[0.05], [float('nan')]])
+def test_shifts_for_alternatives_are_checked(shifts):
+    params = gait_manager_parameters()
+    twin = build_twin(params)
+    with pytest.raises(ValueError, match='plan_ahead_shifts_m'):
+        TwinPlanner(twin, planner_config(params, twin), ahead_shifts=shifts)
+    assert TwinPlanner(twin, planner_config(params, twin),
+                       ahead_shifts=[0.0, 0.002]).ahead_shifts == (0.002,)

@@ -264,6 +264,7 @@ class GaitManager:
         self._plan_ahead = plan_ahead
         self._planner_ready = planner_ready
         self.hints_taken = 0
+        self.alternates_taken = 0  # a plan made ahead for a shifted map held instead
         self.hints_refused = 0
         self.phase = Phase.WAIT_READY
         self.reason = 'waiting for the CPG to stand'
@@ -668,6 +669,8 @@ class GaitManager:
                 plan = self._planner(period, spacing, self._holes, hint=hint[0])
                 if plan is hint[0] or _stroke_of(plan) == _stroke_of(hint[0]):
                     self.hints_taken += 1
+                elif getattr(plan, 'from_hint', None):
+                    self.alternates_taken += 1
                 else:
                     self.hints_refused += 1
         except ValueError as exc:

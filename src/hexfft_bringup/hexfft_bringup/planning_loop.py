@@ -107,9 +107,15 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
 
 def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes, twin,
           planning):
+    def plan_ahead(period, spacing):
+        plan = planning.plan_ahead(period, spacing)
+        # As the node's planning process does between requests, but all of them (repeatable).
+        planning.plan_alternates()
+        return plan
+
     manager = GaitManager(manager_config(params, twin), planning.plan,
                           on_standing=planning.record_feet,
-                          plan_ahead=planning.plan_ahead if params['plan_ahead'] else None)
+                          plan_ahead=plan_ahead if params['plan_ahead'] else None)
     cpg = build_twin(params)  # the CPG node's controller, ticked
     sim = build_simulation(period_override_m=spacing_m, noise=True, seed=seed,
                            initial_q=cpg.ready_q, holes_override=holes)
@@ -166,7 +172,9 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
         'step_lengths_m': [round(s, 5) for s in manager.step_lengths],
         'photograph_fallbacks': cpg.photograph_fallbacks,
         'blend_fallbacks': cpg.blend_fallbacks, 'robot_time_s': round(t, 2),
-        'plans_ahead_taken': manager.hints_taken, 'plans_ahead_refused': manager.hints_refused,
+        'plans_ahead_taken': manager.hints_taken,
+        'alternatives_taken': manager.alternates_taken,
+        'plans_ahead_refused': manager.hints_refused,
         'median_photograph_pause_s': (round(float(np.median(manager.photograph_pauses)), 3)
                                       if manager.photograph_pauses else None),
         'unsafe': [{'t_s': round(f[0], 2), 'leg': int(f[1]), 'x_m': round(f[2], 4),

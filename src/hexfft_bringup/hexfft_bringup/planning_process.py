@@ -7,6 +7,11 @@ every executor need, and their threads wait their turn behind it: on 2 cores a t
 its 250 ms watchdog in the middle of the photograph posture. :class:`PlanningProcess` keeps the
 :class:`~.step_planning.TwinPlanner` in a child process and has the same methods, so the gait
 manager's thread waits on a pipe (which frees the lock) while the child plans.
+
+Between requests the child works on: after a plan made ahead it plans the alternatives for
+shifted maps (:meth:`~.step_planning.TwinPlanner.plan_alternates`) until the next request comes,
+so the photograph's plan can take one of them instead of searching in the pause. A request
+waits at most for the one alternative under way.
 """
 
 import contextlib
@@ -36,6 +41,7 @@ def _serve(conn, parameters):
         conn.send(('value_error', f'the planning process could not warm up: {exc!r}'))
         return
     conn.send(('ok', None))
+    failed = None  # the traceback of a failure between requests
     while True:
         try:
             name, (standing_q, q), args, kwargs = conn.recv()
@@ -43,6 +49,10 @@ def _serve(conn, parameters):
             return  # the parent went away
         if name == 'stop':
             return
+        if failed is not None:
+            conn.send(('error', failed))
+            failed = None
+            continue
         try:
             if standing_q is not None:
                 planning.set_joints(standing_q)
@@ -53,6 +63,8 @@ def _serve(conn, parameters):
                 value = planning.plan(*args, **kwargs)
             elif name == 'plan_ahead':
                 value = planning.plan_ahead(*args, **kwargs)
+            elif name == 'plan_alternates':
+                value = planning.plan_alternates()
             else:
                 raise RuntimeError(f'unknown request {name!r}')
             reply = ('ok', (value, planning.map_drift_m))
@@ -61,6 +73,13 @@ def _serve(conn, parameters):
         except Exception:  # noqa: BLE001 -- a planner bug: the parent raises it with the trace
             reply = ('error', traceback.format_exc())
         conn.send(reply)
+        if name == 'plan_ahead':
+            # While the robot takes the posture, and until the next request comes: the
+            # alternatives the photograph's plan checks when the plan made ahead fails.
+            try:
+                planning.plan_alternates(more=lambda: not conn.poll(0))
+            except Exception:  # noqa: BLE001 -- a planner bug: the next request reports it
+                failed = traceback.format_exc()
 
 
 class PlanningProcess:
@@ -192,6 +211,11 @@ class PlanningProcess:
     def plan_ahead(self, period, spacing):
         """:meth:`TwinPlanner.plan_ahead` in the child."""
         return self._call('plan_ahead', period, spacing)
+
+    def plan_alternates(self):
+        """:meth:`TwinPlanner.plan_alternates` in the child, all of them (the child plans them
+        between requests anyway; this waits for the rest, so a walk is repeatable)."""
+        return self._call('plan_alternates')
 
     def close(self, timeout_s=5.0):
         """End the child (idempotent)."""

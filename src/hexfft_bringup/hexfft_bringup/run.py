@@ -226,6 +226,11 @@ def summarise(args, nodes, monitor, world):
         # pause of a settled walk.
         'median_photograph_pause_s': float(np.median(pauses)) if pauses else None,
         'blind_steps': int(manager.blind_steps) if manager else 0,
+        # Photographs whose plan was made ahead (the plan itself, or an alternative made for a
+        # shifted map), and those searched again in the pause.
+        'plans_ahead_taken': int(manager.hints_taken) if manager else 0,
+        'alternatives_taken': int(manager.alternates_taken) if manager else 0,
+        'plans_ahead_refused': int(manager.hints_refused) if manager else 0,
         # How long after the CPG reported the photograph posture the robot's measured joints
         # were on it, per photograph (s; frames before that do not count).
         'posture_settled_after_s': ([None if t is None else round(float(t), 3)

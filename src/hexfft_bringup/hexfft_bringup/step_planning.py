@@ -7,6 +7,7 @@ from the YAML file, without ROS.
 """
 
 import contextlib
+import dataclasses
 import hashlib
 import json
 import math
@@ -70,6 +71,7 @@ GAIT_MANAGER_PARAMETERS = {
     'heading_gain': 1.0,
     'turn_when_blind': True,
     'plan_ahead': True,
+    'plan_ahead_shifts_m': [0.00125, -0.00125, 0.0025, -0.0025],
     'heading_integral_gain': 0.1,
     'planning_process': True,
     'planning_timeout_s': 120.0,
@@ -175,10 +177,22 @@ class TwinPlanner:
     twin : hexfft_cpg.controller.GaitController
         A controller configured as the CPG node's (never ticked: it predicts).
     config : PlannerConfig
+    limits_key, limits_file : optional
+        The precomputed offset limits (:meth:`load_limits`).
+    ahead_shifts : sequence of float
+        Shifts (m) of the predicted photograph's holes for which :meth:`plan_alternates`
+        plans alternatives to the plan made ahead (0 entries are ignored).
     """
 
-    def __init__(self, twin, config, limits_key=None, limits_file=None):
+    def __init__(self, twin, config, limits_key=None, limits_file=None, ahead_shifts=()):
         self._twin = twin
+        shifts = np.asarray(ahead_shifts, dtype=float).reshape(-1)
+        if not np.all(np.isfinite(shifts)) or np.any(np.abs(shifts) > 0.02):
+            raise ValueError(f'plan_ahead_shifts_m must be shifts of the hole map within '
+                             f'+-0.02 m, got {list(ahead_shifts)!r}')
+        self.ahead_shifts = tuple(float(shift) for shift in shifts if shift != 0.0)
+        self._alternates = []      # plans made ahead for shifted maps, for the next plan
+        self._alternates_due = []  # (period, spacing, shift) still to plan
         self.planner = FootfallPlanner(
             config, self._predict, offset_limits=self._offset_limits,
             offset_check=self._check_stroke, photograph_limits=self._photograph_limits,
@@ -395,6 +409,9 @@ class TwinPlanner:
             self.record_feet()  # joint feedback may have come after the robot stood
         if self._feet_x is None:
             raise ValueError('no joint feedback from the robot: the feet are not known')
+        alternates, self._alternates, self._alternates_due = self._alternates, [], []
+        if hint is not None and alternates:
+            hint = [hint, *alternates]
         plan = self.planner.plan(period, spacing, holes, self._feet_x, blind=blind,
                                  feet_y=self._feet_y, hint=hint)
         self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m),
@@ -409,17 +426,64 @@ class TwinPlanner:
         It plans from the photograph the carried map predicts
         (:meth:`FootfallPlanner.expected_view`), as the photograph's own plan would; with no
         such prediction, blind. ValueError when it cannot plan. The predictions it made stay
-        in the twin's cache, so checking the hint is quick.
+        in the twin's cache, so checking the hint is quick. The next :meth:`plan` with the
+        hint checks the alternatives :meth:`plan_alternates` made since, too.
         """
+        self._alternates = []
+        plan = self._plan_expected(period, spacing, 0.0)
+        # Alternatives only for a plan from a photograph that a shift of the map could break
+        # (at most spacings a plan keeps 16 mm: the child then stays idle for the graph).
+        reach = 2.0 * max((abs(shift) for shift in self.ahead_shifts), default=0.0)
+        at_risk = float(plan.margins_m.min()) < self.planner.config.preferred_margin_m + reach
+        self._alternates_due = [(period, spacing, shift) for shift in self.ahead_shifts] \
+            if not plan.blind and at_risk else []
+        return plan
+
+    def plan_alternates(self, more=None):
+        """Plan ahead again for the photograph the carried map predicts shifted by each of
+        :attr:`ahead_shifts` (m, + forward), after :meth:`plan_ahead`: alternatives
+        :meth:`plan` checks when the plan made ahead no longer holds. The carried map is
+        nearly unbiased at a photograph but scatters by one step's foot slip (SD 1.3-1.4
+        mm at 11 cm), and a plan made ahead with 6-7 mm failed in a third of the pauses there.
+        Only after a plan made ahead from a predicted photograph that keeps less than
+        ``preferred_margin_m`` plus twice the largest shift.
+
+        Parameters
+        ----------
+        more : callable, optional
+            Asked before each alternative; False stops (the planning process: a request
+            is waiting).
+
+        Returns
+        -------
+        int
+            Alternatives still to plan (0 when done).
+        """
+        while self._alternates_due and (more is None or more()):
+            period, spacing, shift = self._alternates_due.pop(0)
+            try:
+                plan = self._plan_expected(period, spacing, shift)
+            except ValueError:
+                continue
+            if not plan.blind:
+                self._alternates.append(plan)
+        return len(self._alternates_due)
+
+    def _plan_expected(self, period, spacing, shift):
         planner = self.planner
         state, pause, turn = planner.snapshot(), self._pause_state, self._twin.turn_per_step
+        alternates, due = self._alternates, self._alternates_due
         try:
             expected = planner.expected_view(period)
+            if expected is not None and shift:
+                expected = dataclasses.replace(
+                    expected, centres_x=np.asarray(expected.centres_x, dtype=float) + shift)
             return self.plan(period, spacing, expected, blind=expected is None)
         finally:
             self.planner.restore(state)
             self._pause_state = pause
             self._twin.set_turn(turn)
+            self._alternates, self._alternates_due = alternates, due
 
 
 LIMITS_TABLE_VERSION = 2
@@ -453,7 +517,7 @@ def build_planner(p, twin):
     """The :class:`TwinPlanner` of the parameters, with the precomputed offset limits that
     match its twin (a first plan then skips ~1 s of bisections per 5 mm of step)."""
     return TwinPlanner(twin, planner_config(p, twin), limits_key=limits_key(p, twin),
-                       limits_file=limits_file(p))
+                       limits_file=limits_file(p), ahead_shifts=p['plan_ahead_shifts_m'])
 
 
 def describe_plan(plan, map_drift_m):
