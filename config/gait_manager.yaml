@@ -108,7 +108,7 @@ gait_manager:
     # holds with the most ground before it searches. Made only when the plan made ahead keeps
     # less than preferred_margin_m + twice the largest shift. Planning loop, 11 cm, seeds 1-6,
     # 50 steps: searched in the pause 86 of 263 photographs without, 41 of 255 with +-2.5 mm,
-    # 24 of 259 with these four. [0.0]: none.
+    # 24 of 259 with these four. [0.0]: none (and none without planning_process).
     plan_ahead_shifts_m: [0.00125, -0.00125, 0.0025, -0.0025]
     heading_integral_gain: 0.1
     # Plan in a child process (planning_process.py): a search of seconds then does not hold
