@@ -67,8 +67,9 @@ def main(argv=None):
     print()
     print('| spacing (m) | steps closed | unsafe closed | least margin closed (mm) | '
           'blind steps | steps open | unsafe open | mean estimate error (mm) | '
-          'mean photograph pause (s) | median pause (s) | closed-loop outcome |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|')
+          'mean photograph pause (s) | median pause (s) | '
+          'made ahead: held / alternative / searched | closed-loop outcome |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|')
     for spacing, closed, opened, error in rows:
         pause = closed['mean_photograph_pause_s']
         median = closed.get('median_photograph_pause_s')
@@ -81,7 +82,9 @@ def main(argv=None):
               f'{opened["steps"]} | '
               f'{opened["footfalls_in_holes"]} of {opened["footfalls"]} | {error * 1e3:.2f} | '
               f'{pause if pause is None else round(pause, 2)} | '
-              f'{median if median is None else round(median, 2)} | {outcome} |')
+              f'{median if median is None else round(median, 2)} | '
+              f'{closed.get("plans_ahead_taken", 0)} / {closed.get("alternatives_taken", 0)} / '
+              f'{closed.get("plans_ahead_refused", 0)} | {outcome} |')
     if lock is not None:
         lock.close()  # the domain is free again
     return 0
