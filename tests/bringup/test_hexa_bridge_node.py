@@ -132,7 +132,11 @@ def test_link_dropped_mid_walk_holds_reports_down_and_resumes_only_on_command(gr
     peer.drop_link()
     assert graph.spin_until(lambda: peer.held and peer.hold_reason == 'link_lost')
     assert graph.spin_until(lambda: any(m.data == 'down' for m in graph.links.messages[seen:]))
-    assert graph.spin_until(lambda: graph.link_is('up'))
+    # The link comes back 'up' and, a few ms later, 'held' (it waits for a resume): look for
+    # the 'up' after the 'down', not at the last state, which may be 'held' already.
+    down = next(i for i, m in enumerate(graph.links.messages[seen:], start=seen)
+                if m.data == 'down')
+    assert graph.spin_until(lambda: any(m.data == 'up' for m in graph.links.messages[down:]))
     assert graph.bridge.bridge.resume_required
     # Commands keep coming, but nothing moves the robot until a resume.
     frames = peer.counters['joint_frames']
