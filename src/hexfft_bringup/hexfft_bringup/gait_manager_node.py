@@ -101,12 +101,8 @@ class GaitManagerNode(Node):
     # ------------------------------------------------------------------ planning
     def _plan(self, period, spacing, holes, blind=False, hint=None):
         plan = self._planning.plan(period, spacing, holes, blind=blind, hint=hint)
-        taken = ''
-        if hint is not None and plan.step_length_m == hint.step_length_m and \
-                np.array_equal(plan.offsets_m, hint.offsets_m):
-            taken = ' (the plan made ahead holds)'
-        elif hint is not None and plan.from_hint:
-            taken = ' (an alternative made ahead holds)'
+        taken = '' if plan.from_hint is None else ' (the plan made ahead holds)' \
+            if plan.from_hint == 0 else ' (an alternative made ahead holds)'
         self.get_logger().info(describe_plan(plan, self._planning.map_drift_m) + taken)
         return plan
 

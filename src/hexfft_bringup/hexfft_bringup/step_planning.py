@@ -404,14 +404,18 @@ class TwinPlanner:
 
     def plan(self, period, spacing, holes, blind=False, hint=None):
         """The plan of the next step (:meth:`FootfallPlanner.plan` from where the feet stand,
-        with its ``hint``); ValueError when it cannot plan one."""
+        with its ``hint`` and the alternatives made since it); ValueError when it cannot plan
+        one."""
+        alternates, self._alternates, self._alternates_due = self._alternates, [], []
+        if hint is not None and alternates:
+            hint = [hint, *alternates]
+        return self._plan(period, spacing, holes, blind, hint)
+
+    def _plan(self, period, spacing, holes, blind, hint):
         if self._feet_x is None:
             self.record_feet()  # joint feedback may have come after the robot stood
         if self._feet_x is None:
             raise ValueError('no joint feedback from the robot: the feet are not known')
-        alternates, self._alternates, self._alternates_due = self._alternates, [], []
-        if hint is not None and alternates:
-            hint = [hint, *alternates]
         plan = self.planner.plan(period, spacing, holes, self._feet_x, blind=blind,
                                  feet_y=self._feet_y, hint=hint)
         self._pause_state = PausedState(plan.step_length_m, tuple(plan.offsets_m),
@@ -472,18 +476,16 @@ class TwinPlanner:
     def _plan_expected(self, period, spacing, shift):
         planner = self.planner
         state, pause, turn = planner.snapshot(), self._pause_state, self._twin.turn_per_step
-        alternates, due = self._alternates, self._alternates_due
         try:
             expected = planner.expected_view(period)
             if expected is not None and shift:
                 expected = dataclasses.replace(
                     expected, centres_x=np.asarray(expected.centres_x, dtype=float) + shift)
-            return self.plan(period, spacing, expected, blind=expected is None)
+            return self._plan(period, spacing, expected, expected is None, None)
         finally:
             self.planner.restore(state)
             self._pause_state = pause
             self._twin.set_turn(turn)
-            self._alternates, self._alternates_due = alternates, due
 
 
 LIMITS_TABLE_VERSION = 2
