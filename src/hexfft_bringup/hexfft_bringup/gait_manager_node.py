@@ -90,8 +90,12 @@ class GaitManagerNode(Node):
                                (topics.LINK_STATE, self._on_link_state),
                                (topics.CPG_STATUS, self._on_cpg_status)):
             create_subscription(self, spec, callback, callback_group=inputs)
-        self._timer = self.create_timer(1.0 / rate, self._tick,
-                                        callback_group=MutuallyExclusiveCallbackGroup())
+        updates = MutuallyExclusiveCallbackGroup()
+        self._timer = self.create_timer(1.0 / rate, self._tick, callback_group=updates)
+        # The inputs that move a pause on (the CPG standing or reporting a stroke, an estimate)
+        # wake the update at once: waiting for the next tick added up to 1/update_rate_hz to
+        # each of the pause's hand-overs. Same group as the timer, so updates never overlap.
+        self._wake = self.create_guard_condition(self._tick, callback_group=updates)
         low, high = self._config.feasible_period_m
         self.get_logger().info('gait manager ready: ' + (
             f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
@@ -121,6 +125,7 @@ class GaitManagerNode(Node):
 
     def _on_gait_state(self, msg):
         self._post(self.manager.on_gait_state, msg.data, self._now())
+        self._wake.trigger()
 
     def _on_step_count(self, msg):
         self._post(self.manager.on_step_count, msg.data, self._now())
@@ -175,6 +180,7 @@ class GaitManagerNode(Node):
             spacing_m=float(spacing) if spacing is not None else float('nan'),
             confidence=float(self._latest['confidence']),
             stamp_s=holes.stamp_s))
+        self._wake.trigger()
 
     def _on_cpg_status(self, msg):
         try:
@@ -189,6 +195,7 @@ class GaitManagerNode(Node):
                                       throttle_duration_sec=5.0)
             return
         self._post(self.manager.on_stroke_applied, *stroke, self._now())
+        self._wake.trigger()
 
     def _on_link_state(self, msg):
         self._post(self.manager.on_link_state, msg.data == 'up', self._now())
