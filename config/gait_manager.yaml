@@ -87,13 +87,13 @@ gait_manager:
     heading_hold: true
     # Offset limits keep room for this much turn at least (rad, 1.5 deg; 3 deg at most).
     turn_reserve_rad: 0.026
-    # The heading is measured at each photograph and the turn acts over the next step, so a
-    # gain of 1 corrects it in one step; 2 (before) turned it as far past square as it was off.
+    # The heading is measured at each photograph; the planner counts the turns it asked for
+    # since (the CPG walks 97-98 % of a turn, half of it in the next step: python -m
+    # hexfft_bringup.turn_response), so a gain of 1 asks for what is left once, and 2 would
+    # turn it as far past square as it was off.
     heading_gain: 1.0
-    # A blind step (no photograph, so no new heading) repeats the last photograph's turn: the
-    # CPG walks only 12-35 % of a turn per step (python -m hexfft_bringup.turn_response). Off,
-    # the heading reached 1.1 deg and 11 cm stopped after 12 steps (ROS graph); on, it walked
-    # 50 of 50 (one run each), and the planning loop's 10.5 and 11 cm walks kept their margins.
+    # A blind step (no photograph, so no new heading) turns for the heading the last
+    # photograph measured, less the turns asked for since; false walks it straight.
     turn_when_blind: true
     # While the robot takes the photograph posture, plan the step from the photograph the
     # carried map predicts and send its stroke; once the estimate is in, that plan is checked

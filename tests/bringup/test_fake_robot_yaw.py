@@ -81,10 +81,12 @@ def test_prediction_matches_touchdowns_with_default_servo_lag(model):
     assert abs(advance - prediction.body_advance) <= 1e-3
 
 
-def test_a_commanded_turn_turns_the_body_the_same_way_but_less():
+def test_a_commanded_turn_turns_the_body_the_same_way_and_nearly_as_much():
     from hexfft_bringup.turn_response import turn_response
 
     left = turn_response(0.11, math.radians(2.0), steps=2)
     right = turn_response(0.11, math.radians(-2.0), steps=2)
-    assert 0.0 < left < math.radians(2.0)  # counter-clockwise, and less than asked
+    # Counter-clockwise, and (the stance lines tilted for the turn) nearly all of it: on
+    # straight lines the body walked a quarter.
+    assert math.radians(1.8) < left < math.radians(2.0)
     assert right == pytest.approx(-left, rel=0.05)  # the robot is symmetric

@@ -363,7 +363,8 @@ def test_a_steady_slip_goes_into_the_step_length():
 
 
 @pytest.mark.parametrize('turn_when_blind', [True, False])
-def test_a_blind_step_repeats_the_photographs_turn_or_walks_straight(turn_when_blind):
+def test_a_blind_step_turns_for_the_heading_the_last_turn_leaves_or_walks_straight(
+        turn_when_blind):
     def limits(step):  # as above: the first plan cannot photograph next
         return np.full(6, -0.005), np.full(6, 0.005)
 
@@ -375,14 +376,19 @@ def test_a_blind_step_repeats_the_photographs_turn_or_walks_straight(turn_when_b
                            turn_when_blind=turn_when_blind)
     planner = FootfallPlanner(config, ideal_predictor, photograph_limits=limits,
                               photograph_check=can_photograph, turn_hook=turns.append)
-    heading = np.radians(0.5)
+    # 5 degrees off: the first step turns the most it may, 3 degrees.
+    heading = np.radians(5.0)
     holes = dataclasses.replace(holes_from(0.2215), line_yaw_rad=np.pi / 2 - heading)
     first = planner.plan(PERIOD, PERIOD - WIDTH, holes, FEET)
-    assert not first.photograph_next and first.turn_rad < 0
+    assert not first.photograph_next and first.turn_rad == pytest.approx(-np.radians(3.0))
     feet = first.touchdowns_x_m - first.body_advance_m
     blind = planner.plan(PERIOD, PERIOD - WIDTH, None, feet, blind=True)
     assert blind.blind
-    assert blind.turn_rad == pytest.approx(first.turn_rad if turn_when_blind else 0.0)
+    # Once the first turn is walked (part in this step, the rest in the next) 2 degrees are
+    # left, and the sum of the photographs' headings is still the one heading.
+    left = heading + first.turn_rad
+    expected = -(config.heading_gain * left + config.heading_integral_gain * heading)
+    assert blind.turn_rad == pytest.approx(expected if turn_when_blind else 0.0)
     assert turns == [first.turn_rad, blind.turn_rad]
 
 

@@ -250,9 +250,10 @@ def test_a_turn_makes_the_outer_legs_stride_further(controller_factory):
     straight = controller.predict_walk(0.10, np.zeros(6), state='ready', steps=2)
     turn = math.radians(1.0)
     assert controller.set_turn(turn) == turn
-    # Each leg's stride is step - turn * y of its stance line (left legs, y > 0, shorter).
-    assert_allclose(controller.kinematics.step_length_of(controller.a), 0.10 - turn * lines,
-                    atol=1e-9)
+    # Each leg's stride is step - turn * y of its stance line (left legs, y > 0, shorter),
+    # along x on the line tilted for the turn.
+    assert_allclose(controller.kinematics.step_length_of(controller.a, controller.slopes),
+                    0.10 - turn * lines, atol=1e-9)
     turning = controller.predict_walk(0.10, np.zeros(6), state='ready', steps=2)
     # The prediction knows the turn (not a cached straight walk); the body, which it moves
     # by the mean of the stance feet, still advances one step.
@@ -260,6 +261,45 @@ def test_a_turn_makes_the_outer_legs_stride_further(controller_factory):
     assert abs(turning.body_advance - straight.body_advance) < 1e-3
     controller.set_turn(0.0)
     assert_allclose(controller.kinematics.step_length_of(controller.a), 0.10, atol=1e-9)
+
+
+def rigid_fit_2d(before, after):
+    """Rotation angle (rad) and largest residual (m) of the rigid motion taking the points
+    ``before`` (N, 2) to ``after`` (N, 2), least squares (Kabsch)."""
+    a, b = before - before.mean(axis=0), after - after.mean(axis=0)
+    angle = math.atan2(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), np.sum(a * b))
+    c, s = math.cos(angle), math.sin(angle)
+    fitted = a @ np.array([[c, s], [-s, c]]) + after.mean(axis=0)
+    return angle, float(np.abs(fitted - after).max())
+
+
+@pytest.mark.parametrize('degrees', [1.0, -2.0])
+def test_a_turn_moves_the_stance_feet_as_one_rigid_body(model, controller_factory, degrees):
+    """The stance lines tilt with the turn: over each stance the three feet of a tripod move
+    as one rigid motion of the body (so it can yaw without a foot scrubbing), half the turn
+    per stance. On straight lines the feet would miss a rigid motion by 0.75 mm per stance at
+    1 degree and the fit would yaw 0.59 of the turn."""
+    controller = controller_factory(step_length=0.11)
+    turn = math.radians(degrees)
+    controller.set_turn(turn)
+    # Cycles 2-3: every leg has taken up the turn in its swing of cycle 1.
+    feet = model.forward_kinematics(one_cycle(controller, 2, cycles=2))
+    on_ground = stance_mask(model, feet)
+    stances, k = [], 0
+    while k < len(feet):
+        legs, end = on_ground[k], k
+        while end + 1 < len(feet) and np.array_equal(on_ground[end + 1], legs):
+            end += 1
+        if legs.sum() == 3 and end - k > 20:
+            # The feet stand still in the world: in the body frame they move by the inverse
+            # of the body's motion.
+            angle, residual = rigid_fit_2d(feet[k, legs, :2], feet[end, legs, :2])
+            stances.append((-angle, residual))
+        k = end + 1
+    assert len(stances) >= 3
+    for yaw, residual in stances:
+        assert residual < 1e-4, residual
+        assert yaw == pytest.approx(turn / 2, rel=0.03)
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, math.radians(3.5), -math.radians(3.5)])

@@ -156,11 +156,16 @@ class PlannerConfig:
         Turn per step (rad) per rad of heading error summed over the photographs (removes a
         steady drift, e.g. from unequal strokes).
     turn_when_blind : bool
-        A blind step repeats the turn of the last photograph's plan (the CPG walks only a
-        fraction of a turn per step, so one step leaves most of it to do); False walks it
-        straight (the node's default is ``config/gait_manager.yaml``'s, true as here).
+        A blind step turns for the heading the last photograph measured, carried on by the
+        turns planned since (the CPG walks nearly all of a turn); False walks it straight (the
+        node's default is ``config/gait_manager.yaml``'s, true as here).
     max_turn_rad : float
         Largest turn per step (rad; the CPG's ``max_turn_per_step``); 0 disables heading hold.
+    turn_carry : float
+        Share of a step's turn the robot walks only in the next step (the tripod standing at
+        the pause strides its old stroke first: 0.5, measured 0.48 and 0.48 of a 1 degree
+        turn in the two steps); the heading hold counts it as pending, so that a turn is not
+        asked for twice.
     carry_uncertainty_m : float
         A carried hole grows by this much on each side per step since it was last seen (the
         predicted body advance drifts from the real one by foot slip; the camera never sees
@@ -188,6 +193,7 @@ class PlannerConfig:
     turn_when_blind: bool = True
     heading_integral_gain: float = 0.1
     max_turn_rad: float = 0.0
+    turn_carry: float = 0.5
     turn_room_m: float = 0.0
     carry_uncertainty_m: float = 0.0005
     step_resolution_m: float = 0.0025
@@ -221,6 +227,8 @@ class PlannerConfig:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be a non-negative length in metres, got '
                                  f'{value!r}')
+        if not (isinstance(self.turn_carry, (int, float)) and 0.0 <= self.turn_carry <= 1.0):
+            raise ValueError(f'turn_carry must be within [0, 1], got {self.turn_carry!r}')
         for name in ('resolution_m', 'step_resolution_m'):
             if getattr(self, name) <= 0:
                 raise ValueError(f'{name} must be positive')
@@ -372,10 +380,10 @@ class FootfallPlanner:
         self._entry_forecast = entry_forecast
         self._step_range = None if step_range is None else tuple(float(v) for v in step_range)
         self._turn = 0.0
-        self._photograph_turn = 0.0  # the turn of the last plan made from a photograph
         self._turn_room = config.turn_room_m
         self._heading = None
         self._heading_sum = 0.0
+        self._turn_pending = 0.0  # of the last plan's turn, what the next step still walks
         self._offsets = np.zeros(NUM_LEGS)
         self._map_lo = np.zeros(0)
         self._map_hi = np.zeros(0)
@@ -533,13 +541,14 @@ class FootfallPlanner:
         """float: the turn per step of the last plan (rad)."""
         return self._turn
 
-    def _hold_heading(self, heading):
-        """PI heading hold: the turn per step for a measured heading error (rad)."""
+    def _hold_heading(self, heading, integrate=True):
+        """PI heading hold: the turn per step for a heading error (rad); ``integrate`` adds
+        it to the sum (once per photograph)."""
         cfg = self.config
         if cfg.max_turn_rad <= 0 or heading is None:
             return self._turn
         limit = cfg.max_turn_rad
-        if cfg.heading_integral_gain > 0:
+        if cfg.heading_integral_gain > 0 and integrate:
             # Anti-windup: the sum alone never asks for more than the largest turn.
             bound = limit / cfg.heading_integral_gain
             self._heading_sum = float(np.clip(self._heading_sum + heading, -bound, bound))
@@ -599,20 +608,29 @@ class FootfallPlanner:
             # land that much short of their plans, step after step: 8 cm, planning loop, seed
             # 4: rm kept 9.6, 5.5, 2.1, then -1.0 mm where each plan gave it 8 mm).
             self.advance_map(self.last_plan.body_advance_m, self.slip_bias_m)
+            # The heading at this pause as the turns walked leave it (the CPG walks 97-98 % of
+            # a turn, but a step walks only part of its own and the rest of the last one: the
+            # tripod standing at the pause strides its old stroke first). A plan made ahead or
+            # blind then turns for what is left, not again for what the last photograph saw;
+            # a photograph measures the heading anew.
+            turn = float(self.last_plan.turn_rad)
+            if self._heading is not None:
+                self._heading += self._turn_pending + (1.0 - cfg.turn_carry) * turn
+            self._turn_pending = cfg.turn_carry * turn
             self.last_plan = None
         fresh = holes is not None and len(holes.centres_x) and not blind
         if fresh and holes.heading_rad is not None:
             self._heading = holes.heading_rad
-        # No photograph, no new heading: walk straight, or go on with the last photograph's
-        # turn (the CPG walks a fifth of a turn per step: one step leaves most of it to do).
         hints = () if hint is None else (hint,) if isinstance(hint, Plan) else tuple(hint)
+        # The heading once the turn still pending is walked: what this step's turn corrects.
+        ahead = None if self._heading is None else self._heading + self._turn_pending
         if fresh:
-            turn = self._hold_heading(self._heading)
-            self._photograph_turn = turn
+            turn = self._hold_heading(ahead)
             if hints:
                 turn = float(hints[0].turn_rad)  # the stroke made ahead, which the CPG may have
         else:
-            turn = self._photograph_turn if cfg.turn_when_blind else 0.0
+            # No photograph: the heading carried on from the last one, or straight.
+            turn = self._hold_heading(ahead, integrate=False) if cfg.turn_when_blind else 0.0
         self._forecasts = {}  # the predictor's state (the pause it starts from) moves on
         if self._turn_hook is not None:
             applied = self._turn_hook(turn)

@@ -5,11 +5,13 @@ the CPG controller (``config/cpg.yaml``) on the fake robot without noise, short 
 and prints, per step length and turn per step, the body's yaw per step after the first
 turning step, and its ratio to the turn asked for.
 
-The CPG turns by striding the legs on the outside of the turn further. Stance feet that move
-by different amounts do not fit one rigid motion of the body, so the fake robot's body follows
-their least-squares fit while the feet strain or scrub: the body turns less than asked. The
-heading hold (``gait_manager``) measures the heading at each photograph, so it corrects what is
-left at the next one; this figure says how slowly.
+The CPG turns by striding the legs on the outside of the turn further and tilting each stance
+line so that the front and rear feet also sweep sideways (``GaitKinematics.turn_slopes``):
+together one rigid motion of the body, which the fake robot then walks (97-98 % of the turn;
+on straight stance lines, before, 12-35 %: stance feet that move by different amounts fit no
+rigid motion, and the fake robot's body followed their least-squares fit while the feet
+strained or scrubbed). The heading hold (``gait_manager``) measures the heading at each
+photograph and corrects what is left.
 """
 
 import argparse

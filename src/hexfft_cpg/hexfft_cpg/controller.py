@@ -358,7 +358,7 @@ class GaitController:
             raise ValueError(f'step_length {cfg.step_length} m is outside the feasible range '
                              f'{self.step_range.describe()}')
         self.turn_per_step = 0.0
-        self.a = self._amplitudes(self.step_length)
+        self.a, self.slopes = self._amplitudes(self.step_length)
         self.stroke_offsets = np.zeros(6)
         # Eq. 12's coupling slows the locked cycle (about 10 % with Eq. 13); rescale the
         # network's omega so that the gait really has the period 2 pi / omega.
@@ -380,8 +380,10 @@ class GaitController:
         # Per-leg stroke in effect (stance) and the swing blend (see the module docstring).
         self._a_cur = self.a.copy()
         self._o_cur = np.zeros(6)
+        self._m_cur = np.zeros(6)  # per leg, the lateral slope of its stance line (a turn's)
         self._a_from, self._a_to = self.a.copy(), self.a.copy()
         self._o_from, self._o_to = np.zeros(6), np.zeros(6)
+        self._m_from, self._m_to = np.zeros(6), np.zeros(6)
         self._latched = np.zeros(6, dtype=bool)
         self.state_name = STANDING
         self.pose = READY
@@ -461,12 +463,13 @@ class GaitController:
         v = np.where(np.abs(v) < 1e-12, 0.0, v)
         return phase, (nominal[:, 0] - p.c_x) / p.a, v
 
-    def _pose_joints(self, u, v, a, o):
-        """Joints for per-leg normalised points ``(u, v)``, half-widths ``a``, offsets ``o``."""
+    def _pose_joints(self, u, v, a, o, m):
+        """Joints for per-leg normalised points ``(u, v)``, half-widths ``a``, offsets ``o``
+        and stance-line slopes ``m`` (a turn's, see ``GaitKinematics.turn_slopes``)."""
         kin = self.kinematics
         x = kin.c_x + a * u
         y = kin.c_y + self.network.params.b * v
-        q = kin.joint_angles(x, y, o).q
+        q = kin.joint_angles(x, y, o, m if np.any(m) else None).q
         if not np.isfinite(q).all():
             # Should not happen inside the checked strokes; keep the last command (safe hold).
             q = np.where(np.isfinite(q), q, self.q)
@@ -479,25 +482,29 @@ class GaitController:
         if start.any():
             self._a_from[start], self._o_from[start] = self._a_cur[start], self._o_cur[start]
             self._a_to[start], self._o_to[start] = self.a[start], self.stroke_offsets[start]
+            self._m_from[start], self._m_to[start] = self._m_cur[start], self.slopes[start]
             self._latched |= start
         land = ~swing & self._latched
         if land.any():
             self._a_cur[land], self._o_cur[land] = self._a_to[land], self._o_to[land]
+            self._m_cur[land] = self._m_to[land]
             self._latched &= ~land
 
     def _leg_strokes(self, phase):
-        """Half-widths and offsets in effect at the given phases (the swing blends)."""
+        """Half-widths, offsets and line slopes in effect at the given phases (the swing
+        blends)."""
         leg_phase = support_phase(phase, self._support_dwell)
         s = np.where(self._latched, min_jerk(leg_phase / math.pi), 0.0)  # clips to [0, 1]
         a = np.where(self._latched, self._a_from + (self._a_to - self._a_from) * s, self._a_cur)
         o = np.where(self._latched, self._o_from + (self._o_to - self._o_from) * s, self._o_cur)
-        return a, o
+        m = np.where(self._latched, self._m_from + (self._m_to - self._m_from) * s, self._m_cur)
+        return a, o, m
 
     def _cpg_pose(self, state):
-        """Per-leg ``(u, v, a, o)`` of a CPG state with the current latches."""
+        """Per-leg ``(u, v, a, o, m)`` of a CPG state with the current latches."""
         phase, u, v = self._unit(state)
-        a, o = self._leg_strokes(phase)
-        return u, v, a, o
+        a, o, m = self._leg_strokes(phase)
+        return u, v, a, o, m
 
     def _finish(self, q):
         clamped, was = self.model.clamp(q)
@@ -558,7 +565,7 @@ class GaitController:
         """
         o = self.validate_offsets(offsets)
         length = self.step_length if step_length is None else float(step_length)
-        self._check_stroke(self._amplitudes(length, turn), o, length, turn)
+        self._check_stroke(self._amplitudes(length, turn, o), o, length, turn)
         return o
 
     def validate_offsets(self, offsets):
@@ -592,19 +599,27 @@ class GaitController:
                              f'{value}; keeping {self.turn_per_step:.4f} rad')
         return value
 
-    def _amplitudes(self, length, turn=None):
-        """Per-leg ``a`` for a step length and a turn (default: the requested turn).
+    def _amplitudes(self, length, turn=None, offsets=None):
+        """Per-leg ``a`` and stance-line slopes for a step length, a turn (default: the
+        requested turn) and offsets (default: the requested ones).
 
         A body yaw of ``turn`` per cycle about the body centre needs each stance foot to
-        stride ``length - turn * y_i`` (``y_i``: its stance line's lateral position): the legs
-        on the outside of the turn stride further.
+        stride ``length - turn * y_i`` (``y_i``: its stance line's lateral position; the legs
+        on the outside of the turn stride further) and to move sideways by ``-turn * x_i``
+        (its line tilted, ``GaitKinematics.turn_slopes``): one rigid motion of the body.
         """
         turn = self.turn_per_step if turn is None else float(turn)
+        kin = self.kinematics
         if turn == 0.0:
-            return self.kinematics.amplitude_for(length)
-        return self.kinematics.amplitude_for(float(length) - turn * self.kinematics.line_y)
+            return kin.amplitude_for(length), np.zeros(6)
+        offsets = self.stroke_offsets if offsets is None else offsets
+        slopes = kin.turn_slopes(turn, length, offsets)
+        return kin.amplitude_for(float(length) - turn * kin.line_y, slopes), slopes
 
-    def _check_stroke(self, a, o, length, turn=None):
+    def _check_stroke(self, shape, o, length, turn=None):
+        """Raise ValueError unless the stroke of ``shape`` (a, slopes from
+        :meth:`_amplitudes`) with offsets ``o`` is feasible (cached)."""
+        a, slopes = shape
         turn = self.turn_per_step if turn is None else float(turn)
         if not np.any(o) and turn == 0.0:
             return  # the zero-offset strokes of the feasible range are checked at start
@@ -613,7 +628,7 @@ class GaitController:
         if problem is False:  # not checked yet (a few ms; cached, so a node can pre-check)
             problem = self.kinematics.stroke_problem(
                 a, self.network.params.b, self.phase_offsets, o, self.config.min_leg_clearance,
-                samples=73)
+                samples=73, slopes=slopes if turn else None)
             if len(self._stroke_checks) > 1024:
                 self._stroke_checks.clear()
             self._stroke_checks[key] = problem
@@ -658,6 +673,7 @@ class GaitController:
         """
         o = self.check_stroke_offsets(offsets)
         self.stroke_offsets = o.copy()
+        self.a, self.slopes = self._amplitudes(self.step_length, None, o)
         return o.copy()
 
     def set_step_length(self, step_length):
@@ -685,9 +701,9 @@ class GaitController:
             infeasible (the last valid value is kept).
         """
         applied, warning = self.check_step_length(step_length)
-        a = self._amplitudes(applied)
-        self._check_stroke(a, self.stroke_offsets, applied)
-        self.step_length, self.a = applied, a
+        shape = self._amplitudes(applied)
+        self._check_stroke(shape, self.stroke_offsets, applied)
+        self.step_length, (self.a, self.slopes) = applied, shape
         return applied, warning
 
     def set_stroke(self, step_length, offsets):
@@ -706,7 +722,7 @@ class GaitController:
         """
         applied, warning = self.check_step_length(step_length)
         o = self.check_stroke_offsets(offsets, applied)
-        self.step_length, self.a = applied, self._amplitudes(applied)
+        self.step_length, (self.a, self.slopes) = applied, self._amplitudes(applied, None, o)
         self.stroke_offsets = o.copy()
         return applied, warning, o.copy()
 
@@ -747,14 +763,15 @@ class GaitController:
         """
         applied, warning, o, value = self.check_stroke_request(step_length, offsets, turn)
         self.step_length, self.stroke_offsets, self.turn_per_step = applied, o.copy(), value
-        self.a = self._amplitudes(applied, value)
+        self.a, self.slopes = self._amplitudes(applied, value, o)
         return applied, warning
 
     def set_turn(self, turn):
         """Request a body yaw per gait cycle (rad, + counter-clockwise, REP 103).
 
-        The legs on the outside of the turn stride further (:meth:`_amplitudes`); like the
-        step length, each leg takes the new stride up during its next swing. Used to hold the
+        The legs on the outside of the turn stride further and the stance lines tilt, so the
+        stance feet move as one rigid motion of the body (:meth:`_amplitudes`); like the step
+        length, each leg takes the new stroke up during its next swing. Used to hold the
         heading: a small correction per step, not for sharp turns.
 
         Parameters
@@ -773,8 +790,8 @@ class GaitController:
             For a non-finite turn, one beyond ``max_turn_per_step``, or one the current step
             length and offsets cannot walk (nothing changes).
         """
-        value, a = self.check_turn(turn)
-        self.turn_per_step, self.a = value, a
+        value, shape = self.check_turn(turn)
+        self.turn_per_step, (self.a, self.slopes) = value, shape
         return value
 
     def check_turn(self, turn):
@@ -783,13 +800,13 @@ class GaitController:
         Returns
         -------
         turn : float
-        a : numpy.ndarray, shape (6,)
-            The half-widths it gives at the requested step length.
+        shape : (numpy.ndarray, numpy.ndarray), shapes (6,) and (6,)
+            The half-widths and stance-line slopes it gives at the requested step length.
         """
         value = self.validate_turn(turn)
-        a = self._amplitudes(self.step_length, value)
-        self._check_stroke(a, self.stroke_offsets, self.step_length, value)
-        return value, a
+        shape = self._amplitudes(self.step_length, value)
+        self._check_stroke(shape, self.stroke_offsets, self.step_length, value)
+        return value, shape
 
     # ------------------------------------------------------------------ commands
     def command(self, command, count=None):
@@ -893,7 +910,8 @@ class GaitController:
 
     # ------------------------------------------------------------------ transitions
     def _start_script(self, kind, start, end, order, on_done, then=None):
-        """Step the tripods of ``order`` in turn from pose ``start`` to ``end`` (u, v, a, o)."""
+        """Step the tripods of ``order`` in turn from pose ``start`` to ``end`` (u, v, a, o,
+        m)."""
         self.state_name = WALKING
         self.pose = MOVING
         self._script = {'kind': kind, 'start': start, 'end': end, 'order': order,
@@ -901,13 +919,13 @@ class GaitController:
 
     def _start_entry(self):
         _, u, v = self._unit(self._handover_state)
-        end = (u, v, self.a.copy(), self.stroke_offsets.copy())
-        start = (np.zeros(6), np.zeros(6), self.a.copy(), np.zeros(6))
+        end = (u, v, self.a.copy(), self.stroke_offsets.copy(), self.slopes.copy())
+        start = (np.zeros(6), np.zeros(6), self.a.copy(), np.zeros(6), np.zeros(6))
         self._start_script('entry', start, end, self._groups, self._entry_done)
 
     def _entry_done(self, script):
         end = script['end']
-        self._a_cur, self._o_cur = end[2].copy(), end[3].copy()
+        self._a_cur, self._o_cur, self._m_cur = end[2].copy(), end[3].copy(), end[4].copy()
         self._latched[:] = False
         self._cpg_state = self._handover_state.copy()
         self._set_paused()
@@ -918,16 +936,16 @@ class GaitController:
             self._resume_cpg()
 
     def _start_exit(self):
-        u, v, a, o = self._cpg_pose(self._cpg_state)
-        start = (u, v, a, o)
-        end = (np.zeros(6), np.zeros(6), a.copy(), np.zeros(6))
+        u, v, a, o, m = self._cpg_pose(self._cpg_state)
+        start = (u, v, a, o, m)
+        end = (np.zeros(6), np.zeros(6), a.copy(), np.zeros(6), np.zeros(6))
         self._start_script('exit', start, end, self._groups[::-1], self._exit_done)
 
     def _exit_done(self, script):
         then = script['then']
         self._cpg_state = None
         self._latched[:] = False
-        self._a_cur, self._o_cur = self.a.copy(), np.zeros(6)
+        self._a_cur, self._o_cur, self._m_cur = self.a.copy(), np.zeros(6), np.zeros(6)
         self.state_name, self.pose = STANDING, READY
         self.q = self.ready_q.copy()
         self._steps_left = None
@@ -952,10 +970,11 @@ class GaitController:
         near_touchdown = self._latched & (phase > 0.5 * math.pi)
         self._a_cur[near_touchdown] = self._a_to[near_touchdown]
         self._o_cur[near_touchdown] = self._o_to[near_touchdown]
+        self._m_cur[near_touchdown] = self._m_to[near_touchdown]
         # Legs at lift-off have not started their swing: they latch the stroke on resume.
         self._latched[:] = False
         self._cpg_state = state
-        q = self._pose_joints(u, v, self._a_cur, self._o_cur)
+        q = self._pose_joints(u, v, self._a_cur, self._o_cur, self._m_cur)
         self._set_paused()
         self._steps_left = None
         then, self._after_pause = self._after_pause, None
@@ -1119,10 +1138,10 @@ class GaitController:
         start, end = script['start'], script['end']
         pose = [np.array(x, dtype=np.float64) for x in start]
         for done in script['order'][:script['index']]:
-            for k in range(4):
+            for k in range(5):
                 pose[k][list(done)] = end[k][list(done)]
         legs = list(script['order'][script['index']])
-        for k in (0, 2, 3):
+        for k in (0, 2, 3, 4):
             pose[k][legs] = start[k][legs] + s * (end[k][legs] - start[k][legs])
         lift = math.sin(math.pi * tau) ** 2
         linear = np.maximum(start[1][legs], 0) + s * (np.maximum(end[1][legs], 0) -
@@ -1205,8 +1224,8 @@ class GaitController:
                 return out
         self._cpg_state = state
         self._update_latches(phase, v)
-        a, o = self._leg_strokes(phase)
-        q = self._pose_joints(u, v, a, o)
+        a, o, m = self._leg_strokes(phase)
+        q = self._pose_joints(u, v, a, o, m)
         if self._blend_elapsed is not None:
             q = self._blend_from_photograph(q)
         return self._finish(q)
@@ -1265,14 +1284,14 @@ class GaitController:
                 raise ValueError(f'predict_walk needs a standing controller (ready or paused), '
                                  f'it is {self.state_name}; pass state=')
             key_state = (self.pose, tuple(np.round(self._a_cur, 12)),
-                         tuple(np.round(self._o_cur, 12)))
+                         tuple(np.round(self._o_cur, 12)), tuple(np.round(self._m_cur, 12)))
         elif isinstance(state, str) and state == READY:
             twin._reset_to_ready()
             key_state = (READY,)
         elif isinstance(state, PausedState):
             twin._reset_to_pause(state.step_length, state.offsets, state.turn)
             key_state = (PAUSED, tuple(np.round(twin._a_cur, 12)),
-                         tuple(np.round(twin._o_cur, 12)))
+                         tuple(np.round(twin._o_cur, 12)), tuple(np.round(twin._m_cur, 12)))
         else:
             raise ValueError(f"state must be None, 'ready' or a PausedState, got {state!r}")
         applied, _, o = twin.set_stroke(step_length, offsets)
@@ -1315,7 +1334,7 @@ class GaitController:
         self.q = self.ready_q.copy()
         self._cpg_state, self._script = None, None
         self._latched[:] = False
-        self._o_cur = np.zeros(6)
+        self._o_cur, self._m_cur = np.zeros(6), np.zeros(6)
 
     def _reset_to_pause(self, step_length, offsets, turn=None):
         walk_turn = self.turn_per_step
@@ -1329,11 +1348,12 @@ class GaitController:
             raise ValueError(f'paused step length {step_length} m is outside the feasible range '
                              f'{self.step_range.describe()}')
         self._a_cur, self._o_cur = self.a.copy(), o.copy()
+        self._m_cur = self.slopes.copy()
         self._latched[:] = False
         self._script = None
         self._cpg_state = self._handover_state.copy()
         phase, u, v = self._unit(self._cpg_state)
-        self.q = self._pose_joints(u, v, self._a_cur, self._o_cur)
+        self.q = self._pose_joints(u, v, self._a_cur, self._o_cur, self._m_cur)
         self._set_paused()
 
     def _simulate_walk(self, steps):

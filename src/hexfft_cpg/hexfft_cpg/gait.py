@@ -169,6 +169,8 @@ class GaitKinematics:
         self.neutral_angle = np.abs(neutral_yaw)
         self.line_y = hips[:, 1] + model.neutral_reach * np.sin(neutral_yaw)
         self.line_distance = np.abs(self.line_y - hips[:, 1])
+        # Where each foot meets its line in the neutral leg direction (mid-stroke), x (m).
+        self.neutral_x = hips[:, 0] + model.neutral_reach * np.cos(neutral_yaw)
         if np.any(self.line_distance < 1e-3):
             raise ValueError('a stance line passes through a coxa axis; check c_x and hip_yaw')
         ready = self.joint_angles(self.c_x, self.c_y)
@@ -181,7 +183,7 @@ class GaitKinematics:
         """Leg direction in ``base_link`` (rad) for CPG outputs ``x`` (..., 6)."""
         return self.side * (0.5 * math.pi + np.asarray(x, dtype=np.float64))
 
-    def stance_feet(self, x, offsets=None):
+    def stance_feet(self, x, offsets=None, slopes=None):
         """Foot on its stance line for CPG outputs ``x``.
 
         Parameters
@@ -192,6 +194,9 @@ class GaitKinematics:
             Stroke offsets (m): each foot is moved along its stance line by this much (+
             forward) after the leg direction has placed it, so the stroke keeps its length and
             its speed profile and only its position on the line changes.
+        slopes : array_like, shape (..., 6), optional
+            Lateral slope of each stance line (dy/dx, through the mid-stroke foot), for a turn
+            (:meth:`turn_slopes`); default: lines along x.
 
         Returns
         -------
@@ -201,21 +206,30 @@ class GaitKinematics:
         """
         phi = self.leg_yaw(x)
         s = np.sin(phi)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            t = (self.line_y - self._hip_xy[:, 1]) / s
+        hip_x, hip_y = self._hip_xy[:, 0], self._hip_xy[:, 1]
+        if slopes is None:
+            with np.errstate(divide='ignore', invalid='ignore'):
+                t = (self.line_y - hip_y) / s
+        else:
+            # The leg direction meets y = line_y + m (x - neutral_x).
+            m = np.asarray(slopes, dtype=np.float64)
+            with np.errstate(divide='ignore', invalid='ignore'):
+                t = (self.line_y + m * (hip_x - self.neutral_x) - hip_y) / (s - m * np.cos(phi))
         t = np.where(t > 0, t, np.nan)
-        fx = self._hip_xy[:, 0] + t * np.cos(phi)
+        fx = hip_x + t * np.cos(phi)
+        # The offset moves the whole stroke along x, its lateral sweep with it.
+        fy = self.line_y + 0.0 * t if slopes is None else self.line_y + m * (fx - self.neutral_x)
         if offsets is not None:
             fx = fx + np.asarray(offsets, dtype=np.float64)
         # Filled in place: np.stack's checks cost more than the arithmetic on one pose.
         feet = np.empty(fx.shape + (3,))
         feet[..., 0] = fx
-        feet[..., 1] = self.line_y + 0.0 * t
+        feet[..., 1] = fy
         feet[..., 2] = self.model.ground_z
         feet[~np.isfinite(t), 1:] = np.nan
         return feet
 
-    def joint_angles(self, x, y, offsets=None):
+    def joint_angles(self, x, y, offsets=None, slopes=None):
         """Joint angles for CPG outputs.
 
         Parameters
@@ -224,6 +238,8 @@ class GaitKinematics:
             CPG state (rad).
         offsets : array_like, shape (..., 6), optional
             Stroke offsets along the stance lines (m, + forward), see :meth:`stance_feet`.
+        slopes : array_like, shape (..., 6), optional
+            Lateral slopes of the stance lines, see :meth:`stance_feet`.
 
         Returns
         -------
@@ -232,7 +248,7 @@ class GaitKinematics:
         """
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
-        feet = self.stance_feet(x, offsets)
+        feet = self.stance_feet(x, offsets, slopes)
         finite = np.isfinite(feet).all(axis=-1)
         if finite.all():  # the usual case, per tick: no placeholder feet to swap in
             solution = self.model.inverse_kinematics(feet)
@@ -278,11 +294,49 @@ class GaitKinematics:
         valid = (a > 0) & (ang - a > 0) & (ang + a < math.pi)
         return np.where(valid, out, np.nan)
 
-    def step_length_of(self, a):
-        """Step length (m) of each leg for half-widths ``a`` (rad): twice the stroke."""
-        return 2.0 * self.stroke(a)
+    def step_length_of(self, a, slopes=None):
+        """Step length (m) of each leg for half-widths ``a`` (rad): twice the stroke (along x,
+        on stance lines of ``slopes``, :meth:`turn_slopes`; default: along x)."""
+        if slopes is None or not np.any(slopes):
+            return 2.0 * self.stroke(a)
+        return 2.0 * self._x_extent(np.asarray(a, dtype=np.float64), slopes)
 
-    def amplitude_for(self, step_length):
+    def turn_slopes(self, turn, step_length, offsets=None):
+        """Lateral slopes of the stance lines that make a turn one rigid motion of the body.
+
+        A body that advances ``L`` and yaws ``turn`` per cycle about its centre moves a stance
+        foot at ``(x, y)`` by ``(-L + turn y, -turn x)`` (body frame, per cycle): the stride
+        part is the leg's step length ``L - turn y`` (:meth:`amplitude_for`), the lateral part
+        needs the line tilted by ``turn x / (L - turn y)``. On straight lines the stance feet
+        of a turn fit no rigid motion: the body turns by a fifth of the request while the feet
+        strain or scrub.
+
+        Parameters
+        ----------
+        turn : float
+            Yaw per gait cycle (rad, + counter-clockwise).
+        step_length : float
+            Body advance per gait cycle (m), > 0.
+        offsets : array_like, shape (6,), optional
+            Stroke offsets (m): a foot's mid-stroke x moves with them.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            ``dy/dx`` of each stance line (dimensionless); zeros for no turn.
+        """
+        x_mid = self.neutral_x if offsets is None else \
+            self.neutral_x + np.asarray(offsets, dtype=np.float64)
+        turn = float(turn)
+        return turn * x_mid / (float(step_length) - turn * self.line_y)
+
+    def _x_extent(self, a, slopes):
+        """Stroke along x (m) of half-widths ``a`` on lines of ``slopes`` (6,)."""
+        front = self.stance_feet(self.c_x - self.side * a, slopes=slopes)[..., 0]
+        back = self.stance_feet(self.c_x + self.side * a, slopes=slopes)[..., 0]
+        return np.abs(front - back)
+
+    def amplitude_for(self, step_length, slopes=None):
         """Half-width ``a`` per leg that gives a step length (closed form, microseconds).
 
         With ``k = cot(phi_c)`` and ``r = stroke / D`` (stroke = step_length / 2), the stroke
@@ -295,6 +349,10 @@ class GaitKinematics:
         step_length : float or array_like, shape (6,)
             Body advance per gait cycle (m), > 0; per leg, a stride of each foot along its
             stance line (legs on the outside of a turn stride further).
+        slopes : array_like, shape (6,), optional
+            Lateral slopes of the stance lines (:meth:`turn_slopes`): the stride along x on
+            a tilted line differs from the closed form by about the slope; a few Newton steps
+            from it make it exact.
 
         Returns
         -------
@@ -320,10 +378,25 @@ class GaitKinematics:
         if bad.size:
             raise ValueError(f'step length {np.broadcast_to(lengths, (NUM_LEGS,))[bad[0]]} m is '
                              f'geometrically impossible for leg {int(bad[0])}')
+        if slopes is None or not np.any(slopes):
+            return a
+        target = 0.5 * np.broadcast_to(lengths, (NUM_LEGS,))
+        slopes = np.asarray(slopes, dtype=np.float64)
+        h = 1e-7
+        for _ in range(6):
+            extent = self._x_extent(a, slopes)
+            error = extent - target
+            if np.all(np.abs(error) < 1e-12):
+                break
+            derivative = (self._x_extent(a + h, slopes) - extent) / h
+            a = a - error / derivative
+        if not np.all(np.isfinite(a) & (a > 0) & (a < limit)):
+            raise ValueError(f'step lengths {np.round(target * 2, 4).tolist()} m cannot be walked '
+                             f'on stance lines of slopes {np.round(slopes, 4).tolist()}')
         return a
 
     # ------------------------------------------------------------------ feasibility
-    def cycle_joint_angles(self, a, b, samples=181, offsets=None):
+    def cycle_joint_angles(self, a, b, samples=181, offsets=None, slopes=None):
         """Joint angles over the nominal cycle ``x = c_x + a cos t, y = c_y + b sin t``.
 
         Parameters
@@ -334,6 +407,8 @@ class GaitKinematics:
             Phases sampled in [0, 2 pi).
         offsets : array_like, shape (6,), optional
             Stroke offsets (m).
+        slopes : array_like, shape (6,), optional
+            Lateral slopes of the stance lines (:meth:`turn_slopes`).
 
         Returns
         -------
@@ -343,10 +418,10 @@ class GaitKinematics:
         t = np.linspace(0.0, 2.0 * math.pi, samples, endpoint=False)[:, None]
         x = self.c_x + np.asarray(a) * np.cos(t)
         y = self.c_y + np.asarray(b) * np.sin(t)
-        return self.joint_angles(x, y, offsets)
+        return self.joint_angles(x, y, offsets, slopes)
 
     def min_neighbour_clearance(self, a, b, phase_offsets, samples=181, offsets=None,
-                                return_pair=False):
+                                return_pair=False, slopes=None):
         """Smallest distance between the leg segments of neighbouring legs over one cycle.
 
         Parameters
@@ -360,6 +435,8 @@ class GaitKinematics:
             Stroke offsets (m).
         return_pair : bool
             Also return the closest pair of legs.
+        slopes : array_like, shape (6,), optional
+            Lateral slopes of the stance lines (:meth:`turn_slopes`).
 
         Returns
         -------
@@ -371,7 +448,7 @@ class GaitKinematics:
         phase = t + np.asarray(phase_offsets)
         x = self.c_x + np.asarray(a) * np.cos(phase)
         y = self.c_y + np.asarray(b) * np.sin(phase)
-        q = self.joint_angles(x, y, offsets).q
+        q = self.joint_angles(x, y, offsets, slopes).q
         if not np.all(np.isfinite(q)):
             return (float('nan'), None) if return_pair else float('nan')
         pts = self.model.leg_points(q)[..., 1:, :]  # femur axis, knee, foot: (samples, 6, 3, 3)
@@ -394,7 +471,7 @@ class GaitKinematics:
         return (best, NEIGHBOUR_PAIRS[index]) if return_pair else best
 
     def stroke_problem(self, a, b, phase_offsets, offsets, min_clearance, lift_margin=1.0,
-                       samples=181):
+                       samples=181, slopes=None):
         """Why a stroke (``a`` and offsets) is infeasible, or None.
 
         Checks every phase of the nominal cycle of every leg with its stroke shifted by its
@@ -415,6 +492,8 @@ class GaitKinematics:
             Scale of ``b`` for the limit check.
         samples : int
             Phases sampled per cycle.
+        slopes : array_like, shape (6,), optional
+            Lateral slopes of the stance lines (:meth:`turn_slopes`): a turn's are checked.
 
         Returns
         -------
@@ -422,11 +501,12 @@ class GaitKinematics:
             The first problem, naming the leg (or the pair of legs) and the limit.
         """
         b = np.asarray(b, dtype=np.float64) * lift_margin
-        cycle = self.cycle_joint_angles(a, b, samples, offsets=offsets)
+        cycle = self.cycle_joint_angles(a, b, samples, offsets=offsets, slopes=slopes)
         if not cycle.ok:
             return cycle.problems[0]
         clearance, pair = self.min_neighbour_clearance(a, b, phase_offsets, samples,
-                                                       offsets=offsets, return_pair=True)
+                                                       offsets=offsets, return_pair=True,
+                                                       slopes=slopes)
         if not clearance >= min_clearance:
             names = '/'.join(LEG_NAMES[i] for i in pair) if pair else 'legs'
             return (f'{names} leg-to-leg clearance {clearance * 1000:.1f} mm below '
