@@ -13,18 +13,21 @@ legs and the coupling pulls the middle legs 0.2 rad (0.10 m step) to 0.5 rad (0.
 phase with their own tripod, so a "tripod" never has three feet down together. With one width
 the tripods are exactly in phase and exactly in antiphase, the oscillators' duty factor is
 exactly 1/2, and a step length maps to ``a`` in closed form (:meth:`GaitKinematics.amplitude_for`,
-microseconds). The legs follow the oscillator phase through :func:`hexfft_cpg.gait.support_phase`:
-in the tripod all six feet stand still on the ground for a short dwell around each handover
-(double support), so lagging servos land the new tripod before the old one lifts.
+microseconds; with a turn, a few Newton steps on the tilted stance lines). The legs follow the
+oscillator phase through :func:`hexfft_cpg.gait.support_phase`: in the tripod all six feet stand
+still on the ground for a short dwell around each handover (double support), so lagging servos
+land the new tripod before the old one lifts.
 
-Each leg's stroke is ``(a_i, o_i)``: its half-width and its *stroke offset* ``o_i`` (m, + forward),
-a shift of the foot along its stance line after the leg direction has placed it
-(:meth:`GaitKinematics.stance_feet`). The offset moves the touchdown and lift-off points by
-``o_i`` and keeps the stance path (straight, constant height), the stroke length and its speed
-profile, so the body advance does not change. A new stroke (step length or offsets) is taken up
-by each leg during its next swing only: at lift-off the leg latches ``from`` = its stance stroke
-and ``to`` = the requested one and blends ``a`` and ``o`` with a minimum-jerk profile of its swing
-phase; at touchdown the new stroke is in effect. Stance feet never move relative to the ground
+Each leg's stroke is ``(a_i, o_i, m_i)``: its half-width, its *stroke offset* ``o_i`` (m, +
+forward), a shift of the foot along its stance line after the leg direction has placed it
+(:meth:`GaitKinematics.stance_feet`), and the lateral slope ``m_i`` of that line, zero but in a
+turn (:meth:`GaitKinematics.turn_slopes`: the stance feet then move as one rigid motion of the
+body). The offset moves the touchdown and lift-off points by ``o_i`` and keeps the stance path
+(straight, constant height), the stroke length and its speed profile, so the body advance does
+not change. A new stroke (step length, offsets or turn) is taken up by each leg during its next
+swing only: at lift-off the leg latches ``from`` = its stance stroke and ``to`` = the requested
+one and blends ``a``, ``o`` and ``m`` with a minimum-jerk profile of its swing phase; at
+touchdown the new stroke is in effect. Stance feet never move relative to the ground
 because of a change, and no joint jumps.
 
 Steps, handovers and pauses (tripod)
