@@ -95,7 +95,7 @@ def test_rendered_scene_in_hole_period_out(ros_context, executor, calibration_fi
         assert len(centres) >= 2
         for x in centres[:, 0]:
             assert np.min(np.abs(truth - x)) < 1e-3
-        np.testing.assert_allclose(yaw, math.pi / 2)
+        np.testing.assert_allclose(yaw, math.pi / 2, atol=math.radians(0.05))  # rows square
     finally:
         h.close()
 

@@ -220,7 +220,7 @@ def test_calibrate_and_estimate_clis(tmp_path, capsys):
     assert estimate.main([str(holes), '--calibration', str(tmp_path / 'none.yaml')]) == 2
 
 
-@pytest.mark.parametrize('yaw_deg', [-3.0, -1.0, 0.0, 0.5, 2.0])
+@pytest.mark.parametrize('yaw_deg', [-3.0, -1.0, -0.3, 0.0, 0.2, 0.5, 2.0])
 def test_hole_line_yaw_gives_the_robot_heading(pipeline, yaw_deg):
     # The robot (and its camera) turned by yaw about base_footprint's z: the hole rows, square
     # to the walk in the world, run at pi/2 - yaw in the robot's frame.
@@ -233,4 +233,6 @@ def test_hole_line_yaw_gives_the_robot_heading(pipeline, yaw_deg):
                           scenes.HARD_EFFECTS, rng=7)
     result = pipeline.process(image)
     assert result.ok, result.reason
-    npt.assert_allclose(np.pi / 2 - result.line_yaw_rad, yaw, atol=np.radians(0.15))
+    # Within 0.05 degrees, sub-pixel: the binary mask's moments measured 0.2 degrees as
+    # square (a row turned 0.5 px over the view) and erred by up to 0.15 degrees.
+    npt.assert_allclose(np.pi / 2 - result.line_yaw_rad, yaw, atol=np.radians(0.05))

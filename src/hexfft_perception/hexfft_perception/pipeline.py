@@ -298,8 +298,8 @@ class HolePipeline:
         row_lo = max(0, seg.crop[0] - _EDGE_MARGIN_PX)
         row_hi = min(bird.shape[0] - 1, seg.crop[1] + _EDGE_MARGIN_PX)
         cols = slice(seg.crop[2], seg.crop[3] + 1)
-        profile = _soft_profile(bird[row_lo:row_hi + 1, cols],
-                                seg.holes_mask[row_lo:row_hi + 1, cols])
+        alpha = _soft_alpha(bird[row_lo:row_hi + 1, cols], seg.holes_mask[row_lo:row_hi + 1, cols])
+        profile = alpha.mean(axis=1, dtype=np.float64)
         t3 = time.perf_counter()
         widths = [b.width_px for b in complete]
         coarse_method = 'interp' if self.config.method == 'centres' else self.config.method
@@ -338,7 +338,8 @@ class HolePipeline:
         period_m = period_px * m_per_px
         # Bird's-eye rows run along -x and columns along -y at one scale, so a centre line
         # of slope dv/du points along (slope, 1) in (x, y).
-        line_yaw = math.atan2(1.0, float(np.median([b.slope for b in complete])))
+        line_yaw = math.atan2(1.0, float(np.median(_soft_slopes(alpha, complete, row_lo,
+                                                                 seg.crop[2]))))
         return HoleEstimate(
             ok=True, reason='', period_m=period_m, spacing_m=period_m - width_m,
             hole_width_m=width_m, confidence=float(confidence), period_px=float(period_px),
@@ -348,24 +349,52 @@ class HolePipeline:
             **common)
 
 
-def _soft_profile(crop_bgr, crop_holes_mask):
-    """Per-row mean hole fraction over the crop, shape (rows,), 0 = ground, ~1 = hole."""
+def _soft_alpha(crop_bgr, crop_holes_mask):
+    """Per-pixel hole fraction over the crop, float32 (rows, cols): 0 = ground, ~1 = hole, from
+    each pixel's colour between the mean ground and hole colours (anti-aliased edges give
+    sub-pixel positions); the binary mask where the colours cannot be told apart."""
     support = cv2.dilate(crop_holes_mask, np.ones((2 * _EDGE_MARGIN_PX + 1, 1), np.uint8))
     ground_mask = cv2.bitwise_not(support)
+    binary = (crop_holes_mask > 0).astype(np.float32)
     hole_colour = np.array(cv2.mean(crop_bgr, mask=crop_holes_mask)[:3])
     if cv2.countNonZero(ground_mask) < crop_bgr.shape[1]:
-        return (crop_holes_mask > 0).mean(axis=1)
+        return binary
     ground_colour = np.array(cv2.mean(crop_bgr, mask=ground_mask)[:3])
     axis = hole_colour - ground_colour
     norm2 = float(axis @ axis)
     if norm2 < 100.0:  # colours too close to separate: fall back to the binary mask
-        return (crop_holes_mask > 0).mean(axis=1)
+        return binary
     weights = (axis / norm2).astype(np.float32)
     offset = np.float32(ground_colour @ axis / norm2)
     alpha = cv2.transform(crop_bgr.astype(np.float32), weights.reshape(1, 3)) - offset
     np.clip(alpha, 0.0, 1.0, out=alpha)
     alpha[support == 0] = 0.0
-    return alpha.mean(axis=1, dtype=np.float64)
+    return alpha
+
+
+def _soft_slopes(alpha, complete, row_lo, col_lo):
+    """Slope ``dv/du`` of each hole's centre line: the regression of v on u weighted by the
+    hole fraction ``alpha`` (from :func:`_soft_alpha`, crop origin ``row_lo, col_lo``) over
+    the hole's rows and columns. A binary mask's moments do not move until an edge crosses a
+    pixel: a row turned 0.2 degrees, 0.5 px over a 150 px view, measured exactly square in
+    8 of 36 frames of the fake robot's camera."""
+    slopes = []
+    for blob in complete:
+        lo = max(blob.row_top - _EDGE_MARGIN_PX - row_lo, 0)
+        hi = min(blob.row_bottom + _EDGE_MARGIN_PX - row_lo + 1, alpha.shape[0])
+        left = max(blob.col_left - col_lo, 0)
+        right = min(blob.col_right - col_lo + 1, alpha.shape[1])
+        w = alpha[lo:hi, left:right].astype(np.float64)
+        total = w.sum()
+        if hi - lo < 2 or right - left < 2 or total <= 0:
+            slopes.append(blob.slope)
+            continue
+        v, u = np.mgrid[lo:hi, left:right]
+        du = u - (w * u).sum() / total
+        dv = v - (w * v).sum() / total
+        spread = (w * du * du).sum()
+        slopes.append(float((w * du * dv).sum() / spread) if spread > 0 else blob.slope)
+    return slopes
 
 
 def _hole_centres(profile, complete, row_lo, row_hi):
