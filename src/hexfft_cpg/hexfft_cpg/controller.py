@@ -361,6 +361,7 @@ class GaitController:
             raise ValueError(f'step_length {cfg.step_length} m is outside the feasible range '
                              f'{self.step_range.describe()}')
         self.turn_per_step = 0.0
+        self._shapes = {}  # (length, turn, offsets) -> (a, slopes) of a turn (Newton steps)
         self.a, self.slopes = self._amplitudes(self.step_length)
         self.stroke_offsets = np.zeros(6)
         # Eq. 12's coupling slows the locked cycle (about 10 % with Eq. 13); rescale the
@@ -616,8 +617,18 @@ class GaitController:
         if turn == 0.0:
             return kin.amplitude_for(length), np.zeros(6)
         offsets = self.stroke_offsets if offsets is None else offsets
-        slopes = kin.turn_slopes(turn, length, offsets)
-        return kin.amplitude_for(float(length) - turn * kin.line_y, slopes), slopes
+        # A stroke is checked, then set (the node checks it outside the lock and sets it in
+        # it): the Newton steps run once per stroke.
+        key = (round(float(length), 12), round(turn, 12),
+               tuple(np.round(np.asarray(offsets, dtype=float), 12)))
+        shape = self._shapes.get(key)
+        if shape is None:
+            slopes = kin.turn_slopes(turn, length, offsets)
+            shape = (kin.amplitude_for(float(length) - turn * kin.line_y, slopes), slopes)
+            if len(self._shapes) > 1024:
+                self._shapes.clear()
+            self._shapes[key] = shape
+        return shape[0].copy(), shape[1].copy()
 
     def _check_stroke(self, shape, o, length, turn=None):
         """Raise ValueError unless the stroke of ``shape`` (a, slopes from

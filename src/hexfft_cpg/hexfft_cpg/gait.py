@@ -332,9 +332,8 @@ class GaitKinematics:
 
     def _x_extent(self, a, slopes):
         """Stroke along x (m) of half-widths ``a`` on lines of ``slopes`` (6,)."""
-        front = self.stance_feet(self.c_x - self.side * a, slopes=slopes)[..., 0]
-        back = self.stance_feet(self.c_x + self.side * a, slopes=slopes)[..., 0]
-        return np.abs(front - back)
+        ends = self.stance_feet(self.c_x + np.stack([a, -a]), slopes=slopes)[..., 0]
+        return np.abs(ends[0] - ends[1])
 
     def amplitude_for(self, step_length, slopes=None):
         """Half-width ``a`` per leg that gives a step length (closed form, microseconds).

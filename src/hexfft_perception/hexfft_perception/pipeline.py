@@ -355,15 +355,14 @@ def _soft_alpha(crop_bgr, crop_holes_mask):
     sub-pixel positions); the binary mask where the colours cannot be told apart."""
     support = cv2.dilate(crop_holes_mask, np.ones((2 * _EDGE_MARGIN_PX + 1, 1), np.uint8))
     ground_mask = cv2.bitwise_not(support)
-    binary = (crop_holes_mask > 0).astype(np.float32)
     hole_colour = np.array(cv2.mean(crop_bgr, mask=crop_holes_mask)[:3])
     if cv2.countNonZero(ground_mask) < crop_bgr.shape[1]:
-        return binary
+        return (crop_holes_mask > 0).astype(np.float32)
     ground_colour = np.array(cv2.mean(crop_bgr, mask=ground_mask)[:3])
     axis = hole_colour - ground_colour
     norm2 = float(axis @ axis)
     if norm2 < 100.0:  # colours too close to separate: fall back to the binary mask
-        return binary
+        return (crop_holes_mask > 0).astype(np.float32)
     weights = (axis / norm2).astype(np.float32)
     offset = np.float32(ground_colour @ axis / norm2)
     alpha = cv2.transform(crop_bgr.astype(np.float32), weights.reshape(1, 3)) - offset
