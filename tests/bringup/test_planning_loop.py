@@ -66,3 +66,26 @@ def test_alternatives_made_ahead_hold_where_the_plan_made_ahead_fails_in_either_
     assert child['step_lengths_m'] == here['step_lengths_m']
     assert child['alternatives_taken'] == here['alternatives_taken']
     assert child['min_margin_m'] == here['min_margin_m']
+
+
+def test_the_stand_in_reports_the_region_the_in_loop_calibration_chooses():
+    # The stand-in's view follows the camera geometry (photograph posture, mount), as the
+    # calibration's region does: a posture that sees less far near the robot reports less.
+    from hexfft_bringup.calibration_loop import calibrate_fake_robot_camera
+    from hexfft_bringup.simulation import build_simulation
+    from hexfft_perception.birdseye import load_calibration
+
+    cpg = planning_loop.build_twin(planning_loop.gait_manager_parameters())
+    sim = build_simulation(noise=True, seed=1, initial_q=cpg.ready_q)
+    sim.robot.set_command(cpg.tick())
+    sim.robot.advance(0.01)
+    pause_pose = sim.robot.body_transform.copy()
+    cpg.command('photograph')
+    for _ in range(200):
+        sim.robot.set_command(cpg.tick())
+        sim.robot.advance(0.01)
+    assert cpg.state_name == 'photograph'
+    region = load_calibration(calibrate_fake_robot_camera()).region
+    near, far = planning_loop._view_x(sim, pause_pose)
+    assert near == pytest.approx(region.x_min + planning_loop.REGION_INSET_M, abs=0.0101)
+    assert far == pytest.approx(region.x_max - planning_loop.REGION_INSET_M, abs=1e-9)

@@ -128,7 +128,6 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
         BoardPlacement,
         calibrate_birdseye,
         find_board_corners,
-        visible_x_range,
     )
 
     from .simulation import build_simulation
@@ -193,13 +192,10 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     # reach nearer than it sees (the calibrate CLI's message tells a user the same).
     probe = calibrate_birdseye([image], placement, image_names=['fake robot camera'],
                                require_in_view=False)
-    region = dataclasses.replace(probe.region, x_max=MAX_REGION_X_M)
-    seen = visible_x_range(np.linalg.inv(region_homography(probe, region)), region,
-                           probe.image_size)
-    if seen is None:
+    region = visible_region(lambda r: np.linalg.inv(region_homography(probe, r)),
+                            probe.region, probe.image_size)
+    if region is None:
         raise CalibrationError("the fake robot's camera sees none of the bird's-eye region")
-    region = dataclasses.replace(region, x_min=math.ceil(seen[0] * 100) / 100,
-                                 x_max=math.floor(seen[1] * 100) / 100)
     calibration = calibrate_birdseye([image], placement, region,
                                      image_names=['fake robot camera'])
     cache.mkdir(parents=True, exist_ok=True)
@@ -207,6 +203,60 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     log(f'calibration: made {target} from a rendered chessboard '
         f'(re-projection error {calibration.reprojection_rms_px:.3f} px RMS)')
     return target
+
+
+def visible_region(inverse_for, region, image_size):
+    """The region the in-loop calibration uses: ``region`` with its forward range cut to what
+    the camera sees at full width (whole centimetres), up to :data:`MAX_REGION_X_M`.
+
+    Parameters
+    ----------
+    inverse_for : callable
+        ``inverse_for(region)``: the homography (3, 3) from that region's bird's-eye pixels to
+        camera pixels.
+    region : hexfft_perception.birdseye.BirdseyeRegion
+        Lateral range and scale to keep.
+    image_size : tuple of int
+        Camera image ``(width, height)``.
+
+    Returns
+    -------
+    hexfft_perception.birdseye.BirdseyeRegion or None
+        None when no full-width row is in view.
+    """
+    from hexfft_perception.calibration import visible_x_range
+
+    region = dataclasses.replace(region, x_max=MAX_REGION_X_M)
+    seen = visible_x_range(inverse_for(region), region, image_size)
+    if seen is None:
+        return None
+    return dataclasses.replace(region, x_min=math.ceil(seen[0] * 100) / 100,
+                               x_max=math.floor(seen[1] * 100) / 100)
+
+
+def pose_region(intrinsics, T_footprint_camera, region=None):
+    """:func:`visible_region` of a camera at a known pose, without a chessboard (the planning
+    loop's stand-in for perception reports the holes the calibrated camera would see).
+
+    Parameters
+    ----------
+    intrinsics : hexfft_perception.camera.CameraIntrinsics
+    T_footprint_camera : array_like, shape (4, 4)
+        Camera pose in the footprint frame the region is measured in.
+    region : hexfft_perception.birdseye.BirdseyeRegion, optional
+        Lateral range and scale (default: perception's default region).
+
+    Returns
+    -------
+    hexfft_perception.birdseye.BirdseyeRegion or None
+    """
+    from hexfft_perception.birdseye import BirdseyeRegion
+    from hexfft_perception.camera import ground_to_pixel_homography
+
+    ground_to_pixel = ground_to_pixel_homography(intrinsics, T_footprint_camera)
+    return visible_region(lambda r: ground_to_pixel @ np.linalg.inv(_pixel_from_metric(r)),
+                          BirdseyeRegion() if region is None else region,
+                          (intrinsics.width, intrinsics.height))
 
 
 def _pixel_from_metric(region):

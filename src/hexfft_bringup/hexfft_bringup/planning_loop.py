@@ -5,7 +5,7 @@ physics (servos, FK, stance-foot body fit, slip noise, footfall judging; ``confi
 with the CPG controller (``config/cpg.yaml``), the gait manager and the footfall planner built
 exactly as ``gait_manager_node`` builds them (``config/gait_manager.yaml``). Only perception is
 replaced: at each camera frame in the photograph posture it reports the true holes in the
-bird's-eye region (``region_x_m``) of the photograph's footprint, with 0.3 mm of noise on each
+bird's-eye region the in-loop calibration would choose (inset 2 cm), with 0.3 mm of noise on each
 centre, the true heading with 0.06 degrees, and the true period with 0.1 mm. Planning takes
 ``plan_time_s`` of robot time (the robot holds meanwhile), so runs are repeatable.
 
@@ -33,6 +33,7 @@ from hexfft_cpg.config import config_path
 from hexfft_cpg.controller import StrokeRequest
 from hexfft_interfaces.gait import GaitCommand
 
+from .calibration_loop import pose_region
 from .footfall_planner import HolesObservation
 from .gait_manager import Estimate, GaitManager, Phase
 from .planning_process import PlanningProcess
@@ -46,7 +47,7 @@ from .step_planning import (
 
 DT_S = 0.01             # CPG tick (s)
 CAMERA_RATE_HZ = 15.0   # the fake robot's camera rate
-REGION_X_M = (0.29, 0.55)  # holes reported: centres within the bird's-eye region, inset 2 cm
+REGION_INSET_M = 0.02    # holes reported: centres within the bird's-eye region, inset this much
 
 
 def gait_manager_parameters(path=None, overrides=None):
@@ -123,14 +124,15 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
     camera = _CameraPerception(sim) if perception == 'camera' else None
     rng = np.random.default_rng(seed + 7)
     pending, state, footprint, settled_at = StrokeRequest(), None, None, math.inf
+    view_x = None  # what the stand-in reports: found at the first photograph
     t, next_frame, busy_until, command = 0.0, 0.0, 0.0, None
     while manager.phase not in (Phase.DONE, Phase.STOPPED) and t < max_time_s:
         if cpg.state_name != state:
             state = cpg.state_name
             manager.on_gait_state(state, t)
             if state == 'to_photograph':
-                pose = robot.body_transform
-                footprint = (pose[0, 3], math.atan2(pose[1, 0], pose[0, 0]))
+                pause_pose = robot.body_transform.copy()
+                footprint = (pause_pose[0, 3], math.atan2(pause_pose[1, 0], pause_pose[0, 0]))
             elif state == 'photograph':
                 settled_at = t + manager.config.settle_time_s
         manager.on_step_count(cpg.step_count, t)
@@ -144,7 +146,9 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
             manager.on_camera_frame(t)
             if state == 'photograph' and footprint is not None:
                 if camera is None:
-                    _observe(manager, world, footprint, t, rng)
+                    if view_x is None:
+                        view_x = _view_x(sim, pause_pose)
+                    _observe(manager, world, footprint, view_x, t, rng)
                 else:
                     camera.observe(manager, footprint, t, settled=t >= settled_at - 1e-9)
         if t >= busy_until and round(t / DT_S) % 2 == 0:  # the node's 50 Hz timer
@@ -182,11 +186,27 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
     }
 
 
-def _observe(manager, world, footprint, t, rng):
+def _view_x(sim, pause_pose):
+    """Forward range (m) of the holes the stand-in reports: the region the in-loop calibration
+    chooses for this camera in the photograph posture it holds now, measured from the footprint
+    of the pause it was taken from (``pause_pose``, the level body's (4, 4) pose), inset by
+    :data:`REGION_INSET_M` (the pipeline keeps the holes whole inside its crop)."""
+    yaw = math.atan2(pause_pose[1, 0], pause_pose[0, 0])
+    footprint = np.eye(4)
+    footprint[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+    footprint[:2, 3] = pause_pose[:2, 3]
+    region = pose_region(sim.camera.intrinsics, np.linalg.inv(footprint) @
+                         sim.camera.pose_in_world(sim.robot.body_transform))
+    if region is None:
+        raise RuntimeError("the fake robot's camera sees none of the bird's-eye region")
+    return region.x_min + REGION_INSET_M, region.x_max - REGION_INSET_M
+
+
+def _observe(manager, world, footprint, view_x, t, rng):
     """The perception stand-in: true holes, heading and period, with small noise."""
     x0, yaw = footprint
     ahead = (world.centres_x - x0) / math.cos(yaw)
-    seen = ahead[(ahead > REGION_X_M[0]) & (ahead < REGION_X_M[1])]
+    seen = ahead[(ahead > view_x[0]) & (ahead < view_x[1])]
     centres = seen + rng.normal(0.0, 0.0003, seen.size)
     manager.on_holes(HolesObservation(centres_x=centres, stamp_s=t,
                                       centres_y=np.zeros(centres.size),
