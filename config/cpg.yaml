@@ -37,25 +37,31 @@ cpg_node:
     start_time_s: 0.3
     # Photograph posture (paper 4.3): the pose of base_link in base_footprint of the pose the robot
     # stands in (ready or paused at the handover), so the camera pose is the same for every
-    # photograph and one calibration serves them all. Nose-down pitch (rad, 12 deg), body shifts
-    # (m), time of each transition (s). Chosen by measurement: 25 deg is feasible from no paused
-    # handover pose (feet at the ends of their strokes); 12 deg with dx -0.0175, dz +0.005 is
-    # feasible from every zero-offset pause at steps 0.09-0.13 m and with per-leg offsets lf, lr
-    # <= +0.0125, rf >= -0.015, rr >= -0.005 (lm, rm any), about half of all the offsets the CPG
-    # accepts; the bird's-eye period stays within 0.1 mm at 9.5-13 cm (rows to 0.57 m). Where a
-    # pause still cannot pitch, the CPG steps to ready first (photograph_fallbacks, cpg/status).
-    photograph_pitch_rad: 0.20943951023931956
+    # photograph and one calibration serves them all. Nose-down pitch (rad, 8 deg), body shifts
+    # (m), time of each transition (s). A pause can pitch only while every leg still reaches its
+    # foot. At an 11 cm step, 12 deg (dx -0.0175) allowed offsets lf <= +20.6 mm, rf >= -18.5,
+    # lr <= +17.2, rr >= -12.9 (the CPG walks +27.9, -54.1, +54.1, -27.9): too little at 8 and
+    # 11 cm (steps that could not photograph next, safe stops). 8 deg (dx -0.01) allows lf <=
+    # +24.5, rf >= -40.8, lr <= +31.4, rr >= -15.9 (lm, rm any); the narrowest window is 59 mm
+    # wide (45 at 12 deg), 49 mm at 13 cm (35), and every zero-offset pause at 8-14 cm can pitch.
+    # The camera then looks 13 deg down (the mount's 5 deg in hexa.yaml) and sees whole rows
+    # from 0.31 m (0.27 m at 12 deg). Where a pause still cannot pitch, the CPG steps to ready
+    # first (photograph_fallbacks, cpg/status). Each transition takes 0.18 s: a joint moves at
+    # most 0.48 rad (0.75 rad at 12 deg in 0.25 s), below the servos' 6 rad/s at its peak, and
+    # the hole centres of the settled frames spread as much as with 0.25 s (0.44 mm at 11 cm).
+    photograph_pitch_rad: 0.13962634015954636
     photograph_dz_m: 0.005
-    photograph_dx_m: -0.0175
-    photograph_time_s: 0.25
+    photograph_dx_m: -0.01
+    photograph_time_s: 0.18
     # walk in the photograph posture starts the step at once and brings the body back to level
     # over its first photograph_time_s (the feet take the same paths in the world as from the
     # pause, so the planner's touchdowns hold); false, or where the blend would leave the joint
     # limits (cpg/status blend_fallbacks), the body returns to the pause first.
     walk_from_photograph: true
-    # Body shift left, roll and yaw of the photograph posture (m, rad). Roll +5 deg, yaw -3 deg
-    # and 20 mm left widen the narrowest per-leg offset window that still pitches from 34 to
-    # 41 mm at 11-13 cm, but moved the windows so that at 10 cm lr found no ground: not used.
+    # Body shift left, roll and yaw of the photograph posture (m, rad). At 12 deg pitch, roll +5
+    # deg, yaw -3 deg and 20 mm left widened the narrowest per-leg offset window that still
+    # pitches from 34 to 41 mm at 11-13 cm, but moved the windows so that at 10 cm lr found no
+    # ground: not used.
     photograph_dy_m: 0.0
     photograph_roll_rad: 0.0
     photograph_yaw_rad: 0.0

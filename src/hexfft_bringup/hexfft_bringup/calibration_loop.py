@@ -29,9 +29,11 @@ SETTLE_S = 0.5
 """Time the robot stands still in the posture before the calibration picture (s)."""
 BOARD_CENTRES_X_M = (0.33, 0.40, 0.45, 0.50)
 """Board placements tried, nearest first (m ahead of base_footprint)."""
-MAX_REGION_X_M = 0.57
-"""Farthest bird's-eye row (m), perception's default: farther, blur that grows with distance
-biases the period (about 1 % with the camera at 13 degrees down and rows to 0.75 m)."""
+MAX_REGION_X_M = 0.61
+"""Farthest bird's-eye row (m). Farther, blur that grows with distance biases the period (about
+1 % with the camera at 13 degrees down and rows to 0.75 m); to 0.61 m, rendered photographs at
+9-14 cm gave periods within 0.34 mm and hole centres within 0.32 mm, and the rows from 0.31 m
+(what the 13-degree camera sees near) hold two whole holes at spacings to 13 cm."""
 
 
 def controller_config_from_file(cpg_file=None):
