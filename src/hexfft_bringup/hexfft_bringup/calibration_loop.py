@@ -29,11 +29,13 @@ SETTLE_S = 0.5
 """Time the robot stands still in the posture before the calibration picture (s)."""
 BOARD_CENTRES_X_M = (0.33, 0.40, 0.45, 0.50)
 """Board placements tried, nearest first (m ahead of base_footprint)."""
-MAX_REGION_X_M = 0.61
+MAX_REGION_X_M = 0.65
 """Farthest bird's-eye row (m). Farther, blur that grows with distance biases the period (about
-1 % with the camera at 13 degrees down and rows to 0.75 m); to 0.61 m, rendered photographs at
-9-14 cm gave periods within 0.34 mm and hole centres within 0.32 mm, and the rows from 0.31 m
-(what the 13-degree camera sees near) hold two whole holes at spacings to 13 cm."""
+1 % with the camera at 13 degrees down and rows to 0.75 m); to 0.65 m, rendered photographs at
+9-15 cm gave periods within 0.21 mm and hole centres within 0.42 mm. The rows from 0.31 m (what
+the 13-degree camera sees whole near) to 0.65 m hold two whole 4 cm holes at any phase up to
+14 cm (1 of 8 frames at 15 cm had one); to 0.61 m, 13 cm was the limit, and a 13 cm walk whose
+gait kept the holes at the region's edges stopped for want of estimates."""
 
 
 def controller_config_from_file(cpg_file=None):
@@ -67,6 +69,7 @@ def _cache_key(world, controller_config, files):
                                                           'camera_height_error_m')},
         "noise": bool(world_noise),
         'controller': repr(controller_config),
+        'max_region_x_m': MAX_REGION_X_M,  # the region's rule, not only the geometry
         'files': {str(name): hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
                   for name, path in files.items()},
     }
