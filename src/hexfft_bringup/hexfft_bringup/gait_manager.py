@@ -622,8 +622,9 @@ class GaitManager:
         cfg = self.config
         low, high = cfg.feasible_period_m
         if not (low <= period <= high):
-            self._stop(now, f'hole period {period * 100:.1f} cm is outside the feasible range '
-                           f'{low * 100:.1f}-{high * 100:.1f} cm; stopping before the holes')
+            # Millimetres: a period just below the limit must not read as the limit itself.
+            self._stop(now, f'hole period {period * 1000:.1f} mm is outside the feasible range '
+                           f'{low * 1000:.1f}-{high * 1000:.1f} mm; stopping before the holes')
             return
         if self.accepted_periods and self._pending_change is None and \
                 abs(period - self.accepted_periods[-1]) > cfg.change_threshold_m:
