@@ -95,6 +95,10 @@ gait_manager:
     # A blind step (no photograph, so no new heading) turns for the heading the last
     # photograph measured, less the turns asked for since; false walks it straight.
     turn_when_blind: true
+    # Share of a step's turn the robot walks only in the next step (the tripod standing at the
+    # pause strides its old stroke first; measured 0.48 and 0.48 of a 1 degree turn): the hold
+    # counts it as pending, so a turn is not asked for twice (0-1).
+    turn_carry: 0.5
     # While the robot takes the photograph posture, plan the step from the photograph the
     # carried map predicts and send its stroke; once the estimate is in, that plan is checked
     # against the real photograph and kept while every foot keeps preferred_margin_m (else

@@ -170,3 +170,11 @@ def test_shifts_for_alternatives_are_checked(shifts):
         TwinPlanner(twin, planner_config(params, twin), ahead_shifts=shifts)
     assert TwinPlanner(twin, planner_config(params, twin),
                        ahead_shifts=[0.0, 0.002]).ahead_shifts == (0.002,)
+
+
+def test_turn_carry_comes_from_the_parameters_and_is_checked():
+    params = gait_manager_parameters(overrides={'turn_carry': 0.25})
+    twin = build_twin(params)
+    assert planner_config(params, twin).turn_carry == 0.25
+    with pytest.raises(ValueError, match='turn_carry'):
+        planner_config(gait_manager_parameters(overrides={'turn_carry': 1.5}), twin)

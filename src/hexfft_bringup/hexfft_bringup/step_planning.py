@@ -70,6 +70,7 @@ GAIT_MANAGER_PARAMETERS = {
     'heading_hold': True,
     'heading_gain': 1.0,
     'turn_when_blind': True,
+    'turn_carry': 0.5,
     'plan_ahead': True,
     'plan_ahead_shifts_m': [0.00125, -0.00125, 0.0025, -0.0025],
     'heading_integral_gain': 0.1,
@@ -164,6 +165,7 @@ def planner_config(p, twin):
         search_offset_m=float(p['search_offset_m']),
         heading_gain=float(p['heading_gain']),
         turn_when_blind=bool(p['turn_when_blind']),
+        turn_carry=float(p['turn_carry']),
         heading_integral_gain=float(p['heading_integral_gain']),
         max_turn_rad=twin.config.max_turn_per_step if heading else 0.0,
     )
