@@ -37,6 +37,7 @@ from .calibration_loop import pose_region
 from .footfall_planner import HolesObservation
 from .gait_manager import Estimate, GaitManager, Phase
 from .planning_process import PlanningProcess
+from .rigid import rotation_from_rpy
 from .simulation import build_simulation
 from .step_planning import (
     GAIT_MANAGER_PARAMETERS,
@@ -191,9 +192,8 @@ def _view_x(sim, pause_pose):
     chooses for this camera in the photograph posture it holds now, measured from the footprint
     of the pause it was taken from (``pause_pose``, the level body's (4, 4) pose), inset by
     :data:`REGION_INSET_M` (the pipeline keeps the holes whole inside its crop)."""
-    yaw = math.atan2(pause_pose[1, 0], pause_pose[0, 0])
     footprint = np.eye(4)
-    footprint[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+    footprint[:3, :3] = rotation_from_rpy(0.0, 0.0, math.atan2(pause_pose[1, 0], pause_pose[0, 0]))
     footprint[:2, 3] = pause_pose[:2, 3]
     region = pose_region(sim.camera.intrinsics, np.linalg.inv(footprint) @
                          sim.camera.pose_in_world(sim.robot.body_transform))
