@@ -1,5 +1,5 @@
 # Parameters of hexfft_bringup's fake_robot node (ros__parameters form).
-# Run: python -m hexfft_bringup.fake_robot_node --ros-args --params-file config/fake_robot.yaml
+# Run: python -m hexfft_bringup.sim.fake_robot_node --ros-args --params-file config/fake_robot.yaml
 # The hole world, the start pose and the noise are in config/world.yaml.
 fake_robot:
   ros__parameters:

@@ -1,4 +1,4 @@
-# gait_manager_node parameters (hexfft_bringup.gait_manager_node; robot time in seconds, metres).
+# gait_manager_node parameters (hexfft_bringup.gait.gait_manager_node; robot time in seconds, metres).
 gait_manager:
   ros__parameters:
     # Gait cycles between photographs (the paper: 1) and steps before done (0: no limit).
@@ -38,7 +38,7 @@ gait_manager:
     # effect; no report within this long stops the robot.
     stroke_timeout_s: 1.0
     update_rate_hz: 50.0
-    # Footfall planning (hexfft_bringup.footfall_planner).
+    # Footfall planning (hexfft_bringup.gait.footfall_planner).
     phase_correction: true
     foot_radius_m: 0.01
     # Least solid ground (m) a planned foot keeps beyond its radius, else the robot stops. 5 mm
@@ -59,7 +59,7 @@ gait_manager:
     carry_uncertainty_m: 0.0005
     preferred_margin_m: 0.006
     # Step length: a search over the phase of the footfall pattern against the holes
-    # (hexfft_bringup.footfall_planner). Step changes on this grid (at most
+    # (hexfft_bringup.gait.footfall_planner). Step changes on this grid (at most
     # max_step_correction_m; the first step, before the holes, up to half a period) are scored
     # by the least ground on the best way, horizon_steps ahead, to a phase where the period
     # keeps every foot phase_margin_m clear under a drift of drift_m, within offsets that can
@@ -89,7 +89,7 @@ gait_manager:
     turn_reserve_rad: 0.026
     # The heading is measured at each photograph; the planner counts the turns it asked for
     # since (the CPG walks 97-98 % of a turn, half of it in the next step: python -m
-    # hexfft_bringup.turn_response), so a gain of 1 asks for what is left once, and 2 would
+    # hexfft_bringup.tools.turn_response), so a gain of 1 asks for what is left once, and 2 would
     # turn it as far past square as it was off.
     heading_gain: 1.0
     # A blind step (no photograph, so no new heading) turns for the heading the last
@@ -127,6 +127,6 @@ gait_manager:
     # config/hexa.yaml); they must match the CPG node's.
     cpg_params_file: ""
     hexa_model_file: ""
-    # Precomputed offset limits for that CPG (python -m hexfft_bringup.step_planning writes
+    # Precomputed offset limits for that CPG (python -m hexfft_bringup.gait.step_planning writes
     # them; used only while their key matches; empty: config/offset_limits.yaml).
     offset_limits_file: ""

@@ -1,6 +1,6 @@
 # Parameters of hexfft_bringup's hexa_bridge node (ros__parameters form). Protocol:
 # docs/hexa-protocol.md; robot swap: docs/hexa_bridge.md.
-# Run: HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa_bridge_node \
+# Run: HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa.bridge_node \
 #        --ros-args --params-file config/hexa_bridge.yaml -p url:=ws://<hexa-ip>:7590/hexfft
 hexa_bridge:
   ros__parameters:

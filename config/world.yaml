@@ -1,4 +1,4 @@
-# The fake robot's hole world (read by hexfft_bringup.world.load_world_config).
+# The fake robot's hole world (read by hexfft_bringup.sim.world.load_world_config).
 # Frame `world`: x along the walking direction, y left, z up, ground at z = 0 (metres, radians).
 # Hole k is the rectangle |x - c_k| <= width/2, |y| <= lateral_extent_m/2; the centres c_k start
 # at first_hole_centre_x_m and advance by the period of the segment the hole belongs to.

@@ -21,10 +21,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'fake_robot_node = hexfft_bringup.fake_robot_node:main',
-            'hexa_bridge_node = hexfft_bringup.hexa_bridge_node:main',
-            'fake_hexa_peer = hexfft_bringup.fake_hexa_peer:main',
-            'gait_manager_node = hexfft_bringup.gait_manager_node:main',
+            'fake_robot_node = hexfft_bringup.sim.fake_robot_node:main',
+            'hexa_bridge_node = hexfft_bringup.hexa.bridge_node:main',
+            'fake_hexa_peer = hexfft_bringup.hexa.fake_peer:main',
+            'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',
         ],
     },
 )

@@ -2,7 +2,7 @@
 
 import pathlib
 
-from hexfft_bringup import calibration_loop
+from hexfft_bringup.sim import calibration_loop
 from hexfft_cpg.config import CONFIG_DIR_ENV
 
 

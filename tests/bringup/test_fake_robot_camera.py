@@ -6,11 +6,16 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup import world as world_module
-from hexfft_bringup.fake_camera import FakeCamera, mount_from_body, pitch_mount, scene_from_world
-from hexfft_bringup.rigid import rotation_from_rpy
-from hexfft_bringup.simulation import build_simulation
-from hexfft_bringup.world import HoleSegment, HoleWorld
+from hexfft_bringup.sim import world as world_module
+from hexfft_bringup.sim.fake_camera import (
+    FakeCamera,
+    mount_from_body,
+    pitch_mount,
+    scene_from_world,
+)
+from hexfft_bringup.sim.rigid import rotation_from_rpy
+from hexfft_bringup.sim.simulation import build_simulation
+from hexfft_bringup.sim.world import HoleSegment, HoleWorld
 from hexfft_perception import render
 from hexfft_perception.camera import DEFAULT_INTRINSICS, camera_pose, project_ground_points
 

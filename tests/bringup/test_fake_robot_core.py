@@ -12,13 +12,13 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup.fake_robot import (
+from hexfft_bringup.sim.fake_robot import (
     BODY_PATH_COLUMNS,
     FakeRobot,
     FakeRobotConfig,
     standing_posture,
 )
-from hexfft_bringup.world import HoleSegment, HoleWorld, NoiseConfig, StartPose
+from hexfft_bringup.sim.world import HoleSegment, HoleWorld, NoiseConfig, StartPose
 from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS
 from hexfft_interfaces.joints import TRIPOD_A
@@ -78,8 +78,8 @@ def gait_robot(world, step_length_m, config=IDEAL_SERVOS, noise=None, start=None
 
 
 def test_core_does_not_import_rclpy():
-    assert 'hexfft_bringup.fake_robot' in sys.modules
-    assert 'rclpy' not in sys.modules or 'hexfft_bringup.fake_robot_node' in sys.modules
+    assert 'hexfft_bringup.sim.fake_robot' in sys.modules
+    assert 'rclpy' not in sys.modules or 'hexfft_bringup.sim.fake_robot_node' in sys.modules
 
 
 def test_start_pose_puts_front_feet_in_the_gap_centre_standing_level():

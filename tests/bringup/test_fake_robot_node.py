@@ -7,7 +7,7 @@ import pytest
 from rclpy.parameter import Parameter
 from ros_helpers import Collector, spin_until, wait_for_subscribers
 
-from hexfft_bringup.fake_robot_node import FakeRobotNode
+from hexfft_bringup.sim.fake_robot_node import FakeRobotNode
 from hexfft_interfaces import frames, topics
 from hexfft_interfaces.footfalls import footfalls_from_msg
 from hexfft_interfaces.image import image_to_numpy
@@ -168,7 +168,7 @@ def test_params_file_declares_exactly_the_node_parameters(ros_context):
 
     import yaml
 
-    from hexfft_bringup import fake_robot_node
+    from hexfft_bringup.sim import fake_robot_node
 
     path = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'fake_robot.yaml'
     params = yaml.safe_load(path.read_text())['fake_robot']['ros__parameters']

@@ -6,8 +6,8 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup import rigid
-from hexfft_bringup.servo import ServoBank
+from hexfft_bringup.sim import rigid
+from hexfft_bringup.sim.servo import ServoBank
 
 
 def test_small_step_follows_the_first_order_lag_exactly():

@@ -10,7 +10,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hexfft_bringup.world import (
+from hexfft_bringup.sim.world import (
     HoleSegment,
     HoleWorld,
     NoiseConfig,

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from hexfft_bringup.fake_robot import FakeRobotConfig
-from hexfft_bringup.simulation import build_simulation
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_cpg.controller import ControllerConfig, GaitController
 from hexfft_cpg.kinematics import load_hexa_model
 
@@ -82,7 +82,7 @@ def test_prediction_matches_touchdowns_with_default_servo_lag(model):
 
 
 def test_a_commanded_turn_turns_the_body_the_same_way_and_nearly_as_much():
-    from hexfft_bringup.turn_response import turn_response
+    from hexfft_bringup.tools.turn_response import turn_response
 
     left = turn_response(0.11, math.radians(2.0), steps=2)
     right = turn_response(0.11, math.radians(-2.0), steps=2)

@@ -6,7 +6,7 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup.footfall_planner import (
+from hexfft_bringup.gait.footfall_planner import (
     ENTRY_GRID_M,
     FootfallPlanner,
     HolesObservation,

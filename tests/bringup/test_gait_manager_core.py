@@ -2,8 +2,8 @@
 
 import pytest
 
-from hexfft_bringup.footfall_planner import HolesObservation
-from hexfft_bringup.gait_manager import (
+from hexfft_bringup.gait.footfall_planner import HolesObservation
+from hexfft_bringup.gait.gait_manager import (
     Estimate,
     GaitManager,
     ManagerConfig,

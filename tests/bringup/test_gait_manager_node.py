@@ -6,7 +6,7 @@ from rclpy.parameter import Parameter
 from ros_helpers import Collector, spin_until, wait_for_publishers, wait_for_subscribers
 from std_msgs.msg import String
 
-from hexfft_bringup.gait_manager_node import GaitManagerNode
+from hexfft_bringup.gait.gait_manager_node import GaitManagerNode
 from hexfft_interfaces import GaitCommand, GaitState, topics
 from hexfft_interfaces.ros import create_publisher, create_subscription
 

@@ -8,9 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hexfft_bringup import hexa_protocol as proto
-from hexfft_bringup.fake_robot import standing_posture
-from hexfft_bringup.hexa_bridge import (
+from hexfft_bringup.hexa import protocol as proto
+from hexfft_bringup.hexa.bridge import (
     Backoff,
     BridgeConfig,
     HexaBridge,
@@ -19,6 +18,7 @@ from hexfft_bringup.hexa_bridge import (
     Secret,
     load_token,
 )
+from hexfft_bringup.sim.fake_robot import standing_posture
 from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_interfaces.joints import HEXA_LEG_INDEX
 

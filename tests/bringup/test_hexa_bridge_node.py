@@ -8,9 +8,9 @@ import pytest
 from rclpy.parameter import Parameter
 from ros_helpers import Collector, spin_until, wait_for_subscribers
 
-from hexfft_bringup.fake_hexa_peer import FakeHexaPeer, PeerConfig
-from hexfft_bringup.fake_robot import FakeRobotConfig, standing_posture
-from hexfft_bringup.hexa_bridge import Mode, Secret
+from hexfft_bringup.hexa.bridge import Mode, Secret
+from hexfft_bringup.hexa.fake_peer import FakeHexaPeer, PeerConfig
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig, standing_posture
 from hexfft_interfaces import topics
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
 from hexfft_interfaces.ros import create_publisher, create_subscription
@@ -48,7 +48,7 @@ class Graph:
     def __init__(self, executor, context, url, camera_file, token=TOKEN, monkeypatch=None):
         from rclpy.node import Node
 
-        from hexfft_bringup.hexa_bridge_node import HexaBridgeNode
+        from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
 
         monkeypatch.setenv(TOKEN_VAR, token)
         self.bridge = HexaBridgeNode(context=context, parameter_overrides=[
@@ -194,7 +194,7 @@ def test_wrong_token_is_refused_with_a_clear_error(executor, ros_context, peer, 
 
 
 def test_bad_parameters_fail_loudly(ros_context, monkeypatch):
-    from hexfft_bringup.hexa_bridge_node import HexaBridgeNode
+    from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
 
     monkeypatch.delenv(TOKEN_VAR, raising=False)
     with pytest.raises(ValueError, match=TOKEN_VAR):

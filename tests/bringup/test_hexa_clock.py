@@ -4,7 +4,7 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup.hexa_clock import ClockOffsetEstimator, ClockSync, sample_from_times
+from hexfft_bringup.hexa.clock_sync import ClockOffsetEstimator, ClockSync, sample_from_times
 
 
 def _exchange(t0, theta, d_out, d_in, service):

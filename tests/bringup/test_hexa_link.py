@@ -6,11 +6,11 @@ import time
 import numpy as np
 import pytest
 
-from hexfft_bringup import hexa_protocol as proto
-from hexfft_bringup.fake_hexa_peer import FakeHexaPeer, PeerConfig
-from hexfft_bringup.fake_robot import FakeRobotConfig
-from hexfft_bringup.hexa_bridge import Backoff, Secret
-from hexfft_bringup.hexa_link import HexaLink, LinkHandlers, validate_url
+from hexfft_bringup.hexa import protocol as proto
+from hexfft_bringup.hexa.bridge import Backoff, Secret
+from hexfft_bringup.hexa.fake_peer import FakeHexaPeer, PeerConfig
+from hexfft_bringup.hexa.link import HexaLink, LinkHandlers, validate_url
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig
 
 TOKEN = Secret('test-token-123')
 

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from hexfft_bringup import hexa_protocol as proto
+from hexfft_bringup.hexa import protocol as proto
 
 DEG = [[90.0, 81.7, 133.8]] * 6
 

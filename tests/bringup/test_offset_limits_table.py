@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import yaml
 
-from hexfft_bringup.footfall_planner import offset_limits_by_bisection
-from hexfft_bringup.planning_loop import gait_manager_parameters
-from hexfft_bringup.step_planning import build_planner, build_twin, limits_file
+from hexfft_bringup.gait.footfall_planner import offset_limits_by_bisection
+from hexfft_bringup.gait.step_planning import build_planner, build_twin, limits_file
+from hexfft_bringup.tools.planning_loop import gait_manager_parameters
 
 
 @pytest.fixture(scope='module')
@@ -24,7 +24,7 @@ def test_the_shipped_offset_limits_are_those_of_the_shipped_cpg(shipped):
     rows = table['limits']['_check_stroke']
     rng = np.random.default_rng(5)
     # A few entries found again from scratch: a change to the CPG's checks that was not
-    # followed by `python -m hexfft_bringup.step_planning` fails here.
+    # followed by `python -m hexfft_bringup.gait.step_planning` fails here.
     for name, check in (('_check_stroke', planner._check_stroke),
                         ('_check_photograph', planner._check_photograph)):
         for index in rng.choice(len(rows), size=2, replace=False):

@@ -2,8 +2,8 @@
 
 import pytest
 
-from hexfft_bringup import planning_loop
-from hexfft_bringup.step_planning import GAIT_MANAGER_PARAMETERS
+from hexfft_bringup.gait.step_planning import GAIT_MANAGER_PARAMETERS
+from hexfft_bringup.tools import planning_loop
 
 
 def test_parameters_come_from_the_yaml_and_overrides_are_checked():
@@ -71,8 +71,8 @@ def test_alternatives_made_ahead_hold_where_the_plan_made_ahead_fails_in_either_
 def test_the_stand_in_reports_the_region_the_in_loop_calibration_chooses():
     # The stand-in's view follows the camera geometry (photograph posture, mount), as the
     # calibration's region does: a posture that sees less far near the robot reports less.
-    from hexfft_bringup.calibration_loop import calibrate_fake_robot_camera
-    from hexfft_bringup.simulation import build_simulation
+    from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
+    from hexfft_bringup.sim.simulation import build_simulation
     from hexfft_perception.birdseye import load_calibration
 
     cpg = planning_loop.build_twin(planning_loop.gait_manager_parameters())

@@ -7,9 +7,9 @@ import time
 
 import pytest
 
-from hexfft_bringup.planning_loop import gait_manager_parameters
-from hexfft_bringup.planning_process import PlanningProcess
-from hexfft_bringup.step_planning import TwinPlanner, build_twin, planner_config
+from hexfft_bringup.gait.planning_process import PlanningProcess
+from hexfft_bringup.gait.step_planning import TwinPlanner, build_twin, planner_config
+from hexfft_bringup.tools.planning_loop import gait_manager_parameters
 
 
 @pytest.fixture
@@ -137,7 +137,7 @@ def test_a_failure_between_requests_is_reported_to_the_next_request(monkeypatch)
     import multiprocessing
     import threading
 
-    from hexfft_bringup import planning_process
+    from hexfft_bringup.gait import planning_process
 
     def broken(self, more=None):
         raise RuntimeError('alternatives broke')

@@ -5,9 +5,9 @@ first photograph's plan waits for fewer simulated walks."""
 import numpy as np
 import numpy.testing as npt
 
-from hexfft_bringup.footfall_planner import ENTRY_GRID_M, HolesObservation
-from hexfft_bringup.planning_loop import gait_manager_parameters
-from hexfft_bringup.step_planning import _last_touchdowns, build_planner, build_twin
+from hexfft_bringup.gait.footfall_planner import ENTRY_GRID_M, HolesObservation
+from hexfft_bringup.gait.step_planning import _last_touchdowns, build_planner, build_twin
+from hexfft_bringup.tools.planning_loop import gait_manager_parameters
 from hexfft_cpg.controller import GaitController
 
 PERIOD, WIDTH = 0.095, 0.04

@@ -34,8 +34,8 @@ def walk_until_paused(controller, steps):
 
 def fake_robot_walk(model, controller, steps):
     """Walk the fake robot (no noise, near-ideal servos); its footfalls are judged in world."""
-    from hexfft_bringup.fake_robot import FakeRobotConfig
-    from hexfft_bringup.simulation import build_simulation
+    from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+    from hexfft_bringup.sim.simulation import build_simulation
 
     sim = build_simulation(noise=False, initial_q=controller.q, period_override_m=PERIOD,
                            robot_config=FakeRobotConfig(servo_time_constant_s=1e-4,

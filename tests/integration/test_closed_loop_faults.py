@@ -50,7 +50,7 @@ def test_open_loop_ten_centimetre_steps_fall_into_holes_at_9_5_cm():
 
 
 def test_perception_in_a_separate_process_over_dds(tmp_path):
-    from hexfft_bringup.calibration_loop import calibrate_fake_robot_camera
+    from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
 
     calibration = calibrate_fake_robot_camera()
     env = dict(os.environ)

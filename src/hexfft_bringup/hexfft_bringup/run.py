@@ -8,7 +8,7 @@ line per step and a summary.
 With the fake robot (default) the fake robot owns simulated time and publishes ``/clock``; every
 other node runs with ``use_sim_time``. Before the graph starts, the bird's-eye view is
 calibrated from the simulated camera's picture of a chessboard through the real calibration
-code (:mod:`hexfft_bringup.calibration_loop`, cached in ``config/calibration/``).
+code (:mod:`hexfft_bringup.sim.calibration_loop`, cached in ``config/calibration/``).
 
 Examples::
 
@@ -112,7 +112,7 @@ def build_nodes(args, context, calibration_file, initial_q):
     use_sim_time = [Parameter('use_sim_time', value=sim)]
     nodes = {}
     if 'fake_robot' in args.nodes:
-        from .fake_robot_node import FakeRobotNode
+        from hexfft_bringup.sim.fake_robot_node import FakeRobotNode
 
         overrides = [Parameter('publish_clock', value=True),
                      Parameter('real_time_factor', value=float(args.real_time_factor)),
@@ -131,17 +131,16 @@ def build_nodes(args, context, calibration_file, initial_q):
             overrides.append(Parameter('override_hole_count', value=int(args.holes)))
         nodes['fake_robot'] = FakeRobotNode(parameter_overrides=overrides, **common)
     if 'hexa_bridge' in args.nodes:
-        from .hexa_bridge_node import HexaBridgeNode
+        from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
 
         overrides = [Parameter('url', value=args.hexa_url)]
         if args.hexa_token_file:
             overrides.append(Parameter('token_file', value=str(args.hexa_token_file)))
         ready_q = initial_q
         if ready_q is None:  # start-up move to the CPG's ready posture: no dragged feet after
+            from hexfft_bringup.sim.calibration_loop import controller_config_from_file
             from hexfft_cpg.controller import GaitController
             from hexfft_cpg.kinematics import load_hexa_model
-
-            from .calibration_loop import controller_config_from_file
 
             ready_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
         overrides.append(Parameter('ready_joint_positions',
@@ -165,7 +164,7 @@ def build_nodes(args, context, calibration_file, initial_q):
         nodes['perception'] = PerceptionNode(parameter_overrides=use_sim_time + [
             Parameter('calibration_file', value=str(calibration_file))], **common)
     if 'gait_manager' in args.nodes:
-        from .gait_manager_node import GaitManagerNode
+        from hexfft_bringup.gait.gait_manager_node import GaitManagerNode
 
         overrides = use_sim_time + [
             Parameter('total_steps', value=int(args.steps)),
@@ -194,9 +193,8 @@ def default_parameter_files():
 
 
 def _world_for(args):
+    from hexfft_bringup.sim.world import load_world_config
     from hexfft_cpg.config import config_path
-
-    from .world import load_world_config
 
     world = load_world_config(args.world or config_path('world.yaml')).world
     return world.with_overrides(period_m=args.spacing, width_m=args.hole_width,
@@ -334,7 +332,7 @@ class Graph:
         import rclpy
         from rclpy.context import Context
 
-        from .run_monitor import RunMonitor
+        from hexfft_bringup.run_monitor import RunMonitor
 
         args = self.args
         ensure_local_discovery()
@@ -342,17 +340,16 @@ class Graph:
             if args.robot != 'fake':
                 raise ValueError('--robot hexa needs --calibration FILE (python -m '
                                  'hexfft_perception.calibrate on a photograph of the board)')
-            from .calibration_loop import calibrate_fake_robot_camera
+            from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
 
             self.calibration_file = calibrate_fake_robot_camera(
                 noise=not args.no_noise, world_file=args.world,
                 log=lambda t: print(f'hexfft: {t}'))
         initial_q = None
         if 'fake_robot' in args.nodes:
+            from hexfft_bringup.sim.calibration_loop import controller_config_from_file
             from hexfft_cpg.controller import GaitController
             from hexfft_cpg.kinematics import load_hexa_model
-
-            from .calibration_loop import controller_config_from_file
 
             initial_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
         self.context = Context()
@@ -457,7 +454,7 @@ def main(argv=None):
     args = parse_args(argv)
     ensure_local_discovery()
     if args.offline:
-        from .offline_demo import run
+        from hexfft_bringup.tools.offline_demo import run
 
         summary = run(period_m=args.spacing or 0.095, steps=args.steps)
         status = 0

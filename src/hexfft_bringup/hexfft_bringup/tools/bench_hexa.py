@@ -1,8 +1,8 @@
 """Benchmark of the HEXA bridge's two latencies, through the fake HEXA peer on loopback.
 
-Run ``python -m hexfft_bringup.bench_hexa [--commands N] [--frames N]``. It starts the fake peer
-(127.0.0.1, ephemeral port) and the bridge node in this process, then measures on one monotonic
-clock:
+Run ``python -m hexfft_bringup.tools.bench_hexa [--commands N] [--frames N]``. It starts the fake
+peer (127.0.0.1, ephemeral port) and the bridge node in this process, then measures on one
+monotonic clock:
 
 1. **joint command received -> frame on the wire**: from the bridge's ``joint_commands``
    callback entry to the peer's WebSocket receive of the resulting frame (median, p95; target
@@ -32,7 +32,7 @@ def _stats(samples_ms):
 
 
 def _test_jpeg(width, height, quality, seed=0):
-    from hexfft_bringup.simulation import build_simulation
+    from hexfft_bringup.sim.simulation import build_simulation
 
     sim = build_simulation(noise=False)
     image = cv2.resize(sim.image(), (width, height), interpolation=cv2.INTER_LINEAR)
@@ -55,15 +55,14 @@ def main(argv=None):
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
+    import hexfft_bringup.hexa.protocol as proto
+    from hexfft_bringup.hexa.bridge import Secret
+    from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
+    from hexfft_bringup.hexa.fake_peer import FakeHexaPeer, PeerConfig
+    from hexfft_bringup.sim.fake_robot import FakeRobotConfig, standing_posture
     from hexfft_interfaces import topics
     from hexfft_interfaces.joints import joint_state_from_array
     from hexfft_interfaces.ros import create_publisher, create_subscription
-
-    from . import hexa_protocol as proto
-    from .fake_hexa_peer import FakeHexaPeer, PeerConfig
-    from .fake_robot import FakeRobotConfig, standing_posture
-    from .hexa_bridge import Secret
-    from .hexa_bridge_node import HexaBridgeNode
 
     width, height = 1280, 720
     jpeg = _test_jpeg(width, height, args.quality)

@@ -1,9 +1,9 @@
 """The fake HEXA: servos, kinematics, ground contact, body motion and footfall judging (pure).
 
-No rclpy here: :mod:`hexfft_bringup.fake_robot_node` wraps this core. The simulation is
+No rclpy here: :mod:`hexfft_bringup.sim.fake_robot_node` wraps this core. The simulation is
 quasi-static and kinematic, stepped at a fixed physics step:
 
-1. **Servos** (:class:`~hexfft_bringup.servo.ServoBank`): each joint follows its command with a
+1. **Servos** (:class:`~hexfft_bringup.sim.servo.ServoBank`): each joint follows its command with a
    first-order lag and a slew-rate limit.
 2. **Kinematics**: the real HEXA model's forward kinematics gives the feet in ``base_link``.
 3. **Contact**: a foot that is not in contact touches down when it reaches the ground (z <= 0
@@ -31,11 +31,10 @@ import math
 
 import numpy as np
 
+from hexfft_bringup.sim import rigid
+from hexfft_bringup.sim.servo import ServoBank
+from hexfft_bringup.sim.world import NoiseConfig, StartPose
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS
-
-from . import rigid
-from .servo import ServoBank
-from .world import NoiseConfig, StartPose
 
 NUM_LEGS = 6
 FRONT_LEGS = (0, 1)
@@ -108,15 +107,15 @@ class FakeRobot:
     forward_kinematics : callable
         ``forward_kinematics(q) -> feet``: joint angles (6, 3) rad -> foot contact points
         (6, 3) m in ``base_link`` (``hexfft_cpg.kinematics.HexaModel.forward_kinematics``).
-    world : hexfft_bringup.world.HoleWorld
+    world : hexfft_bringup.sim.world.HoleWorld
         The ground.
     initial_q : array_like, shape (6, 3)
         Joint angles (rad) of the standing posture the robot starts in; also the first command.
     config : FakeRobotConfig, optional
-    noise : hexfft_bringup.world.NoiseConfig, optional
+    noise : hexfft_bringup.sim.world.NoiseConfig, optional
         Foot slip, servo spread and joint measurement noise are used here (camera noise is
         the camera's).
-    start : hexfft_bringup.world.StartPose, optional
+    start : hexfft_bringup.sim.world.StartPose, optional
         Where the robot starts: by default its front feet in the centre of the gap before the
         first hole.
     joint_lower_rad, joint_upper_rad : array_like, shape (6, 3), optional
@@ -175,7 +174,7 @@ class FakeRobot:
         Parameters
         ----------
         model : hexfft_cpg.kinematics.HexaModel
-        world : hexfft_bringup.world.HoleWorld
+        world : hexfft_bringup.sim.world.HoleWorld
         initial_q : array_like, shape (6, 3), optional
             Starting posture (rad); :func:`standing_posture` of the model by default.
         **kwargs

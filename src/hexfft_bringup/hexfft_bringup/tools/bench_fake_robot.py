@@ -3,7 +3,7 @@
 Prints the real-time factor (simulated seconds per wall second) of the pure core standing and
 walking a tripod gait, and the camera's cost per frame, all measured in the same run:
 
-    python -m hexfft_bringup.fake_robot_bench [--seconds 10]
+    python -m hexfft_bringup.tools.bench_fake_robot [--seconds 10]
 
 The walking load is a joint trajectory solved beforehand with the HEXA model's inverse
 kinematics (stance feet straight back, swing on a half-sine), so the timing is the simulation's
@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from .simulation import build_simulation
-from .world import StartPose
+from hexfft_bringup.sim.simulation import build_simulation
+from hexfft_bringup.sim.world import StartPose
 
 TICK_S = 0.01
 

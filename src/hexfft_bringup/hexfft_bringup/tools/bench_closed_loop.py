@@ -1,9 +1,9 @@
 """Closed-loop sweep: unsafe footfalls closed loop vs open loop across hole periods.
 
-``python -m hexfft_bringup.bench_closed_loop [--spacings 0.09 0.10 ...] [--steps 50]`` runs the
-whole graph with the fake robot (noise on) once closed loop and once open loop (the paper's
-fixed 10 cm step) per period, on a uniform field of ``steps + 30`` holes, each on a fresh graph,
-and prints the table:
+``python -m hexfft_bringup.tools.bench_closed_loop [--spacings 0.09 0.10 ...] [--steps 50]``
+runs the whole graph with the fake robot (noise on) once closed loop and once open loop (the
+paper's fixed 10 cm step) per period, on a uniform field of ``steps + 30`` holes, each on a
+fresh graph, and prints the table:
 spacing, unsafe footfalls closed/open, least margin, mean estimate error, mean and median
 photograph pause (robot time; the mean includes the first plan on the field, seconds long).
 """
@@ -13,10 +13,9 @@ import os
 import statistics
 import sys
 
+from hexfft_bringup.run import Graph, parse_args
 from hexfft_interfaces import ensure_local_discovery
 from hexfft_interfaces.network import reserve_domain_id
-
-from .run import Graph, parse_args
 
 
 def run_once(argv, wall_timeout_s):

@@ -125,6 +125,7 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     """
     import yaml
 
+    from hexfft_bringup.sim.simulation import build_simulation
     from hexfft_cpg.controller import GaitController
     from hexfft_cpg.kinematics import load_hexa_model
     from hexfft_perception import render
@@ -134,8 +135,6 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
         calibrate_birdseye,
         find_board_corners,
     )
-
-    from .simulation import build_simulation
 
     log = log or (lambda text: None)
     world_path = pathlib.Path(world_file) if world_file else config_path('world.yaml')

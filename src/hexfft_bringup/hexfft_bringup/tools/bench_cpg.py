@@ -1,4 +1,4 @@
-"""``python -m hexfft_cpg.bench``: timing of cpg_node's 100 Hz joint commands.
+"""``python -m hexfft_bringup.tools.bench_cpg``: timing of cpg_node's 100 Hz joint commands.
 
 Prints, per configuration (each in its own rclpy Context on loopback, spun with
 :class:`hexfft_interfaces.ros.ExecutorSet`, one thread per callback group):
@@ -140,7 +140,7 @@ class _BareTimerNode:
         if thread_priority is None:
             node.create_timer(0.01, tick, callback_group=MutuallyExclusiveCallbackGroup())
         else:
-            from .ticker import DeadlineTicker
+            from hexfft_cpg.ticker import DeadlineTicker
 
             node.bench_ticker = DeadlineTicker(0.01, tick, priority=thread_priority,
                                                name='bench_tick').start()
@@ -206,13 +206,13 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
         if name == 'bare':
             subject = _BareTimerNode.make(context)
         elif name == 'bare-thread':
-            from .cpg_node import _PARAMETERS
+            from hexfft_cpg.cpg_node import _PARAMETERS
 
             default_priority = _PARAMETERS['tick_thread_priority'][1]
             subject = _BareTimerNode.make(context, thread_priority=(
                 default_priority if tick_priority is None else int(tick_priority)))
         else:
-            from .cpg_node import CpgNode
+            from hexfft_cpg.cpg_node import CpgNode
 
             overrides = [] if tick_priority is None else [
                 Parameter('tick_thread_priority', value=int(tick_priority))]
@@ -348,7 +348,7 @@ def format_table(results):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog='python -m hexfft_cpg.bench',
+    parser = argparse.ArgumentParser(prog='python -m hexfft_bringup.tools.bench_cpg',
                                      description=__doc__.splitlines()[0])
     parser.add_argument('--seconds', type=float, default=30.0,
                         help='measured seconds per configuration (default 30)')
@@ -387,7 +387,8 @@ def main(argv=None):
     cv2.setNumThreads(1)
     domain_id, _lock = reserve_domain_id(os.getpid() + 101)
     names = args.only or list(CONFIGURATIONS)
-    print(f'hexfft_cpg.bench: {args.seconds:g} s per configuration, ROS_DOMAIN_ID {domain_id}, '
+    print(f'hexfft_bringup.tools.bench_cpg: {args.seconds:g} s per configuration, '
+          f'ROS_DOMAIN_ID {domain_id}, '
           f'loadavg {_loadavg()}', flush=True)
     results = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -4,8 +4,8 @@ Subscribes ``joint_commands`` and ``gait_command``; publishes ``joint_states`` (
 ``camera/image_raw`` + ``camera/camera_info`` (JPEG frames from the robot, intrinsics from
 ``config/camera.yaml``) and ``robot/link_state`` (``up``, ``down``, ``connecting``, ``held``;
 latched).
-The decisions are :class:`hexfft_bringup.hexa_bridge.HexaBridge`'s; the WebSocket client is
-:class:`hexfft_bringup.hexa_link.HexaLink` (its own thread); JPEG decoding runs in a camera
+The decisions are :class:`hexfft_bringup.hexa.bridge.HexaBridge`'s; the WebSocket client is
+:class:`hexfft_bringup.hexa.link.HexaLink` (its own thread); JPEG decoding runs in a camera
 worker thread (newest frame wins), so neither blocks the joint stream.
 
 Stop and resume: ``stop`` on ``gait_command`` sends an immediate hold and ignores joint commands
@@ -14,7 +14,7 @@ After a reconnect, and after a hold mid-walk (the watchdog: no joint command for
 hold the robot reports), the bridge holds the same way: it never resumes walking by itself, and
 ``robot/link_state`` says ``held`` until the resume, so the gait manager stops the walk.
 
-Run: ``HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa_bridge_node --ros-args
+Run: ``HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa.bridge_node --ros-args
 --params-file config/hexa_bridge.yaml -p url:=ws://127.0.0.1:7590/hexfft``
 """
 
@@ -32,18 +32,24 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 
+import hexfft_bringup.hexa.protocol as proto
+from hexfft_bringup.hexa.bridge import (
+    TOKEN_ENV,
+    Backoff,
+    BridgeConfig,
+    HexaBridge,
+    JointMapper,
+    load_token,
+)
+from hexfft_bringup.hexa.clock_sync import ClockSync
+from hexfft_bringup.hexa.link import HexaLink, LinkHandlers
+from hexfft_bringup.sim.fake_robot import standing_posture
 from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_interfaces import GaitCommand, frames, topics
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_perception.camera import load_camera_config
-
-from . import hexa_protocol as proto
-from .fake_robot import standing_posture
-from .hexa_bridge import TOKEN_ENV, Backoff, BridgeConfig, HexaBridge, JointMapper, load_token
-from .hexa_clock import ClockSync
-from .hexa_link import HexaLink, LinkHandlers
 
 _PARAMETERS = {
     'url': f'ws://127.0.0.1:{proto.DEFAULT_PORT}{proto.DEFAULT_PATH}',
@@ -130,8 +136,8 @@ class HexaBridgeNode(Node, LinkHandlers):
 
     Attributes
     ----------
-    bridge : hexfft_bringup.hexa_bridge.HexaBridge
-    link : hexfft_bringup.hexa_link.HexaLink
+    bridge : hexfft_bringup.hexa.bridge.HexaBridge
+    link : hexfft_bringup.hexa.link.HexaLink
     link_state : str
         Last published link state.
     command_receipts : collections.deque of (int, int)
@@ -144,7 +150,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         the capture time the frame carried (skill clock, s), the stamp it got (ROS time, ns),
         the bound on the clock-sync error behind that stamp (s; None for an arrival stamp) and
         when it arrived (monotonic ns).
-    clock_sync : hexfft_bringup.hexa_clock.ClockSync
+    clock_sync : hexfft_bringup.hexa.clock_sync.ClockSync
         Offset of the skill's clock (bridge monotonic clock); reset at every session.
     """
 
@@ -204,7 +210,7 @@ class HexaBridgeNode(Node, LinkHandlers):
             return value
 
         self._url = str(p['url'])
-        from .hexa_link import validate_url
+        from hexfft_bringup.hexa.link import validate_url
         validate_url(self._url)
         token_file = str(p['token_file'])
         env_var = str(p['token_env'])

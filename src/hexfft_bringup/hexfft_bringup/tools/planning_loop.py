@@ -1,6 +1,6 @@
 """The closed loop without ROS and without rendering, for planner work (no rclpy).
 
-``python -m hexfft_bringup.planning_loop --spacing 0.105 --steps 50`` walks the fake robot's
+``python -m hexfft_bringup.tools.planning_loop --spacing 0.105 --steps 50`` walks the fake robot's
 physics (servos, FK, stance-foot body fit, slip noise, footfall judging; ``config/world.yaml``)
 with the CPG controller (``config/cpg.yaml``), the gait manager and the footfall planner built
 exactly as ``gait_manager_node`` builds them (``config/gait_manager.yaml``). Only perception is
@@ -29,22 +29,21 @@ import sys
 import numpy as np
 import yaml
 
-from hexfft_cpg.config import config_path
-from hexfft_cpg.controller import StrokeRequest
-from hexfft_interfaces.gait import GaitCommand
-
-from .calibration_loop import pose_region
-from .footfall_planner import HolesObservation
-from .gait_manager import Estimate, GaitManager, Phase
-from .planning_process import PlanningProcess
-from .rigid import rotation_from_rpy
-from .simulation import build_simulation
-from .step_planning import (
+from hexfft_bringup.gait.footfall_planner import HolesObservation
+from hexfft_bringup.gait.gait_manager import Estimate, GaitManager, Phase
+from hexfft_bringup.gait.planning_process import PlanningProcess
+from hexfft_bringup.gait.step_planning import (
     GAIT_MANAGER_PARAMETERS,
     build_planner,
     build_twin,
     manager_config,
 )
+from hexfft_bringup.sim.calibration_loop import pose_region
+from hexfft_bringup.sim.rigid import rotation_from_rpy
+from hexfft_bringup.sim.simulation import build_simulation
+from hexfft_cpg.config import config_path
+from hexfft_cpg.controller import StrokeRequest
+from hexfft_interfaces.gait import GaitCommand
 
 DT_S = 0.01             # CPG tick (s)
 CAMERA_RATE_HZ = 15.0   # the fake robot's camera rate
@@ -221,12 +220,11 @@ class _CameraPerception:
     """The rendered camera and the real pipeline in place of the perception node."""
 
     def __init__(self, sim):
+        from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
         from hexfft_cpg.config import node_parameters
         from hexfft_perception.birdseye import load_calibration
         from hexfft_perception.pipeline import HolePipeline, PipelineConfig
         from hexfft_perception.segmentation import SegmentationConfig
-
-        from .calibration_loop import calibrate_fake_robot_camera
 
         self._sim = sim
         # The perception node's own settings (config/perception.yaml).

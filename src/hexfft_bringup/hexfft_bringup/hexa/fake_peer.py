@@ -10,8 +10,8 @@ and the clock-sync replies of protocol revision 1.1, all on the skill's own mono
 (:meth:`FakeHexaPeer.robot_clock`, the peer's ``time.monotonic()`` plus
 :attr:`PeerConfig.clock_offset_s`, so a test can give the robot a clock of its own).
 
-The robot is :class:`hexfft_bringup.fake_robot.FakeRobot` on the hole world
-(:func:`hexfft_bringup.simulation.build_simulation`): the joints it is sent drive the same
+The robot is :class:`hexfft_bringup.sim.fake_robot.FakeRobot` on the hole world
+(:func:`hexfft_bringup.sim.simulation.build_simulation`): the joints it is sent drive the same
 kinematics, contact and footfall judging as the fake robot node, and the camera frames are
 rendered from the simulated body pose by the perception package's renderer.
 
@@ -19,7 +19,7 @@ Faults for tests and demos: :meth:`FakeHexaPeer.drop_link`, ``delay_s``, ``refus
 :meth:`FakeHexaPeer.send_corrupt`, :meth:`FakeHexaPeer.send_oversized`,
 :meth:`FakeHexaPeer.send_out_of_schema`, :meth:`FakeHexaPeer.send_raw`.
 
-Run: ``python -m hexfft_bringup.fake_hexa_peer --port 7590`` (token from ``HEXFFT_HEXA_TOKEN``
+Run: ``python -m hexfft_bringup.hexa.fake_peer --port 7590`` (token from ``HEXFFT_HEXA_TOKEN``
 or ``--token-file``; binds 127.0.0.1 unless ``--host`` says otherwise).
 """
 
@@ -44,10 +44,10 @@ import websockets
 from websockets.asyncio.server import serve
 from websockets.exceptions import ConnectionClosed
 
-from . import hexa_protocol as proto
-from .fake_robot import FakeRobotConfig
-from .hexa_bridge import TOKEN_ENV, JointMapper, Secret, load_token
-from .simulation import build_simulation
+import hexfft_bringup.hexa.protocol as proto
+from hexfft_bringup.hexa.bridge import TOKEN_ENV, JointMapper, Secret, load_token
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+from hexfft_bringup.sim.simulation import build_simulation
 
 
 @dataclasses.dataclass(frozen=True)
@@ -155,17 +155,17 @@ class FakeHexaPeer:
     token : Secret
         The shared secret clients must present.
     config : PeerConfig, optional
-    simulation : hexfft_bringup.simulation.Simulation, optional
+    simulation : hexfft_bringup.sim.simulation.Simulation, optional
         Robot, camera and world; :func:`build_simulation` with ``simulation_kwargs`` when None.
-    robot_config : hexfft_bringup.fake_robot.FakeRobotConfig, optional
+    robot_config : hexfft_bringup.sim.fake_robot.FakeRobotConfig, optional
         Passed to :func:`build_simulation` when it builds the simulation.
     **simulation_kwargs
         More arguments of :func:`build_simulation` (``noise``, ``camera_file`` ...).
 
     Attributes
     ----------
-    simulation : hexfft_bringup.simulation.Simulation
-    mapper : hexfft_bringup.hexa_bridge.JointMapper
+    simulation : hexfft_bringup.sim.simulation.Simulation
+    mapper : hexfft_bringup.hexa.bridge.JointMapper
         Conversions with the model's offsets and signs (the skill's view is degrees only).
     counters : collections.Counter
         ``joint_frames``, ``holds`` ..., and one ``violation_<code>`` per rejected frame.
@@ -767,10 +767,9 @@ def _interrupt(signum, frame):
 def ready_posture(cpg_file=None):
     """The CPG controller's ready posture (6, 3) rad: where ``hexfft_bringup.run`` starts the
     fake robot, and where the bridge's start-up move goes."""
+    from hexfft_bringup.sim.calibration_loop import controller_config_from_file
     from hexfft_cpg.controller import GaitController
     from hexfft_cpg.kinematics import load_hexa_model
-
-    from .calibration_loop import controller_config_from_file
 
     return GaitController(load_hexa_model(), controller_config_from_file(cpg_file)).ready_q
 

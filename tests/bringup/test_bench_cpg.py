@@ -1,4 +1,5 @@
-"""Smoke test of ``python -m hexfft_cpg.bench``: it runs and prints its table (no timing)."""
+"""Smoke test of ``python -m hexfft_bringup.tools.bench_cpg``: it runs and prints its table (no
+timing)."""
 
 import math
 import os
@@ -7,7 +8,7 @@ import sys
 
 import pytest
 
-from hexfft_cpg.bench import CONFIGURATIONS, format_table, interval_stats
+from hexfft_bringup.tools.bench_cpg import CONFIGURATIONS, format_table, interval_stats
 
 pytestmark = pytest.mark.ros
 
@@ -22,7 +23,8 @@ def test_interval_stats_of_an_even_stream():
 
 
 def test_bench_runs_every_configuration_and_prints_the_table():
-    proc = subprocess.run([sys.executable, '-m', 'hexfft_cpg.bench', '--seconds', '1'],
+    proc = subprocess.run([sys.executable, '-m', 'hexfft_bringup.tools.bench_cpg',
+                           '--seconds', '1'],
                           capture_output=True, text=True, timeout=240, env=dict(os.environ))
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = proc.stdout

@@ -5,7 +5,7 @@
 :meth:`HexaLink.send` from any thread and passes every validated robot message to its handlers.
 Bad frames from the robot (corrupt, oversized, out of schema) are dropped and counted; the link
 stays up. A link that fails, or a robot that stays silent for ``link_timeout_s``, is closed and
-reopened after a :class:`~hexfft_bringup.hexa_bridge.Backoff` delay. A refused token is final:
+reopened after a :class:`~hexfft_bringup.hexa.bridge.Backoff` delay. A refused token is final:
 retrying the same secret cannot help, so the link stops and says so.
 
 Handlers run in the link thread and must be quick (the node hands camera frames to a worker).
@@ -23,8 +23,8 @@ from websockets.asyncio.client import connect as _ws_connect
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidURI
 from websockets.uri import parse_uri
 
-from . import hexa_protocol as proto
-from .hexa_bridge import Backoff, Secret
+import hexfft_bringup.hexa.protocol as proto
+from hexfft_bringup.hexa.bridge import Backoff, Secret
 
 UP = 'up'
 DOWN = 'down'
@@ -89,7 +89,7 @@ class LinkHandlers:
         """A validated ``error``, ``joint_state`` or ``held`` message."""
 
     def on_camera_frame(self, frame, received_ns):
-        """A framed JPEG (:class:`~hexfft_bringup.hexa_protocol.CameraFrame`)."""
+        """A framed JPEG (:class:`~hexfft_bringup.hexa.protocol.CameraFrame`)."""
 
     def on_dropped(self, code, detail):
         """A robot frame was dropped (``code`` from :data:`hexa_protocol.ERROR_CODES`)."""

@@ -22,7 +22,7 @@ import traceback
 
 import numpy as np
 
-from .step_planning import build_planner, build_twin
+from hexfft_bringup.gait.step_planning import build_planner, build_twin
 
 
 def _serve(conn, parameters):

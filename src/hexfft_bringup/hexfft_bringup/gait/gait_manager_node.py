@@ -1,6 +1,6 @@
 """gait_manager_node: sequences photograph, estimate, step length and walk (thin ROS wrapper).
 
-All decisions are in :mod:`hexfft_bringup.gait_manager`; this node converts messages at the
+All decisions are in :mod:`hexfft_bringup.gait.gait_manager`; this node converts messages at the
 boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes its actions.
 """
 
@@ -14,22 +14,21 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, String
 
-from hexfft_interfaces import topics
-from hexfft_interfaces.holes import pose_array_to_holes
-from hexfft_interfaces.joints import array_from_joint_state
-from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
-from hexfft_interfaces.stamps import stamp_to_seconds
-
-from .footfall_planner import HolesObservation
-from .gait_manager import Estimate, GaitManager, Phase, state_line_phase
-from .planning_process import PlanningProcess
-from .step_planning import (
+from hexfft_bringup.gait.footfall_planner import HolesObservation
+from hexfft_bringup.gait.gait_manager import Estimate, GaitManager, Phase, state_line_phase
+from hexfft_bringup.gait.planning_process import PlanningProcess
+from hexfft_bringup.gait.step_planning import (
     GAIT_MANAGER_PARAMETERS,
     build_planner,
     build_twin,
     describe_plan,
     manager_config,
 )
+from hexfft_interfaces import topics
+from hexfft_interfaces.holes import pose_array_to_holes
+from hexfft_interfaces.joints import array_from_joint_state
+from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
+from hexfft_interfaces.stamps import stamp_to_seconds
 
 _PARAMETERS = GAIT_MANAGER_PARAMETERS
 

@@ -15,10 +15,9 @@ import math
 
 import numpy as np
 
+from hexfft_bringup.sim.world import HoleWorld
 from hexfft_perception import render
 from hexfft_perception.camera import CameraIntrinsics
-
-from .world import HoleWorld
 
 # Optical axes in a body-like camera frame (x forward, y left, z up): x_opt = -y, y_opt = -z,
 # z_opt = +x (hexfft_perception.camera.camera_pose uses the same matrix).

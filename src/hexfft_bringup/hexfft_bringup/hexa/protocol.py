@@ -1,7 +1,7 @@
 """The hexfft <-> HEXA wire protocol, version 1: schemas, builders, validation (pure, no I/O).
 
 The bridge (ROS side, WebSocket client) and the robot-side skill (WebSocket server on HEXA, or
-:mod:`hexfft_bringup.fake_hexa_peer`) exchange
+:mod:`hexfft_bringup.hexa.fake_peer`) exchange
 
 - **text messages**: one UTF-8 JSON object per WebSocket text message, with a ``type`` field;
 - **binary messages**: camera frames, a 16-byte header (:data:`CAMERA_MAGIC`, ``seq`` as
@@ -11,7 +11,7 @@ Clock (revision 1.1): every robot time (``t`` of camera frames and ``joint_state
 ``t2`` of ``time_sync_reply``) is read from one monotonic clock of the skill. A skill that lists
 :data:`FEATURE_TIME_SYNC` in its ``welcome`` answers the bridge's ``time_sync`` pings, so the
 bridge can map the capture time of each camera frame onto its own clock
-(:mod:`hexfft_bringup.hexa_clock`).
+(:mod:`hexfft_bringup.hexa.clock_sync`).
 
 Joint arrays on the wire are always in **HEXA order and units**: ``deg[leg][joint]`` with HEXA leg
 numbers 0..5 (0 = left-front, 1 = right-front, 2 = right-middle, 3 = right-rear, 4 = left-rear,

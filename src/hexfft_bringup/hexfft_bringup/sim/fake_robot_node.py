@@ -1,6 +1,6 @@
 """fake_robot_node: the simulated HEXA on ROS topics (thin wrapper of the pure core).
 
-Subscribes ``joint_commands``; steps :class:`hexfft_bringup.fake_robot.FakeRobot` on a timer;
+Subscribes ``joint_commands``; steps :class:`hexfft_bringup.sim.fake_robot.FakeRobot` on a timer;
 publishes ``joint_states`` (measured), ``body_pose`` (``world`` frame), ``footfalls`` (one
 message per instant with touchdowns), ``camera/image_raw`` + ``camera/camera_info`` and,
 optionally, ``/clock``.
@@ -15,7 +15,8 @@ Time
   than real time (as fast as the machine allows). Every other node then runs with
   ``use_sim_time: true``; this node must not (it would wait for its own clock).
 
-Run: ``python -m hexfft_bringup.fake_robot_node --ros-args --params-file config/fake_robot.yaml``
+Run: ``python -m hexfft_bringup.sim.fake_robot_node --ros-args --params-file
+config/fake_robot.yaml``
 """
 
 import math
@@ -25,15 +26,14 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_interfaces import frames, topics
 from hexfft_interfaces.footfalls import footfalls_to_msg
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import seconds_to_stamp
-
-from .fake_robot import FakeRobotConfig
-from .simulation import build_simulation
 
 _PARAMETERS = {
     'world_file': '',
@@ -76,7 +76,7 @@ class FakeRobotNode(Node):
 
     Attributes
     ----------
-    simulation : hexfft_bringup.simulation.Simulation
+    simulation : hexfft_bringup.sim.simulation.Simulation
         The pure simulation (robot, camera, world); its ``robot`` holds the footfall log and
         the body path for summaries and plots.
     """

@@ -3,7 +3,7 @@
 :class:`JointMapper` turns canonical joint angles (6, 3) rad into HEXA servo degrees in HEXA
 leg order and clamps them to HEXA's ranges. :class:`HexaBridge` decides, for every event (a
 joint command, a timer tick, a stop, the link going up or down, robot feedback), which protocol
-messages (:mod:`hexfft_bringup.hexa_protocol`) go to the robot. It owns every safety rule:
+messages (:mod:`hexfft_bringup.hexa.protocol`) go to the robot. It owns every safety rule:
 
 - **ranges**: every joint frame is clamped to HEXA's ranges (minus a margin), last of all;
 - **slew**: no joint moves faster than ``max_speed_deg_s`` between two frames;
@@ -33,9 +33,8 @@ import stat
 
 import numpy as np
 
+import hexfft_bringup.hexa.protocol as proto
 from hexfft_interfaces.joints import HEXA_LEG_INDEX
-
-from . import hexa_protocol as proto
 
 NUM_LEGS = 6
 
@@ -453,7 +452,7 @@ class HexaBridge:
     def time_sync_seq(self, now):
         """Sequence number for a ``time_sync`` ping sent now, or None while disconnected.
 
-        The ping is stamped when it leaves (:mod:`hexfft_bringup.hexa_clock`), so the caller
+        The ping is stamped when it leaves (:mod:`hexfft_bringup.hexa.clock_sync`), so the caller
         builds it; it shares the sequence counter and, like any message, feeds the skill's
         watchdog (no heartbeat is due after it).
         """

@@ -1,6 +1,6 @@
 """How much of a commanded turn the fake robot walks (no rclpy).
 
-``python -m hexfft_bringup.turn_response [--steps 0.095 0.11 0.13] [--turns 0.5 1 2]`` walks
+``python -m hexfft_bringup.tools.turn_response [--steps 0.095 0.11 0.13] [--turns 0.5 1 2]`` walks
 the CPG controller (``config/cpg.yaml``) on the fake robot without noise, short of the holes,
 and prints, per step length and turn per step, the body's yaw per step after the first
 turning step, and its ratio to the turn asked for.
@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from .simulation import build_simulation
-from .world import StartPose
+from hexfft_bringup.sim.simulation import build_simulation
+from hexfft_bringup.sim.world import StartPose
 
 DT_S = 0.01  # CPG tick (s)
 
@@ -45,10 +45,9 @@ def turn_response(step_length_m, turn_rad, steps=4, controller=None):
     float
         Mean body yaw per measured step (rad).
     """
+    from hexfft_bringup.sim.calibration_loop import controller_config_from_file
     from hexfft_cpg.controller import GaitController
     from hexfft_cpg.kinematics import load_hexa_model
-
-    from .calibration_loop import controller_config_from_file
 
     if steps < 1:
         raise ValueError(f'steps must be >= 1, got {steps}')

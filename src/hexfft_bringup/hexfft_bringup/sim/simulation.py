@@ -10,14 +10,13 @@ photograph posture's body pitch tilts it.
 
 import dataclasses
 
+from hexfft_bringup.sim.fake_camera import FakeCamera, mount_from_body
+from hexfft_bringup.sim.fake_robot import FakeRobot, FakeRobotConfig, standing_posture
+from hexfft_bringup.sim.world import load_world_config
 from hexfft_cpg.config import config_path
 from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_perception.camera import load_camera_config
 from hexfft_perception.render import Effects
-
-from .fake_camera import FakeCamera, mount_from_body
-from .fake_robot import FakeRobot, FakeRobotConfig, standing_posture
-from .world import load_world_config
 
 
 @dataclasses.dataclass
@@ -40,7 +39,7 @@ class Simulation:
 
     @property
     def world(self):
-        """The hole world (:class:`~hexfft_bringup.world.HoleWorld`)."""
+        """The hole world (:class:`~hexfft_bringup.sim.world.HoleWorld`)."""
         return self.robot.world
 
     def image(self):
@@ -49,7 +48,7 @@ class Simulation:
 
 
 def camera_effects(noise):
-    """The renderer's image degradations for a :class:`~hexfft_bringup.world.NoiseConfig`."""
+    """The renderer's image degradations for a :class:`~hexfft_bringup.sim.world.NoiseConfig`."""
     return Effects(blur_sigma=noise.camera_blur_sigma_px, noise_sigma=noise.camera_noise_sigma,
                    jpeg_quality=noise.camera_jpeg_quality or None)
 
@@ -69,14 +68,14 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
         Replace every segment's period (uniform field) and/or every hole's width (m).
     holes_override : int, optional
         Make the field one uniform segment of this many holes (see
-        :meth:`hexfft_bringup.world.HoleWorld.with_overrides`).
+        :meth:`hexfft_bringup.sim.world.HoleWorld.with_overrides`).
     noise : bool
         False turns off every noise and calibration error of the world file.
     seed : int, optional
         Replaces the world file's seed.
     initial_q : array_like, shape (6, 3), optional
         Starting posture (rad); the model's standing posture by default.
-    start : hexfft_bringup.world.StartPose, optional
+    start : hexfft_bringup.sim.world.StartPose, optional
         Replaces the world file's start pose.
 
     Returns
