@@ -58,73 +58,23 @@ import time
 
 import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import String, UInt32
 
 from hexfft_interfaces import GaitCommand, topics
 from hexfft_interfaces.joints import joint_state_from_array
+from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
 from .controller import PHOTOGRAPH, ControllerConfig, GaitController, StrokeRequest
+from .cpg_parameters import CONTROLLER_FIELDS, SCHEMA
 from .kinematics import load_hexa_model
 from .ticker import DeadlineTicker
 
-# parameter name -> (ControllerConfig field or None, default, description)
-_DEFAULTS = ControllerConfig()
-_PARAMETERS = {
-    'rate_hz': ('rate_hz', _DEFAULTS.rate_hz, 'timer and integration rate (Hz)'),
-    'gait': ('gait', _DEFAULTS.gait, 'tripod, wave or ripple'),
-    'omega': ('omega', _DEFAULTS.omega, 'gait angular frequency (rad/s); 2 pi = 1 cycle/s'),
-    'b': ('b', _DEFAULTS.b, 'limit-cycle half-height (rad, Eq. 15)'),
-    'd': ('d', _DEFAULTS.d, 'superellipse exponent (Eq. 11)'),
-    'gamma': ('gamma', _DEFAULTS.gamma, 'convergence rate to the limit cycle (Eq. 12)'),
-    'coupling_strength': ('coupling_strength', _DEFAULTS.coupling_strength,
-                          'lambda of Eq. 12'),
-    'equalise_periods': ('equalise_periods', _DEFAULTS.equalise_periods,
-                         'scale omega per leg so every leg has the same period'),
-    'network_a': ('network_a', _DEFAULTS.network_a,
-                  'common limit-cycle half-width of the oscillators (rad)'),
-    'lift_gain': ('lift_gain', _DEFAULTS.lift_gain, 'femur lift per rad of y - c_y in swing'),
-    'step_length_m': ('step_length', _DEFAULTS.step_length,
-                      'initial body advance per gait cycle (m)'),
-    'min_step_length_m': ('min_step_length', _DEFAULTS.min_step_length,
-                          'floor of the feasible step length range (m)'),
-    'min_leg_clearance_m': ('min_leg_clearance', _DEFAULTS.min_leg_clearance,
-                            'smallest distance between neighbouring legs (m)'),
-    'max_stroke_offset_m': ('max_stroke_offset', _DEFAULTS.max_stroke_offset,
-                            'largest accepted stroke offset of a leg (m)'),
-    'max_turn_per_step_rad': ('max_turn_per_step', _DEFAULTS.max_turn_per_step,
-                              'largest step_turn accepted (rad of yaw per gait cycle)'),
-    'start_time_s': ('start_time', _DEFAULTS.start_time,
-                     'each tripod step into and out of the ready posture (s)'),
-    'photograph_pitch_rad': ('photograph_pitch', _DEFAULTS.photograph_pitch,
-                             'nose-down body pitch of the photograph posture (rad)'),
-    'photograph_dz_m': ('photograph_dz', _DEFAULTS.photograph_dz,
-                        'body height change in the photograph posture (m)'),
-    'photograph_dx_m': ('photograph_dx', _DEFAULTS.photograph_dx,
-                        'body forward shift in the photograph posture (m)'),
-    'photograph_dy_m': ('photograph_dy', _DEFAULTS.photograph_dy,
-                        'body leftward shift in the photograph posture (m)'),
-    'photograph_roll_rad': ('photograph_roll', _DEFAULTS.photograph_roll,
-                            'body roll in the photograph posture (rad)'),
-    'photograph_yaw_rad': ('photograph_yaw', _DEFAULTS.photograph_yaw,
-                           'body yaw in the photograph posture (rad)'),
-    'photograph_time_s': ('photograph_time', _DEFAULTS.photograph_time,
-                          'duration of each photograph transition (s)'),
-    'walk_from_photograph': ('walk_from_photograph', _DEFAULTS.walk_from_photograph,
-                             'walk starts the step in the photograph posture and levels the '
-                             'body during it (false: return to the pause first)'),
-    'hexa_model_file': (None, '', 'HEXA model YAML (empty: config/hexa.yaml)'),
-    'status_period_s': (None, 1.0, 'period of cpg/status (s)'),
-    'warn_period_s': (None, 5.0, 'seconds between repeated warnings of one kind'),
-    'tick_thread_priority': (None, 10, 'SCHED_FIFO priority (1-99) of the tick thread, 0: '
-                                       'normal scheduling; needs CAP_SYS_NICE or an rtprio '
-                                       'limit, else the thread runs normally (warning)'),
-    'tick_spin_s': (None, 0.001, 'the tick thread wakes this long before each deadline and '
-                                 'spins to it holding the GIL (0: sleeps to the deadline)'),
-}
+# parameter name -> (ControllerConfig field or None, default, description), from the schema
+_PARAMETERS = {spec.name: (CONTROLLER_FIELDS.get(spec.name), spec.default,
+                           spec.full_description()) for spec in SCHEMA.specs}
 
 
 class CpgConfigError(ValueError):
@@ -148,9 +98,11 @@ class CpgNode(Node):
             For :class:`rclpy.node.Node` (``context``, ``parameter_overrides``, ...).
         """
         super().__init__('cpg_node', **kwargs)
-        for name, (_field, default, text) in _PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
-        self._controller, self._status_period, self._warn_period = self._read_parameters()
+        try:
+            values = SCHEMA.declare(self)
+        except ParameterError as exc:
+            raise CpgConfigError(str(exc)) from None
+        self._controller, self._status_period, self._warn_period = self._read_parameters(values)
         controller = self._controller
         self._period = controller.dt
         self._lock = threading.Lock()
@@ -189,7 +141,8 @@ class CpgNode(Node):
             self._timer_group = MutuallyExclusiveCallbackGroup()
             self._timer = self.create_timer(self._period, self._on_timer,
                                             callback_group=self._timer_group)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(SCHEMA.on_set_callback(
+            apply=self._apply_parameter, extra=self._check_use_sim_time))
         self._step_sub = create_subscription(self, topics.STEP_LENGTH, self._on_step_length,
                                              callback_group=self._input_group)
         self._offsets_sub = create_subscription(self, topics.STROKE_OFFSETS, self._on_offsets,
@@ -242,62 +195,31 @@ class CpgNode(Node):
         """``'thread'`` (deadline thread, system time) or ``'timer'`` (rclpy timer)."""
         return 'timer' if self._timer is not None else 'thread'
 
-    def _on_set_parameters(self, parameters):
-        for parameter in parameters:
-            if parameter.name == 'use_sim_time' and bool(parameter.value) != self._sim_time:
-                return SetParametersResult(
-                    successful=False,
-                    reason='cpg_node picks its tick source (thread or /clock timer) at start; '
-                           'restart it with the new use_sim_time')
-        return SetParametersResult(successful=True)
+    def _check_use_sim_time(self, parameter):
+        if parameter.name == 'use_sim_time' and bool(parameter.value) != self._sim_time:
+            return ('cpg_node picks its tick source (thread or /clock timer) at start; '
+                    'restart it with the new use_sim_time')
+        return None
+
+    def _apply_parameter(self, name, value):
+        """A live parameter (schema: ``read_only=False``) changed through ``ros2 param set``."""
+        if name == 'status_period_s':
+            self._status_period = value
+        self.get_logger().info(f'parameter {name} set to {value!r}')
 
     # -- parameters ---------------------------------------------------------------------------
 
-    def _read_parameters(self):
-        values = {name: self.get_parameter(name).value for name in _PARAMETERS}
-        fields = {}
-        for name, (field, default, _text) in _PARAMETERS.items():
-            if field is None:
-                continue
-            value = values[name]
-            if isinstance(default, bool):
-                if not isinstance(value, bool):
-                    raise CpgConfigError(f'parameter {name} must be true or false, got '
-                                         f'{value!r}')
-            elif isinstance(default, str):
-                if not isinstance(value, str):
-                    raise CpgConfigError(f'parameter {name} must be a string, got {value!r}')
-            elif isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise CpgConfigError(f'parameter {name} must be a number, got {value!r}')
-            else:
-                value = float(value)
-            fields[field] = value
-        for name in ('status_period_s', 'warn_period_s'):
-            value = values[name]
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                    not math.isfinite(value) or value <= 0:
-                raise CpgConfigError(f'parameter {name} must be a positive number of seconds, '
-                                     f'got {value!r}')
-        priority = values['tick_thread_priority']
-        if isinstance(priority, bool) or not isinstance(priority, int) or \
-                not 0 <= priority <= 99:
-            raise CpgConfigError(f'parameter tick_thread_priority must be an integer 0-99 '
-                                 f'(0: normal scheduling), got {priority!r}')
-        self._requested_priority = priority
-        spin = values['tick_spin_s']
-        if isinstance(spin, bool) or not isinstance(spin, (int, float)) or \
-                not math.isfinite(spin) or spin < 0:
-            raise CpgConfigError(f'parameter tick_spin_s must be a number of seconds >= 0 '
-                                 f'(0: no spin), got {spin!r}')
-        self._tick_spin_s = float(spin)
-        if not isinstance(values['hexa_model_file'], str):
-            raise CpgConfigError('parameter hexa_model_file must be a path string')
+    def _read_parameters(self, values):
+        """The controller and periods from the declared values (types and ranges were
+        checked by the schema; what spans several parameters is checked here)."""
+        fields = {CONTROLLER_FIELDS[name]: value for name, value in values.items()
+                  if name in CONTROLLER_FIELDS}
+        self._requested_priority = values['tick_thread_priority']
+        self._tick_spin_s = values['tick_spin_s']
         try:
             config = ControllerConfig(**fields)
         except ValueError as exc:
             raise CpgConfigError(f'{exc} (cpg_node parameters, config/cpg.yaml)') from None
-        if config.rate_hz > 1000.0:
-            raise CpgConfigError(f'parameter rate_hz must be <= 1000, got {config.rate_hz}')
         if self._tick_spin_s > 0.5 / config.rate_hz:
             raise CpgConfigError(f'parameter tick_spin_s ({self._tick_spin_s:g} s) must be at '
                                  f'most half the tick period ({0.5 / config.rate_hz:g} s)')
