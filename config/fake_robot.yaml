@@ -1,51 +1,59 @@
-# Parameters of hexfft_bringup's fake_robot node (ros__parameters form).
+# Parameters of hexfft_bringup.sim.fake_robot_node (fake_robot, ros__parameters form).
 # Run: python -m hexfft_bringup.sim.fake_robot_node --ros-args --params-file config/fake_robot.yaml
 # The hole world, the start pose and the noise are in config/world.yaml.
+# Generated from the schema: python -m hexfft_interfaces.parameters --write
+# (reference: docs/parameters.md).
 fake_robot:
   ros__parameters:
-    # Configuration files; '' = config/world.yaml, config/hexa.yaml, config/camera.yaml.
+    # world YAML ('': config/world.yaml)
     world_file: ""
+    # HEXA model YAML ('': config/hexa.yaml)
     hexa_model_file: ""
+    # camera YAML ('': config/camera.yaml)
     camera_file: ""
-    # World overrides (m); 0 keeps the world file. A period override makes the field uniform.
+    # hole period of one uniform field (0: the world file) [m]; >= 0
     override_hole_period_m: 0.0
+    # hole width (0: the world file) [m]; >= 0
     override_hole_width_m: 0.0
-    # > 0: the field becomes one uniform segment of this many holes (longer walks).
+    # holes of one uniform field (0: the world file); >= 0
     override_hole_count: 0
-    # false switches off every noise and calibration error of the world file.
+    # false switches off every noise and calibration error of the world file
     noise: true
-    # Random seed; -1 takes the world file's.
+    # random seed (-1: the world file's); >= -1
     seed: -1
-    # Simulation: fixed physics step, and simulated time advanced per timer tick (s).
+    # fixed physics step [s]; > 0
     physics_dt_s: 0.002
+    # simulated time advanced per timer tick (at least physics_dt_s) [s]; > 0
     update_period_s: 0.01
-    # Following the node clock, never advance more than this per tick (s).
+    # most simulated time advanced per tick when following the node clock [s]; > 0
     max_catch_up_s: 0.1
-    # Own simulated time: publish /clock and run real_time_factor times faster than real time.
-    # Every other node then needs use_sim_time: true (this one must keep it false).
+    # own simulated time and publish /clock (the other nodes then need use_sim_time true)
     publish_clock: false
+    # simulated seconds per wall second with publish_clock; > 0
     real_time_factor: 1.0
-    # Robot model: foot radius for footfall judging (m), servo lag (s) and slew limit (rad/s).
+    # foot radius for footfall judging [m]; > 0
     foot_radius_m: 0.01
+    # servo lag [s]; > 0
     servo_time_constant_s: 0.02
+    # servo slew limit [rad/s]; > 0
     servo_slew_rate_rad_s: 6.0
-    # Contact hysteresis (m): on the ground within touch_tolerance_m; a stance foot lifts off,
-    # and a new footfall is armed, once it is pulled release_height_m above its anchor.
+    # a foot this close to the ground touches it [m]; > 0
     touch_tolerance_m: 0.0001
+    # a stance foot lifts off (and a new footfall is armed) this far above its anchor [m]; > 0
     release_height_m: 0.0005
-    # A stance foot the legs strain more than this far (m) from where it stands slides
-    # (non-rigid stance commands); rigid stance motion never slides.
+    # a stance foot strained farther than this from where it stands slides [m]; > 0
     slide_threshold_m: 0.001
-    # Period of the body-path log kept for summaries and plots (s).
+    # period of the body-path log kept for summaries and plots [s]; > 0
     path_log_period_s: 0.02
-    # Camera: rendered at camera_rate_hz of simulated time, only while someone subscribes to
-    # camera/image_raw or camera/camera_info unless camera_always is true.
+    # render and publish camera frames; live
     camera_enabled: true
+    # camera frame rate in simulated time [Hz]; > 0
     camera_rate_hz: 15.0
+    # render frames with no subscriber too
     camera_always: false
+    # encoding of camera/image_raw; bgr8, rgb8
     camera_encoding: "bgr8"
-    # Seconds between repeated warnings of the same kind.
+    # time between repeated warnings of one kind [s]; > 0
     warn_period_s: 2.0
-    # Joint angles (rad, 18, canonical order) to start in; [0.0] = the core's standing posture.
-    # hexfft_bringup.run passes the CPG's ready posture so the first command drags no foot.
+    # 18 joint angles in canonical order to start in ([0.0]: the core's standing posture) [rad]
     initial_joint_positions: [0.0]

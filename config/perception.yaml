@@ -1,25 +1,30 @@
-# Parameters of hexfft_perception's perception_node (ros__parameters form).
+# Parameters of hexfft_perception.perception_node (perception_node, ros__parameters form).
 # Run: python -m hexfft_perception.perception_node --ros-args --params-file config/perception.yaml
+# Generated from the schema: python -m hexfft_interfaces.parameters --write
+# (reference: docs/parameters.md).
 perception_node:
   ros__parameters:
-    # Bird's-eye calibration from `python -m hexfft_perception.calibrate` (required).
+    # bird's-eye calibration YAML from python -m hexfft_perception.calibrate (required)
     calibration_file: "calibration.yaml"
-    # HSV bounds of the hole colour (OpenCV units: H 0..179, S and V 0..255); orange.
+    # lower HSV bound of the hole colour (OpenCV: H 0..179, S and V 0..255); 0 .. 255
     hsv_lower: [5, 100, 70]
+    # upper HSV bound of the hole colour; 0 .. 255
     hsv_upper: [25, 255, 255]
-    # Estimates below this confidence (0..1) are not published.
+    # estimates below this confidence are not published; 0 .. 1; live
     min_confidence: 0.5
-    # Frames processed per second at most; newer frames replace older ones while busy.
+    # most frames processed per second; newer frames replace older ones while busy [Hz]; > 0,
+    # <= 1000; live
     max_rate_hz: 10.0
-    # Period estimator: centres (default), fft, interp, argmax (the paper's).
+    # period estimator (argmax: the paper's); centres, fft, interp, argmax
     method: "centres"
-    # Pixels to metres: "calibration" (the calibration's scale) or "pinhole" (Eqs. 9-10).
+    # pixels to metres: the calibration's scale, or the pinhole model (Eqs. 9-10); calibration,
+    # pinhole
     metric: "calibration"
+    # focal length for metric pinhole [px]; > 0
     focal_px: 685.0
+    # camera to image-centre ground distance for metric pinhole [m]; > 0
     pinhole_distance_m: 0.257
-    # Seconds between repeated warnings of the same kind.
+    # time between repeated warnings of one kind [s]; > 0
     warn_period_s: 5.0
-    # Run the pipeline in one child process, off the GIL of a CPG in the same process: with it
-    # the CPG's 100 Hz keeps p99 10.0-10.1 ms beside 30 frames a second (in this process's
-    # thread: 10.0-11.0 ms); it adds 4-6 ms per frame. false: the pipeline runs in this process.
+    # run the pipeline in a child process, off this process's GIL (adds a few ms per frame)
     pipeline_process: true

@@ -40,6 +40,7 @@ import json
 import math
 import pathlib
 import sys
+import textwrap
 
 import yaml
 
@@ -340,10 +341,10 @@ class NodeSchema:
         return {spec.name: _copy(spec.default) for spec in self.specs}
 
     def unknown_reason(self, name):
-        """Why ``name`` is not a parameter of this node, with the nearest names."""
+        """``'<name>: unknown'`` with the nearest names of this node."""
         close = difflib.get_close_matches(name, self.names, n=2)
         hint = f' (did you mean {" or ".join(close)}?)' if close else ''
-        return f'unknown parameter {name!r}{hint}'
+        return f'{name}: unknown{hint}'
 
     def validate(self, values, partial=False):
         """Every value converted and checked.
@@ -468,7 +469,8 @@ class NodeSchema:
                 comment += f'; {allowed}'
             if not spec.read_only:
                 comment += '; live'
-            lines.append(f'    # {comment}')
+            lines += textwrap.wrap(comment, 95, initial_indent='    # ',
+                                   subsequent_indent='    # ', break_on_hyphens=False)
             lines.append(f'    {spec.name}: {yaml_value(spec.default)}')
         return '\n'.join(lines) + '\n'
 

@@ -28,7 +28,6 @@ Parameters (validated at start; see ``config/perception.yaml``): ``calibration_f
 from __future__ import annotations
 
 import concurrent.futures
-import math
 import multiprocessing
 import os
 import signal
@@ -39,7 +38,6 @@ from concurrent.futures.process import BrokenProcessPool
 
 import cv2
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Float64
@@ -47,12 +45,14 @@ from std_msgs.msg import Float64
 from hexfft_interfaces import topics
 from hexfft_interfaces.holes import holes_to_pose_array
 from hexfft_interfaces.image import image_to_numpy, numpy_to_image
+from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
 from .birdseye import CalibrationError, load_calibration
 from .debug_view import annotate_crop
-from .pipeline import PIPELINE_METHODS, HolePipeline, PinholeScale, PipelineConfig
-from .segmentation import ORANGE_HSV_LOWER, ORANGE_HSV_UPPER, SegmentationConfig
+from .perception_parameters import SCHEMA
+from .pipeline import HolePipeline, PinholeScale, PipelineConfig
+from .segmentation import SegmentationConfig
 
 _TO_BGR = {
     'bgr8': None,
@@ -110,9 +110,10 @@ class PerceptionNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('perception_node', **kwargs)
-        self._declare_parameters()
+        values = self._declare_parameters()
         self._pipeline, self._min_confidence, self._min_interval, self._warn_period = (
-            self._read_parameters())
+            self._read_parameters(values))
+        self.add_on_set_parameters_callback(SCHEMA.on_set_callback(apply=self._apply_parameter))
         self._holes_pub = create_publisher(self, topics.HOLES)
         self._period_pub = create_publisher(self, topics.HOLE_PERIOD)
         self._spacing_pub = create_publisher(self, topics.HOLE_SPACING)
@@ -142,61 +143,25 @@ class PerceptionNode(Node):
     # -- parameters ---------------------------------------------------------------------------
 
     def _declare_parameters(self):
-        def describe(text):
-            return ParameterDescriptor(description=text)
+        try:
+            return SCHEMA.declare(self)
+        except ParameterError as exc:
+            raise PerceptionConfigError(str(exc)) from None
 
-        self.declare_parameter('calibration_file', '', describe(
-            "bird's-eye calibration YAML from python -m hexfft_perception.calibrate"))
-        self.declare_parameter('hsv_lower', list(ORANGE_HSV_LOWER),
-                               describe('lower HSV bound of the hole colour (H 0..179)'))
-        self.declare_parameter('hsv_upper', list(ORANGE_HSV_UPPER),
-                               describe('upper HSV bound of the hole colour'))
-        self.declare_parameter('min_confidence', 0.5,
-                               describe('estimates below this confidence (0..1) are dropped'))
-        self.declare_parameter('max_rate_hz', 10.0, describe('frames processed per second'))
-        self.declare_parameter('method', 'centres', describe(
-            f'period estimator: {", ".join(PIPELINE_METHODS)}'))
-        self.declare_parameter('metric', 'calibration', describe(
-            'pixels to metres: calibration (scale) or pinhole (Eqs. 9-10)'))
-        self.declare_parameter('focal_px', 685.0, describe('focal length for metric=pinhole'))
-        self.declare_parameter('pinhole_distance_m', 0.257, describe(
-            'camera to image-centre ground distance for metric=pinhole'))
-        self.declare_parameter('warn_period_s', 5.0,
-                               describe('seconds between repeated warnings'))
-        self.declare_parameter('pipeline_process', True, describe(
-            'run the pipeline in a child process (keeps its Python off this process\'s GIL)'))
+    def _apply_parameter(self, name, value):
+        """A live parameter changed through ``ros2 param set`` (the worker reads both per
+        frame)."""
+        if name == 'min_confidence':
+            self._min_confidence = value
+        elif name == 'max_rate_hz':
+            self._min_interval = 1.0 / value
+        self.get_logger().info(f'parameter {name} set to {value!r}')
 
-    def _read_parameters(self):
-        p = {name: self.get_parameter(name).value for name in (
-            'calibration_file', 'hsv_lower', 'hsv_upper', 'min_confidence', 'max_rate_hz',
-            'method', 'metric', 'focal_px', 'pinhole_distance_m', 'warn_period_s')}
-
-        def number(name, low=None, high=None, low_open=False):
-            value = p[name]
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                    not math.isfinite(value):
-                raise PerceptionConfigError(f'parameter {name} must be a finite number, got '
-                                            f'{value!r}')
-            if low is not None and (value < low or (low_open and value == low)):
-                raise PerceptionConfigError(f'parameter {name} must be '
-                                            f'{">" if low_open else ">="} {low}, got {value}')
-            if high is not None and value > high:
-                raise PerceptionConfigError(f'parameter {name} must be <= {high}, got {value}')
-            return float(value)
-
-        min_confidence = number('min_confidence', 0.0, 1.0)
-        rate = number('max_rate_hz', 0.0, 1000.0, low_open=True)
-        warn_period = number('warn_period_s', 0.0, low_open=True)
-        if p['method'] not in PIPELINE_METHODS:
-            raise PerceptionConfigError(f'parameter method must be one of {PIPELINE_METHODS}, '
-                                        f'got {p["method"]!r}')
-        if p['metric'] not in ('calibration', 'pinhole'):
-            raise PerceptionConfigError(f"parameter metric must be 'calibration' or 'pinhole', "
-                                        f'got {p["metric"]!r}')
+    def _read_parameters(self, p):
+        """The pipeline and settings from the declared values (each checked by the schema)."""
         pinhole = None
         if p['metric'] == 'pinhole':
-            pinhole = PinholeScale(number('focal_px', 0.0, low_open=True),
-                                   number('pinhole_distance_m', 0.0, low_open=True))
+            pinhole = PinholeScale(p['focal_px'], p['pinhole_distance_m'])
         try:
             segmentation = SegmentationConfig(hsv_lower=tuple(p['hsv_lower']),
                                               hsv_upper=tuple(p['hsv_upper']))
@@ -210,12 +175,8 @@ class PerceptionNode(Node):
                 f'--ros-args -p calibration_file:=/path/to/calibration.yaml') from None
         pipeline = HolePipeline(calibration, PipelineConfig(
             segmentation=segmentation, method=p['method'], pinhole=pinhole))
-        use_process = self.get_parameter('pipeline_process').value
-        if not isinstance(use_process, bool):
-            raise PerceptionConfigError(f'parameter pipeline_process must be true or false, '
-                                        f'got {use_process!r}')
-        self._use_process = use_process
-        return pipeline, min_confidence, 1.0 / rate, warn_period
+        self._use_process = p['pipeline_process']
+        return pipeline, p['min_confidence'], 1.0 / p['max_rate_hz'], p['warn_period_s']
 
     def _start_pool(self):
         """The pipeline's child process, started and ready (spawn, not fork: forking a process

@@ -6,7 +6,6 @@ boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes 
 
 import collections
 import json
-import math
 import sys
 
 import numpy as np
@@ -16,9 +15,9 @@ from std_msgs.msg import Float64, Float64MultiArray, String
 
 from hexfft_bringup.gait.footfall_planner import HolesObservation
 from hexfft_bringup.gait.gait_manager import Estimate, GaitManager, Phase, state_line_phase
+from hexfft_bringup.gait.gait_manager_parameters import SCHEMA
 from hexfft_bringup.gait.planning_process import PlanningProcess
 from hexfft_bringup.gait.step_planning import (
-    GAIT_MANAGER_PARAMETERS,
     build_planner,
     build_twin,
     describe_plan,
@@ -27,10 +26,9 @@ from hexfft_bringup.gait.step_planning import (
 from hexfft_interfaces import topics
 from hexfft_interfaces.holes import pose_array_to_holes
 from hexfft_interfaces.joints import array_from_joint_state
+from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import stamp_to_seconds
-
-_PARAMETERS = GAIT_MANAGER_PARAMETERS
 
 
 class GaitManagerNode(Node):
@@ -43,19 +41,16 @@ class GaitManagerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('gait_manager', **kwargs)
-        for name, default in _PARAMETERS.items():
-            self.declare_parameter(name, default)
-        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        try:
+            p = SCHEMA.declare(self)
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
         try:
             self._twin = build_twin(p)
             self._config = manager_config(p, self._twin)
             planning = build_planner(p, self._twin)
-            rate = float(p['update_rate_hz'])
-            if not (math.isfinite(rate) and rate > 0):
-                raise ValueError(f'update_rate_hz must be positive, got {rate}')
-            timeout = float(p['planning_timeout_s'])
-            if not (math.isfinite(timeout) and timeout > 0):
-                raise ValueError(f'planning_timeout_s must be positive, got {timeout}')
+            rate = p['update_rate_hz']
+            timeout = p['planning_timeout_s']
         except (TypeError, ValueError) as exc:
             raise ValueError(f'gait_manager: bad parameter: {exc}') from exc
         # Validated above in this process; the child builds the same planner from ``p``.
@@ -95,11 +90,18 @@ class GaitManagerNode(Node):
         # wake the update at once: waiting for the next tick added up to 1/update_rate_hz to
         # each of the pause's hand-overs. Same group as the timer, so updates never overlap.
         self._wake = self.create_guard_condition(self._tick, callback_group=updates)
+        self.add_on_set_parameters_callback(SCHEMA.on_set_callback(apply=self._apply_parameter))
         low, high = self._config.feasible_period_m
         self.get_logger().info('gait manager ready: ' + (
             f'open loop, fixed step {self._config.open_loop_step_m:.3f} m'
             if self._config.open_loop_step_m else
             f'closed loop, hole periods {low:.3f}-{high:.3f} m; {planning.limits_loaded}'))
+
+    def _apply_parameter(self, name, value):
+        """A live parameter changed (``update_rate_hz``: the update timer's period)."""
+        if name == 'update_rate_hz':
+            self._timer.timer_period_ns = round(1e9 / value)
+        self.get_logger().info(f'parameter {name} set to {value!r}')
 
     # ------------------------------------------------------------------ planning
     def _plan(self, period, spacing, holes, blind=False, hint=None):

@@ -1,7 +1,7 @@
 """The gait manager's configuration and its planning core: the footfall planner wired to a
 twin of the CPG controller (pure: no rclpy).
 
-``gait_manager_node`` declares :data:`GAIT_MANAGER_PARAMETERS` as ROS parameters and builds
+``gait_manager_node`` declares its parameters from :mod:`.gait_manager_parameters` and builds
 :func:`manager_config` and :class:`TwinPlanner` from them; :mod:`.offline_loop` builds the same
 from the YAML file, without ROS.
 """
@@ -23,64 +23,15 @@ from hexfft_bringup.gait.footfall_planner import (
     offset_limits_by_bisection,
 )
 from hexfft_bringup.gait.gait_manager import ManagerConfig
+from hexfft_bringup.gait.gait_manager_parameters import SCHEMA
 from hexfft_bringup.sim.calibration_loop import controller_config_from_file
 from hexfft_cpg.config import config_path, load_yaml
 from hexfft_cpg.controller import GaitController, PausedState
 from hexfft_cpg.kinematics import load_hexa_model
 
-GAIT_MANAGER_PARAMETERS = {
-    'steps_per_photograph': 1,
-    'total_steps': 0,
-    'settle_time_s': 0.07,
-    'posture_tolerance_rad': 0.01,
-    'estimate_timeout_s': 1.5,
-    'min_estimates': 2,
-    'known_period_estimates': 1,
-    'known_period_tolerance_m': 0.001,
-    'min_confidence': 0.5,
-    'max_estimate_spread_m': 0.003,
-    'change_threshold_m': 0.004,
-    'feasible_period_min_m': 0.0,
-    'feasible_period_max_m': 0.0,
-    'camera_timeout_s': 0.5,
-    'robot_timeout_s': 0.5,
-    'transition_timeout_s': 5.0,
-    'stroke_timeout_s': 1.0,
-    'update_rate_hz': 50.0,
-    'phase_correction': True,
-    'open_loop_step_m': 0.0,
-    'foot_radius_m': 0.01,
-    'min_margin_m': 0.004,
-    'max_step_correction_m': 0.02,
-    'max_blind_steps': 4,
-    'max_offset_change_m': 0.0,
-    'carry_uncertainty_m': 0.0005,
-    'preferred_margin_m': 0.006,
-    'step_resolution_m': 0.0025,
-    'phase_margin_m': 0.010,
-    'drift_m': 0.003,
-    'horizon_steps': 4,
-    'step_change_cost': 0.1,
-    'max_step_trials': 16,
-    'ample_margin_m': 0.016,
-    'drift_window': 5,
-    'turn_reserve_rad': 0.026,
-    'search_offset_m': 0.045,
-    'heading_hold': True,
-    'heading_gain': 1.0,
-    'turn_when_blind': True,
-    'turn_carry': 0.5,
-    'plan_ahead': True,
-    'plan_ahead_shifts_m': [0.00125, -0.00125, 0.0025, -0.0025],
-    'heading_integral_gain': 0.1,
-    'planning_process': True,
-    'planning_timeout_s': 120.0,
-    # Precomputed offset limits (offset_limits_file, below; empty: config/offset_limits.yaml).
-    'offset_limits_file': '',
-    # The CPG parameters the touchdown prediction uses (must match the CPG node's).
-    'cpg_params_file': '',
-    'hexa_model_file': '',
-}
+GAIT_MANAGER_PARAMETERS = SCHEMA.defaults()
+"""The gait manager's parameters, name -> default (:mod:`.gait_manager_parameters`, as
+shipped in ``config/gait_manager.yaml``)."""
 
 
 def _last_touchdowns(walk):

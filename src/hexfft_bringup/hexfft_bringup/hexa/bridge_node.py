@@ -20,6 +20,7 @@ Run: ``HEXFFT_HEXA_TOKEN=... python -m hexfft_bringup.hexa.bridge_node --ros-arg
 
 import array
 import collections
+import dataclasses
 import math
 import sys
 import threading
@@ -34,13 +35,13 @@ from rclpy.node import Node
 
 import hexfft_bringup.hexa.protocol as proto
 from hexfft_bringup.hexa.bridge import (
-    TOKEN_ENV,
     Backoff,
     BridgeConfig,
     HexaBridge,
     JointMapper,
     load_token,
 )
+from hexfft_bringup.hexa.bridge_parameters import SCHEMA
 from hexfft_bringup.hexa.clock_sync import ClockSync
 from hexfft_bringup.hexa.link import HexaLink, LinkHandlers
 from hexfft_bringup.sim.fake_robot import standing_posture
@@ -48,47 +49,12 @@ from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_interfaces import GaitCommand, frames, topics
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
+from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_perception.camera import load_camera_config
 
-_PARAMETERS = {
-    'url': f'ws://127.0.0.1:{proto.DEFAULT_PORT}{proto.DEFAULT_PATH}',
-    'token_env': TOKEN_ENV,
-    'token_file': '',
-    'hexa_model_file': '',
-    'camera_file': '',
-    'watchdog_timeout_s': 0.1,
-    'robot_hold_timeout_s': 0.25,
-    'max_speed_deg_s': [360.0, 360.0, 360.0],
-    'ready_speed_deg_s': 30.0,
-    'engage_ramp_s': 1.0,
-    'engage_tolerance_deg': 1.0,
-    'range_margin_deg': 0.5,
-    'command_rate_hz': 100.0,
-    'max_send_rate_hz': 150.0,
-    'min_move_ms': 5,
-    'max_move_ms': 100,
-    'tick_rate_hz': 50.0,
-    'heartbeat_period_s': 0.05,
-    'connect_timeout_s': 2.0,
-    'link_timeout_s': 1.0,
-    'reconnect_initial_s': 0.2,
-    'reconnect_max_s': 5.0,
-    'reconnect_factor': 2.0,
-    'max_text_bytes': proto.DEFAULT_MAX_TEXT_BYTES,
-    'max_jpeg_bytes': proto.DEFAULT_MAX_JPEG_BYTES,
-    'camera_rate_hz': 10.0,
-    'camera_quality': 85,
-    'feedback_rate_hz': 50.0,
-    # Clock sync with a skill that offers it (protocol revision 1.1): ping period once the
-    # window of samples is full (faster before), samples the least-delay estimate is taken from.
-    'clock_sync_period_s': 1.0,
-    'clock_sync_window': 16,
-    'warn_period_s': 2.0,
-    # Where the start-up move goes (18 rad, canonical order); [0.0] = the model's standing
-    # posture. Bringup passes the CPG's ready posture, so the first commands drag no foot.
-    'ready_joint_positions': [0.0],
-}
+_PARAMETERS = SCHEMA.defaults()
+"""name -> default (the schema's, as shipped in config/hexa_bridge.yaml)."""
 
 
 class _CameraWorker:
@@ -156,9 +122,10 @@ class HexaBridgeNode(Node, LinkHandlers):
 
     def __init__(self, start_link=True, **kwargs):
         Node.__init__(self, 'hexa_bridge', **kwargs)
-        for name, default in _PARAMETERS.items():
-            self.declare_parameter(name, default)
-        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        try:
+            p = SCHEMA.declare(self)
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
         try:
             self._configure(p)
         except (TypeError, ValueError, FileNotFoundError) as exc:
@@ -187,6 +154,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         self._timer = self.create_timer(1.0 / self._tick_rate_hz, self._tick, clock=steady,
                                         callback_group=MutuallyExclusiveCallbackGroup())
         self._publish_link_state('down', 'starting')
+        self.add_on_set_parameters_callback(SCHEMA.on_set_callback(apply=self._apply_parameter))
         self._camera = _CameraWorker(self._process_camera)
         self.link = HexaLink(
             self._url, self._token, self._hello, self, backoff=self._backoff,
@@ -200,6 +168,13 @@ class HexaBridgeNode(Node, LinkHandlers):
             f'{self._token_source}')
         if start_link:
             self.link.start()
+
+    def _apply_parameter(self, name, value):
+        """A live parameter changed (``engage_ramp_s``, ``engage_tolerance_deg``): the bridge
+        reads both at every engage."""
+        with self._lock:
+            self.bridge.config = dataclasses.replace(self.bridge.config, **{name: value})
+        self.get_logger().info(f'parameter {name} set to {value!r}')
 
     # ------------------------------------------------------------------ set-up
     def _configure(self, p):

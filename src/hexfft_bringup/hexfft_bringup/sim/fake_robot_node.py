@@ -27,45 +27,18 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+from hexfft_bringup.sim.fake_robot_parameters import SCHEMA
 from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_interfaces import frames, topics
 from hexfft_interfaces.footfalls import footfalls_to_msg
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
+from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import seconds_to_stamp
 
-_PARAMETERS = {
-    'world_file': '',
-    'hexa_model_file': '',
-    'camera_file': '',
-    'override_hole_period_m': 0.0,
-    'override_hole_width_m': 0.0,
-    'override_hole_count': 0,
-    'noise': True,
-    'seed': -1,
-    'physics_dt_s': 0.002,
-    'update_period_s': 0.01,
-    'max_catch_up_s': 0.1,
-    'publish_clock': False,
-    'real_time_factor': 1.0,
-    'foot_radius_m': 0.01,
-    'servo_time_constant_s': 0.02,
-    'servo_slew_rate_rad_s': 6.0,
-    'touch_tolerance_m': 0.0001,
-    'release_height_m': 0.0005,
-    'path_log_period_s': 0.02,
-    'slide_threshold_m': 0.001,
-    'camera_enabled': True,
-    'camera_rate_hz': 10.0,
-    'camera_always': False,
-    'camera_encoding': 'bgr8',
-    'warn_period_s': 2.0,
-    # Joint angles (rad, 18 in canonical order) the robot starts in; empty = the standing
-    # posture of the fake robot core. Bringup passes the CPG's first command so the first
-    # command does not drag the feet.
-    'initial_joint_positions': [0.0],
-}
+_PARAMETERS = SCHEMA.defaults()
+"""name -> default (the schema's, as shipped in config/fake_robot.yaml)."""
 
 
 class FakeRobotNode(Node):
@@ -83,9 +56,10 @@ class FakeRobotNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('fake_robot', **kwargs)
-        for name, default in _PARAMETERS.items():
-            self.declare_parameter(name, default)
-        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        try:
+            p = SCHEMA.declare(self)
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
         try:
             self._configure(p)
         except (TypeError, ValueError, FileNotFoundError) as exc:
@@ -115,7 +89,7 @@ class FakeRobotNode(Node):
             self._last_clock_s = self._time_origin_s
             self._timer = self.create_timer(self._update_period_s, self._tick)
         self._publish_state()
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(SCHEMA.on_set_callback(apply=self._apply_parameter))
         world = robot.world
         self.get_logger().info(
             f'fake robot ready: {world!r}; start body x {robot.body_position[0]:.4f} m; '
@@ -126,24 +100,12 @@ class FakeRobotNode(Node):
                f'({"always" if self._camera_always else "when subscribed"})'
                if self._camera_enabled else ', camera off'))
 
-    def _on_set_parameters(self, parameters):
-        """Only ``camera_enabled`` changes at run time (``ros2 param set``: a lost camera)."""
-        from rcl_interfaces.msg import SetParametersResult
-
-        for parameter in parameters:
-            if parameter.name == 'camera_enabled':
-                if not isinstance(parameter.value, bool):
-                    return SetParametersResult(successful=False,
-                                               reason='camera_enabled must be true or false')
-            elif parameter.name != 'use_sim_time':
-                return SetParametersResult(
-                    successful=False, reason=f'{parameter.name} cannot change at run time')
-        for parameter in parameters:
-            if parameter.name == 'camera_enabled':
-                self._camera_enabled = parameter.value
-                self.get_logger().warning(
-                    f'camera {"enabled" if parameter.value else "disabled"} at run time')
-        return SetParametersResult(successful=True)
+    def _apply_parameter(self, name, value):
+        """A live parameter changed (only ``camera_enabled``: ``ros2 param set``, a lost
+        camera)."""
+        if name == 'camera_enabled':
+            self._camera_enabled = value
+            self.get_logger().warning(f'camera {"enabled" if value else "disabled"} at run time')
 
     # ------------------------------------------------------------------ set-up
     def _configure(self, p):

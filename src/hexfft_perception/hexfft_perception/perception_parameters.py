@@ -1,0 +1,47 @@
+"""perception_node's parameters (pure: no rclpy); shipped as ``config/perception.yaml``.
+
+See :mod:`hexfft_interfaces.parameters`. ``min_confidence`` and ``max_rate_hz`` change live
+(``ros2 param set``); the others apply at start.
+"""
+
+from hexfft_interfaces.parameters import NodeSchema, ParameterSpec
+
+METHODS = ('centres', 'fft', 'interp', 'argmax')
+"""Period estimators (:data:`hexfft_perception.pipeline.PIPELINE_METHODS`; a test keeps them
+equal)."""
+
+SCHEMA = NodeSchema(
+    node='perception_node',
+    package='hexfft_perception.perception_node',
+    yaml_file='perception.yaml',
+    summary='Run: python -m hexfft_perception.perception_node --ros-args --params-file '
+            'config/perception.yaml',
+    specs=(
+        ParameterSpec('calibration_file', 'str', 'calibration.yaml',
+                      "bird's-eye calibration YAML from python -m hexfft_perception.calibrate "
+                      '(required)'),
+        ParameterSpec('hsv_lower', 'int[]', [5, 100, 70], 'lower HSV bound of the hole colour '
+                      '(OpenCV: H 0..179, S and V 0..255)', range=(0, 255), lengths=(3,)),
+        ParameterSpec('hsv_upper', 'int[]', [25, 255, 255], 'upper HSV bound of the hole '
+                      'colour', range=(0, 255), lengths=(3,)),
+        ParameterSpec('min_confidence', 'float', 0.5, 'estimates below this confidence are '
+                      'not published', range=(0.0, 1.0), read_only=False),
+        ParameterSpec('max_rate_hz', 'float', 10.0, 'most frames processed per second; newer '
+                      'frames replace older ones while busy', 'Hz', range=(0.0, 1000.0),
+                      min_exclusive=True, read_only=False),
+        ParameterSpec('method', 'str', 'centres', 'period estimator (argmax: the paper\'s)',
+                      choices=METHODS),
+        ParameterSpec('metric', 'str', 'calibration', 'pixels to metres: the calibration\'s '
+                      'scale, or the pinhole model (Eqs. 9-10)',
+                      choices=('calibration', 'pinhole')),
+        ParameterSpec('focal_px', 'float', 685.0, 'focal length for metric pinhole', 'px',
+                      range=(0.0, None), min_exclusive=True),
+        ParameterSpec('pinhole_distance_m', 'float', 0.257, 'camera to image-centre ground '
+                      'distance for metric pinhole', 'm', range=(0.0, None),
+                      min_exclusive=True),
+        ParameterSpec('warn_period_s', 'float', 5.0, 'time between repeated warnings of one '
+                      'kind', 's', range=(0.0, None), min_exclusive=True),
+        ParameterSpec('pipeline_process', 'bool', True, "run the pipeline in a child process, "
+                      "off this process's GIL (adds a few ms per frame)"),
+    ),
+)
