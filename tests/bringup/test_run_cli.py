@@ -63,3 +63,71 @@ def test_footfall_map_wraps_a_long_walk_into_rows(tmp_path):
         heights[length] = image.shape[0]
     rows = math.ceil((10.5 - 0.05 + 0.4) / run.PLOT_ROW_M)
     assert heights[10.5] > 0.8 * rows * heights[1.5] / 1.5  # one row each PLOT_ROW_M of field
+
+
+_WORLD = """world:
+  hole_width_m: {width}
+  lateral_extent_m: 0.60
+  first_hole_centre_x_m: 0.30
+  hole_depth_m: 0.03
+  segments:
+    - {{period_m: 0.095, holes: {holes}}}
+  hole_bgr: [20, 120, 245]
+  ground_bgr: [150, 155, 160]
+{extra}"""
+
+
+def _run_main_expecting_exit_2(argv, capsys):
+    """``run.main`` stops before any node starts: exit 2, one line on stderr, no traceback."""
+    assert run.main(argv) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert 'Traceback' not in captured.err + captured.out
+    assert lines[0].startswith('hexfft: ')
+    return lines[0]
+
+
+@pytest.mark.parametrize('text, needles', [
+    ('cpg_node:\n  ros__parameters:\n    rate_hzz: 100.0\n',
+     ('node cpg_node', 'rate_hzz', 'did you mean rate_hz')),
+    ('cpg_node:\n  ros__parameters:\n    rate_hz: "fast"\n',
+     ('node cpg_node', 'rate_hz', 'must be a number')),
+    ('cpg_node:\n  ros__parameters:\n    rate_hz: -5.0\n', ('rate_hz', 'must be > 0')),
+    ('perception_node:\n  ros__parameters:\n    min_confidence: 5.0\n',
+     ('node perception_node', 'min_confidence', '<= 1')),
+    ('gait_manager:\n  ros__parameters:\n    total_steps: -1\n', ('total_steps', '>= 0')),
+    ('cpg_node:\n  ros__parameters:\n    rate_hz: [100.0\n', ('YAML syntax error', 'line')),
+    ('no_such_node:\n  ros__parameters:\n    x: 1\n', ('unknown node',)),
+])
+def test_bad_params_files_stop_with_one_line(tmp_path, capsys, text, needles):
+    path = tmp_path / 'mine.yaml'
+    path.write_text(text)
+    line = _run_main_expecting_exit_2(['--params', str(path)], capsys)
+    assert str(path) in line
+    for needle in needles:
+        assert needle in line
+
+
+def test_an_int_for_a_double_in_a_params_file_is_accepted(tmp_path):
+    path = tmp_path / 'mine.yaml'
+    path.write_text('cpg_node:\n  ros__parameters:\n    rate_hz: 100\n'
+                    'fake_robot:\n  ros__parameters:\n    camera_rate_hz: 15\n')
+    run.check_configuration(run.parse_args(['--params', str(path)]))
+
+
+@pytest.mark.parametrize('world, needle', [
+    (_WORLD.format(width=-0.04, holes=60, extra=''), 'hole_width_m'),
+    (_WORLD.format(width=0.04, holes=0, extra=''), 'at least one hole'),
+    (_WORLD.format(width='.nan', holes=60, extra=''), 'hole_width_m'),
+    (_WORLD.format(width=0.04, holes=60, extra='  colour: red\n'), 'unknown world keys'),
+    (_WORLD.format(width=0.04, holes=60, extra='bogus: {'), 'YAML syntax error'),
+    (None, 'no such world file'),
+])
+def test_bad_world_files_stop_with_one_line(tmp_path, capsys, world, needle):
+    path = tmp_path / 'world.yaml'
+    if world is not None:
+        path.write_text(world)
+    line = _run_main_expecting_exit_2(['--world', str(path)], capsys)
+    assert needle in line
+    assert str(path) in line

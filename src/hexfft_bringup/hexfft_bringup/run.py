@@ -22,6 +22,12 @@ Examples::
 
 Exit status: 0 when the run completed (the gait manager walked its steps), 1 when the robot
 stopped safely before that (the reason is printed), 2 for bad arguments or configuration.
+
+Before anything starts, each ``--params FILE`` is checked against the nodes' parameter schemas
+(:func:`hexfft_interfaces.parameters.check_parameter_file`: YAML syntax, node sections,
+parameter names, types, ranges; an integer given for a float is accepted) and the ``--world``
+file is read; a problem ends the run with one line naming the file and what to fix (exit 2).
+The parameters are listed in ``docs/parameters.md``.
 """
 
 import argparse
@@ -190,6 +196,37 @@ def default_parameter_files():
         except (FileNotFoundError, ValueError):
             continue
     return found
+
+
+def check_configuration(args):
+    """Check the ``--params`` files and the world file before any node starts.
+
+    Raises
+    ------
+    ValueError
+        One line: the file, and for a parameter file the node, parameter and reason.
+    """
+    import yaml
+
+    from hexfft_interfaces.parameters import check_parameter_file
+
+    for path in args.params:
+        check_parameter_file(path)
+    if args.robot != 'fake':
+        return
+    try:
+        _world_for(args)
+    except FileNotFoundError as exc:
+        raise ValueError(f'{exc.filename or args.world}: no such world file') from None
+    except OSError as exc:
+        raise ValueError(f'{exc.filename or args.world}: cannot read: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+        raise ValueError(f'{args.world}: YAML syntax error{where}: {problem}') from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(' '.join(str(exc).split())) from None
 
 
 def _world_for(args):
@@ -459,6 +496,11 @@ def main(argv=None):
         summary = run(period_m=args.spacing or 0.095, steps=args.steps)
         status = 0
     else:
+        try:
+            check_configuration(args)
+        except ValueError as exc:
+            print(f'hexfft: {exc}', file=sys.stderr)
+            return 2
         status, summary = run_graph(args)
     if summary is not None:
         print(json.dumps(summary, indent=2))
