@@ -180,3 +180,48 @@ def test_params_file_declares_exactly_the_node_parameters(ros_context):
         assert node.get_parameter('camera_rate_hz').value == params['camera_rate_hz']
     finally:
         node.destroy_node()
+
+
+def test_parameters_are_described_checked_on_set_and_live_where_declared(ros_context,
+                                                                         executor):
+    from param_helpers import RemoteParameters, assert_refused
+    from rclpy.node import Node
+
+    node = make_node(ros_context, camera_rate_hz=15)  # an int for a double is converted
+    client = Node('fake_robot_param_client', context=ros_context)
+    try:
+        assert node.get_parameter('camera_rate_hz').value == 15.0
+        executor.add_node(node)
+        executor.add_node(client)
+        remote = RemoteParameters(executor, client, 'fake_robot')
+        rate = remote.describe('camera_rate_hz')
+        assert '[Hz]' in rate.description and rate.read_only
+        assert 'bgr8, rgb8' in remote.describe('camera_encoding').additional_constraints
+        assert not remote.describe('camera_enabled').read_only
+        assert_refused(remote.set('camera_rate_hz', 30.0), 'read-only')
+        assert_refused(remote.set('camera_enabled', 'no'))
+        assert node._camera_enabled
+        assert remote.set('camera_enabled', False).successful
+        assert not node._camera_enabled
+        # Dark while disabled: simulated time passes (joint states), no frame is rendered.
+        frames_before = node.frames_published
+        start_s = node.simulation.robot.time_s
+        assert spin_until(executor, lambda: node.simulation.robot.time_s > start_s + 0.2,
+                          timeout_s=10.0)
+        assert node.frames_published == frames_before
+    finally:
+        executor.remove_node(node)
+        executor.remove_node(client)
+        node.destroy_node()
+        client.destroy_node()
+
+
+@pytest.mark.parametrize('name, value, needle', [
+    ('camera_encoding', 'yuv', 'camera_encoding: must be one of bgr8, rgb8'),
+    ('seed', -2, 'seed: must be >= -1'),
+    ('initial_joint_positions', [0.0, 1.0], 'initial_joint_positions: must have 1 or 18'),
+])
+def test_bad_overrides_fail_in_one_line(ros_context, name, value, needle):
+    with pytest.raises(ValueError, match=needle) as info:
+        make_node(ros_context, **{name: value})
+    assert '\n' not in str(info.value)

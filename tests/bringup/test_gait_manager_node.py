@@ -38,3 +38,36 @@ def test_a_standing_report_is_answered_before_the_next_update_tick(ros_context, 
         executor.remove_node(peer)
         node.destroy_node()
         peer.destroy_node()
+
+
+def test_parameters_are_described_checked_on_set_and_live_where_declared(ros_context,
+                                                                         executor):
+    from param_helpers import RemoteParameters, assert_refused
+
+    node = GaitManagerNode(context=ros_context, parameter_overrides=[
+        Parameter('update_rate_hz', value=50), Parameter('planning_process', value=False),
+        Parameter('plan_ahead', value=False)])
+    client = Node('gait_manager_param_client', context=ros_context)
+    try:
+        executor.add_node(node)
+        executor.add_node(client)
+        remote = RemoteParameters(executor, client, 'gait_manager')
+        steps = remote.describe('total_steps')
+        assert steps.read_only and steps.integer_range[0].from_value == 0
+        assert_refused(remote.set('total_steps', -1), 'read-only')
+        assert_refused(remote.set('update_rate_hz', 0.0), 'update_rate_hz', '> 0')
+        assert node._timer.timer_period_ns == 20_000_000
+        assert remote.set('update_rate_hz', 20.0).successful
+        assert node._timer.timer_period_ns == 50_000_000
+    finally:
+        executor.remove_node(node)
+        executor.remove_node(client)
+        node.destroy_node()
+        client.destroy_node()
+
+
+def test_a_bad_override_fails_in_one_line(ros_context):
+    with pytest.raises(ValueError, match='total_steps: must be >= 0') as info:
+        GaitManagerNode(context=ros_context, parameter_overrides=[
+            Parameter('total_steps', value=-1), Parameter('planning_process', value=False)])
+    assert '\n' not in str(info.value)

@@ -300,3 +300,34 @@ def test_a_skill_without_time_sync_gets_arrival_stamps_and_one_warning(
     finally:
         g.close()
         peer.stop()
+
+
+def test_parameters_are_described_checked_on_set_and_live_where_declared(
+        executor, ros_context, monkeypatch):
+    from param_helpers import RemoteParameters, assert_refused
+    from rclpy.node import Node
+
+    from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
+
+    monkeypatch.setenv(TOKEN_VAR, TOKEN)
+    node = HexaBridgeNode(context=ros_context, start_link=False, parameter_overrides=[
+        Parameter('token_env', value=TOKEN_VAR), Parameter('camera_quality', value=90)])
+    client = Node('hexa_bridge_param_client', context=ros_context)
+    try:
+        executor.add_node(node)
+        executor.add_node(client)
+        remote = RemoteParameters(executor, client, 'hexa_bridge')
+        quality = remote.describe('camera_quality')
+        assert quality.read_only and quality.description
+        assert (quality.integer_range[0].from_value, quality.integer_range[0].to_value) == \
+            (1, 100)
+        assert_refused(remote.set('url', 'ws://127.0.0.1:1/x'), 'read-only')
+        assert_refused(remote.set('engage_tolerance_deg', 0.0), 'engage_tolerance_deg', '> 0')
+        assert node.bridge.config.engage_tolerance_deg == 1.0
+        assert remote.set('engage_tolerance_deg', 2.5).successful
+        assert node.bridge.config.engage_tolerance_deg == 2.5
+    finally:
+        executor.remove_node(node)
+        executor.remove_node(client)
+        node.destroy_node()
+        client.destroy_node()

@@ -330,3 +330,55 @@ def test_the_walk_out_of_the_photograph_posture_is_checked_before_the_command(ha
     h.command_pub.publish(String(data='walk 1'))
     assert h.spin_until(lambda: state_is('walking'))
     assert h.node.status()['blend_fallbacks'] == 0
+
+
+def test_parameters_are_described_checked_on_set_and_live_where_declared(ros_context,
+                                                                         executor):
+    from param_helpers import RemoteParameters, assert_refused
+
+    # An int for a double is converted, as ros2 param users expect.
+    node = CpgNode(context=ros_context, parameter_overrides=[Parameter('rate_hz', value=100)])
+    client = Node('cpg_param_client', context=ros_context)
+    try:
+        assert node.get_parameter('rate_hz').value == 100.0
+        executor.add_node(node)
+        executor.add_node(client)
+        remote = RemoteParameters(executor, client, 'cpg_node')
+        rate = remote.describe('rate_hz')
+        assert '[Hz]' in rate.description and rate.read_only
+        assert (rate.floating_point_range[0].from_value,
+                rate.floating_point_range[0].to_value) == (0.0, 1000.0)
+        assert 'tripod, wave, ripple' in remote.describe('gait').additional_constraints
+        assert_refused(remote.set('rate_hz', -5.0), 'read-only')
+        assert_refused(remote.set('gait', 'wave'), 'read-only')
+        assert node.get_parameter('rate_hz').value == 100.0
+        assert_refused(remote.set('status_period_s', 0.0), 'status_period_s', '> 0')
+        assert_refused(remote.set('status_period_s', 'often'))
+        result = remote.set('status_period_s', 0.25)
+        assert result.successful, result.reason
+        assert node._status_period == 0.25
+        assert_refused(remote.set('use_sim_time', True), 'restart')
+    finally:
+        executor.remove_node(node)
+        executor.remove_node(client)
+        node.destroy_node()
+        client.destroy_node()
+
+
+@pytest.mark.parametrize('override, needle', [
+    (Parameter('rate_hz', value=-5.0), 'rate_hz: must be > 0 Hz'),
+    (Parameter('gait', value='gallop'), 'gait: must be one of tripod, wave, ripple'),
+    (Parameter('omega', value='fast'), 'omega: must be a number'),
+    (Parameter('tick_thread_priority', value=200), 'tick_thread_priority: must be <= 99'),
+])
+def test_bad_overrides_fail_in_one_line(ros_context, override, needle):
+    with pytest.raises(CpgConfigError, match=needle) as info:
+        CpgNode(context=ros_context, parameter_overrides=[override])
+    assert '\n' not in str(info.value)
+
+
+def test_main_exits_2_in_one_line_for_a_bad_parameter():
+    from param_helpers import run_module_expecting_exit_2
+
+    line = run_module_expecting_exit_2('hexfft_cpg.cpg_node', '-p', 'rate_hz:=-5.0')
+    assert 'rate_hz' in line and 'must be > 0' in line

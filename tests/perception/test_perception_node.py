@@ -193,6 +193,8 @@ def test_a_pipeline_child_that_dies_is_started_again(ros_context, executor, cali
     ({'min_confidence': float('nan')}, 'min_confidence'),
     ({'max_rate_hz': 0.0}, 'max_rate_hz'),
     ({'method': 'magic'}, 'method'),
+    ({'min_confidence': 5.0}, 'min_confidence: must be <= 1'),
+    ({'max_rate_hz': 'fast'}, 'max_rate_hz: must be a number'),
     ({'hsv_lower': [5, 100]}, 'hsv'),
     ({'metric': 'pinhole', 'focal_px': float('nan')}, 'focal_px'),
 ])
@@ -296,3 +298,45 @@ def test_the_pipeline_child_ends_when_the_node_is_killed_outright(calibration_fi
         for pid in spawned:
             if not gone(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+def test_parameters_are_described_checked_on_set_and_live_where_declared(
+        ros_context, executor, calibration_file):
+    from param_helpers import RemoteParameters, assert_refused
+    from rclpy.node import Node
+
+    node = _make_node(ros_context, calibration_file, pipeline_process=False)
+    client = Node('perception_param_client', context=ros_context)
+    try:
+        executor.add_node(node)
+        executor.add_node(client)
+        remote = RemoteParameters(executor, client, 'perception_node')
+        method = remote.describe('method')
+        assert method.read_only and 'centres, fft, interp, argmax' in \
+            method.additional_constraints
+        confidence = remote.describe('min_confidence')
+        assert not confidence.read_only and confidence.description
+        assert confidence.floating_point_range[0].to_value == 1.0
+        assert_refused(remote.set('method', 'bogus'), 'read-only')
+        assert_refused(remote.set('method', 'fft'), 'read-only')
+        assert_refused(remote.set('min_confidence', 5.0), 'min_confidence')
+        assert_refused(remote.set('max_rate_hz', 0.0), 'max_rate_hz', '> 0')
+        assert node._min_confidence == 0.5
+        assert remote.set('min_confidence', 0.9).successful
+        assert node._min_confidence == 0.9
+        assert remote.set('max_rate_hz', 4.0).successful
+        assert node._min_interval == 0.25
+    finally:
+        executor.remove_node(node)
+        executor.remove_node(client)
+        node.destroy_node()
+        client.destroy_node()
+
+
+def test_main_exits_2_in_one_line_for_a_bad_parameter(calibration_file):
+    from param_helpers import run_module_expecting_exit_2
+
+    line = run_module_expecting_exit_2('hexfft_perception.perception_node', '-p',
+                                       f'calibration_file:={calibration_file}', '-p',
+                                       'method:=bogus')
+    assert 'method' in line and 'must be one of' in line
