@@ -382,3 +382,16 @@ def test_main_exits_2_in_one_line_for_a_bad_parameter():
 
     line = run_module_expecting_exit_2('hexfft_cpg.cpg_node', '-p', 'rate_hz:=-5.0')
     assert 'rate_hz' in line and 'must be > 0' in line
+
+
+def test_an_unknown_override_is_reported_not_ignored_silently(ros_context):
+    from hexfft_cpg.cpg_parameters import SCHEMA
+
+    node = CpgNode(context=ros_context, tick_thread=False,
+                   parameter_overrides=[Parameter('rate_hzz', value=50.0)])
+    try:
+        assert node.get_parameter('rate_hz').value == 100.0
+        assert not node.has_parameter('rate_hzz')
+        assert SCHEMA.unknown_overrides(node) == ['rate_hzz']
+    finally:
+        node.destroy_node()

@@ -38,14 +38,10 @@ So is whether a ``walk`` can blend straight out of the photograph posture (about
 ticks on a copy): worked out once the posture is reached and for each stroke applied in it,
 so the command itself only looks the answer up.
 
-Parameters (validated at start; see ``config/cpg.yaml``): ``rate_hz``, ``gait``, ``omega``,
-``b``, ``d``, ``gamma``, ``coupling_strength``, ``equalise_periods``, ``lift_gain``,
-``step_length_m``, ``min_step_length_m``, ``min_leg_clearance_m``, ``max_stroke_offset_m``,
-``max_turn_per_step_rad``,
-``network_a``, ``start_time_s``, ``photograph_pitch_rad``, ``photograph_dz_m``,
-``photograph_dx_m``, ``photograph_dy_m``, ``photograph_roll_rad``, ``photograph_yaw_rad``,
-``photograph_time_s``, ``walk_from_photograph``, ``hexa_model_file``, ``status_period_s``,
-``warn_period_s``, ``tick_thread_priority``, ``tick_spin_s``.
+Parameters: :mod:`hexfft_cpg.cpg_parameters` (shipped in ``config/cpg.yaml``, listed in
+``docs/parameters.md``), checked at start (a bad value: :class:`CpgConfigError`, exit status 2
+from ``main``). ``status_period_s`` changes live with ``ros2 param set``; every other parameter
+is read-only (applies at start) and ``ros2 param set`` refuses it with the reason.
 """
 
 from __future__ import annotations

@@ -386,7 +386,9 @@ class NodeSchema:
         An override (``--ros-args -p``, a parameter file, ``parameter_overrides``) is checked
         before it is declared: an integer for a double is converted, a bad value raises
         :class:`ParameterError` naming the node, the parameter and the reason (rclpy itself
-        would raise a type or range exception with a traceback).
+        would raise a type or range exception with a traceback). An override of a name the
+        node does not have is logged as a warning (rclpy ignores it silently; a ``/**`` section
+        of a shared file may hold other nodes' parameters, so it is no error here).
 
         Returns
         -------
@@ -407,7 +409,17 @@ class NodeSchema:
             overrides[spec.name] = Parameter(spec.name, value=value)
         node.declare_parameters('', [(spec.name, _copy(spec.default), spec.descriptor())
                                      for spec in self.specs])
+        # rclpy ignores an override nobody declares: say so (a misspelt name in --params-file).
+        for name in self.unknown_overrides(node):
+            node.get_logger().warning(f'ignoring parameter {self.unknown_reason(name)} '
+                                      f'(docs/parameters.md lists {self.node}\'s)')
         return {spec.name: _copy(node.get_parameter(spec.name).value) for spec in self.specs}
+
+    @staticmethod
+    def unknown_overrides(node):
+        """Names of ``node``'s overrides that it has not declared (sorted)."""
+        overrides = getattr(node, '_parameter_overrides', {})
+        return sorted(name for name in overrides if not node.has_parameter(name))
 
     def on_set_callback(self, apply=None, extra=None):
         """A callback for ``node.add_on_set_parameters_callback``.

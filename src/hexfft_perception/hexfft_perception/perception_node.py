@@ -20,9 +20,10 @@ The frame and the result are pickled (a 640x480 frame: a fraction of a milliseco
 constructor waits until the child has started (imports: 1-3 s), so the first frame after start
 is processed at once; a child that dies is started again (logged) and the frame is skipped.
 
-Parameters (validated at start; see ``config/perception.yaml``): ``calibration_file``,
-``hsv_lower``, ``hsv_upper``, ``min_confidence``, ``max_rate_hz``, ``method``, ``metric``,
-``focal_px``, ``pinhole_distance_m``, ``warn_period_s``, ``pipeline_process``.
+Parameters: :mod:`hexfft_perception.perception_parameters` (shipped in
+``config/perception.yaml``, listed in ``docs/parameters.md``), checked at start (a bad value:
+:class:`PerceptionConfigError`, exit status 2 from ``main``). ``min_confidence`` and
+``max_rate_hz`` change live with ``ros2 param set``; the others are read-only.
 """
 
 from __future__ import annotations
