@@ -395,3 +395,15 @@ def test_an_unknown_override_is_reported_not_ignored_silently(ros_context):
         assert SCHEMA.unknown_overrides(node) == ['rate_hzz']
     finally:
         node.destroy_node()
+
+
+def test_an_int_for_a_double_in_a_params_file_is_converted(ros_context, tmp_path):
+    path = tmp_path / 'cpg.yaml'
+    path.write_text('cpg_node:\n  ros__parameters:\n    rate_hz: 100\n    omega: 6\n')
+    node = CpgNode(context=ros_context, tick_thread=False,
+                   cli_args=['--ros-args', '--params-file', str(path)])
+    try:
+        assert node.get_parameter('omega').value == 6.0
+        assert node._controller.config.omega == 6.0
+    finally:
+        node.destroy_node()
