@@ -6,14 +6,13 @@ import pathlib
 import pytest
 import yaml
 
+from hexfft_interfaces.parameter_files import check_parameter_file, write_checked_parameter_file
 from hexfft_interfaces.parameters import (
     NodeSchema,
     ParameterError,
     ParameterSpec,
     all_schemas,
-    check_parameter_file,
     generated_files,
-    write_checked_parameter_file,
     yaml_value,
 )
 

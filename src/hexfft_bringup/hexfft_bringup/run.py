@@ -24,7 +24,7 @@ Exit status: 0 when the run completed (the gait manager walked its steps), 1 whe
 stopped safely before that (the reason is printed), 2 for bad arguments or configuration.
 
 Before anything starts, each ``--params FILE`` is checked against the nodes' parameter schemas
-(:func:`hexfft_interfaces.parameters.check_parameter_file`: YAML syntax, node sections,
+(:func:`hexfft_interfaces.parameter_files.check_parameter_file`: YAML syntax, node sections,
 parameter names, types, ranges; an integer given for a float is accepted) and the ``--world``
 file is read; a problem ends the run with one line naming the file and what to fix (exit 2).
 The parameters are listed in ``docs/parameters.md``.
@@ -208,7 +208,7 @@ def check_configuration(args):
     """
     import yaml
 
-    from hexfft_interfaces.parameters import check_parameter_file
+    from hexfft_interfaces.parameter_files import check_parameter_file
 
     for path in args.params:
         check_parameter_file(path)
