@@ -9,6 +9,8 @@ Importable without a running ROS graph (messages and QoS profiles need no ``rclp
 - :mod:`.footfalls`, :mod:`.holes`: the ``footfalls`` and ``holes`` payloads.
 - :mod:`.gait`: the ``gait_command`` and ``gait_state`` vocabularies.
 - :mod:`.frames`, :mod:`.stamps`: frame ids and time conversions.
+- :mod:`.parameters`, :mod:`.parameter_files`: node parameter schemas (declarations, checks,
+  the shipped YAML files, ``docs/parameters.md``) and the check of ``--params`` files.
 - :func:`ensure_local_discovery`: keep DDS on loopback unless the user chose otherwise.
 """
 
