@@ -142,10 +142,11 @@ def test_resume_from_pause_has_no_jump_and_feet_stay_put(model):
 
 
 def test_photograph_from_the_pause_keeps_feet_and_returns_exactly(model):
-    # A pitch the handover pose can take (the default 25 degrees falls back to ready); the
-    # body returns to the pause before it walks.
+    # A pitch the handover pose can take, over a slow 1 s transition (100 ticks); the body
+    # returns to the pause before it walks.
     controller = GaitController(model, ControllerConfig(step_length=PERIOD,
                                                         photograph_pitch=math.radians(8.0),
+                                                        photograph_time=1.0,
                                                         walk_from_photograph=False))
     walk_until_paused(controller, 1)
     paused = controller.q.copy()
@@ -249,7 +250,11 @@ def test_walk_from_the_photograph_posture_returns_first_where_the_blend_leaves_t
 
 
 def test_photograph_fallback_steps_to_ready_when_the_pause_cannot_pitch(model):
-    controller = GaitController(model, ControllerConfig(step_length=PERIOD))
+    # 25 degrees nose-down, body 15 mm back: in reach from the ready posture, out of reach of a
+    # rear leg at the back of its stroke.
+    controller = GaitController(model, ControllerConfig(step_length=PERIOD,
+                                                        photograph_pitch=math.radians(25.0),
+                                                        photograph_dz=0.0, photograph_dx=-0.015))
     walk_until_paused(controller, 1)
     controller.command('photograph')
     for _ in range(200):
@@ -262,8 +267,9 @@ def test_photograph_fallback_steps_to_ready_when_the_pause_cannot_pitch(model):
 
 def test_bad_offsets_are_refused_naming_the_leg(controller):
     before = controller.stroke_offsets.copy()
+    limit = controller.config.max_stroke_offset
     with pytest.raises(ValueError, match='lm'):
-        controller.set_stroke_offsets([0, 0, 0.05, 0, 0, 0])
+        controller.set_stroke_offsets([0, 0, limit + 0.005, 0, 0, 0])
     with pytest.raises(ValueError, match='rr'):
         controller.set_stroke_offsets([0, 0, 0, 0, 0, math.nan])
     with pytest.raises(ValueError, match='6 values'):

@@ -174,12 +174,12 @@ class ControllerConfig:
     step_length: float = 0.10
     min_step_length: float = 0.06
     min_leg_clearance: float = 0.02
-    max_stroke_offset: float = 0.035
+    max_stroke_offset: float = 0.055
     start_time: float = 0.3
-    photograph_pitch: float = math.radians(25.0)
-    photograph_dz: float = 0.0
-    photograph_dx: float = -0.015
-    photograph_time: float = 1.0
+    photograph_pitch: float = math.radians(8.0)
+    photograph_dz: float = 0.005
+    photograph_dx: float = -0.01
+    photograph_time: float = 0.18
     photograph_dy: float = 0.0
     photograph_roll: float = 0.0
     photograph_yaw: float = 0.0

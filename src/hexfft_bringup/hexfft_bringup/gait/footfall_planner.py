@@ -182,9 +182,9 @@ class PlannerConfig:
 
     phase_correction: bool = True
     foot_radius_m: float = 0.01
-    min_margin_m: float = 0.002
-    max_offset_m: float = 0.06
-    max_offset_change_m: float = 0.06
+    min_margin_m: float = 0.004
+    max_offset_m: float = 0.055
+    max_offset_change_m: float = 0.055
     max_step_correction_m: float = 0.02
     resolution_m: float = 0.0005
     max_blind_steps: int = 4
