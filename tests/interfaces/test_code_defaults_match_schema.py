@@ -4,8 +4,6 @@ YAML), so code that builds a core without a parameter file behaves as the shippe
 import dataclasses
 import math
 
-import pytest
-
 from hexfft_interfaces.parameters import all_schemas
 
 SCHEMAS = all_schemas()
@@ -81,8 +79,5 @@ def test_every_compared_field_exists():
         assert parameter in SCHEMAS[node], parameter
 
 
-@pytest.mark.xfail(strict=True, reason='the config dataclasses in controller.py and '
-                   'footfall_planner.py are being split by another branch; the lead applies '
-                   'the shipped defaults there when merging (see mismatches())')
 def test_dataclass_defaults_are_the_shipped_defaults():
     assert mismatches() == []
