@@ -3,6 +3,17 @@
 from setuptools import find_packages, setup
 
 PACKAGE = 'hexfft_bringup'
+# The files of the repository's config/ that this package owns (the table
+# hexfft_interfaces.config.CONFIG_OWNERS), installed to share/hexfft_bringup/config,
+# where config_path finds them in a workspace built without --symlink-install.
+# Paths relative to this directory, where colcon and pip run setup.py.
+CONFIG_FILES = [
+    '../../config/fake_robot.yaml',
+    '../../config/gait_manager.yaml',
+    '../../config/hexa_bridge.yaml',
+    '../../config/offset_limits.yaml',
+    '../../config/world.yaml',
+]
 
 setup(
     name=PACKAGE,
@@ -11,6 +22,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', CONFIG_FILES),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -1,17 +1,16 @@
 """ament_python setup for hexfft_cpg (works with colcon and with pip install -e)."""
 
-import glob
-import os
-
 from setuptools import find_packages, setup
 
 PACKAGE = 'hexfft_cpg'
-HERE = os.path.dirname(os.path.abspath(__file__))
-# The repository's config/ (two levels up), installed to share/hexfft_cpg/config: there
-# hexfft_cpg.config.config_path finds it in a workspace built without --symlink-install.
-# Relative to the working directory, as setuptools wants data_files sources.
-CONFIG_FILES = sorted(os.path.relpath(path) for path in
-                      glob.glob(os.path.join(HERE, '..', '..', 'config', '*.yaml')))
+# The files of the repository's config/ that this package owns (the table
+# hexfft_interfaces.config.CONFIG_OWNERS), installed to share/hexfft_cpg/config,
+# where config_path finds them in a workspace built without --symlink-install.
+# Paths relative to this directory, where colcon and pip run setup.py.
+CONFIG_FILES = [
+    '../../config/cpg.yaml',
+    '../../config/hexa.yaml',
+]
 
 setup(
     name=PACKAGE,

@@ -3,6 +3,14 @@
 from setuptools import find_packages, setup
 
 PACKAGE = 'hexfft_perception'
+# The files of the repository's config/ that this package owns (the table
+# hexfft_interfaces.config.CONFIG_OWNERS), installed to share/hexfft_perception/config,
+# where config_path finds them in a workspace built without --symlink-install.
+# Paths relative to this directory, where colcon and pip run setup.py.
+CONFIG_FILES = [
+    '../../config/camera.yaml',
+    '../../config/perception.yaml',
+]
 
 setup(
     name=PACKAGE,
@@ -11,6 +19,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', CONFIG_FILES),
     ],
     package_data={PACKAGE: ['data/*.csv']},
     install_requires=['setuptools'],

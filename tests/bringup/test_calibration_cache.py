@@ -3,7 +3,7 @@
 import pathlib
 
 from hexfft_bringup.sim import calibration_loop
-from hexfft_cpg.config import CONFIG_DIR_ENV
+from hexfft_interfaces.config import CONFIG_DIR_ENV
 
 
 def _config_dir(tmp_path):

@@ -164,7 +164,7 @@ def test_hexa_degrees_round_trip_and_documented_points(model):
 def _config_dict():
     import yaml
 
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
     with open(config_path('hexa.yaml')) as stream:
         return yaml.safe_load(stream)
 

@@ -13,9 +13,9 @@ from rclpy.parameter import Parameter
 from ros_helpers import Collector
 from std_msgs.msg import Float64, Float64MultiArray, String
 
-from hexfft_cpg.config import config_path
 from hexfft_cpg.cpg_node import CpgConfigError, CpgNode
 from hexfft_interfaces import topics
+from hexfft_interfaces.config import config_path
 from hexfft_interfaces.joints import JOINT_NAMES, array_from_joint_state
 from hexfft_interfaces.ros import create_publisher, create_subscription
 from hexfft_interfaces.stamps import stamp_to_seconds

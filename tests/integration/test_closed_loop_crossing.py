@@ -40,7 +40,7 @@ def test_paper_experiment_thirty_steps_no_footfall_in_a_hole():
 
 
 def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path):
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
 
     world = yaml.safe_load(config_path('world.yaml').read_text())
     world['world']['segments'] = [{'period_m': 0.095, 'holes': 5}, {'period_m': 0.12,

@@ -23,8 +23,8 @@ from hexfft_bringup.hexa.fake_peer import FakeHexaPeerProcess, PeerConfig, ready
 from hexfft_bringup.run import Graph, parse_args
 from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
 from hexfft_bringup.sim.world import load_world_config
-from hexfft_cpg.config import config_path
 from hexfft_interfaces import GaitCommand, topics
+from hexfft_interfaces.config import config_path
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS
 from hexfft_interfaces.ros import create_publisher
 

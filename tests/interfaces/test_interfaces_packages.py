@@ -6,6 +6,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from hexfft_interfaces.config import CONFIG_OWNERS
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 PACKAGES = ('hexfft_interfaces', 'hexfft_perception', 'hexfft_cpg', 'hexfft_bringup')
 
@@ -32,25 +34,27 @@ def test_console_scripts_resolve(name):
         assert callable(ep.load()), ep
 
 
-def test_hexfft_cpg_installs_the_configuration(tmp_path):
-    """A workspace built without --symlink-install finds config/ in share/hexfft_cpg/config,
-    where ``config_path`` looks: the wheel of hexfft_cpg carries every config/*.yaml."""
+@pytest.mark.parametrize('name', sorted(set(CONFIG_OWNERS.values())))
+def test_package_installs_the_configuration_it_owns(name, tmp_path):
+    """A workspace built without --symlink-install finds config/ files in
+    share/<pkg>/config, where ``config_path`` looks: the wheel of each package carries the
+    files that ``CONFIG_OWNERS`` gives it, and no others."""
     import shutil
     import subprocess
     import sys
     import zipfile
 
     # Build from a copy, so the checkout gets no build/ directory.
-    shutil.copytree(ROOT / 'src' / 'hexfft_cpg', tmp_path / 'src' / 'hexfft_cpg',
+    shutil.copytree(ROOT / 'src' / name, tmp_path / 'src' / name,
                     ignore=shutil.ignore_patterns('*.egg-info', 'build', '__pycache__'))
     shutil.copytree(ROOT / 'config', tmp_path / 'config',
                     ignore=shutil.ignore_patterns('calibration'))
     subprocess.run([sys.executable, '-m', 'pip', 'wheel', '-q', '--no-deps',
                     '--no-build-isolation', '--disable-pip-version-check', '-w',
-                    str(tmp_path / 'wheel'), str(tmp_path / 'src' / 'hexfft_cpg')],
+                    str(tmp_path / 'wheel'), str(tmp_path / 'src' / name)],
                    check=True, capture_output=True, timeout=120)
-    (wheel,) = (tmp_path / 'wheel').glob('hexfft_cpg-*.whl')
-    prefix = 'hexfft_cpg-0.1.0.data/data/share/hexfft_cpg/config/'
-    names = {name[len(prefix):] for name in zipfile.ZipFile(wheel).namelist()
-             if name.startswith(prefix)}
-    assert names == {path.name for path in (ROOT / 'config').glob('*.yaml')}
+    (wheel,) = (tmp_path / 'wheel').glob(f'{name}-*.whl')
+    prefix = f'{name}-0.1.0.data/data/share/{name}/config/'
+    names = {entry[len(prefix):] for entry in zipfile.ZipFile(wheel).namelist()
+             if entry.startswith(prefix)}
+    assert names == {filename for filename, owner in CONFIG_OWNERS.items() if owner == name}

@@ -223,7 +223,7 @@ def test_ctrl_c_on_the_process_group_exits_cleanly_child_included(calibration_fi
     import subprocess
     import sys
 
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
 
     proc = subprocess.Popen(
         [sys.executable, '-m', 'hexfft_perception.perception_node', '--ros-args',
@@ -255,7 +255,7 @@ def test_the_pipeline_child_ends_when_the_node_is_killed_outright(calibration_fi
     import subprocess
     import sys
 
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
 
     def children(pid):
         with open(f'/proc/{pid}/task/{pid}/children') as stream:

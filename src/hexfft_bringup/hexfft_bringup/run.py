@@ -181,7 +181,7 @@ DEFAULT_PARAMETER_FILES = ('fake_robot.yaml', 'hexa_bridge.yaml', 'cpg.yaml', 'p
 
 def default_parameter_files():
     """The node parameter files of ``config/`` that exist (what ``ros2 run`` users pass)."""
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
 
     found = []
     for name in DEFAULT_PARAMETER_FILES:
@@ -194,7 +194,7 @@ def default_parameter_files():
 
 def _world_for(args):
     from hexfft_bringup.sim.world import load_world_config
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
 
     world = load_world_config(args.world or config_path('world.yaml')).world
     return world.with_overrides(period_m=args.spacing, width_m=args.hole_width,

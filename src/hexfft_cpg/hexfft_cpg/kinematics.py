@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .config import config_path, load_yaml
+from hexfft_interfaces.config import config_path, load_yaml
 
 NUM_LEGS = 6
 LEG_SIDE = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
@@ -470,8 +470,9 @@ def load_hexa_model(path=None):
     Parameters
     ----------
     path : str or os.PathLike, optional
-        YAML file; default ``config/hexa.yaml`` found by :func:`hexfft_cpg.config.config_path`
-        (``HEXFFT_CONFIG_DIR``, the source tree, or the installed share directory).
+        YAML file; default ``config/hexa.yaml`` found by
+        :func:`hexfft_interfaces.config.config_path` (``HEXFFT_CONFIG_DIR``, the source tree,
+        or the installed share directory).
 
     Returns
     -------

@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from hexfft_interfaces.config import ConfigError, config_path
+
 __all__ = [
     'DEFAULT_INTRINSICS',
     'DEFAULT_MOUNT',
@@ -272,8 +274,15 @@ def project_ground_points(intrinsics, T_ref_camera, points_xy):
 
 
 def default_camera_config_path():
-    """``config/camera.yaml`` of the source tree (the workspace root above ``src/``)."""
-    return Path(__file__).resolve().parents[3] / 'config' / 'camera.yaml'
+    """``camera.yaml`` as :func:`hexfft_interfaces.config.config_path` finds it
+    (``HEXFFT_CONFIG_DIR``, the source tree, or ``share/hexfft_perception/config``).
+
+    Raises
+    ------
+    hexfft_interfaces.config.ConfigError
+        When there is none.
+    """
+    return config_path('camera.yaml')
 
 
 def load_camera_config(path=None):
@@ -283,9 +292,9 @@ def load_camera_config(path=None):
     ----------
     path : str or pathlib.Path, optional
         YAML file with ``camera: {width, height, fx, fy, cx, cy}`` and
-        ``photograph_mount: {x, y, z, pitch_deg, yaw_deg, roll_deg}``. When omitted, the
-        workspace's ``config/camera.yaml`` is read if it exists, else the built-in defaults
-        (which equal that file) are returned.
+        ``photograph_mount: {x, y, z, pitch_deg, yaw_deg, roll_deg}``. When omitted,
+        :func:`default_camera_config_path` is read if there is one, else the built-in
+        defaults (which equal ``config/camera.yaml``) are returned.
 
     Returns
     -------
@@ -300,8 +309,9 @@ def load_camera_config(path=None):
         When an explicit ``path`` does not exist.
     """
     if path is None:
-        path = default_camera_config_path()
-        if not path.exists():
+        try:
+            path = default_camera_config_path()
+        except ConfigError:
             return DEFAULT_INTRINSICS, DEFAULT_MOUNT
     path = Path(path)
     with path.open() as handle:

@@ -22,7 +22,7 @@ import pathlib
 
 import numpy as np
 
-from hexfft_cpg.config import config_path, node_parameters
+from hexfft_interfaces.config import config_path, node_parameters
 
 CACHE_DIR_NAME = 'calibration'
 SETTLE_S = 0.5

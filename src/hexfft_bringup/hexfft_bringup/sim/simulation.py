@@ -13,8 +13,8 @@ import dataclasses
 from hexfft_bringup.sim.fake_camera import FakeCamera, mount_from_body
 from hexfft_bringup.sim.fake_robot import FakeRobot, FakeRobotConfig, standing_posture
 from hexfft_bringup.sim.world import load_world_config
-from hexfft_cpg.config import config_path
 from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_interfaces.config import config_path
 from hexfft_perception.camera import load_camera_config
 from hexfft_perception.render import Effects
 
@@ -62,7 +62,7 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
     ----------
     world_file, hexa_file, camera_file : str or os.PathLike, optional
         ``config/world.yaml``, ``config/hexa.yaml`` and ``config/camera.yaml`` by default
-        (found by :func:`hexfft_cpg.config.config_path`; camera defaults are built in).
+        (found by :func:`hexfft_interfaces.config.config_path`; camera defaults are built in).
     robot_config : FakeRobotConfig, optional
     period_override_m, width_override_m : float, optional
         Replace every segment's period (uniform field) and/or every hole's width (m).

@@ -41,8 +41,8 @@ from hexfft_bringup.gait.step_planning import (
 from hexfft_bringup.sim.calibration_loop import pose_region
 from hexfft_bringup.sim.rigid import rotation_from_rpy
 from hexfft_bringup.sim.simulation import build_simulation
-from hexfft_cpg.config import config_path
 from hexfft_cpg.controller import StrokeRequest
+from hexfft_interfaces.config import config_path
 from hexfft_interfaces.gait import GaitCommand
 
 DT_S = 0.01             # CPG tick (s)
@@ -221,7 +221,7 @@ class _CameraPerception:
 
     def __init__(self, sim):
         from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
-        from hexfft_cpg.config import node_parameters
+        from hexfft_interfaces.config import node_parameters
         from hexfft_perception.birdseye import load_calibration
         from hexfft_perception.pipeline import HolePipeline, PipelineConfig
         from hexfft_perception.segmentation import SegmentationConfig
