@@ -35,7 +35,7 @@ setup(
         'console_scripts': [
             'fake_robot_node = hexfft_bringup.sim.fake_robot_node:main',
             'hexa_bridge_node = hexfft_bringup.hexa.bridge_node:main',
-            'fake_hexa_peer = hexfft_bringup.hexa.fake_peer:main',
+            'fake_hexa_peer = hexfft_bringup.tools.fake_hexa_peer:main',
             'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',
         ],
     },

@@ -16,10 +16,9 @@ from hexfft_bringup.sim.fake_robot import (
     BODY_PATH_COLUMNS,
     FakeRobot,
     FakeRobotConfig,
-    standing_posture,
 )
 from hexfft_bringup.sim.world import HoleSegment, HoleWorld, NoiseConfig, StartPose
-from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS
 from hexfft_interfaces.joints import TRIPOD_A
 

@@ -18,8 +18,7 @@ from hexfft_bringup.hexa.bridge import (
     Secret,
     load_token,
 )
-from hexfft_bringup.sim.fake_robot import standing_posture
-from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces.joints import HEXA_LEG_INDEX
 
 MODEL = load_hexa_model()

@@ -9,8 +9,10 @@ from rclpy.parameter import Parameter
 from ros_helpers import Collector, spin_until, wait_for_subscribers
 
 from hexfft_bringup.hexa.bridge import Mode, Secret
-from hexfft_bringup.hexa.fake_peer import FakeHexaPeer, PeerConfig
-from hexfft_bringup.sim.fake_robot import FakeRobotConfig, standing_posture
+from hexfft_bringup.hexa.fake_peer import PeerConfig
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+from hexfft_bringup.tools.fake_hexa_peer import simulated_peer
+from hexfft_cpg.kinematics import standing_posture
 from hexfft_interfaces import topics
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array
 from hexfft_interfaces.ros import create_publisher, create_subscription
@@ -33,8 +35,8 @@ def camera_file(tmp_path):
 
 @pytest.fixture
 def peer(camera_file):
-    p = FakeHexaPeer(Secret(TOKEN), PeerConfig(), noise=False, camera_file=camera_file,
-                     robot_config=FakeRobotConfig(physics_dt_s=0.005))
+    p = simulated_peer(Secret(TOKEN), PeerConfig(), noise=False, camera_file=camera_file,
+                       robot_config=FakeRobotConfig(physics_dt_s=0.005))
     p.start()
     try:
         yield p
@@ -214,9 +216,9 @@ ROBOT_CLOCK_OFFSET_S = 86400.125
 
 
 def _peer_with(camera_file, **config):
-    return FakeHexaPeer(Secret(TOKEN), PeerConfig(**config), noise=False,
-                        camera_file=camera_file,
-                        robot_config=FakeRobotConfig(physics_dt_s=0.005)).start()
+    return simulated_peer(Secret(TOKEN), PeerConfig(**config), noise=False,
+                          camera_file=camera_file,
+                          robot_config=FakeRobotConfig(physics_dt_s=0.005)).start()
 
 
 def _ros_minus_monotonic_ns():

@@ -8,9 +8,10 @@ import pytest
 
 from hexfft_bringup.hexa import protocol as proto
 from hexfft_bringup.hexa.bridge import Backoff, Secret
-from hexfft_bringup.hexa.fake_peer import FakeHexaPeer, PeerConfig
+from hexfft_bringup.hexa.fake_peer import PeerConfig
 from hexfft_bringup.hexa.link import HexaLink, LinkHandlers, validate_url
 from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+from hexfft_bringup.tools.fake_hexa_peer import simulated_peer
 
 TOKEN = Secret('test-token-123')
 
@@ -49,8 +50,8 @@ class Recorder(LinkHandlers):
 
 @pytest.fixture
 def peer():
-    p = FakeHexaPeer(TOKEN, PeerConfig(camera_enabled=False), noise=False,
-                     robot_config=FakeRobotConfig(physics_dt_s=0.005))
+    p = simulated_peer(TOKEN, PeerConfig(camera_enabled=False), noise=False,
+                       robot_config=FakeRobotConfig(physics_dt_s=0.005))
     p.start()
     try:
         yield p
@@ -197,8 +198,8 @@ def test_peer_rejects_frames_above_its_rate(linked):
 
 
 def test_peer_camera_frames_decode(peer):
-    cam = FakeHexaPeer(TOKEN, PeerConfig(), noise=False,
-                       robot_config=FakeRobotConfig(physics_dt_s=0.005))
+    cam = simulated_peer(TOKEN, PeerConfig(), noise=False,
+                         robot_config=FakeRobotConfig(physics_dt_s=0.005))
     cam.start()
     rec = Recorder()
     link = HexaLink(cam.url, TOKEN, lambda t: proto.hello(t, 100, 250, 0, 20, 80), rec)

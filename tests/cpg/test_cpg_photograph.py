@@ -11,8 +11,8 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup.sim.calibration_loop import controller_config_from_file
 from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.controller_config import controller_config_from_file
 from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_cpg.posture import BodyPose
 

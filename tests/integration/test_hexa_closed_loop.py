@@ -19,10 +19,11 @@ from rclpy.node import Node
 
 from hexfft_bringup.gait.gait_manager import Phase
 from hexfft_bringup.hexa.bridge import TOKEN_ENV, Secret
-from hexfft_bringup.hexa.fake_peer import FakeHexaPeerProcess, PeerConfig, ready_posture
+from hexfft_bringup.hexa.fake_peer import PeerConfig
 from hexfft_bringup.run import Graph, parse_args
 from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
 from hexfft_bringup.sim.world import load_world_config
+from hexfft_bringup.tools.fake_hexa_peer import FakeHexaPeerProcess, ready_posture
 from hexfft_interfaces import GaitCommand, topics
 from hexfft_interfaces.config import config_path
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS

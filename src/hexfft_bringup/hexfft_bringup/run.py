@@ -138,8 +138,8 @@ def build_nodes(args, context, calibration_file, initial_q):
             overrides.append(Parameter('token_file', value=str(args.hexa_token_file)))
         ready_q = initial_q
         if ready_q is None:  # start-up move to the CPG's ready posture: no dragged feet after
-            from hexfft_bringup.sim.calibration_loop import controller_config_from_file
             from hexfft_cpg.controller import GaitController
+            from hexfft_cpg.controller_config import controller_config_from_file
             from hexfft_cpg.kinematics import load_hexa_model
 
             ready_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
@@ -347,8 +347,8 @@ class Graph:
                 log=lambda t: print(f'hexfft: {t}'))
         initial_q = None
         if 'fake_robot' in args.nodes:
-            from hexfft_bringup.sim.calibration_loop import controller_config_from_file
             from hexfft_cpg.controller import GaitController
+            from hexfft_cpg.controller_config import controller_config_from_file
             from hexfft_cpg.kinematics import load_hexa_model
 
             initial_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q

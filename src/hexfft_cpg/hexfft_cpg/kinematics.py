@@ -480,3 +480,17 @@ def load_hexa_model(path=None):
     """
     path = config_path('hexa.yaml') if path is None else path
     return hexa_model_from_dict(load_yaml(path), source=str(path))
+
+
+def standing_posture(model):
+    """Joint angles (6, 3) rad of the ready posture of a HEXA model: every foot on the ground
+    ``standing_height`` below the body, ``neutral_reach`` radially out from its coxa axis.
+
+    Raises
+    ------
+    ValueError
+        If the model cannot reach that posture within its joint limits.
+    """
+    solution = model.inverse_kinematics(model.feet_at_yaw(model.hip_yaw))
+    solution.raise_if_invalid()
+    return solution.q

@@ -23,8 +23,8 @@ from hexfft_bringup.gait.footfall_planner import (
     offset_limits_by_bisection,
 )
 from hexfft_bringup.gait.gait_manager import ManagerConfig
-from hexfft_bringup.sim.calibration_loop import controller_config_from_file
 from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.controller_config import controller_config_from_file
 from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_interfaces.config import ConfigError, config_path, load_yaml
 

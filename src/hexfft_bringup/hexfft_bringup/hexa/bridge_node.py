@@ -43,8 +43,7 @@ from hexfft_bringup.hexa.bridge import (
 )
 from hexfft_bringup.hexa.clock_sync import ClockSync
 from hexfft_bringup.hexa.link import HexaLink, LinkHandlers
-from hexfft_bringup.sim.fake_robot import standing_posture
-from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces import GaitCommand, frames, topics
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state, joint_state_from_array

@@ -10,20 +10,20 @@ and the clock-sync replies of protocol revision 1.1, all on the skill's own mono
 (:meth:`FakeHexaPeer.robot_clock`, the peer's ``time.monotonic()`` plus
 :attr:`PeerConfig.clock_offset_s`, so a test can give the robot a clock of its own).
 
-The robot is :class:`hexfft_bringup.sim.fake_robot.FakeRobot` on the hole world
-(:func:`hexfft_bringup.sim.simulation.build_simulation`): the joints it is sent drive the same
-kinematics, contact and footfall judging as the fake robot node, and the camera frames are
-rendered from the simulated body pose by the perception package's renderer.
+The peer drives whatever robot it is given through :class:`PeerPlant` (a model, a robot and
+a camera); it never builds one itself. :mod:`hexfft_bringup.tools.fake_hexa_peer` gives it the
+fake robot on the hole world, so the joints it is sent drive the same kinematics, contact and
+footfall judging as the fake robot node, and the camera frames are rendered from the simulated
+body pose by the perception package's renderer.
 
 Faults for tests and demos: :meth:`FakeHexaPeer.drop_link`, ``delay_s``, ``refuse_token``,
 :meth:`FakeHexaPeer.send_corrupt`, :meth:`FakeHexaPeer.send_oversized`,
 :meth:`FakeHexaPeer.send_out_of_schema`, :meth:`FakeHexaPeer.send_raw`.
 
-Run: ``python -m hexfft_bringup.hexa.fake_peer --port 7590`` (token from ``HEXFFT_HEXA_TOKEN``
-or ``--token-file``; binds 127.0.0.1 unless ``--host`` says otherwise).
+Run: ``python -m hexfft_bringup.tools.fake_hexa_peer --port 7590`` (token from
+``HEXFFT_HEXA_TOKEN`` or ``--token-file``; binds 127.0.0.1 unless ``--host`` says otherwise).
 """
 
-import argparse
 import asyncio
 import collections
 import contextlib
@@ -31,11 +31,9 @@ import dataclasses
 import hmac
 import json
 import math
-import os
-import signal
-import sys
 import threading
 import time
+import typing
 import uuid
 
 import cv2
@@ -45,9 +43,67 @@ from websockets.asyncio.server import serve
 from websockets.exceptions import ConnectionClosed
 
 import hexfft_bringup.hexa.protocol as proto
-from hexfft_bringup.hexa.bridge import TOKEN_ENV, JointMapper, Secret, load_token
-from hexfft_bringup.sim.fake_robot import FakeRobotConfig
-from hexfft_bringup.sim.simulation import build_simulation
+from hexfft_bringup.hexa.bridge import JointMapper, Secret
+
+
+class PeerRobot(typing.Protocol):
+    """The robot the peer drives (what :class:`hexfft_bringup.sim.fake_robot.FakeRobot` offers).
+
+    Attributes
+    ----------
+    joint_positions : numpy.ndarray
+        (6, 3) rad, where the joints are.
+    time_s : float
+        The robot's simulated time (s).
+    body_transform : numpy.ndarray
+        (4, 4) pose of the body in the world, what the camera sees from.
+    footfalls, body_path : array-like
+        Rows judged so far (returned to the caller as lists).
+    """
+
+    joint_positions: typing.Any
+    time_s: float
+    body_transform: typing.Any
+    footfalls: typing.Any
+    body_path: typing.Any
+
+    def set_command(self, q):
+        """Drive the joints towards ``q`` (6, 3) rad."""
+
+    def advance(self, dt_s):
+        """Advance the robot by ``dt_s`` seconds."""
+
+    def measured_joint_positions(self):
+        """Joint angles (6, 3) rad as the servos report them."""
+
+    def summary(self):
+        """Plain-type summary of the run so far (for logs)."""
+
+
+class PeerCamera(typing.Protocol):
+    """The robot's camera: its intrinsics and a picture from a body pose."""
+
+    intrinsics: typing.Any
+
+    def render(self, body_transform):
+        """BGR image (height, width, 3) uint8 seen from the (4, 4) body pose."""
+
+
+class PeerPlant(typing.Protocol):
+    """What :class:`FakeHexaPeer` needs of the robot side (a
+    :class:`hexfft_bringup.sim.simulation.Simulation` is one).
+
+    Attributes
+    ----------
+    model : hexfft_cpg.kinematics.HexaModel
+        Gives the joint offsets and signs of the wire's degrees.
+    robot : PeerRobot
+    camera : PeerCamera
+    """
+
+    model: typing.Any
+    robot: PeerRobot
+    camera: PeerCamera
 
 
 @dataclasses.dataclass(frozen=True)
@@ -154,17 +210,14 @@ class FakeHexaPeer:
     ----------
     token : Secret
         The shared secret clients must present.
+    simulation : PeerPlant
+        Model, robot and camera the peer drives
+        (:func:`hexfft_bringup.tools.fake_hexa_peer.simulated_peer` builds the fake robot's).
     config : PeerConfig, optional
-    simulation : hexfft_bringup.sim.simulation.Simulation, optional
-        Robot, camera and world; :func:`build_simulation` with ``simulation_kwargs`` when None.
-    robot_config : hexfft_bringup.sim.fake_robot.FakeRobotConfig, optional
-        Passed to :func:`build_simulation` when it builds the simulation.
-    **simulation_kwargs
-        More arguments of :func:`build_simulation` (``noise``, ``camera_file`` ...).
 
     Attributes
     ----------
-    simulation : hexfft_bringup.sim.simulation.Simulation
+    simulation : PeerPlant
     mapper : hexfft_bringup.hexa.bridge.JointMapper
         Conversions with the model's offsets and signs (the skill's view is degrees only).
     counters : collections.Counter
@@ -180,15 +233,11 @@ class FakeHexaPeer:
         Fault: refuse every token.
     """
 
-    def __init__(self, token, config=None, simulation=None, robot_config=None,
-                 **simulation_kwargs):
+    def __init__(self, token, simulation, config=None):
         if not isinstance(token, Secret):
             raise ValueError('token must be a hexa_bridge.Secret')
         self._token = token
         self.config = config or PeerConfig()
-        if simulation is None:
-            simulation = build_simulation(robot_config=robot_config or FakeRobotConfig(),
-                                          **simulation_kwargs)
         self.simulation = simulation
         model = simulation.model
         self.mapper = JointMapper(model, margin_deg=0.0)
@@ -631,216 +680,3 @@ class FakeHexaPeer:
                     session.camera_seq % 2 ** 32, t, jpeg))
             await asyncio.sleep(max(0.0, 1.0 / rate - (time.monotonic() - start)))
 
-
-def _serve_in_child(conn, token, config, peer_kwargs):
-    """Child process of :class:`FakeHexaPeerProcess`: run the peer, answer requests."""
-    try:
-        peer = FakeHexaPeer(Secret(token), config, **peer_kwargs).start()
-    except Exception as exc:  # report any start-up failure to the parent, then end
-        conn.send(('error', f'{exc!r}'))
-        return
-    del token
-    conn.send(('ok', peer.port))
-    requests = {'snapshot': peer.snapshot, 'drop_link': peer.drop_link,
-                'footfalls': peer.footfalls, 'body_path': peer.body_path,
-                'set_delay_s': lambda value: setattr(peer, 'delay_s', float(value))}
-    try:
-        while True:
-            if not conn.poll(0.5):
-                if os.getppid() == 1:  # the parent died without stopping us
-                    break
-                continue
-            name, args = conn.recv()
-            if name == 'stop':
-                break
-            try:
-                conn.send(('ok', requests[name](*args)))
-            except Exception as exc:  # a failed request must not end the peer
-                conn.send(('error', f'{exc!r}'))
-    except (EOFError, OSError):
-        pass
-    finally:
-        peer.stop()
-
-
-class FakeHexaPeerProcess:
-    """A :class:`FakeHexaPeer` in a child process, driven over a pipe.
-
-    The robot side of a real deployment runs on another machine; in one process the peer's
-    physics and camera renderer would compete with the ROS graph for the interpreter lock and
-    stall its wall-time loop (watchdog holds, late camera frames) in ways a real robot never
-    does. This wrapper gives it its own process and keeps the in-process API that tests need.
-
-    Parameters
-    ----------
-    token : Secret
-        Sent to the child over the pipe (never logged, never on a command line).
-    config : PeerConfig, optional
-    **peer_kwargs
-        More arguments of :class:`FakeHexaPeer` (``initial_q``, ``noise`` ...); picklable.
-    """
-
-    def __init__(self, token, config=None, **peer_kwargs):
-        import multiprocessing
-
-        if not isinstance(token, Secret):
-            raise ValueError('token must be a hexa_bridge.Secret')
-        self.config = config or PeerConfig()
-        context = multiprocessing.get_context('spawn')
-        self._conn, child = context.Pipe()
-        self._process = context.Process(
-            target=_serve_in_child, args=(child, token.reveal(), self.config, peer_kwargs),
-            name='fake_hexa_peer', daemon=True)
-        self._child_conn = child
-        self._lock = threading.Lock()
-        self.port = None
-
-    @property
-    def url(self):
-        """``ws://host:port/path`` of the running server."""
-        return f'ws://{self.config.host}:{self.port}{self.config.path}'
-
-    def start(self, timeout_s=60.0):
-        """Start the child and wait until it serves; returns self."""
-        self._process.start()
-        self._child_conn.close()
-        self.port = self._request(None, timeout_s=timeout_s)
-        return self
-
-    def _request(self, name, *args, timeout_s=10.0):
-        with self._lock:
-            if name is not None:
-                self._conn.send((name, args))
-            try:
-                if not self._conn.poll(timeout_s):
-                    raise RuntimeError(f'the fake HEXA peer process did not answer {name!r}')
-                status, value = self._conn.recv()
-            except (EOFError, OSError) as exc:
-                raise RuntimeError(f'the fake HEXA peer process ended (exit code '
-                                   f'{self._process.exitcode})') from exc
-        if status != 'ok':
-            raise RuntimeError(f'fake HEXA peer process: {value}')
-        return value
-
-    def snapshot(self):
-        """:meth:`FakeHexaPeer.snapshot` of the child."""
-        return self._request('snapshot')
-
-    def footfalls(self):
-        """:meth:`FakeHexaPeer.footfalls` of the child."""
-        return self._request('footfalls')
-
-    def body_path(self):
-        """:meth:`FakeHexaPeer.body_path` of the child."""
-        return self._request('body_path')
-
-    def drop_link(self):
-        """:meth:`FakeHexaPeer.drop_link` in the child."""
-        self._request('drop_link')
-
-    def set_delay_s(self, value):
-        """Set the child peer's ``delay_s`` fault."""
-        self._request('set_delay_s', float(value))
-
-    @property
-    def violations(self):
-        """Number of frames from the bridge that broke the protocol."""
-        counters = self.snapshot()['counters']
-        return sum(v for k, v in counters.items() if k.startswith('violation_'))
-
-    def stop(self, timeout_s=5.0):
-        """Stop the peer and end the child process."""
-        if self._process.is_alive():
-            with contextlib.suppress(OSError, BrokenPipeError), self._lock:
-                self._conn.send(('stop', ()))
-            self._process.join(timeout_s)
-        if self._process.is_alive():
-            self._process.terminate()
-            self._process.join(timeout_s)
-        self._conn.close()
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
-def ready_posture(cpg_file=None):
-    """The CPG controller's ready posture (6, 3) rad: where ``hexfft_bringup.run`` starts the
-    fake robot, and where the bridge's start-up move goes."""
-    from hexfft_bringup.sim.calibration_loop import controller_config_from_file
-    from hexfft_cpg.controller import GaitController
-    from hexfft_cpg.kinematics import load_hexa_model
-
-    return GaitController(load_hexa_model(), controller_config_from_file(cpg_file)).ready_q
-
-
-def main(argv=None):
-    parser = argparse.ArgumentParser(description='Fake HEXA skill on loopback for hexfft.')
-    parser.add_argument('--host', default='127.0.0.1',
-                        help='address to bind (default 127.0.0.1, loopback only)')
-    parser.add_argument('--port', type=int, default=proto.DEFAULT_PORT)
-    parser.add_argument('--token-file', default='',
-                        help=f'file with the shared token (default: ${TOKEN_ENV})')
-    parser.add_argument('--world-file', default=None)
-    parser.add_argument('--camera-file', default=None)
-    parser.add_argument('--no-noise', action='store_true', help='switch off world noise')
-    parser.add_argument('--no-camera', action='store_true')
-    parser.add_argument('--initial-posture', choices=('ready', 'standing'), default='ready',
-                        help="where the robot's joints start: the CPG's ready posture of "
-                             'config/cpg.yaml (default; as the fake robot of '
-                             "hexfft_bringup.run, so the fake robot's cached calibration "
-                             "applies) or the model's standing posture")
-    parser.add_argument('--delay-ms', type=float, default=0.0,
-                        help='fault: delay every message by this much')
-    parser.add_argument('--drop-every-s', type=float, default=0.0,
-                        help='fault: drop the link this often (0 = never)')
-    parser.add_argument('--refuse-token', action='store_true', help='fault: refuse every token')
-    parser.add_argument('--clock-offset-s', type=float, default=0.0,
-                        help="the robot clock's offset from this machine's monotonic clock "
-                             '(s); the bridge measures it with time_sync')
-    parser.add_argument('--no-time-sync', action='store_true',
-                        help='behave as a protocol revision 1.0 skill (no time_sync: the '
-                             'bridge stamps camera frames on arrival)')
-    args = parser.parse_args(argv)
-    try:
-        token, warning = load_token(args.token_file)
-    except (ValueError, OSError) as exc:
-        print(f'fake_hexa_peer: {exc}', file=sys.stderr)
-        return 2
-    if warning:
-        print(f'fake_hexa_peer: warning: {warning}', file=sys.stderr)
-    if args.host not in ('127.0.0.1', 'localhost', '::1'):
-        print(f'fake_hexa_peer: warning: listening on {args.host}, beyond loopback',
-              file=sys.stderr)
-    initial_q = ready_posture() if args.initial_posture == 'ready' else None
-    peer = FakeHexaPeer(token, PeerConfig(host=args.host, port=args.port,
-                                          camera_enabled=not args.no_camera,
-                                          clock_offset_s=args.clock_offset_s,
-                                          time_sync=not args.no_time_sync),
-                        world_file=args.world_file, camera_file=args.camera_file,
-                        noise=not args.no_noise, initial_q=initial_q)
-    peer.delay_s = args.delay_ms * 1e-3
-    peer.refuse_token = args.refuse_token
-    signal.signal(signal.SIGTERM, _interrupt)  # a clean stop and the summary on kill, too
-    peer.start()
-    print(f'fake_hexa_peer: serving {peer.url} (pid {os.getpid()}); Ctrl-C to stop', flush=True)
-    try:
-        next_drop = time.monotonic() + args.drop_every_s
-        while True:
-            time.sleep(0.2)
-            if args.drop_every_s > 0 and time.monotonic() >= next_drop:
-                peer.drop_link()
-                next_drop += args.drop_every_s
-    except KeyboardInterrupt:
-        pass
-    finally:
-        peer.stop()
-        snapshot = peer.snapshot()
-        print(f'fake_hexa_peer: {snapshot["counters"]}', flush=True)
-        # The footfalls are judged here, on the robot side (the ROS graph never sees them).
-        print(f'fake_hexa_peer: robot summary {json.dumps(snapshot["summary"])}', flush=True)
-    return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -22,7 +22,8 @@ import pathlib
 
 import numpy as np
 
-from hexfft_interfaces.config import config_path, node_parameters
+from hexfft_cpg.controller_config import controller_config_from_file
+from hexfft_interfaces.config import config_path
 
 CACHE_DIR_NAME = 'calibration'
 SETTLE_S = 0.5
@@ -36,30 +37,6 @@ MAX_REGION_X_M = 0.65
 the 13-degree camera sees whole near) to 0.65 m hold two whole 4 cm holes at any phase up to
 14 cm (1 of 8 frames at 15 cm had one); to 0.61 m, 13 cm was the limit, and a 13 cm walk whose
 gait kept the holes at the region's edges stopped for want of estimates."""
-
-
-def controller_config_from_file(cpg_file=None):
-    """The CPG controller's configuration from a ``cpg_node`` parameter file.
-
-    Parameters
-    ----------
-    cpg_file : path, optional
-        Default ``config/cpg.yaml``.
-
-    Returns
-    -------
-    hexfft_cpg.controller.ControllerConfig
-    """
-    from hexfft_cpg.controller import ControllerConfig
-    from hexfft_cpg.cpg_node import _PARAMETERS as CPG_PARAMETERS
-
-    path = pathlib.Path(cpg_file) if cpg_file else config_path('cpg.yaml')
-    values = node_parameters(path, 'cpg_node')
-    fields = {}
-    for name, (field, _default, _text) in CPG_PARAMETERS.items():
-        if field is not None and name in values:
-            fields[field] = values[name]
-    return ControllerConfig(**fields)
 
 
 def _cache_key(world, controller_config, files):

@@ -34,6 +34,7 @@ import numpy as np
 from hexfft_bringup.sim import rigid
 from hexfft_bringup.sim.servo import ServoBank
 from hexfft_bringup.sim.world import NoiseConfig, StartPose
+from hexfft_cpg.kinematics import standing_posture
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS
 
 NUM_LEGS = 6
@@ -560,16 +561,3 @@ class FakeRobot:
             'clipped_commands': int(self.servos.clipped_commands),
         }
 
-
-def standing_posture(model):
-    """Joint angles (6, 3) rad of the ready posture of a HEXA model: every foot on the ground
-    ``standing_height`` below the body, ``neutral_reach`` radially out from its coxa axis.
-
-    Raises
-    ------
-    ValueError
-        If the model cannot reach that posture within its joint limits.
-    """
-    solution = model.inverse_kinematics(model.feet_at_yaw(model.hip_yaw))
-    solution.raise_if_invalid()
-    return solution.q

@@ -11,9 +11,9 @@ photograph posture's body pitch tilts it.
 import dataclasses
 
 from hexfft_bringup.sim.fake_camera import FakeCamera, mount_from_body
-from hexfft_bringup.sim.fake_robot import FakeRobot, FakeRobotConfig, standing_posture
+from hexfft_bringup.sim.fake_robot import FakeRobot, FakeRobotConfig
 from hexfft_bringup.sim.world import load_world_config
-from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces.config import config_path
 from hexfft_perception.camera import load_camera_config
 from hexfft_perception.render import Effects

@@ -58,8 +58,10 @@ def main(argv=None):
     import hexfft_bringup.hexa.protocol as proto
     from hexfft_bringup.hexa.bridge import Secret
     from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
-    from hexfft_bringup.hexa.fake_peer import FakeHexaPeer, PeerConfig
-    from hexfft_bringup.sim.fake_robot import FakeRobotConfig, standing_posture
+    from hexfft_bringup.hexa.fake_peer import PeerConfig
+    from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+    from hexfft_bringup.tools.fake_hexa_peer import simulated_peer
+    from hexfft_cpg.kinematics import standing_posture
     from hexfft_interfaces import topics
     from hexfft_interfaces.joints import joint_state_from_array
     from hexfft_interfaces.ros import create_publisher, create_subscription
@@ -74,9 +76,9 @@ def main(argv=None):
                      'photograph_mount: {x: 0.05, y: 0.0, z: 0.14, pitch_deg: 33.0}\n')
     token = 'bench-' + os.urandom(8).hex()
     os.environ[TOKEN_VAR] = token
-    peer = FakeHexaPeer(Secret(token), PeerConfig(camera_enabled=False), noise=False,
-                        camera_file=camera_file,
-                        robot_config=FakeRobotConfig(physics_dt_s=0.005)).start()
+    peer = simulated_peer(Secret(token), PeerConfig(camera_enabled=False), noise=False,
+                          camera_file=camera_file,
+                          robot_config=FakeRobotConfig(physics_dt_s=0.005)).start()
     rclpy.init()
     executor = SingleThreadedExecutor()
     bridge = HexaBridgeNode(parameter_overrides=[

@@ -45,8 +45,8 @@ def turn_response(step_length_m, turn_rad, steps=4, controller=None):
     float
         Mean body yaw per measured step (rad).
     """
-    from hexfft_bringup.sim.calibration_loop import controller_config_from_file
     from hexfft_cpg.controller import GaitController
+    from hexfft_cpg.controller_config import controller_config_from_file
     from hexfft_cpg.kinematics import load_hexa_model
 
     if steps < 1:
