@@ -7,15 +7,24 @@
   <maintainer email="hexfft@example.org">hexfft developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- setup.py imports setuptools -->
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+
+  <!-- what the modules import (tests/interfaces/test_package_dependencies.py checks it) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>hexfft_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
+  <!-- the tests under tests/ that belong to this package -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -19,6 +19,10 @@ def test_ament_python_layout(name):
     assert tree.get('format') == '3'
     assert tree.findtext('name') == name
     assert tree.findtext('license') == 'Apache-2.0'
+    assert tree.findtext('version') == '0.1.0'
+    assert len(tree.findtext('description').strip()) > 20
+    assert tree.find('maintainer').get('email') and tree.findtext('maintainer').strip()
+    assert tree.findtext('buildtool_depend') == 'python3-setuptools'
     assert tree.find('export/build_type').text == 'ament_python'
     assert {'rclpy'} <= {d.text for d in tree.findall('exec_depend')}
     assert (pkg / 'resource' / name).is_file()
