@@ -1,4 +1,10 @@
-"""Helpers for ROS tests: spin against deadlines, wait for discovery instead of sleeping."""
+"""Helpers for tests: spin or wait against deadlines, wait for discovery instead of sleeping.
+
+:func:`spin_until` drives an executor from the test's thread; :func:`wait_until` is for when
+something else does the work (an :class:`hexfft_interfaces.ros.ExecutorSet` spinning in its own
+threads, as ``hexfft_bringup.run`` spins the graph, or a child process). Both return whether the
+predicate became true before the deadline: the test asserts on that, never on how long it took.
+"""
 
 import time
 
@@ -19,6 +25,23 @@ def spin_until(executor, predicate, timeout_s=5.0, step_s=0.01):
         if remaining <= 0:
             return False
         executor.spin_once(timeout_sec=min(step_s, remaining))
+
+
+def wait_until(predicate, timeout_s=5.0, step_s=0.01):
+    """Poll ``predicate()`` every ``step_s`` until it is true or ``timeout_s`` passes (while
+    other threads or processes spin).
+
+    Returns
+    -------
+    bool
+        Whether the predicate became true before the deadline (checked once more at it).
+    """
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() >= deadline:
+            return predicate()
+        time.sleep(step_s)
+    return True
 
 
 def wait_for_subscribers(executor, publisher, count=1, timeout_s=5.0):

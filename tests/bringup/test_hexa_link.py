@@ -1,10 +1,10 @@
 """HexaLink against the fake HEXA peer on loopback (no ROS): handshake, token, faults, backoff."""
 
 import threading
-import time
 
 import numpy as np
 import pytest
+from ros_helpers import wait_until
 
 from hexfft_bringup.hexa import protocol as proto
 from hexfft_bringup.hexa.bridge import Backoff, Secret
@@ -14,15 +14,6 @@ from hexfft_bringup.sim.fake_robot import FakeRobotConfig
 from hexfft_bringup.tools.fake_hexa_peer import simulated_peer
 
 TOKEN = Secret('test-token-123')
-
-
-def wait_for(predicate, timeout_s=5.0, step_s=0.01):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(step_s)
-    return predicate()
 
 
 class Recorder(LinkHandlers):
@@ -71,7 +62,7 @@ def linked(peer):
     link = _link(peer.url, rec)
     link.start()
     try:
-        assert wait_for(lambda: link.state == 'up'), rec.states
+        assert wait_until(lambda: link.state == 'up'), rec.states
         yield peer, link, rec
     finally:
         link.stop()
@@ -89,22 +80,22 @@ def test_handshake_welcome_and_feedback(linked):
     welcome = rec.welcomes[0]
     assert welcome['version'] == proto.PROTOCOL_VERSION
     assert welcome['hold_timeout_ms'] == 250
-    assert wait_for(lambda: any(m['type'] == 'joint_state' for m in rec.messages))
+    assert wait_until(lambda: any(m['type'] == 'joint_state' for m in rec.messages))
     assert [s for s, _ in rec.states[:2]] == ['connecting', 'up']
     # The peer validates what the link sends: a good frame moves it, a bad one is an error.
     link.send(proto.encode(proto.joints(1, welcome['deg'], 10)))
-    assert wait_for(lambda: peer.counters['joint_frames'] == 1)
+    assert wait_until(lambda: peer.counters['joint_frames'] == 1)
     bad = proto.joints(2, welcome['deg'], 10)
     bad['deg'][3][1] = 171.0
     link.send(proto.encode(bad))
-    assert wait_for(lambda: any(m['type'] == 'error' for m in rec.messages))
+    assert wait_until(lambda: any(m['type'] == 'error' for m in rec.messages))
     error = next(m for m in rec.messages if m['type'] == 'error')
     assert error['code'] == proto.OUT_OF_RANGE and '[3][1]' in error['message']
     assert peer.counters['violation_out_of_range'] == 1
-    assert wait_for(lambda: any(m['type'] == 'held' and m['reason'] == 'error'
+    assert wait_until(lambda: any(m['type'] == 'held' and m['reason'] == 'error'
                                 for m in rec.messages))
     link.send(proto.encode(proto.heartbeat(2)))  # seq 2 again: stale
-    assert wait_for(lambda: peer.counters['violation_stale'] == 1)
+    assert wait_until(lambda: peer.counters['violation_stale'] == 1)
 
 
 def test_corrupt_oversized_and_out_of_schema_frames_are_dropped_and_counted(linked):
@@ -112,7 +103,7 @@ def test_corrupt_oversized_and_out_of_schema_frames_are_dropped_and_counted(link
     peer.send_corrupt()
     peer.send_oversized()
     peer.send_out_of_schema()
-    assert wait_for(lambda: link.counters['dropped'] == 10), link.counters
+    assert wait_until(lambda: link.counters['dropped'] == 10), link.counters
     assert link.counters['dropped_corrupt'] == 4
     assert link.counters['dropped_too_large'] == 2
     assert link.counters['dropped_schema'] == 4
@@ -120,7 +111,7 @@ def test_corrupt_oversized_and_out_of_schema_frames_are_dropped_and_counted(link
     # The link stayed up and still delivers good messages.
     assert link.state == 'up' and link.counters['sessions'] == 1
     count = len(rec.messages)
-    assert wait_for(lambda: len(rec.messages) > count + 2)
+    assert wait_until(lambda: len(rec.messages) > count + 2)
 
 
 def test_wrong_token_is_refused_with_a_clear_error_and_not_retried(peer):
@@ -128,10 +119,10 @@ def test_wrong_token_is_refused_with_a_clear_error_and_not_retried(peer):
     link = _link(peer.url, rec, token=Secret('not-the-token'))
     link.start()
     try:
-        assert wait_for(lambda: link.refused is not None)
+        assert wait_until(lambda: link.refused is not None)
         assert 'refused the token' in link.refused and 'unauthorized' in link.refused
         assert 'not-the-token' not in link.refused
-        assert wait_for(lambda: link._thread is not None and not link._thread.is_alive())
+        assert wait_until(lambda: link._thread is not None and not link._thread.is_alive())
         assert link.state == 'down' and link.counters['connect_attempts'] == 1
         assert peer.counters['refused_token'] == 1
     finally:
@@ -141,7 +132,7 @@ def test_wrong_token_is_refused_with_a_clear_error_and_not_retried(peer):
     link2 = _link(peer.url, rec2)
     link2.start()
     try:
-        assert wait_for(lambda: link2.refused is not None)
+        assert wait_until(lambda: link2.refused is not None)
     finally:
         link2.stop()
 
@@ -149,7 +140,7 @@ def test_wrong_token_is_refused_with_a_clear_error_and_not_retried(peer):
 def test_dropped_link_reconnects_with_backoff(linked):
     peer, link, rec = linked
     peer.drop_link()
-    assert wait_for(lambda: link.counters['sessions'] == 2 and link.state == 'up')
+    assert wait_until(lambda: link.counters['sessions'] == 2 and link.state == 'up')
     states = [s for s, _ in rec.states]
     assert states.count('up') == 2 and 'down' in states[states.index('up'):]
     assert peer.counters['held_link_lost'] >= 1
@@ -165,7 +156,7 @@ def test_unreachable_robot_retries_with_growing_delays():
                  backoff=Backoff(0.02, 0.08, 2.0, jitter=0.0))
     link.start()
     try:
-        assert wait_for(lambda: link.counters['connect_attempts'] >= 4)
+        assert wait_until(lambda: link.counters['connect_attempts'] >= 4)
         assert link.backoff.attempts >= 3 and link.state in ('down', 'connecting')
         assert 'cannot open the link' in link.last_error
     finally:
@@ -176,9 +167,9 @@ def test_peer_holds_by_itself_when_the_bridge_goes_silent(linked):
     peer, link, rec = linked
     deg = rec.welcomes[0]['deg']
     link.send(proto.encode(proto.joints(1, deg, 10)))
-    assert wait_for(lambda: peer.counters['joint_frames'] == 1)
-    assert wait_for(lambda: peer.held and peer.hold_reason == 'watchdog', timeout_s=3.0)
-    assert wait_for(lambda: any(m['type'] == 'held' and m['reason'] == 'watchdog'
+    assert wait_until(lambda: peer.counters['joint_frames'] == 1)
+    assert wait_until(lambda: peer.held and peer.hold_reason == 'watchdog', timeout_s=3.0)
+    assert wait_until(lambda: any(m['type'] == 'held' and m['reason'] == 'watchdog'
                                 for m in rec.messages))
 
 
@@ -190,9 +181,9 @@ def test_peer_rejects_frames_above_its_rate(linked):
     for batch in range(4):
         for seq in range(30 * batch + 1, 30 * batch + 31):
             link.send(proto.encode(proto.joints(seq, deg, 10)))
-        assert wait_for(lambda n=30 * (batch + 1): link.counters['frames_sent'] >= n)
-    assert wait_for(lambda: peer.counters['violation_rate_exceeded'] > 0)
-    assert wait_for(lambda: any(m['type'] == 'error' and m['code'] == 'rate_exceeded'
+        assert wait_until(lambda n=30 * (batch + 1): link.counters['frames_sent'] >= n)
+    assert wait_until(lambda: peer.counters['violation_rate_exceeded'] > 0)
+    assert wait_until(lambda: any(m['type'] == 'error' and m['code'] == 'rate_exceeded'
                                 for m in rec.messages))
     assert link.state == 'up'
 
@@ -205,7 +196,7 @@ def test_peer_camera_frames_decode(peer):
     link = HexaLink(cam.url, TOKEN, lambda t: proto.hello(t, 100, 250, 0, 20, 80), rec)
     link.start()
     try:
-        assert wait_for(lambda: len(rec.frames) >= 2)
+        assert wait_until(lambda: len(rec.frames) >= 2)
         import cv2
         image = cv2.imdecode(np.frombuffer(rec.frames[0].jpeg, np.uint8), cv2.IMREAD_COLOR)
         intr = cam.simulation.camera.intrinsics

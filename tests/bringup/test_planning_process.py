@@ -3,9 +3,9 @@ the gait manager as ValueError (it stops the robot); planner bugs as RuntimeErro
 
 import os
 import signal
-import time
 
 import pytest
+from ros_helpers import wait_until
 
 from hexfft_bringup.gait.planning_process import PlanningProcess
 from hexfft_bringup.gait.step_planning import TwinPlanner, build_twin, planner_config
@@ -103,17 +103,34 @@ def test_a_plan_over_the_timeout_ends_the_child_so_no_late_answer_is_mistaken():
         process.close()
 
 
+class _PollSpy:
+    """The parent's end of the pipe, recording the timeout of every ``poll``."""
+
+    def __init__(self, conn):
+        self._conn = conn
+        self.timeouts = []
+
+    def poll(self, timeout=0.0):
+        self.timeouts.append(timeout)
+        return self._conn.poll(timeout)
+
+    def __getattr__(self, name):
+        return getattr(self._conn, name)
+
+
 def test_poll_ready_answers_at_once_and_turns_true_once_the_child_is_up():
     process = PlanningProcess(gait_manager_parameters(), timeout_s=60.0)
+    spy = process._conn = _PollSpy(process._conn)
     try:
-        started = time.monotonic()
         first = process.poll_ready()
-        assert time.monotonic() - started < 0.5  # no wait for the child's imports
-        deadline = started + 60.0
-        while not process.poll_ready():
-            assert time.monotonic() < deadline, 'the child never became ready'
-            time.sleep(0.05)
-        assert first is False  # asked within milliseconds of the spawn
+        # It never waits for the child: its only look at the pipe is a zero-timeout poll.
+        assert spy.timeouts == [0]
+        assert first is False  # asked right after the spawn, long before the child's imports
+        assert wait_until(process.poll_ready, timeout_s=60.0, step_s=0.05), \
+            'the child never became ready'
+        # Every call looked without waiting; the answer was read (with the request timeout)
+        # only once a zero-timeout poll had seen it waiting in the pipe.
+        assert set(spy.timeouts[:-1]) == {0} and spy.timeouts[-1] == process.timeout_s
     finally:
         process.close()
 
@@ -123,11 +140,8 @@ def test_poll_ready_reports_a_child_that_could_not_start(tmp_path):
     params['cpg_params_file'] = str(tmp_path / 'missing.yaml')
     process = PlanningProcess(params, timeout_s=60.0)
     try:
-        deadline = time.monotonic() + 60.0
         with pytest.raises(ValueError, match='could not start.*missing.yaml'):
-            while not process.poll_ready():
-                assert time.monotonic() < deadline
-                time.sleep(0.05)
+            assert wait_until(process.poll_ready, timeout_s=60.0, step_s=0.05)
     finally:
         process.close()
 

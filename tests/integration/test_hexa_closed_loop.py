@@ -16,6 +16,7 @@ import time
 
 import pytest
 from rclpy.node import Node
+from ros_helpers import wait_until
 
 from hexfft_bringup.gait.gait_manager import Phase
 from hexfft_bringup.hexa.bridge import TOKEN_ENV, Secret
@@ -47,15 +48,6 @@ def _peer(token):
     fake robot, so the fake robot's calibration holds for its camera)."""
     return FakeHexaPeerProcess(Secret(token), PeerConfig(clock_offset_s=ROBOT_CLOCK_OFFSET_S),
                                initial_q=ready_posture()).start()
-
-
-def _wait(predicate, timeout_s, poll_s=0.02):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(poll_s)
-    return predicate()
 
 
 @pytest.fixture(scope='module')
@@ -162,7 +154,7 @@ def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
         try:
             bridge = graph.nodes['hexa_bridge']
             manager = graph.manager
-            assert _wait(lambda: manager.phase is Phase.WALK and
+            assert wait_until(lambda: manager.phase is Phase.WALK and
                          manager.gait_state == 'walking', 60), manager.reason
             time.sleep(0.3)  # mid-stride
             frames_before = peer.snapshot()['counters']['joint_frames']
@@ -173,9 +165,9 @@ def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
             assert 'link' in manager.reason, manager.reason
             # The bridge reconnects by itself, and holds the robot there: the link is up but
             # link_state says 'held' until a person's command.
-            assert _wait(lambda: bridge.link_state == 'held' and
+            assert wait_until(lambda: bridge.link_state == 'held' and
                          bridge.status()['sessions'] == 2, 10), bridge.status()
-            assert _wait(lambda: peer.snapshot()['held'], 2)
+            assert wait_until(lambda: peer.snapshot()['held'], 2)
             status = bridge.status()
             assert status['resume_required'] and status['mode'] == 'held', status
             # Nothing walks again by itself: commands keep coming from the CPG and are ignored,
@@ -193,12 +185,12 @@ def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):
             # A command resumes: the next joint commands reach the robot again.
             commander = Node('hexa_test_commander', context=graph.context)
             publisher = create_publisher(commander, topics.GAIT_COMMAND)
-            assert _wait(lambda: publisher.get_subscription_count() >= 2, 10)
+            assert wait_until(lambda: publisher.get_subscription_count() >= 2, 10)
             publisher.publish(topics.GAIT_COMMAND.msg_type(data=GaitCommand.STAND.value))
-            assert _wait(lambda: peer.snapshot()['counters']['joint_frames'] >
+            assert wait_until(lambda: peer.snapshot()['counters']['joint_frames'] >
                          later['counters']['joint_frames'], 5), bridge.status()
             assert not bridge.status()['resume_required']
-            assert _wait(lambda: bridge.link_state == 'up', 2)
+            assert wait_until(lambda: bridge.link_state == 'up', 2)
             assert peer.violations == 0, peer.snapshot()['counters']
         finally:
             if commander is not None:

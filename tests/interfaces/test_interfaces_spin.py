@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
+from ros_helpers import wait_until
 from std_msgs.msg import Float64
 
 from hexfft_interfaces import topics
@@ -31,15 +32,6 @@ pytestmark = pytest.mark.ros
 
 RATE_HZ = 100.0
 BURN_S = 0.3
-
-
-def wait_for(predicate, timeout_s=10.0):
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.005)
-    return True
 
 
 def burn_cpu_in_python(seconds):
@@ -93,12 +85,12 @@ def test_timer_keeps_its_rate_while_another_group_burns_cpu(ros_context):
     try:
         # One thread for the node's default group, one per extra group, one for the client.
         assert len(spinners.executors) == 4
-        assert wait_for(lambda: pub.get_subscription_count() >= 1)
-        assert wait_for(lambda: len(node.ticks_ns) >= 20)
+        assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout_s=10.0)
+        assert wait_until(lambda: len(node.ticks_ns) >= 20, timeout_s=10.0)
         for _ in range(3):
             count = len(node.burns_ns)
             pub.publish(Float64(data=0.1))
-            assert wait_for(lambda count=count: len(node.burns_ns) > count)
+            assert wait_until(lambda count=count: len(node.burns_ns) > count, timeout_s=10.0)
     finally:
         assert spinners.shutdown(timeout_sec=5.0)
         client.destroy_node()
@@ -145,9 +137,9 @@ def test_groups_of_one_node_run_concurrently_and_one_group_runs_serially(ros_con
         spinners.add_node(node)
         spinners.add_node(client)
         spinners.start()
-        assert wait_for(lambda: pub.get_subscription_count() >= 1)
+        assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout_s=10.0)
         pub.publish(Float64(data=1.0))
-        assert wait_for(lambda: 'block end' in events)
+        assert wait_until(lambda: 'block end' in events, timeout_s=10.0)
     assert events[:3] == ['block start', 'tick while blocked', 'block end']
     client.destroy_node()
     node.destroy_node()
