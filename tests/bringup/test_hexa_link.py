@@ -205,3 +205,56 @@ def test_peer_camera_frames_decode(peer):
     finally:
         link.stop()
         cam.stop()
+
+
+class _RecordingRobot:
+    """A robot that is not the simulation: it moves its joints to each command at once."""
+
+    def __init__(self, q):
+        self.joint_positions = q.copy()
+        self.time_s = 0.0
+        self.body_transform = np.eye(4)
+        self.footfalls, self.body_path = [], []
+        self.commands = []
+
+    def set_command(self, q):
+        self.commands.append(np.array(q))
+        self.joint_positions = np.array(q)
+
+    def advance(self, dt_s):
+        self.time_s += dt_s
+
+    def measured_joint_positions(self):
+        return self.joint_positions.copy()
+
+    def summary(self):
+        return {'commands': len(self.commands)}
+
+
+def test_the_peer_drives_any_robot_behind_its_plant_interface():
+    import types
+
+    from hexfft_bringup.hexa.fake_peer import FakeHexaPeer
+    from hexfft_cpg.kinematics import load_hexa_model, standing_posture
+
+    model = load_hexa_model()
+    robot = _RecordingRobot(standing_posture(model))
+    camera = types.SimpleNamespace(intrinsics=types.SimpleNamespace(width=64, height=48),
+                                   render=lambda pose: np.zeros((48, 64, 3), np.uint8))
+    plant = types.SimpleNamespace(model=model, robot=robot, camera=camera)
+    peer = FakeHexaPeer(TOKEN, plant, PeerConfig(camera_enabled=False)).start()
+    rec = Recorder()
+    link = _link(peer.url, rec)
+    link.start()
+    try:
+        assert wait_until(lambda: link.state == 'up'), rec.states
+        target = np.array(rec.welcomes[0]['deg'])
+        target[0, 0] += 5.0
+        link.send(proto.encode(proto.joints(1, target.tolist(), 10)))
+        expected = peer.mapper.from_hexa(target)
+        assert wait_until(lambda: np.allclose(robot.joint_positions, expected, atol=1e-9))
+        assert wait_until(lambda: any(m['type'] == 'joint_state' for m in rec.messages))
+        assert peer.snapshot()['summary']['commands'] == len(robot.commands) > 0
+    finally:
+        link.stop()
+        peer.stop()
