@@ -144,8 +144,8 @@ def build_nodes(args, context, calibration_file, initial_q):
             overrides.append(Parameter('token_file', value=str(args.hexa_token_file)))
         ready_q = initial_q
         if ready_q is None:  # start-up move to the CPG's ready posture: no dragged feet after
-            from hexfft_bringup.sim.calibration_loop import controller_config_from_file
             from hexfft_cpg.controller import GaitController
+            from hexfft_cpg.controller_config import controller_config_from_file
             from hexfft_cpg.kinematics import load_hexa_model
 
             ready_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q
@@ -187,7 +187,7 @@ DEFAULT_PARAMETER_FILES = ('fake_robot.yaml', 'hexa_bridge.yaml', 'cpg.yaml', 'p
 
 def default_parameter_files():
     """The node parameter files of ``config/`` that exist (what ``ros2 run`` users pass)."""
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
 
     found = []
     for name in DEFAULT_PARAMETER_FILES:
@@ -231,7 +231,7 @@ def check_configuration(args):
 
 def _world_for(args):
     from hexfft_bringup.sim.world import load_world_config
-    from hexfft_cpg.config import config_path
+    from hexfft_interfaces.config import config_path
 
     world = load_world_config(args.world or config_path('world.yaml')).world
     return world.with_overrides(period_m=args.spacing, width_m=args.hole_width,
@@ -384,8 +384,8 @@ class Graph:
                 log=lambda t: print(f'hexfft: {t}'))
         initial_q = None
         if 'fake_robot' in args.nodes:
-            from hexfft_bringup.sim.calibration_loop import controller_config_from_file
             from hexfft_cpg.controller import GaitController
+            from hexfft_cpg.controller_config import controller_config_from_file
             from hexfft_cpg.kinematics import load_hexa_model
 
             initial_q = GaitController(load_hexa_model(), controller_config_from_file()).ready_q

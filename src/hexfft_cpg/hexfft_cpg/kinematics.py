@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .config import config_path, load_yaml
+from hexfft_interfaces.config import config_path, load_yaml
 
 NUM_LEGS = 6
 LEG_SIDE = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
@@ -470,8 +470,9 @@ def load_hexa_model(path=None):
     Parameters
     ----------
     path : str or os.PathLike, optional
-        YAML file; default ``config/hexa.yaml`` found by :func:`hexfft_cpg.config.config_path`
-        (``HEXFFT_CONFIG_DIR``, the source tree, or the installed share directory).
+        YAML file; default ``config/hexa.yaml`` found by
+        :func:`hexfft_interfaces.config.config_path` (``HEXFFT_CONFIG_DIR``, the source tree,
+        or the installed share directory).
 
     Returns
     -------
@@ -479,3 +480,17 @@ def load_hexa_model(path=None):
     """
     path = config_path('hexa.yaml') if path is None else path
     return hexa_model_from_dict(load_yaml(path), source=str(path))
+
+
+def standing_posture(model):
+    """Joint angles (6, 3) rad of the ready posture of a HEXA model: every foot on the ground
+    ``standing_height`` below the body, ``neutral_reach`` radially out from its coxa axis.
+
+    Raises
+    ------
+    ValueError
+        If the model cannot reach that posture within its joint limits.
+    """
+    solution = model.inverse_kinematics(model.feet_at_yaw(model.hip_yaw))
+    solution.raise_if_invalid()
+    return solution.q

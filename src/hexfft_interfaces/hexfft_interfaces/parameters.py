@@ -544,7 +544,7 @@ def generated_files(root, schemas=None):
 
 
 def _repository_root():
-    from hexfft_cpg.config import config_path
+    from .config import config_path
 
     return config_path('cpg.yaml').parent.parent
 

@@ -24,10 +24,10 @@ from hexfft_bringup.gait.footfall_planner import (
 )
 from hexfft_bringup.gait.gait_manager import ManagerConfig
 from hexfft_bringup.gait.gait_manager_parameters import SCHEMA
-from hexfft_bringup.sim.calibration_loop import controller_config_from_file
-from hexfft_cpg.config import config_path, load_yaml
 from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.controller_config import controller_config_from_file
 from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_interfaces.config import ConfigError, config_path, load_yaml
 
 GAIT_MANAGER_PARAMETERS = SCHEMA.defaults()
 """The gait manager's parameters, name -> default (:mod:`.gait_manager_parameters`, as
@@ -463,7 +463,7 @@ def limits_file(p):
         return pathlib.Path(p['offset_limits_file'])
     try:
         return config_path('offset_limits.yaml')
-    except FileNotFoundError:
+    except ConfigError:
         return None
 
 
