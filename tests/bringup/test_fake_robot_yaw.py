@@ -12,7 +12,8 @@ import pytest
 
 from hexfft_bringup.sim.fake_robot import FakeRobotConfig
 from hexfft_bringup.sim.simulation import build_simulation
-from hexfft_cpg.controller import ControllerConfig, GaitController
+from hexfft_cpg.controller import GaitController
+from hexfft_cpg.controller_config import ControllerConfig
 from hexfft_cpg.kinematics import load_hexa_model
 
 PERIOD = 0.095

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from hexfft_cpg.controller import ControllerConfig, GaitController
+from hexfft_cpg.controller import GaitController
+from hexfft_cpg.controller_config import ControllerConfig
 from hexfft_cpg.cpg import PAPER_A
 from hexfft_cpg.kinematics import load_hexa_model
 
@@ -312,7 +313,7 @@ def test_bad_turns_are_refused_and_the_last_one_kept(controller_factory, bad):
 
 
 def test_stroke_request_merges_pieces_with_the_current_stroke_until_cleared(controller_factory):
-    from hexfft_cpg.controller import StrokeRequest
+    from hexfft_cpg.stroke import StrokeRequest
 
     controller = controller_factory()
     request = StrokeRequest()

@@ -6,8 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from hexfft_cpg.controller import ControllerConfig, GaitController, PausedState
+from hexfft_cpg.controller import GaitController
+from hexfft_cpg.controller_config import ControllerConfig
 from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_cpg.touchdown_prediction import PausedState
 
 PERIOD = 0.095
 

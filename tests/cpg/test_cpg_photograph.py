@@ -12,9 +12,10 @@ import numpy.testing as npt
 import pytest
 
 from hexfft_bringup.sim.calibration_loop import controller_config_from_file
-from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.controller import GaitController
 from hexfft_cpg.kinematics import load_hexa_model
 from hexfft_cpg.posture import BodyPose
+from hexfft_cpg.touchdown_prediction import PausedState
 
 
 @pytest.fixture(scope='module')
@@ -94,7 +95,8 @@ def test_body_pose_with_roll_and_yaw_round_trips():
 
 
 def test_hold_returns_from_the_photograph_to_the_pause_and_walks_on_from_there():
-    from hexfft_cpg.controller import ControllerConfig, GaitController
+    from hexfft_cpg.controller import GaitController
+    from hexfft_cpg.controller_config import ControllerConfig
     from hexfft_cpg.kinematics import load_hexa_model
 
     controller = GaitController(load_hexa_model(), ControllerConfig(

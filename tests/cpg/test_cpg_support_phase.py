@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from hexfft_cpg.controller import ControllerConfig, GaitController
+from hexfft_cpg.controller import GaitController
+from hexfft_cpg.controller_config import ControllerConfig
 from hexfft_cpg.gait import TRIPOD_SUPPORT_DWELL, support_dwell_for, support_phase
 from hexfft_cpg.kinematics import load_hexa_model
 

@@ -67,8 +67,11 @@ from hexfft_interfaces import GaitCommand, topics
 from hexfft_interfaces.joints import joint_state_from_array
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
-from .controller import PHOTOGRAPH, ControllerConfig, GaitController, StrokeRequest
+from .controller import GaitController
+from .controller_config import ControllerConfig
+from .gait_states import PHOTOGRAPH
 from .kinematics import load_hexa_model
+from .stroke import StrokeRequest
 from .ticker import DeadlineTicker
 
 # parameter name -> (ControllerConfig field or None, default, description)
@@ -428,7 +431,7 @@ class CpgNode(Node):
 
     def _request_stroke(self, name, value):
         """Apply a step length, offsets or turn together with the latest of the other two
-        (:class:`~hexfft_cpg.controller.StrokeRequest`): an infeasible combination is kept
+        (:class:`~hexfft_cpg.stroke.StrokeRequest`): an infeasible combination is kept
         until a later piece makes it feasible; until then the CPG walks the last feasible
         stroke, and says so."""
         controller = self._controller

@@ -21,7 +21,8 @@ import numpy as np  # noqa: E402
 
 from hexfft_interfaces.joints import LEGS  # noqa: E402
 
-from .controller import ControllerConfig, GaitController  # noqa: E402
+from .controller import GaitController  # noqa: E402
+from .controller_config import ControllerConfig  # noqa: E402
 from .kinematics import load_hexa_model  # noqa: E402
 
 COLOURS = ('tab:blue', 'tab:orange', 'tab:green', 'tab:red', 'tab:purple', 'tab:brown')

@@ -25,8 +25,9 @@ from hexfft_bringup.gait.footfall_planner import (
 from hexfft_bringup.gait.gait_manager import ManagerConfig
 from hexfft_bringup.sim.calibration_loop import controller_config_from_file
 from hexfft_cpg.config import config_path, load_yaml
-from hexfft_cpg.controller import GaitController, PausedState
+from hexfft_cpg.controller import GaitController
 from hexfft_cpg.kinematics import load_hexa_model
+from hexfft_cpg.touchdown_prediction import PausedState
 
 GAIT_MANAGER_PARAMETERS = {
     'steps_per_photograph': 1,

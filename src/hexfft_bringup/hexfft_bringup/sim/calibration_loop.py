@@ -48,9 +48,9 @@ def controller_config_from_file(cpg_file=None):
 
     Returns
     -------
-    hexfft_cpg.controller.ControllerConfig
+    hexfft_cpg.controller_config.ControllerConfig
     """
-    from hexfft_cpg.controller import ControllerConfig
+    from hexfft_cpg.controller_config import ControllerConfig
     from hexfft_cpg.cpg_node import _PARAMETERS as CPG_PARAMETERS
 
     path = pathlib.Path(cpg_file) if cpg_file else config_path('cpg.yaml')

@@ -30,7 +30,8 @@ def estimate_period_from_camera(period_m, seed=0):
 def walk_fake_robot(step_length_m, period_m, steps, noise=True, seed=1):
     """Walk ``steps`` gait cycles on a field of the given period; returns the fake robot."""
     from hexfft_bringup.sim.simulation import build_simulation
-    from hexfft_cpg.controller import ControllerConfig, GaitController
+    from hexfft_cpg.controller import GaitController
+    from hexfft_cpg.controller_config import ControllerConfig
     from hexfft_cpg.kinematics import load_hexa_model
 
     model = load_hexa_model()

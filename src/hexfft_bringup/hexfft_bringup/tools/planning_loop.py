@@ -42,7 +42,7 @@ from hexfft_bringup.sim.calibration_loop import pose_region
 from hexfft_bringup.sim.rigid import rotation_from_rpy
 from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_cpg.config import config_path
-from hexfft_cpg.controller import StrokeRequest
+from hexfft_cpg.stroke import StrokeRequest
 from hexfft_interfaces.gait import GaitCommand
 
 DT_S = 0.01             # CPG tick (s)
@@ -267,7 +267,7 @@ class _CameraPerception:
 
 _STROKE_PIECES = {'step_length': 'step_length', 'stroke_offsets': 'stroke_offsets',
                   'turn': 'step_turn'}
-"""Gait manager action kinds -> :class:`hexfft_cpg.controller.StrokeRequest` pieces."""
+"""Gait manager action kinds -> :class:`hexfft_cpg.stroke.StrokeRequest` pieces."""
 
 
 def _apply(cpg, action, pending):

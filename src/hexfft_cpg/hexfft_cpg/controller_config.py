@@ -1,0 +1,103 @@
+"""Settings of the gait controller (:class:`ControllerConfig`; pure, no rclpy)."""
+
+import dataclasses
+import math
+
+from .cpg import coupling_matrix
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerConfig:
+    """Settings of :class:`GaitController` (SI units; ``cpg_node`` reads them from YAML).
+
+    Attributes
+    ----------
+    rate_hz : float
+        Tick rate (Hz).
+    gait : str
+        ``tripod``, ``wave`` or ``ripple``.
+    omega : float
+        Angular frequency of the gait (rad/s).
+    b : float
+        Limit-cycle half-height (rad, Eq. 15).
+    d, gamma, coupling_strength : float
+        Eq. 12 parameters.
+    equalise_periods : bool
+        See :mod:`hexfft_cpg.cpg`.
+    network_a : float
+        Common limit-cycle half-width of the six oscillators (rad); the legs' own ``a`` scale
+        the outputs (module docstring).
+    lift_gain : float
+        Femur lift per radian of ``y - c_y`` in swing.
+    step_length : float
+        Initial step length (m).
+    min_step_length : float
+        Floor of the feasible range (m).
+    min_leg_clearance : float
+        Smallest allowed distance between neighbouring legs (m).
+    max_stroke_offset : float
+        Largest accepted ``|o_i|`` (m).
+    start_time : float
+        Duration of each tripod's step in the entry from, and the exit to, the ready
+        posture (s).
+    photograph_pitch : float
+        Nose-down body pitch of the photograph posture (rad).
+    photograph_dz, photograph_dx, photograph_dy : float
+        Body height change, forward and leftward shift in the photograph posture (m).
+    photograph_roll, photograph_yaw : float
+        Body roll and yaw in the photograph posture (rad).
+    photograph_time : float
+        Duration of each photograph transition (s).
+    walk_from_photograph : bool
+        ``walk`` in the photograph posture taken from a pause starts the step at once and
+        brings the body back to level over its first ``photograph_time`` (the feet follow the
+        same paths in the world as from the pause, so touchdowns do not change); when that
+        blend would leave the joint limits, or with False, the body returns first.
+    max_turn_per_step : float
+        Largest accepted ``|turn|`` of :meth:`GaitController.set_turn` (rad of body yaw per
+        gait cycle).
+    """
+
+    rate_hz: float = 100.0
+    gait: str = 'tripod'
+    omega: float = 2.0 * math.pi
+    b: float = 1.0 / math.sqrt(2.0)
+    d: float = 2.0
+    gamma: float = 1.0
+    coupling_strength: float = 0.3
+    equalise_periods: bool = True
+    network_a: float = 0.25
+    lift_gain: float = 1.0
+    step_length: float = 0.10
+    min_step_length: float = 0.06
+    min_leg_clearance: float = 0.02
+    max_stroke_offset: float = 0.035
+    start_time: float = 0.3
+    photograph_pitch: float = math.radians(25.0)
+    photograph_dz: float = 0.0
+    photograph_dx: float = -0.015
+    photograph_time: float = 1.0
+    photograph_dy: float = 0.0
+    photograph_roll: float = 0.0
+    photograph_yaw: float = 0.0
+    walk_from_photograph: bool = True
+    max_turn_per_step: float = math.radians(3.0)
+
+    def __post_init__(self):
+        positive = ('rate_hz', 'omega', 'b', 'network_a', 'lift_gain', 'step_length',
+                    'min_step_length', 'min_leg_clearance', 'start_time', 'photograph_time')
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be a positive number, got {value!r}')
+        for name in ('photograph_pitch', 'photograph_dz', 'photograph_dx', 'photograph_dy',
+                     'photograph_roll', 'photograph_yaw', 'gamma',
+                     'coupling_strength', 'd', 'max_stroke_offset', 'max_turn_per_step'):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        if self.max_stroke_offset < 0:
+            raise ValueError(f'max_stroke_offset must be >= 0 m, got {self.max_stroke_offset}')
+        if self.max_turn_per_step < 0:
+            raise ValueError(f'max_turn_per_step must be >= 0 rad, got {self.max_turn_per_step}')
+        coupling_matrix(self.gait)  # raises on an unknown gait

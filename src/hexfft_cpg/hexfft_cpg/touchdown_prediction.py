@@ -1,0 +1,248 @@
+"""Touchdown prediction: a walk simulated on a copy of the gait controller (pure, no rclpy).
+
+Every pause is the same CPG state (the canonical handover), so a walk from a pause depends only
+on the strokes before and after it: :class:`PausedState` describes such a pause, and
+:meth:`TouchdownPrediction.predict_walk` ticks a copy of the controller through the walk and
+returns its touchdowns and body advance (:class:`WalkPrediction`). The gait manager's footfall
+planner plans every step on these predictions.
+"""
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+
+from .gait import LEG_NAMES
+from .gait_states import MOVING, PAUSED, READY, STANDING
+
+_CONTACT_TOL = 1e-6  # m: a commanded foot this close to the ground is on it (prediction)
+_ARM_HEIGHT = 5e-4   # m: a foot must rise this high before its next touchdown counts
+
+
+@dataclasses.dataclass(frozen=True)
+class PausedState:
+    """Description of a pause for :meth:`GaitController.predict_walk`.
+
+    Attributes
+    ----------
+    step_length : float
+        Step length (m) the legs stand in (the stroke of the last step).
+    offsets : tuple of float, length 6
+        Stroke offsets (m) the legs stand in.
+    turn : float
+        Turn per step (rad) of the last step: it set the legs' strokes too, and a stroke
+        feasible with it may not be without it.
+    """
+
+    step_length: float
+    offsets: tuple = (0.0,) * 6
+    turn: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Touchdown:
+    """One predicted touchdown.
+
+    Attributes
+    ----------
+    leg : int
+        Canonical leg index.
+    time_s : float
+        Time after the ``walk`` command (s).
+    displacement : numpy.ndarray, shape (2,)
+        World x, y of the touchdown relative to where the foot stood before the walk (m).
+    """
+
+    leg: int
+    time_s: float
+    displacement: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class WalkPrediction:
+    """Result of :meth:`GaitController.predict_walk` (no slip, body on its stance feet).
+
+    Attributes
+    ----------
+    next_touchdowns : numpy.ndarray, shape (6,)
+        World x displacement (m, + forward) of each leg's first touchdown in the walk relative
+        to where that foot stands before it.
+    body_advance : float
+        World x displacement of the body over the walk (m).
+    touchdowns : tuple of Touchdown
+        Every touchdown of the walk, in time order.
+    duration_s : float
+        Time until the controller stands again (s).
+    """
+
+    next_touchdowns: np.ndarray
+    body_advance: float
+    touchdowns: tuple
+    duration_s: float
+
+
+class TouchdownPrediction:
+    """Walks predicted on copies of :class:`~hexfft_cpg.controller.GaitController` (a part of
+    it: it works on the controller's own state)."""
+
+    def _clone(self):
+        twin = copy.copy(self)
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                setattr(twin, name, value.copy())
+        if self._script is not None:
+            twin._script = dict(self._script)
+        twin._prediction_cache = {}
+        # One cache of stroke checks for the controller and its copies (a pure function of
+        # the stroke): each prediction checks the pause's stroke and its own.
+        twin._stroke_checks = self._stroke_checks
+        twin._network_memo = self._twin_network_memo
+        return twin
+
+    def predict_walk(self, step_length=None, offsets=None, state=None, steps=1):
+        """Simulate ``walk steps`` on a copy of the controller: touchdowns and body advance.
+
+        Pure and deterministic. The copy is ticked exactly as the node ticks it; the feet come
+        from forward kinematics of the commanded joints, and the body moves with its stance
+        feet (no slip): each tick it moves by minus the mean displacement of the feet that are
+        on the ground at both ends of the tick (the least-squares translation). Results are
+        cached per (state, stroke).
+
+        Parameters
+        ----------
+        step_length : float, optional
+            Step length (m) set before the walk (default: the one requested now).
+        offsets : array_like, shape (6,), optional
+            Stroke offsets (m) set before the walk (default: the ones requested now).
+        state : None, 'ready' or PausedState
+            Where the walk starts: the controller's own state (it must be standing), the ready
+            posture, or a pause after steps of ``PausedState.step_length`` with
+            ``PausedState.offsets``.
+        steps : int
+            Steps to walk (>= 1).
+
+        Returns
+        -------
+        WalkPrediction
+
+        Raises
+        ------
+        ValueError
+            For an infeasible stroke, or when the controller is not standing (``state=None``).
+        """
+        step_length = self.step_length if step_length is None else float(step_length)
+        offsets = self.stroke_offsets if offsets is None else offsets
+        twin = self._clone()
+        if state is None:
+            if self.state_name != STANDING or self.pose not in (READY, PAUSED):
+                raise ValueError(f'predict_walk needs a standing controller (ready or paused), '
+                                 f'it is {self.state_name}; pass state=')
+            key_state = (self.pose, tuple(np.round(self._a_cur, 12)),
+                         tuple(np.round(self._o_cur, 12)), tuple(np.round(self._m_cur, 12)))
+        elif isinstance(state, str) and state == READY:
+            twin._reset_to_ready()
+            key_state = (READY,)
+        elif isinstance(state, PausedState):
+            twin._reset_to_pause(state.step_length, state.offsets, state.turn)
+            key_state = (PAUSED, tuple(np.round(twin._a_cur, 12)),
+                         tuple(np.round(twin._o_cur, 12)), tuple(np.round(twin._m_cur, 12)))
+        else:
+            raise ValueError(f"state must be None, 'ready' or a PausedState, got {state!r}")
+        applied, _, o = twin.set_stroke(step_length, offsets)
+        key = key_state + (round(applied, 12), round(self.turn_per_step, 12),
+                           tuple(np.round(o, 12)), int(steps))
+        cached = self._prediction_cache.get(key)
+        if cached is not None:
+            return cached
+        result = twin._simulate_walk(int(steps))
+        if len(self._prediction_cache) > 256:
+            self._prediction_cache.clear()
+        self._prediction_cache[key] = result
+        return result
+
+    def predict_next_touchdowns(self, step_length, offsets, state=None):
+        """Where each leg's next touchdown lands in the next ``walk 1``, and the body advance.
+
+        Parameters
+        ----------
+        step_length : float
+            Step length (m) for the walk.
+        offsets : array_like, shape (6,)
+            Stroke offsets (m) for the walk.
+        state : None, 'ready' or PausedState
+            See :meth:`predict_walk`.
+
+        Returns
+        -------
+        displacements : numpy.ndarray, shape (6,)
+            World x (m, + forward) of each leg's next touchdown relative to where that foot
+            stands now.
+        body_advance : float
+            World x advance of the body over the walk (m).
+        """
+        result = self.predict_walk(step_length, offsets, state, steps=1)
+        return result.next_touchdowns.copy(), result.body_advance
+
+    def _reset_to_ready(self):
+        self.state_name, self.pose = STANDING, READY
+        self.q = self.ready_q.copy()
+        self._cpg_state, self._script = None, None
+        self._latched[:] = False
+        self._o_cur, self._m_cur = np.zeros(6), np.zeros(6)
+
+    def _reset_to_pause(self, step_length, offsets, turn=None):
+        walk_turn = self.turn_per_step
+        if turn is not None:
+            self.turn_per_step = float(turn)
+        try:
+            applied, _, o = self.set_stroke(step_length, offsets)
+        finally:
+            self.turn_per_step = walk_turn
+        if applied != float(step_length):
+            raise ValueError(f'paused step length {step_length} m is outside the feasible range '
+                             f'{self.step_range.describe()}')
+        self._a_cur, self._o_cur = self.a.copy(), o.copy()
+        self._m_cur = self.slopes.copy()
+        self._latched[:] = False
+        self._script = None
+        self._cpg_state = self._handover_state.copy()
+        phase, u, v = self._unit(self._cpg_state)
+        self.q = self._pose_joints(u, v, self._a_cur, self._o_cur, self._m_cur)
+        self._set_paused()
+
+    def _simulate_walk(self, steps):
+        model = self.model
+        feet = model.forward_kinematics(self.q)
+        ground = model.ground_z
+        body = np.zeros(2)
+        start_world = feet[:, :2].copy()
+        contact = feet[:, 2] < ground + _CONTACT_TOL
+        armed = ~contact
+        touchdowns, first = [], np.full(6, np.nan)
+        self.command('walk', steps)
+        limit = int(math.ceil((steps + 3) * self.cycle_time / self.dt +
+                              4 * self.config.start_time / self.dt))
+        ticks = 0
+        while self.state_name != STANDING or self.pose == MOVING:
+            if ticks > limit:
+                raise ValueError('prediction did not come back to standing')
+            new_feet = model.forward_kinematics(self.tick())
+            ticks += 1
+            new_contact = new_feet[:, 2] < ground + _CONTACT_TOL
+            both = contact & new_contact
+            if np.any(both):
+                body -= (new_feet[both, :2] - feet[both, :2]).mean(axis=0)
+            armed |= new_feet[:, 2] > ground + _ARM_HEIGHT
+            for leg in np.flatnonzero(new_contact & ~contact & armed):
+                displacement = body + new_feet[leg, :2] - start_world[leg]
+                touchdowns.append(Touchdown(int(leg), ticks * self.dt, displacement))
+                if np.isnan(first[leg]):
+                    first[leg] = displacement[0]
+                armed[leg] = False
+            feet, contact = new_feet, new_contact
+        if np.any(np.isnan(first)):
+            missing = [LEG_NAMES[i] for i in np.flatnonzero(np.isnan(first))]
+            raise ValueError(f'legs {missing} did not touch down in the predicted walk')
+        return WalkPrediction(next_touchdowns=first, body_advance=float(body[0]),
+                              touchdowns=tuple(touchdowns), duration_s=ticks * self.dt)
