@@ -3,9 +3,9 @@
 import pytest
 
 from hexfft_bringup.gait.footfall_planner import HolesObservation
-from hexfft_bringup.gait.gait_manager import (
+from hexfft_bringup.gait.gait_manager import GaitManager
+from hexfft_bringup.gait.manager_types import (
     Estimate,
-    GaitManager,
     ManagerConfig,
     Phase,
     state_line_phase,

@@ -17,7 +17,7 @@ import time
 import pytest
 from rclpy.node import Node
 
-from hexfft_bringup.gait.gait_manager import Phase
+from hexfft_bringup.gait.manager_types import Phase
 from hexfft_bringup.hexa.bridge import TOKEN_ENV, Secret
 from hexfft_bringup.hexa.fake_peer import FakeHexaPeerProcess, PeerConfig, ready_posture
 from hexfft_bringup.run import Graph, parse_args

@@ -22,7 +22,7 @@ from hexfft_bringup.gait.footfall_planner import (
     PlannerConfig,
     offset_limits_by_bisection,
 )
-from hexfft_bringup.gait.gait_manager import ManagerConfig
+from hexfft_bringup.gait.manager_types import ManagerConfig
 from hexfft_bringup.sim.calibration_loop import controller_config_from_file
 from hexfft_cpg.config import config_path, load_yaml
 from hexfft_cpg.controller import GaitController
