@@ -6,13 +6,10 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup.gait.footfall_planner import (
-    ENTRY_GRID_M,
-    FootfallPlanner,
-    HolesObservation,
-    PlannerConfig,
-    hole_margins,
-)
+from hexfft_bringup.gait.footfall_planner import FootfallPlanner
+from hexfft_bringup.gait.hole_map import HolesObservation, hole_margins
+from hexfft_bringup.gait.planner_config import PlannerConfig
+from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M, TouchdownPredictor
 
 PERIOD, WIDTH = 0.095, 0.04
 # Feet at a tripod handover (lf, rm, lr just landed at the front of their stroke; rf, lm, rr
@@ -20,9 +17,74 @@ PERIOD, WIDTH = 0.095, 0.04
 FEET = np.array([0.185, 0.135, -0.025, 0.025, -0.135, -0.185])
 
 
-def ideal_predictor(step, offsets_from, offsets_to):
+def ideal_touchdowns(step, offsets_from, offsets_to):
     """No-slip steady tripod: each foot lands one step ahead, shifted by its offset change."""
     return step + (np.asarray(offsets_to) - np.asarray(offsets_from)), step
+
+
+class IdealWalk:
+    """A :class:`TouchdownPredictor` of the no-slip steady tripod (:func:`ideal_touchdowns`),
+    limited only as given.
+
+    Parameters
+    ----------
+    photograph_window : float, optional
+        A pause can photograph when every offset is within +-this (m); None: every pause can.
+    offset_limits : (numpy.ndarray, numpy.ndarray), shapes (6,), optional
+        The offsets the walk takes (None: any within the planner's ``max_offset_m``).
+    shares : numpy.ndarray, shape (6,), optional
+        The walk's shares of a step change (None: the planner measures them).
+    step_range : (float, float), optional
+    forecasts_entry : bool
+        Answer ``entry_forecast`` (the walk with zero offsets) instead of None.
+    """
+
+    def __init__(self, photograph_window=None, offset_limits=None, shares=None,
+                 step_range=None, forecasts_entry=False):
+        self.photograph_window = photograph_window
+        self.limits = offset_limits
+        self.shares = shares
+        self.range_m = step_range
+        self.forecasts_entry = forecasts_entry
+        self.turns = []
+
+    def predict(self, step_length, offsets_from, offsets_to):
+        return ideal_touchdowns(step_length, offsets_from, offsets_to)
+
+    def set_turn(self, turn_rad):
+        self.turns.append(turn_rad)
+
+    def check_stroke(self, step_length, offsets):
+        """Every stroke is walked."""
+
+    def offset_limits(self, step_length):
+        return self.limits
+
+    def photograph_limits(self, step_length):
+        if self.photograph_window is None:
+            return None
+        return np.full(6, -self.photograph_window), np.full(6, self.photograph_window)
+
+    def can_photograph(self, step_length, offsets):
+        return self.photograph_window is None or \
+            bool(np.all(np.abs(offsets) <= self.photograph_window + 1e-9))
+
+    def step_shares(self, period):
+        return self.shares
+
+    def entry_forecast(self, step_length):
+        if not self.forecasts_entry:
+            return None
+        return self.predict(step_length, np.zeros(6), np.zeros(6))[0]
+
+    def step_range(self):
+        return self.range_m
+
+
+def test_the_test_walks_are_touchdown_predictors():
+    for name in dir(TouchdownPredictor):
+        if not name.startswith('_'):
+            assert callable(getattr(IdealWalk(), name)), name
 
 
 def holes_from(first, count=4):
@@ -37,14 +99,14 @@ def test_hole_margins():
 
 def test_every_touchdown_lands_with_ample_ground():
     config = PlannerConfig()
-    planner = FootfallPlanner(config, ideal_predictor)
+    planner = FootfallPlanner(config, IdealWalk())
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
     # ample_margin_m (16 mm; a centred foot has 17.5 here), or more for feet behind the field.
     assert np.all(plan.margins_m >= config.ample_margin_m - 0.0006)
     npt.assert_allclose(plan.margins_m[:2], config.ample_margin_m, atol=0.0006)
     # Asked for the most ground, a foot is centred in its gap.
     centred = FootfallPlanner(dataclasses.replace(config, ample_margin_m=1.0),
-                              ideal_predictor).plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215),
+                              IdealWalk()).plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215),
                                                     FEET)
     npt.assert_allclose(centred.margins_m[:2], (PERIOD - WIDTH) / 2 - 0.01, atol=0.0006)
     assert plan.step_length_m == PERIOD
@@ -74,7 +136,7 @@ def walk(planner, steps, slip):
 
 def test_small_errors_are_corrected_step_after_step():
     rng = np.random.default_rng(4)
-    margins, steps = walk(FootfallPlanner(PlannerConfig(), ideal_predictor), 30,
+    margins, steps = walk(FootfallPlanner(PlannerConfig(), IdealWalk()), 30,
                           lambda k: rng.normal(-0.002, 0.002, 6))
     # Slip of 2 +- 2 mm per step and foot, against 16 mm planned: no foot near a hole.
     assert margins.min() > 0.002
@@ -83,7 +145,7 @@ def test_small_errors_are_corrected_step_after_step():
 
 
 def test_without_phase_correction_offsets_are_held_and_slip_accumulates():
-    planner = FootfallPlanner(PlannerConfig(phase_correction=False), ideal_predictor)
+    planner = FootfallPlanner(PlannerConfig(phase_correction=False), IdealWalk())
     margins, steps = walk(planner, 20, lambda k: np.full(6, -0.002))
     assert np.all(steps == PERIOD)
     assert margins[0].min() > 0.012 and margins[-1].min() < 0
@@ -91,13 +153,13 @@ def test_without_phase_correction_offsets_are_held_and_slip_accumulates():
 
 def test_refuses_when_the_offsets_cannot_reach_a_gap():
     planner = FootfallPlanner(PlannerConfig(max_offset_m=0.003, max_offset_change_m=0.003),
-                              ideal_predictor)
+                              IdealWalk())
     with pytest.raises(ValueError, match='no footfall with'):
         planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
 
 
 def test_bad_inputs_are_refused():
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk())
     with pytest.raises(ValueError):
         planner.plan(float('nan'), 0.05, holes_from(0.22), FEET)
     with pytest.raises(ValueError):
@@ -111,14 +173,8 @@ def test_bad_inputs_are_refused():
 def test_photograph_restriction_is_preferred_and_blind_steps_are_bounded():
     # A pause can photograph only with every offset within +-5 mm: too little room for the
     # mirrored front feet, so the planner walks with more and plans the next steps blind.
-    def limits(step):
-        return np.full(6, -0.005), np.full(6, 0.005)
-
-    def can_photograph(step, offsets):
-        return bool(np.all(np.abs(offsets) <= 0.005 + 1e-9))
-
-    planner = FootfallPlanner(PlannerConfig(max_blind_steps=2), ideal_predictor,
-                              photograph_limits=limits, photograph_check=can_photograph)
+    planner = FootfallPlanner(PlannerConfig(max_blind_steps=2),
+                              IdealWalk(photograph_window=0.005))
     first = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
     assert not first.photograph_next and not first.blind
     assert first.margins_m.min() > 0.01
@@ -133,20 +189,17 @@ def test_photograph_restriction_is_preferred_and_blind_steps_are_bounded():
 
 
 def test_photograph_feasible_offsets_are_kept_when_they_leave_enough_ground():
-    def limits(step):
-        return np.full(6, -0.06), np.full(6, 0.06)
-
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor, photograph_limits=limits,
-                              photograph_check=lambda step, offsets: True)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk(photograph_window=0.06))
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
     assert plan.photograph_next
     assert plan.margins_m.min() > 0.01
 
 
 def test_heading_is_held_and_rows_are_met_where_a_turned_robot_meets_them():
-    turns = []
+    walk = IdealWalk()
+    turns = walk.turns
     config = PlannerConfig(max_turn_rad=np.radians(3.0))
-    planner = FootfallPlanner(config, ideal_predictor, turn_hook=turns.append)
+    planner = FootfallPlanner(config, walk)
     heading = np.radians(0.5)  # turned 0.5 deg counter-clockwise from square to the rows
     feet_y = np.array([0.12, -0.12, 0.18, -0.18, 0.12, -0.12])
     # The rows (x = c + y tan(psi) in the robot's frame), seen at y = 0.05.
@@ -158,7 +211,7 @@ def test_heading_is_held_and_rows_are_met_where_a_turned_robot_meets_them():
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes, FEET + feet_y * np.tan(heading),
                         feet_y=feet_y)
     # The same footfalls as a square robot with the same feet in the rows' coordinate.
-    square = FootfallPlanner(PlannerConfig(), ideal_predictor).plan(
+    square = FootfallPlanner(PlannerConfig(), IdealWalk()).plan(
         PERIOD, PERIOD - WIDTH, holes_from(first), FEET)
     npt.assert_allclose(plan.offsets_m, square.offsets_m, atol=1e-9)
     # Heading hold: turn back (clockwise), proportional plus the integral of one photograph.
@@ -175,17 +228,17 @@ def test_a_step_off_the_period_re_phases_every_foot_when_offsets_cannot():
     # hole, and 3 mm of offset room cannot fix it; a 10 mm longer step moves them all clear.
     config = PlannerConfig(max_offset_m=0.003, max_offset_change_m=0.003)
     feet = 0.2215 + PERIOD * np.array([1, 1, 2, 2, 3, 3]) + 0.025 - PERIOD
-    plan = FootfallPlanner(config, ideal_predictor).plan(PERIOD, PERIOD - WIDTH,
+    plan = FootfallPlanner(config, IdealWalk()).plan(PERIOD, PERIOD - WIDTH,
                                                          holes_from(0.2215), feet)
     assert PERIOD < plan.step_length_m <= PERIOD + config.max_step_correction_m
     assert plan.margins_m.min() >= config.min_margin_m
     with pytest.raises(ValueError, match='solid ground'):
         FootfallPlanner(dataclasses.replace(config, max_step_correction_m=0.0),
-                        ideal_predictor).plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
+                        IdealWalk()).plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
 
 
 def test_a_photograph_moves_the_carried_map_by_the_drift_it_shows():
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk())
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.0315, 6), FEET)
     # The body really advanced 3 mm less than predicted: every hole is 3 mm further ahead.
     feet = plan.touchdowns_x_m - plan.body_advance_m
@@ -205,14 +258,7 @@ def test_phase_seeking_moves_the_pattern_to_where_narrow_windows_fit():
     # a period (the first step's length) lands them all; later steps keep the period.
     feet = np.array([0.185, 0.185, 0.09, 0.09, -0.005, -0.005])
 
-    def limits(step):
-        return np.full(6, -0.003), np.full(6, 0.003)
-
-    def can_photograph(step, offsets):
-        return bool(np.all(np.abs(offsets) <= 0.003 + 1e-9))
-
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor, photograph_limits=limits,
-                              photograph_check=can_photograph)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk(photograph_window=0.003))
     first = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.185, 6), feet)
     goal = PlannerConfig().phase_margin_m
     assert first.photograph_next
@@ -228,22 +274,22 @@ def test_phase_seeking_moves_the_pattern_to_where_narrow_windows_fit():
     # Without a step search the same start cannot both land and photograph.
     config = PlannerConfig(max_step_correction_m=0.0, max_blind_steps=0)
     with pytest.raises(ValueError, match='photograph'):
-        FootfallPlanner(config, ideal_predictor, photograph_limits=limits,
-                        photograph_check=can_photograph).plan(
+        FootfallPlanner(config, IdealWalk(photograph_window=0.003)).plan(
             PERIOD, PERIOD - WIDTH, holes_from(0.185, 6), feet)
 
 
 def test_a_touchdown_before_a_legs_last_one_must_find_ground_too():
     # The walk from the ready posture steps each leg twice: here lf's first touchdown, which
     # no offset moves, lands in the hole at 0.3065.
-    def entry_predictor(step, offsets_from, offsets_to):
-        final, advance = ideal_predictor(step, offsets_from, offsets_to)
-        return final, advance, [(0, 0.3065 - FEET[0])]
+    class EntryInHole(IdealWalk):
+        def predict(self, step_length, offsets_from, offsets_to):
+            final, advance = ideal_touchdowns(step_length, offsets_from, offsets_to)
+            return final, advance, [(0, 0.3065 - FEET[0])]
 
-    planner = FootfallPlanner(PlannerConfig(max_step_correction_m=0.0), entry_predictor)
+    planner = FootfallPlanner(PlannerConfig(max_step_correction_m=0.0), EntryInHole())
     with pytest.raises(ValueError, match='lf'):
         planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2115), FEET)
-    plan = FootfallPlanner(PlannerConfig(), ideal_predictor).plan(
+    plan = FootfallPlanner(PlannerConfig(), IdealWalk()).plan(
         PERIOD, PERIOD - WIDTH, holes_from(0.2115), FEET)
     assert plan.margins_m.min() > 0.01
 
@@ -252,13 +298,13 @@ def test_holes_continued_backwards_stop_where_a_foot_stands():
     # The photograph sees holes from 0.2215 m on; the pattern continued backwards would put
     # holes at 0.1265 and 0.0315 m, but rf stands at 0.135 (in the first) on solid ground:
     # the field starts after it, so neither is kept.
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk())
     planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
     centres = 0.5 * (planner._map_lo + planner._map_hi)
     npt.assert_allclose(centres[:2], [0.2215, 0.2215 + PERIOD])
     # With every foot in a gap of the continued pattern, the holes behind stay (conservative).
     feet = 0.2215 - PERIOD / 2 + PERIOD * np.array([0, 0, -2, -2, -3, -4])
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk())
     planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
     centres = 0.5 * (planner._map_lo + planner._map_hi)
     assert np.any(np.isclose(centres, 0.2215 - PERIOD)) and \
@@ -270,13 +316,14 @@ def test_holes_continued_backwards_stop_where_a_foot_stands():
 SHARES = np.array([0.82, 0.32, 0.25, 0.75, 0.68, 0.18])
 
 
-class LatchedPredictor:
+class LatchedWalk(IdealWalk):
     """From a pause after a step ``L0``, a step ``L`` moves leg i by ``L0 + k_i (L - L0)``."""
 
-    def __init__(self):
+    def __init__(self, **limits):
+        super().__init__(**limits)
         self.previous = None
 
-    def __call__(self, step, offsets_from, offsets_to):
+    def predict(self, step, offsets_from, offsets_to):
         last = step if self.previous is None else self.previous
         moved = last + SHARES * (step - last) + (np.asarray(offsets_to) - offsets_from)
         return moved, last + 0.5 * (step - last)
@@ -287,16 +334,8 @@ def test_narrow_windows_and_leg_shares_walk_on_with_every_pause_photographing():
     # gap from any phase). The step search finds a phase where all six fit and keeps it against
     # 0.5 mm of slip per foot and step, though a step change moves each leg by only its share
     # at first.
-    def limits(step):
-        return np.full(6, -0.03), np.full(6, 0.03)
-
-    def can_photograph(step, offsets):
-        return bool(np.all(np.abs(offsets) <= 0.03 + 1e-9))
-
-    predictor = LatchedPredictor()
-    planner = FootfallPlanner(PlannerConfig(max_blind_steps=0), predictor,
-                              photograph_limits=limits, photograph_check=can_photograph,
-                              step_shares=lambda period: SHARES)
+    predictor = LatchedWalk(photograph_window=0.03, shares=SHARES)
+    planner = FootfallPlanner(PlannerConfig(max_blind_steps=0), predictor)
     rng = np.random.default_rng(7)
     body, feet_world, lowest, steps = 0.0, FEET.copy(), np.inf, []
     for k in range(40):
@@ -318,17 +357,16 @@ def test_narrow_windows_and_leg_shares_walk_on_with_every_pause_photographing():
 def test_held_offsets_that_do_not_fit_the_next_step_do_not_stop_the_planner():
     # The offsets of a short step are infeasible at the period (a leg cannot reach): the
     # touchdowns with them are taken from the forecast with zero offsets, moved by them.
-    def predictor(step, offsets_from, offsets_to):
-        if offsets_to[4] > 0.02 + 1e-9:
-            raise ValueError('lr cannot reach its stance line')
-        return ideal_predictor(step, offsets_from, offsets_to)
+    class ShortReach(IdealWalk):
+        def predict(self, step_length, offsets_from, offsets_to):
+            if offsets_to[4] > 0.02 + 1e-9:
+                raise ValueError('lr cannot reach its stance line')
+            return ideal_touchdowns(step_length, offsets_from, offsets_to)
 
-    def limits(step):
-        upper = np.full(6, 0.06)
-        upper[4] = 0.02
-        return np.full(6, -0.06), upper
-
-    planner = FootfallPlanner(PlannerConfig(), predictor, offset_limits=limits)
+    upper = np.full(6, 0.06)
+    upper[4] = 0.02
+    planner = FootfallPlanner(PlannerConfig(), ShortReach(offset_limits=(np.full(6, -0.06),
+                                                                         upper)))
     planner._offsets = np.array([0.0, 0.0, 0.0, 0.0, 0.025, 0.0])
     planner._planned_once = True
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), FEET)
@@ -341,7 +379,7 @@ def test_a_steady_slip_goes_into_the_step_length():
     # photograph shows the carried holes 2 mm further ahead. The step makes that up, so the
     # offsets stay put instead of creeping to their limits.
     def walk_short(config):
-        planner = FootfallPlanner(config, ideal_predictor)
+        planner = FootfallPlanner(config, IdealWalk())
         body, feet_world, steps, offsets = 0.0, FEET.copy(), [], []
         for k in range(20):
             rel = WORLD_HOLES - body
@@ -365,17 +403,11 @@ def test_a_steady_slip_goes_into_the_step_length():
 @pytest.mark.parametrize('turn_when_blind', [True, False])
 def test_a_blind_step_turns_for_the_heading_the_last_turn_leaves_or_walks_straight(
         turn_when_blind):
-    def limits(step):  # as above: the first plan cannot photograph next
-        return np.full(6, -0.005), np.full(6, 0.005)
-
-    def can_photograph(step, offsets):
-        return bool(np.all(np.abs(offsets) <= 0.005 + 1e-9))
-
-    turns = []
+    walk = IdealWalk(photograph_window=0.005)  # as above: the first plan cannot photograph
+    turns = walk.turns
     config = PlannerConfig(max_turn_rad=np.radians(3.0), max_blind_steps=2,
                            turn_when_blind=turn_when_blind)
-    planner = FootfallPlanner(config, ideal_predictor, photograph_limits=limits,
-                              photograph_check=can_photograph, turn_hook=turns.append)
+    planner = FootfallPlanner(config, walk)
     # 5 degrees off: the first step turns the most it may, 3 degrees.
     heading = np.radians(5.0)
     holes = dataclasses.replace(holes_from(0.2215), line_yaw_rad=np.pi / 2 - heading)
@@ -392,10 +424,10 @@ def test_a_blind_step_turns_for_the_heading_the_last_turn_leaves_or_walks_straig
     assert turns == [first.turn_rad, blind.turn_rad]
 
 
-def _walked_planner(predictor=ideal_predictor, steps=2, slip=0.0):
+def _walked_planner(predictor=None, steps=2, slip=0.0):
     """A planner ``steps`` photographed steps into the field (its map, offsets and drift
     set); the body advances ``slip`` (m) a step short of the prediction, and the feet too."""
-    planner = FootfallPlanner(PlannerConfig(), predictor)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk() if predictor is None else predictor)
     body, feet = 0.0, FEET.copy()
     for k in range(steps):
         rel = WORLD_HOLES - body
@@ -478,21 +510,22 @@ def test_an_alternative_made_ahead_is_taken_when_the_plan_made_ahead_fails():
     assert searched.margins_m.min() >= PlannerConfig().preferred_margin_m
 
 
-class CurvedPredictor:
+class CurvedWalk(IdealWalk):
     """The ideal walk, a little nonlinear in the step (as the CPG's is); ``calls`` records
     each forecast's (step, offsets_to)."""
 
-    def __init__(self):
+    def __init__(self, **limits):
+        super().__init__(**limits)
         self.calls = []
 
-    def __call__(self, step, offsets_from, offsets_to):
+    def predict(self, step, offsets_from, offsets_to):
         self.calls.append((step, tuple(np.round(offsets_to, 9))))
-        moved, advance = ideal_predictor(step, offsets_from, offsets_to)
+        moved, advance = ideal_touchdowns(step, offsets_from, offsets_to)
         return moved + 2.0 * (step - PERIOD) ** 2, advance
 
 
 def test_trial_steps_come_from_the_phase_model_and_the_plan_is_forecast_exactly():
-    curved = CurvedPredictor()
+    curved = CurvedWalk()
     calls = curved.calls
 
     # Offsets that change by 3 mm a step at most: the step itself must move the feet.
@@ -513,7 +546,7 @@ def test_trial_steps_come_from_the_phase_model_and_the_plan_is_forecast_exactly(
     assert all(abs(step - PERIOD) < 1e-9 or abs(step - PERIOD - 0.005) < 1e-9
                for step in held_at), held_at
     # The plan's touchdowns and margins are those of the exact forecast of its stroke.
-    moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
+    moved, _ = curved.predict(plan.step_length_m, np.array(held), plan.offsets_m)
     npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)
     lo, hi = planner._holes()
     npt.assert_allclose(plan.margins_m, hole_margins(plan.touchdowns_x_m, lo, hi, 0.01),
@@ -522,7 +555,7 @@ def test_trial_steps_come_from_the_phase_model_and_the_plan_is_forecast_exactly(
 
 def test_the_expected_view_is_the_next_photograph_of_a_walk_without_slip():
     planner, body, feet = _walked_planner()
-    assert FootfallPlanner(PlannerConfig(), ideal_predictor).expected_view(PERIOD) is None
+    assert FootfallPlanner(PlannerConfig(), IdealWalk()).expected_view(PERIOD) is None
     expected = planner.expected_view(PERIOD)
     rel = WORLD_HOLES - body
     photograph = rel[(rel >= 0.2) & (rel <= 0.57)]
@@ -532,7 +565,7 @@ def test_the_expected_view_is_the_next_photograph_of_a_walk_without_slip():
 
 
 def test_a_search_forecasts_only_the_trials_the_model_makes_best():
-    curved = CurvedPredictor()
+    curved = CurvedWalk()
     calls = curved.calls
 
     planner, body, feet = _walked_planner(curved)
@@ -548,7 +581,7 @@ def test_a_search_forecasts_only_the_trials_the_model_makes_best():
     # Before, every trial's chosen offsets were forecast (max_step_trials of them); now only
     # those the model ranks best so far.
     assert 1 <= len(forecast_trials) < planner.config.max_step_trials / 2, forecast_trials
-    moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
+    moved, _ = curved.predict(plan.step_length_m, np.array(held), plan.offsets_m)
     npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)
 
 
@@ -556,7 +589,7 @@ def test_a_hole_between_the_carried_map_and_a_later_view_is_inferred():
     # Blind steps carry the map on; the next photograph's view begins two periods past the
     # last hole carried, so the hole between was seen by no photograph. It is continued from
     # the view at the period, and no foot is planned onto it.
-    planner = FootfallPlanner(PlannerConfig(), ideal_predictor)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk())
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.0315, 3), FEET)
     feet = plan.touchdowns_x_m - plan.body_advance_m
     last = 0.0315 + 2 * PERIOD - plan.body_advance_m   # the farthest hole carried
@@ -573,7 +606,7 @@ def test_a_search_works_from_the_held_stroke_at_the_nearest_half_millimetre():
     # The plan made ahead and the plan after the photograph differ in period by the
     # estimate's noise; both work from the held stroke forecast at the same grid step (which
     # the CPG twin keeps between plans), moved by the phase model. The plan is exact.
-    curved = CurvedPredictor()
+    curved = CurvedWalk()
     calls = curved.calls
 
     planner, body, feet = _walked_planner(curved)
@@ -585,27 +618,28 @@ def test_a_search_works_from_the_held_stroke_at_the_nearest_half_millimetre():
     held_at = {round(step, 9) for step, offsets in calls if offsets == held}
     assert round(PERIOD + 0.0001, 9) not in held_at
     assert round(PERIOD, 9) in held_at
-    moved, _ = curved(plan.step_length_m, np.array(held), plan.offsets_m)
+    moved, _ = curved.predict(plan.step_length_m, np.array(held), plan.offsets_m)
     npt.assert_allclose(plan.touchdowns_x_m, feet - body + moved, atol=1e-12)
 
 
-class EntryPredictor:
+class EntryWalk(IdealWalk):
     """The walk from the ready posture: each leg steps twice, an offset moves both touchdowns
     (as the CPG's entry does), a little nonlinear in the step; ``calls`` records each
     forecast's (step, offsets_to)."""
 
-    def __init__(self):
+    def __init__(self, **limits):
+        super().__init__(**limits)
         self.calls = []
 
-    def __call__(self, step, offsets_from, offsets_to):
+    def predict(self, step, offsets_from, offsets_to):
         self.calls.append((step, tuple(np.round(offsets_to, 9))))
-        final, advance = ideal_predictor(step, offsets_from, offsets_to)
+        final, advance = ideal_touchdowns(step, offsets_from, offsets_to)
         final = final + 2.0 * (step - PERIOD) ** 2
         return final, advance, [(leg, final[leg] - step) for leg in range(6)]
 
     def forecast_margins(self, planner, plan):
         """The margins of the exact forecast of ``plan``'s stroke, both touchdowns of a leg."""
-        final, _, earlier = self(plan.step_length_m, np.zeros(6), plan.offsets_m)
+        final, _, earlier = self.predict(plan.step_length_m, np.zeros(6), plan.offsets_m)
         lo, hi = planner._holes()
         margins = hole_margins(FEET + final, lo, hi, 0.01)
         for leg, x in earlier:
@@ -617,7 +651,7 @@ class EntryPredictor:
 def test_a_first_plan_forecasts_only_the_trials_the_model_makes_best():
     # The held stroke is forecast at each trial step, the chosen offsets only where the model
     # makes a trial the best so far; the plan's margins are exact.
-    entry = EntryPredictor()
+    entry = EntryWalk()
     config = PlannerConfig(preferred_margin_m=0.05)  # no trial passes: all are tried
     planner = FootfallPlanner(config, entry)
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
@@ -632,14 +666,10 @@ def test_a_first_plan_within_the_step_range_forecasts_the_held_stroke_on_the_gri
     # With the CPG's step range known, the held stroke at a trial step is interpolated between
     # its forecasts at the neighbouring multiples of ENTRY_GRID_M: a few walks, not one per
     # trial. The plan returned is still the exact forecast of its own stroke.
-    entry = EntryPredictor()
+    # The scores' grid forecast as the twin planner keeps it.
+    entry = EntryWalk(step_range=(0.06, 0.19), forecasts_entry=True)
     config = PlannerConfig(preferred_margin_m=0.05)  # no trial passes: all are tried
-
-    def entry_forecast(step):  # the scores' grid, as the twin planner keeps it
-        return entry(step, np.zeros(6), np.zeros(6))[0]
-
-    planner = FootfallPlanner(config, entry, step_range=(0.06, 0.19),
-                              entry_forecast=entry_forecast)
+    planner = FootfallPlanner(config, entry)
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
     held = {round(step, 9) for step, offsets in entry.calls if not any(offsets)}
     # The period itself (the search's reference), and grid steps (the scores' and the
@@ -650,7 +680,8 @@ def test_a_first_plan_within_the_step_range_forecasts_the_held_stroke_on_the_gri
     # Without the step range every trial's held stroke is forecast (these trials are off the
     # grid), and the plan is the same: the model ranks the trials alike.
     entry.calls.clear()
-    exact = FootfallPlanner(config, entry, entry_forecast=entry_forecast).plan(
+    entry.range_m = None
+    exact = FootfallPlanner(config, entry).plan(
         PERIOD, PERIOD - WIDTH, holes_from(0.2315), FEET)
     forecast_held = {round(step, 9) for step, offsets in entry.calls if not any(offsets)}
     assert len(forecast_held - on_grid) > config.max_step_trials / 2

@@ -2,8 +2,8 @@
 
 import pytest
 
-from hexfft_bringup.gait.footfall_planner import HolesObservation
 from hexfft_bringup.gait.gait_manager import GaitManager
+from hexfft_bringup.gait.hole_map import HolesObservation
 from hexfft_bringup.gait.manager_types import (
     Estimate,
     ManagerConfig,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import yaml
 
-from hexfft_bringup.gait.footfall_planner import offset_limits_by_bisection
+from hexfft_bringup.gait.offset_choice import offset_limits_by_bisection
 from hexfft_bringup.gait.step_planning import build_planner, build_twin, limits_file
 from hexfft_bringup.tools.planning_loop import gait_manager_parameters
 
@@ -25,7 +25,7 @@ def test_the_shipped_offset_limits_are_those_of_the_shipped_cpg(shipped):
     rng = np.random.default_rng(5)
     # A few entries found again from scratch: a change to the CPG's checks that was not
     # followed by `python -m hexfft_bringup.gait.step_planning` fails here.
-    for name, check in (('_check_stroke', planner._check_stroke),
+    for name, check in (('_check_stroke', planner.check_stroke),
                         ('_check_photograph', planner._check_photograph)):
         for index in rng.choice(len(rows), size=2, replace=False):
             length = twin.step_range.minimum + index * table['grid_m']
@@ -44,7 +44,7 @@ def test_the_shipped_entry_forecasts_are_those_of_the_shipped_cpg(shipped):
     np.testing.assert_allclose(planner._entry_cache[round(length, 6)], entries[length])
     # Found again from scratch (a walk from the ready posture, zero offsets, no turn).
     planner._entry_cache.pop(round(length, 6))
-    np.testing.assert_allclose(planner._entry_forecast(length), entries[length], atol=2e-9)
+    np.testing.assert_allclose(planner.entry_forecast(length), entries[length], atol=2e-9)
 
 
 def test_a_table_for_another_configuration_is_not_used(shipped, tmp_path):
@@ -56,7 +56,7 @@ def test_a_table_for_another_configuration_is_not_used(shipped, tmp_path):
     path.write_text(yaml.safe_dump(table))
     planner = build_planner(dict(params, offset_limits_file=str(path)), twin)
     assert 'another CPG configuration' in planner.limits_loaded
-    lower, upper = planner._offset_limits(twin.step_range.minimum)
+    lower, upper = planner.offset_limits(twin.step_range.minimum)
     assert np.all(lower > -1.0) and np.all(upper < 1.0)  # found, not read
 
 
@@ -67,7 +67,7 @@ def test_a_matching_table_is_used_as_written(shipped, tmp_path):
     path = tmp_path / 'offset_limits.yaml'
     path.write_text(yaml.safe_dump(table))
     used = build_planner(dict(params, offset_limits_file=str(path)), twin)
-    lower, upper = used._offset_limits(twin.step_range.minimum)
+    lower, upper = used.offset_limits(twin.step_range.minimum)
     np.testing.assert_array_equal(lower, -0.011)
     np.testing.assert_array_equal(upper, 0.012)
 

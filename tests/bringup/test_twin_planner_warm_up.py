@@ -5,8 +5,9 @@ first photograph's plan waits for fewer simulated walks."""
 import numpy as np
 import numpy.testing as npt
 
-from hexfft_bringup.gait.footfall_planner import ENTRY_GRID_M, HolesObservation
+from hexfft_bringup.gait.hole_map import HolesObservation
 from hexfft_bringup.gait.step_planning import _last_touchdowns, build_planner, build_twin
+from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M
 from hexfft_bringup.tools.planning_loop import gait_manager_parameters
 from hexfft_cpg.controller import GaitController
 
@@ -71,8 +72,8 @@ def test_a_pause_photograph_check_is_made_once_per_stroke(monkeypatch):
 
     monkeypatch.setattr(GaitController, 'check_photograph_from_pause', counted)
     offsets = np.array([0.01, -0.01, 0.0, 0.005, -0.005, 0.0])
-    answers = [planner._can_photograph(0.1, offsets) for _ in range(3)]
+    answers = [planner.can_photograph(0.1, offsets) for _ in range(3)]
     assert answers == [answers[0]] * 3 and len(checks) == 1
     twin.set_turn(0.01)  # another turn is another stroke
-    planner._can_photograph(0.1, offsets)
+    planner.can_photograph(0.1, offsets)
     assert len(checks) == 2

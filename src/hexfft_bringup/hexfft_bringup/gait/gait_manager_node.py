@@ -14,8 +14,8 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, String
 
-from hexfft_bringup.gait.footfall_planner import HolesObservation
 from hexfft_bringup.gait.gait_manager import GaitManager
+from hexfft_bringup.gait.hole_map import HolesObservation
 from hexfft_bringup.gait.manager_types import Estimate, Phase, state_line_phase
 from hexfft_bringup.gait.planning_process import PlanningProcess
 from hexfft_bringup.gait.step_planning import (

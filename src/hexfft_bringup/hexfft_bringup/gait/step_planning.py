@@ -16,13 +16,11 @@ import pathlib
 import numpy as np
 import yaml
 
-from hexfft_bringup.gait.footfall_planner import (
-    ENTRY_GRID_M,
-    FootfallPlanner,
-    PlannerConfig,
-    offset_limits_by_bisection,
-)
+from hexfft_bringup.gait.footfall_planner import FootfallPlanner
 from hexfft_bringup.gait.manager_types import ManagerConfig
+from hexfft_bringup.gait.offset_choice import offset_limits_by_bisection
+from hexfft_bringup.gait.planner_config import PlannerConfig
+from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M
 from hexfft_bringup.sim.calibration_loop import controller_config_from_file
 from hexfft_cpg.config import config_path, load_yaml
 from hexfft_cpg.controller import GaitController
@@ -172,7 +170,8 @@ def planner_config(p, twin):
 
 
 class TwinPlanner:
-    """The footfall planner with a CPG twin for its predictions, limits and checks.
+    """The footfall planner with a CPG twin for its predictions, limits and checks: the twin
+    answers the planner's :class:`~.touchdown_predictor.TouchdownPredictor` questions.
 
     Parameters
     ----------
@@ -195,12 +194,7 @@ class TwinPlanner:
         self.ahead_shifts = tuple(float(shift) for shift in shifts if shift != 0.0)
         self._alternates = []      # plans made ahead for shifted maps, for the next plan
         self._alternates_due = []  # (period, spacing, shift) still to plan
-        self.planner = FootfallPlanner(
-            config, self._predict, offset_limits=self._offset_limits,
-            offset_check=self._check_stroke, photograph_limits=self._photograph_limits,
-            photograph_check=self._can_photograph, turn_hook=self._set_twin_turn,
-            step_shares=self._step_shares, entry_forecast=self._entry_forecast,
-            step_range=(twin.step_range.minimum, twin.step_range.maximum))
+        self.planner = FootfallPlanner(config, self)
         self._entry_cache = {}
         self._limits_cache = {}
         self.limits_key = limits_key
@@ -225,7 +219,8 @@ class TwinPlanner:
         :class:`~.planning_process.PlanningProcess` reports it."""
         return self.planner.map_drift_m
 
-    def _predict(self, step_length, offsets_from, offsets_to):
+    # ------------------------------------------------------------------ TouchdownPredictor
+    def predict(self, step_length, offsets_from, offsets_to):
         """Each leg's last touchdown in the next step, the body advance, and the touchdowns
         before a leg's last (the entry from the ready posture steps each leg twice)."""
         walk = self._twin.predict_walk(step_length, offsets_to, self._pause_state, steps=1)
@@ -243,7 +238,7 @@ class TwinPlanner:
         finally:
             self._twin.set_turn(turn)
 
-    def _step_shares(self, period):
+    def step_shares(self, period):
         """Per leg, how far the next touchdown moves per metre of step change, from a pause
         after a step of ``period`` (the planner's phase model; constant within 0.01 over the
         step range, so cached per millimetre of period)."""
@@ -259,7 +254,7 @@ class TwinPlanner:
             self._shares_cache[key] = (moved - base) / delta
         return self._shares_cache[key]
 
-    def _entry_forecast(self, step_length):
+    def entry_forecast(self, step_length):
         """Each leg's last touchdown in the walk from the ready posture at ``step_length``,
         zero offsets and no turn (the first step's search scores on these; kept, as they
         depend on the CPG alone). ValueError for a step the CPG cannot walk."""
@@ -282,9 +277,9 @@ class TwinPlanner:
         for index in range(math.ceil(steps.minimum / ENTRY_GRID_M),
                            math.floor(steps.maximum / ENTRY_GRID_M) + 1):
             with contextlib.suppress(ValueError):
-                self._entry_forecast(index * ENTRY_GRID_M)
+                self.entry_forecast(index * ENTRY_GRID_M)
 
-    def _set_twin_turn(self, turn):
+    def set_turn(self, turn):
         """The CPG twin walks the planned turn, so its predictions and checks match the CPG's;
         a turn the stroke cannot walk is halved until it can."""
         for fraction in (1.0, 0.5, 0.25, 0.0):
@@ -294,18 +289,20 @@ class TwinPlanner:
                 error = exc
         raise error
 
-    def _check_stroke(self, step_length, offsets):
+    def check_stroke(self, step_length, offsets):
         """The CPG accepts the stroke (ValueError if not)."""
         self._twin.check_stroke_offsets(offsets, step_length)
 
     def _check_photograph(self, step_length, offsets):
         """The CPG accepts the stroke, and the pause it ends in can take the photograph posture
         (else the CPG would step to the ready posture first, with touchdowns nobody planned)."""
-        self._twin.check_stroke_offsets(offsets, step_length)
+        self.check_stroke(step_length, offsets)
         # Only whether: the largest feasible pitch, for a message, costs 20 checks.
         self._twin.check_photograph_from_pause(step_length, offsets, explain=False)
 
-    def _can_photograph(self, step_length, offsets):
+    def can_photograph(self, step_length, offsets):
+        """bool: the CPG accepts the stroke and its pause can photograph
+        (:meth:`_check_photograph`)."""
         # Cached: a search asks for each trial on the model, then again for the one forecast.
         key = (round(float(step_length), 12), tuple(np.round(np.asarray(offsets, float), 12)),
                round(float(self._twin.turn_per_step), 12))
@@ -323,7 +320,14 @@ class TwinPlanner:
 
     _LIMITS_GRID_M = 0.005
 
-    def _cached_limits(self, check, step_length):
+    def _limit_check(self, table):
+        """The check behind an offset-limit table: ``'_check_stroke'`` (every stroke the CPG
+        walks) or ``'_check_photograph'`` (and its pause can photograph); the names are the
+        table file's."""
+        return {'_check_stroke': self.check_stroke,
+                '_check_photograph': self._check_photograph}[table]
+
+    def _cached_limits(self, table, step_length):
         """Offset limits at a step length, interpolated between a 5 mm grid of step lengths
         (each found once, by bisection at zero turn: up to ~0.7 s). The step search varies the
         step by up to a period; the limits only guide the search (the plan's own stroke, with
@@ -335,12 +339,12 @@ class TwinPlanner:
         weight = position - below
         ends = []
         for index in (below, below + 1):
-            key = (check.__name__, index)
+            key = (table, index)
             if key not in self._limits_cache:
                 length = min(max(steps.minimum + index * grid, steps.minimum), steps.maximum)
                 with self._walking_straight():
                     self._limits_cache[key] = offset_limits_by_bisection(
-                        check, length, self._twin.config.max_stroke_offset)
+                        self._limit_check(table), length, self._twin.config.max_stroke_offset)
             ends.append(self._limits_cache[key])
         return tuple((1 - weight) * a + weight * b
                      for a, b in zip(ends[0], ends[1], strict=True))
@@ -354,9 +358,9 @@ class TwinPlanner:
         forecasts (:meth:`warm_up`), and return them as a table for :meth:`load_limits`
         (plain Python, YAML-ready)."""
         steps = self._twin.step_range
-        for check in (self._check_stroke, self._check_photograph):
+        for table in ('_check_stroke', '_check_photograph'):
             for index in self._limits_indices():
-                self._cached_limits(check, steps.minimum + index * self._LIMITS_GRID_M)
+                self._cached_limits(table, steps.minimum + index * self._LIMITS_GRID_M)
         self.warm_up()
         return {'key': self.limits_key, 'grid_m': self._LIMITS_GRID_M,
                 'limits': {name: [[[round(float(v), 6) for v in side] for side in
@@ -392,11 +396,20 @@ class TwinPlanner:
                 self.limits_loaded = f'offset limits from {path}'
         return self.limits_loaded
 
-    def _offset_limits(self, step_length):
-        return self._cached_limits(self._check_stroke, step_length)
+    def offset_limits(self, step_length):
+        """Per-leg offsets (lower (6,), upper (6,)) the CPG walks at a step length."""
+        return self._cached_limits('_check_stroke', step_length)
 
-    def _photograph_limits(self, step_length):
-        return self._cached_limits(self._check_photograph, step_length)
+    def photograph_limits(self, step_length):
+        """As :meth:`offset_limits`, for offsets whose pause can take the photograph
+        posture."""
+        return self._cached_limits('_check_photograph', step_length)
+
+    def step_range(self):
+        """(float, float): the shortest and longest step the CPG walks (m)."""
+        return (self._twin.step_range.minimum, self._twin.step_range.maximum)
+
+    # ------------------------------------------------------------------ offset-limit tables
 
     def record_feet(self):
         """Where the feet stand, before the photograph (FK of the measured joints)."""

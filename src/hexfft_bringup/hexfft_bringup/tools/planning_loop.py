@@ -29,8 +29,8 @@ import sys
 import numpy as np
 import yaml
 
-from hexfft_bringup.gait.footfall_planner import HolesObservation
 from hexfft_bringup.gait.gait_manager import GaitManager
+from hexfft_bringup.gait.hole_map import HolesObservation
 from hexfft_bringup.gait.manager_types import Estimate, Phase
 from hexfft_bringup.gait.planning_process import PlanningProcess
 from hexfft_bringup.gait.step_planning import (

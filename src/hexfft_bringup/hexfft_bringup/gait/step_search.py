@@ -1,0 +1,231 @@
+"""The footfall planner's step search: the step length chosen by a search over the phase of
+the footfall pattern against the holes (pure, no rclpy).
+
+A step ``period + s`` moves each leg's next touchdown by ``k_i s`` and every later touchdown by
+``s``: the step length moves the pattern's phase. :class:`StepSearch` builds per-leg periodic
+tables of the ground each leg can land on, searches a few steps ahead for the way to a phase
+that keeps every foot clear, and checks the best-scored step lengths exactly (see the
+footfall planner's module text). It is that part of :class:`~.footfall_planner.FootfallPlanner`.
+"""
+
+import math
+
+import numpy as np
+
+from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M
+from hexfft_interfaces.joints import NUM_LEGS
+
+
+def _lookup(table, x, reference, res, size):
+    """Values of the per-leg periodic tables (6, size) at landings ``x`` (6, ...) (m)."""
+    index = np.round((np.asarray(x) - reference) / res).astype(int) % size
+    legs = np.arange(NUM_LEGS).reshape((NUM_LEGS,) + (1,) * (index.ndim - 1))
+    return table[legs, index]
+
+
+class StepSearch:
+    """The step search of :class:`~.footfall_planner.FootfallPlanner` (a part of it: it works
+    on the planner's own state)."""
+
+    def _search_steps(self, period, feet_x, centred, allow_blind):
+        """The step length by a search in phase space (:meth:`_step_scores`), each candidate
+        checked exactly in order: the first whose plan ends in a pause that can photograph
+        with ``preferred_margin_m`` for every foot, else the best found."""
+        cfg = self.config
+        shifts, scores = self._step_scores(period, feet_x, centred)
+        order = np.argsort(-scores, kind='stable')
+        best, best_key, first_error = None, None, None
+        # Foot slip makes the body advance a little less than the CPG model says, every step
+        # alike (the map drift at each photograph shows how much): the step makes up for it,
+        # so the phase stays where the search puts it and the offsets do not creep to their
+        # limits.
+        bias = self.slip_bias_m
+        # Where the held stroke lands at a trial step comes from the phase model (the touchdowns
+        # at the period plus k_i times the change, linear within 0.01 of k_i over the step
+        # range), and so do the offsets chosen on it (an offset moves its leg's touchdown by
+        # itself: within 0.09 mm of the forecast, measured at 8 and 11 cm). A trial is forecast
+        # exactly only when the model makes it the best so far, so a search costs a forecast or
+        # two instead of two per trial, and every margin of the plan it returns is still exact.
+        # The first step from the ready posture (whose entry steps each leg twice) has its held
+        # stroke interpolated between forecasts on the entry grid (:meth:`_held_on_grid`); its
+        # offsets move both touchdowns of a leg by themselves (exactly, measured at 8, 9.5 and
+        # 12 cm), so they come from the model too.
+        base, held_advance, earlier = self._held_near(period)
+        modelled = self._planned_once and earlier.size == 0
+        if modelled:
+            k = self._shares_at(period, base)
+
+        def search_key(plan, score):
+            return (plan.photograph_next,
+                    min(float(plan.margins_m.min()), cfg.preferred_margin_m), score)
+
+        for index in order[:cfg.max_step_trials]:
+            trial = period + float(shifts[index]) + bias
+            try:
+                if modelled:
+                    change = trial - period
+                    moved, advance = base + k * change, held_advance + change
+                else:
+                    moved, advance, trial_earlier = self._held_on_grid(trial)
+                plan = self._attempt(trial, feet_x, moved, advance, centred, allow_blind,
+                                     earlier=earlier if modelled else trial_earlier,
+                                     exact=False)
+                key = search_key(plan, scores[index])
+                if best_key is not None and key <= best_key:
+                    continue
+                plan = self._validated(self._exact(plan, feet_x), allow_blind)
+                key = search_key(plan, scores[index])
+            except ValueError as exc:
+                first_error = first_error or exc
+                continue
+            if best_key is None or key > best_key:
+                best, best_key = plan, key
+            if plan.photograph_next and plan.margins_m.min() >= cfg.preferred_margin_m:
+                break
+        if best is None:
+            raise first_error
+        return best
+
+    def _step_scores(self, period, feet_x, centred):
+        """Step-length changes to try and how good each is, from a search over the phase of
+        the footfall pattern against the field.
+
+        Model (the CPG's, measured with the predictor): from a pause after a step ``L1``, a
+        step ``L2`` moves leg ``i``'s touchdown by ``L1 + k_i (L2 - L1)`` plus its offset
+        change; ``k_i`` (0.2-0.8 for a tripod) is the share of the new stroke a leg walks
+        before its touchdown. So a step ``period + s`` moves the legs by ``k_i s`` now and
+        every leg by ``s`` in all later touchdowns: the pattern's phase ``sigma`` moves by
+        ``s`` a step, with a leg-dependent transient on the way. Each leg has a periodic
+        table of the best ground it can land on from a phase, within offsets that can
+        photograph; a bottleneck search over ``horizon`` steps finds, for each first move,
+        the least ground on the best way to a phase where the period itself keeps every
+        foot ``phase_margin_m`` clear of the holes under a drift of ``+-drift_m``.
+
+        Returns
+        -------
+        shifts, scores : numpy.ndarray, shape (C,)
+            Changes of the step from the period (m) and their scores (m; higher is better).
+        """
+        cfg = self.config
+        first = not self._planned_once
+        limit = max(cfg.max_step_correction_m, period / 2) if first and \
+            cfg.max_step_correction_m > 0 else cfg.max_step_correction_m
+        count = int(round(limit / cfg.step_resolution_m))
+        shifts = np.arange(-count, count + 1) * cfg.step_resolution_m
+        penalty = cfg.step_change_cost * np.abs(shifts)
+        centres = 0.5 * (self._map_lo + self._map_hi)
+        if centres.size == 0:
+            return shifts, -penalty
+        res = max(cfg.resolution_m, 0.0005)
+        size = int(round(period / res))
+        reference = float(centres.max())
+        width = float(np.median(self._map_hi - self._map_lo))
+        lower, upper = self._limits(self._predictor.photograph_limits(period), period)
+        if cfg.search_offset_m > 0:
+            # Phases that need a leg far off its stroke centre strain it and bring lf and lm
+            # (rf and rm) within their clearance: the search plans with a narrower range.
+            lower = np.maximum(lower, -cfg.search_offset_m)
+            upper = np.minimum(upper, cfg.search_offset_m)
+        table = self._landing_table(period, width, reference, lower, upper, centred, size, res)
+        base, _, _ = self._held_near(period)
+        landing = feet_x + np.asarray(base, dtype=float)
+        k = self._shares_at(period, base)
+        if not first:
+            now, values = self._path_values(landing, k, table, reference, res, size)
+            score = np.minimum(now(shifts), values(shifts))
+            return shifts, score - penalty
+        # The entry from the ready posture moves each leg by its own share of the step (the
+        # touchdowns come from forecasts on a 2 cm grid, over which they are all but linear;
+        # each forecast is a simulated walk); the steps after it follow the model. With an
+        # entry forecast from the predictor the grid is the fixed one it may have made ahead (the
+        # first plan then waits for none of those walks).
+        lengths = period + shifts
+        at = ENTRY_GRID_M * np.arange(math.floor(lengths.min() / ENTRY_GRID_M),
+                                      math.ceil(lengths.max() / ENTRY_GRID_M) + 1) - period
+        forecasts = self._entry_grid(period, at, self._predictor.entry_forecast)
+        if forecasts is None:  # none made ahead: the predictor's walks, on a grid at the period
+            at = np.unique(np.concatenate([shifts[::8], shifts[-1:]]))
+            forecasts = self._entry_grid(period, at,
+                                         lambda length: self._held_forecast(length)[0])
+        grid, entry = forecasts
+        if not grid:
+            return shifts, -penalty
+        grid, entry = np.array(grid), np.array(entry)
+        inside = (shifts >= grid.min()) & (shifts <= grid.max())
+        shifts, penalty = shifts[inside], penalty[inside]
+        score = np.empty(shifts.size)
+        for index, s in enumerate(shifts):
+            moved = np.array([np.interp(s, grid, entry[:, leg]) for leg in range(NUM_LEGS)])
+            now = _lookup(table, feet_x + moved, reference, res, size).min()
+            # The pause after the entry, then steps at the period: each leg's touchdowns are
+            # where it lands now, plus the period, minus its share k_i of the step change.
+            after = feet_x + moved + period + s - k * s
+            _, values = self._path_values(after, k, table, reference, res, size)
+            score[index] = min(now, float(values(np.zeros(1))[0]))
+        return shifts, score - penalty
+
+    @staticmethod
+    def _entry_grid(period, at, forecast):
+        """The walks from the ready posture at steps ``period + at`` (m) that the CPG can walk,
+        as (shifts (G,) list, touchdowns list of (6,)); None when ``forecast`` answers None
+        (its forecasts were not made ahead)."""
+        grid, entry = [], []
+        for s in at:
+            try:
+                answer = forecast(period + float(s))
+            except ValueError:
+                continue  # outside the step lengths the CPG can walk
+            if answer is None:
+                return None
+            entry.append(np.asarray(answer, dtype=float))
+            grid.append(float(s))
+        return grid, entry
+
+    def _landing_table(self, period, width, reference, lower, upper, centred, size, res):
+        """(6, size): per leg, the most ground (up to ``centred``) it can land on with an
+        offset change within its limits, per landing phase ``reference + j res``, on the field
+        continued periodically."""
+        x = reference + np.arange(size) * res
+        table = np.empty((NUM_LEGS, size))
+        for leg in range(NUM_LEGS):
+            changes = np.arange(lower[leg], upper[leg] + res / 2, res) - self._offsets[leg]
+            if changes.size == 0:
+                changes = np.zeros(1)
+            d = np.abs(np.mod(x[:, None] + changes[None, :] - reference + period / 2, period)
+                       - period / 2)
+            table[leg] = np.minimum(d - width / 2 - self.config.foot_radius_m,
+                                    centred).max(axis=1)
+        return table
+
+    def _path_values(self, landing, k, table, reference, res, size):
+        """Bottleneck search over phases (see :meth:`_step_scores`).
+
+        Returns ``now(s)``, the least ground over the legs for a step ``period + s`` from the
+        current phase, and ``values(s)``, the least ground on the best way on from the phase
+        that step leads to, including the goal's robust margin (callables of shifts in m).
+        """
+        cfg = self.config
+        sigma = np.arange(size) * res
+        step = max(1, int(round(cfg.step_resolution_m / res)))
+        reach = int(round(cfg.max_step_correction_m / res / step))
+        moves = np.arange(-reach, reach + 1) * step  # in table cells
+        # ground[j, c]: least over the legs for a step by moves[c] from phase sigma_j.
+        x = landing[:, None, None] + sigma[None, :, None] + k[:, None, None] * \
+            (moves * res)[None, None, :]
+        ground = _lookup(table, x, reference, res, size).min(axis=0)
+        hold = _lookup(table, landing[:, None] + sigma[None, :], reference, res, size).min(axis=0)
+        drift = int(round(cfg.drift_m / res))
+        goal = np.min([np.roll(hold, -d) for d in range(-drift, drift + 1)], axis=0)
+        values = np.minimum(goal, cfg.phase_margin_m)
+        cells = np.arange(size)
+        for _ in range(cfg.horizon_steps):
+            onward = values[(cells[:, None] + moves[None, :]) % size]
+            values = np.maximum(values, np.minimum(ground, onward).max(axis=1))
+
+        def now(shifts):
+            return _lookup(table, landing[:, None] + k[:, None] * np.asarray(shifts)[None, :],
+                           reference, res, size).min(axis=0)
+
+        def onward_from(shifts):
+            return values[np.round(np.asarray(shifts) / res).astype(int) % size]
+        return now, onward_from
