@@ -13,9 +13,9 @@ from hexfft_bringup.sim.fake_camera import (
     pitch_mount,
     scene_from_world,
 )
-from hexfft_bringup.sim.rigid import rotation_from_rpy
 from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_bringup.sim.world import HoleSegment, HoleWorld
+from hexfft_interfaces.transforms import rotation_from_rpy
 from hexfft_perception import render
 from hexfft_perception.camera import DEFAULT_INTRINSICS, camera_pose, project_ground_points
 

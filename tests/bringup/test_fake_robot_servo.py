@@ -8,6 +8,7 @@ import pytest
 
 from hexfft_bringup.sim import rigid
 from hexfft_bringup.sim.servo import ServoBank
+from hexfft_interfaces import transforms
 
 
 def test_small_step_follows_the_first_order_lag_exactly():
@@ -86,7 +87,7 @@ def test_bad_commands_keep_the_previous_one():
 
 def test_rigid_fit_recovers_a_transform():
     rng = np.random.default_rng(5)
-    R = rigid.rotation_from_rpy(0.1, -0.3, 2.0)
+    R = transforms.rotation_from_rpy(0.1, -0.3, 2.0)
     t = np.array([0.4, -0.2, 0.08])
     body = rng.normal(size=(5, 3)) * 0.1
     R_fit, t_fit = rigid.fit_rigid(body, body @ R.T + t)
@@ -107,20 +108,6 @@ def test_rigid_fit_rejects_collinear_points():
     with pytest.raises(ValueError):
         rigid.fit_rigid(np.zeros((2, 3)), np.zeros((2, 3)))
     assert not rigid.is_well_spread(line)
-
-
-def test_rotation_conversions_round_trip():
-    rng = np.random.default_rng(1)
-    for roll, pitch, yaw in rng.uniform(-1.2, 1.2, size=(20, 3)):
-        R = rigid.rotation_from_rpy(roll, pitch, yaw)
-        npt.assert_allclose(rigid.rpy_from_rotation(R), (roll, pitch, yaw), atol=1e-12)
-        x, y, z, w = rigid.quaternion_from_rotation(R)
-        Rq = np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ])
-        npt.assert_allclose(Rq, R, atol=1e-12)
 
 
 def test_support_margin_of_a_square():

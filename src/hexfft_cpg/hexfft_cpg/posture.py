@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from hexfft_interfaces.transforms import rotation_from_rpy
+
 
 def min_jerk(tau):
     """Minimum-jerk blend ``10 t^3 - 15 t^4 + 6 t^5`` of ``t`` clipped to [0, 1].
@@ -34,21 +36,6 @@ def min_jerk(tau):
     """
     t = np.minimum(np.maximum(tau, 0.0), 1.0)  # as np.clip, without its overhead (per tick)
     return t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
-
-
-def rotation_y(angle):
-    """numpy.ndarray, shape (3, 3): rotation by ``angle`` (rad) about +y."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rotation_zyx(yaw, pitch, roll):
-    """numpy.ndarray, shape (3, 3): ``Rz(yaw) Ry(pitch) Rx(roll)`` (rad)."""
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    cr, sr = math.cos(roll), math.sin(roll)
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return rz @ rotation_y(pitch) @ rx
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,9 +65,7 @@ class BodyPose:
 
     def rotation(self):
         """numpy.ndarray, shape (3, 3): ``base_link`` axes in ``base_footprint``."""
-        if self.roll == 0.0 and self.yaw == 0.0:
-            return rotation_y(self.pitch)
-        return rotation_zyx(self.yaw, self.pitch, self.roll)
+        return rotation_from_rpy(self.roll, self.pitch, self.yaw)
 
     def translation(self):
         """numpy.ndarray, shape (3,): ``base_link`` origin in ``base_footprint`` (m)."""

@@ -9,6 +9,7 @@ Importable without a running ROS graph (messages and QoS profiles need no ``rclp
 - :mod:`.footfalls`, :mod:`.holes`: the ``footfalls`` and ``holes`` payloads.
 - :mod:`.gait`: the ``gait_command`` and ``gait_state`` vocabularies.
 - :mod:`.frames`, :mod:`.stamps`: frame ids and time conversions.
+- :mod:`.transforms`: rotations (roll-pitch-yaw, quaternions, axis-angle) and rigid transforms.
 - :func:`ensure_local_discovery`: keep DDS on loopback unless the user chose otherwise.
 """
 

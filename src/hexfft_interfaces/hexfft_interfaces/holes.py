@@ -11,6 +11,7 @@ import numpy as np
 from geometry_msgs.msg import Pose, PoseArray
 
 from . import frames
+from .transforms import quaternion_from_rpy, yaw_from_quaternion
 
 
 def holes_to_pose_array(centres_x, centres_y=None, line_yaw=math.pi / 2, stamp=None,
@@ -43,7 +44,7 @@ def holes_to_pose_array(centres_x, centres_y=None, line_yaw=math.pi / 2, stamp=N
     if stamp is not None:
         msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    qz, qw = math.sin(line_yaw / 2), math.cos(line_yaw / 2)
+    _, _, qz, qw = (float(v) for v in quaternion_from_rpy(0.0, 0.0, line_yaw))
     poses = []
     for x, y in zip(xs, ys, strict=True):
         pose = Pose()
@@ -70,5 +71,5 @@ def pose_array_to_holes(msg):
     for i, pose in enumerate(msg.poses):
         centres[i] = pose.position.x, pose.position.y
         q = pose.orientation
-        yaw[i] = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+        yaw[i] = yaw_from_quaternion((q.x, q.y, q.z, q.w))
     return centres, yaw

@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from hexfft_interfaces.transforms import BODY_FROM_OPTICAL, homogeneous, rotation_from_rpy
+
 __all__ = [
     'DEFAULT_INTRINSICS',
     'DEFAULT_MOUNT',
@@ -182,19 +184,8 @@ def camera_pose(position, pitch, yaw=0.0, roll=0.0):
         raise ValueError(f'position must be 3 finite numbers, got {position!r}')
     if not all(math.isfinite(a) for a in (pitch, yaw, roll)):
         raise ValueError('pitch, yaw and roll must be finite')
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    cr, sr = math.cos(roll), math.sin(roll)
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    body = rz @ ry @ rx
-    # Optical axes expressed in the body-like frame: x_opt = -y, y_opt = -z, z_opt = +x.
-    body_from_optical = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-    pose = np.eye(4)
-    pose[:3, :3] = body @ body_from_optical
-    pose[:3, 3] = position
-    return pose
+    body = rotation_from_rpy(roll, pitch, yaw)
+    return homogeneous(body @ BODY_FROM_OPTICAL, position)
 
 
 def _check_pose(T_ref_camera):

@@ -16,12 +16,9 @@ import math
 import numpy as np
 
 from hexfft_bringup.sim.world import HoleWorld
+from hexfft_interfaces.transforms import BODY_FROM_OPTICAL, homogeneous, rotation_from_rpy
 from hexfft_perception import render
 from hexfft_perception.camera import CameraIntrinsics
-
-# Optical axes in a body-like camera frame (x forward, y left, z up): x_opt = -y, y_opt = -z,
-# z_opt = +x (hexfft_perception.camera.camera_pose uses the same matrix).
-_BODY_FROM_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
 def scene_from_world(world, chessboard=None):
@@ -74,9 +71,8 @@ def pitch_mount(T_base_camera, pitch_rad, raise_m=0.0):
     T = np.array(T_base_camera, dtype=np.float64)
     if T.shape != (4, 4):
         raise ValueError(f'T_base_camera must be (4, 4), got {T.shape}')
-    c, s = math.cos(pitch_rad), math.sin(pitch_rad)
-    ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-    T[:3, :3] = T[:3, :3] @ (_BODY_FROM_OPTICAL.T @ ry @ _BODY_FROM_OPTICAL)
+    ry = rotation_from_rpy(0.0, pitch_rad, 0.0)
+    T[:3, :3] = T[:3, :3] @ (BODY_FROM_OPTICAL.T @ ry @ BODY_FROM_OPTICAL)
     T[2, 3] += raise_m
     return T
 
@@ -87,10 +83,7 @@ def mount_from_body(xyz, pitch_rad):
     xyz = np.asarray(xyz, dtype=np.float64)
     if xyz.shape != (3,) or not np.all(np.isfinite(xyz)) or not math.isfinite(pitch_rad):
         raise ValueError('camera mount needs a finite xyz (3,) and pitch')
-    T = np.eye(4)
-    T[:3, :3] = _BODY_FROM_OPTICAL
-    T[:3, 3] = xyz
-    return pitch_mount(T, pitch_rad)
+    return pitch_mount(homogeneous(BODY_FROM_OPTICAL, xyz), pitch_rad)
 
 
 STILL_POSE = 1e-6

@@ -34,6 +34,7 @@ import numpy as np
 from hexfft_bringup.sim import rigid
 from hexfft_bringup.sim.servo import ServoBank
 from hexfft_bringup.sim.world import NoiseConfig, StartPose
+from hexfft_interfaces import transforms
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS
 
 NUM_LEGS = 6
@@ -195,7 +196,7 @@ class FakeRobot:
 
     def _place_at_start(self, feet_b):
         """Stand the robot on the ground with its front feet at the start position."""
-        R = rigid.rotation_from_rpy(0.0, 0.0, self.start.yaw_rad)
+        R = transforms.rotation_from_rpy(0.0, 0.0, self.start.yaw_rad)
         rotated = feet_b @ R.T
         front_x = self.world.first_gap_centre_x_m + self.start.gap_offset_m
         t = np.array([front_x - rotated[list(FRONT_LEGS), 0].mean(), self.start.y_m,
@@ -384,12 +385,9 @@ class FakeRobot:
         radius = self.config.foot_radius_m
         feet = self._world_feet()
 
-        k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
-                      [-axis[1], axis[0], 0.0]])
-
         def rotation(angle):
-            """Rotation (3, 3) by ``angle`` (rad) about the edge's direction (Rodrigues)."""
-            return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+            """Rotation (3, 3) by ``angle`` (rad) about the edge's direction."""
+            return transforms.rotation_from_axis_angle(axis, angle)
 
         def turned(points, angle):
             """Points (..., 3) turned by ``angle`` about the edge."""
@@ -450,7 +448,7 @@ class FakeRobot:
             self.slide_distance_m += float(np.hypot(moved[:, 0], moved[:, 1]).sum())
 
     def _log_path(self):
-        roll, pitch, yaw = rigid.rpy_from_rotation(self._R)
+        roll, pitch, yaw = transforms.rpy_from_rotation(self._R)
         idx = np.flatnonzero(self._contact)
         margin = rigid.support_margin(self._anchor[idx, :2], self._t[:2])
         period = self.config.path_log_period_s
@@ -491,19 +489,17 @@ class FakeRobot:
     @property
     def body_transform(self):
         """``T_world_base_link``, shape (4, 4)."""
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = self._R, self._t
-        return T
+        return transforms.homogeneous(self._R, self._t)
 
     @property
     def body_rpy(self):
         """(roll, pitch, yaw) rad of ``base_link`` in ``world``."""
-        return rigid.rpy_from_rotation(self._R)
+        return transforms.rpy_from_rotation(self._R)
 
     @property
     def body_quaternion(self):
         """Unit quaternion (x, y, z, w) of ``base_link`` in ``world``."""
-        return rigid.quaternion_from_rotation(self._R)
+        return transforms.quaternion_from_rotation(self._R)
 
     @property
     def feet_world(self):

@@ -1,8 +1,8 @@
-"""Rigid-body helpers of the fake robot: least-squares fit, rotations, support polygon (pure).
+"""Rigid-body helpers of the fake robot: least-squares fit and support polygon (pure).
 
 Rotations are 3x3 matrices that map body coordinates to world coordinates
-(``p_world = R @ p_body + t``). Euler angles are roll-pitch-yaw about fixed x, y, z
-(``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``); quaternions are (x, y, z, w) as in geometry_msgs.
+(``p_world = R @ p_body + t``); conversions between rotations, Euler angles and quaternions are
+:mod:`hexfft_interfaces.transforms`.
 """
 
 import math
@@ -84,48 +84,6 @@ def is_well_spread(points, min_extent_m=1e-3):
         return False
     s = np.linalg.svd(p - p.mean(axis=0), compute_uv=False)
     return bool(s[1] / math.sqrt(p.shape[0]) >= min_extent_m)
-
-
-def rotation_from_rpy(roll, pitch, yaw):
-    """Rotation matrix (3, 3) of roll, pitch, yaw (rad), ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
-
-
-def rpy_from_rotation(R):
-    """(roll, pitch, yaw) in rad of a rotation matrix (3, 3); inverse of rotation_from_rpy."""
-    R = np.asarray(R, dtype=np.float64)
-    pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
-    roll = math.atan2(R[2, 1], R[2, 2])
-    yaw = math.atan2(R[1, 0], R[0, 0])
-    return roll, pitch, yaw
-
-
-def quaternion_from_rotation(R):
-    """Unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (3, 3)."""
-    R = np.asarray(R, dtype=np.float64)
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = [0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = [(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
-    q = np.asarray(q)
-    q /= np.linalg.norm(q)
-    return q if q[3] >= 0 else -q
 
 
 def support_margin(points_xy, query_xy):

@@ -40,11 +40,11 @@ from hexfft_bringup.gait.step_planning import (
     manager_config,
 )
 from hexfft_bringup.sim.calibration_loop import pose_region
-from hexfft_bringup.sim.rigid import rotation_from_rpy
 from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_cpg.config import config_path
 from hexfft_cpg.stroke import StrokeRequest
 from hexfft_interfaces.gait import GaitCommand
+from hexfft_interfaces.transforms import homogeneous, rotation_from_rpy
 
 DT_S = 0.01             # CPG tick (s)
 CAMERA_RATE_HZ = 15.0   # the fake robot's camera rate
@@ -192,9 +192,9 @@ def _view_x(sim, pause_pose):
     chooses for this camera in the photograph posture it holds now, measured from the footprint
     of the pause it was taken from (``pause_pose``, the level body's (4, 4) pose), inset by
     :data:`REGION_INSET_M` (the pipeline keeps the holes whole inside its crop)."""
-    footprint = np.eye(4)
-    footprint[:3, :3] = rotation_from_rpy(0.0, 0.0, math.atan2(pause_pose[1, 0], pause_pose[0, 0]))
-    footprint[:2, 3] = pause_pose[:2, 3]
+    footprint = homogeneous(
+        rotation_from_rpy(0.0, 0.0, math.atan2(pause_pose[1, 0], pause_pose[0, 0])),
+        (pause_pose[0, 3], pause_pose[1, 3], 0.0))
     region = pose_region(sim.camera.intrinsics, np.linalg.inv(footprint) @
                          sim.camera.pose_in_world(sim.robot.body_transform))
     if region is None:
