@@ -9,7 +9,11 @@ import pytest
 from hexfft_bringup.gait.footfall_planner import FootfallPlanner
 from hexfft_bringup.gait.hole_map import HolesObservation, hole_margins
 from hexfft_bringup.gait.planner_config import PlannerConfig
-from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M, TouchdownPredictor
+from hexfft_bringup.gait.touchdown_predictor import (
+    ENTRY_GRID_M,
+    TouchdownPredictor,
+    missing_methods,
+)
 
 PERIOD, WIDTH = 0.095, 0.04
 # Feet at a tripod handover (lf, rm, lr just landed at the front of their stroke; rf, lm, rr
@@ -81,10 +85,13 @@ class IdealWalk:
         return self.range_m
 
 
-def test_the_test_walks_are_touchdown_predictors():
-    for name in dir(TouchdownPredictor):
-        if not name.startswith('_'):
-            assert callable(getattr(IdealWalk(), name)), name
+def test_the_predictor_must_answer_every_question_of_the_protocol():
+    assert missing_methods(IdealWalk()) == []
+    # A bare function (the predictor before the protocol) is refused, naming what it lacks.
+    with pytest.raises(TypeError, match="'can_photograph'"):
+        FootfallPlanner(PlannerConfig(), ideal_touchdowns)
+    assert 'predict' in missing_methods(object())
+    assert set(missing_methods(object())) <= set(dir(TouchdownPredictor))
 
 
 def holes_from(first, count=4):

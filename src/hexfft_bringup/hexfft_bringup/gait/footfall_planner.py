@@ -69,7 +69,7 @@ from hexfft_bringup.gait.heading_hold import HeadingHold
 from hexfft_bringup.gait.hole_map import HoleMap, hole_margins
 from hexfft_bringup.gait.offset_choice import OffsetChoice
 from hexfft_bringup.gait.step_search import StepSearch
-from hexfft_bringup.gait.touchdown_predictor import Forecasts, earlier_x
+from hexfft_bringup.gait.touchdown_predictor import Forecasts, earlier_x, missing_methods
 from hexfft_interfaces.joints import LEGS, NUM_LEGS
 
 
@@ -140,6 +140,9 @@ class FootfallPlanner(HoleMap, HeadingHold, StepSearch, OffsetChoice, Forecasts)
     """
 
     def __init__(self, config, predictor):
+        missing = missing_methods(predictor)
+        if missing:
+            raise TypeError(f'the predictor must be a TouchdownPredictor; it lacks {missing}')
         self.config = config
         self._predictor = predictor
         self._blind_steps = 0

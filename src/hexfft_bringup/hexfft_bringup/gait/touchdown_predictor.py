@@ -109,6 +109,13 @@ class TouchdownPredictor(typing.Protocol):
         instead of forecasting each trial's."""
 
 
+def missing_methods(predictor):
+    """list of str: the :class:`TouchdownPredictor` methods ``predictor`` lacks (sorted)."""
+    names = (name for name, value in vars(TouchdownPredictor).items()
+             if not name.startswith('_') and callable(value))
+    return sorted(name for name in names if not callable(getattr(predictor, name, None)))
+
+
 def earlier_x(feet_x, earlier):
     """(legs (K,), world x (K,)) of the touchdowns before a leg's last, from the predictor's
     rows (leg, displacement) and where the feet stand now."""
