@@ -236,29 +236,13 @@ class FootfallPlanner(HoleMap, HeadingHold, StepSearch, OffsetChoice, Forecasts)
             # land that much short of their plans, step after step: 8 cm, planning loop, seed
             # 4: rm kept 9.6, 5.5, 2.1, then -1.0 mm where each plan gave it 8 mm).
             self.advance_map(self.last_plan.body_advance_m, self.slip_bias_m)
-            # The heading at this pause as the turns walked leave it (the CPG walks 97-98 % of
-            # a turn, but a step walks only part of its own and the rest of the last one: the
-            # tripod standing at the pause strides its old stroke first). A plan made ahead or
-            # blind then turns for what is left, not again for what the last photograph saw;
-            # a photograph measures the heading anew.
-            turn = float(self.last_plan.turn_rad)
-            if self._heading is not None:
-                self._heading += self._turn_pending + (1.0 - cfg.turn_carry) * turn
-            self._turn_pending = cfg.turn_carry * turn
+            self._walked_turn(float(self.last_plan.turn_rad))
             self.last_plan = None
         fresh = holes is not None and len(holes.centres_x) and not blind
         if fresh and holes.heading_rad is not None:
             self._heading = holes.heading_rad
         hints = () if hint is None else (hint,) if isinstance(hint, Plan) else tuple(hint)
-        # The heading once the turn still pending is walked: what this step's turn corrects.
-        ahead = None if self._heading is None else self._heading + self._turn_pending
-        if fresh:
-            turn = self._hold_heading(ahead)
-            if hints:
-                turn = float(hints[0].turn_rad)  # the stroke made ahead, which the CPG may have
-        else:
-            # No photograph: the heading carried on from the last one, or straight.
-            turn = self._hold_heading(ahead, integrate=False) if cfg.turn_when_blind else 0.0
+        turn = self._step_turn(fresh, hints)
         self._forecasts = {}  # the predictor's state (the pause it starts from) moves on
         applied = self._predictor.set_turn(turn)
         turn = turn if applied is None else float(applied)
