@@ -18,7 +18,7 @@ import pytest
 from rclpy.node import Node
 from ros_helpers import wait_until
 
-from hexfft_bringup.gait.gait_manager import Phase
+from hexfft_bringup.gait.manager_types import Phase
 from hexfft_bringup.hexa.bridge import TOKEN_ENV, Secret
 from hexfft_bringup.hexa.fake_peer import PeerConfig
 from hexfft_bringup.run import Graph, parse_args

@@ -24,11 +24,11 @@ def _same(code, shipped):
 
 def _pairs():
     """(dataclass, field, schema node, parameter, convert parameter -> field value)."""
-    from hexfft_bringup.gait.footfall_planner import PlannerConfig
-    from hexfft_bringup.gait.gait_manager import ManagerConfig
+    from hexfft_bringup.gait.manager_types import ManagerConfig
+    from hexfft_bringup.gait.planner_config import PlannerConfig
     from hexfft_bringup.hexa.bridge import BridgeConfig
     from hexfft_bringup.sim.fake_robot import FakeRobotConfig
-    from hexfft_cpg.controller import ControllerConfig
+    from hexfft_cpg.controller_config import ControllerConfig
     from hexfft_cpg.cpg_parameters import CONTROLLER_FIELDS
     from hexfft_perception.pipeline import PipelineConfig
     from hexfft_perception.segmentation import SegmentationConfig

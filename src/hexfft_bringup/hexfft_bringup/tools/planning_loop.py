@@ -29,8 +29,9 @@ import sys
 import numpy as np
 import yaml
 
-from hexfft_bringup.gait.footfall_planner import HolesObservation
-from hexfft_bringup.gait.gait_manager import Estimate, GaitManager, Phase
+from hexfft_bringup.gait.gait_manager import GaitManager
+from hexfft_bringup.gait.hole_map import HolesObservation
+from hexfft_bringup.gait.manager_types import Estimate, Phase
 from hexfft_bringup.gait.planning_process import PlanningProcess
 from hexfft_bringup.gait.step_planning import (
     GAIT_MANAGER_PARAMETERS,
@@ -39,11 +40,11 @@ from hexfft_bringup.gait.step_planning import (
     manager_config,
 )
 from hexfft_bringup.sim.calibration_loop import pose_region
-from hexfft_bringup.sim.rigid import rotation_from_rpy
 from hexfft_bringup.sim.simulation import build_simulation
-from hexfft_cpg.controller import StrokeRequest
+from hexfft_cpg.stroke import StrokeRequest
 from hexfft_interfaces.config import config_path
 from hexfft_interfaces.gait import GaitCommand
+from hexfft_interfaces.transforms import homogeneous, rotation_from_rpy
 
 DT_S = 0.01             # CPG tick (s)
 CAMERA_RATE_HZ = 15.0   # the fake robot's camera rate
@@ -191,9 +192,9 @@ def _view_x(sim, pause_pose):
     chooses for this camera in the photograph posture it holds now, measured from the footprint
     of the pause it was taken from (``pause_pose``, the level body's (4, 4) pose), inset by
     :data:`REGION_INSET_M` (the pipeline keeps the holes whole inside its crop)."""
-    footprint = np.eye(4)
-    footprint[:3, :3] = rotation_from_rpy(0.0, 0.0, math.atan2(pause_pose[1, 0], pause_pose[0, 0]))
-    footprint[:2, 3] = pause_pose[:2, 3]
+    footprint = homogeneous(
+        rotation_from_rpy(0.0, 0.0, math.atan2(pause_pose[1, 0], pause_pose[0, 0])),
+        (pause_pose[0, 3], pause_pose[1, 3], 0.0))
     region = pose_region(sim.camera.intrinsics, np.linalg.inv(footprint) @
                          sim.camera.pose_in_world(sim.robot.body_transform))
     if region is None:
@@ -267,7 +268,7 @@ class _CameraPerception:
 
 _STROKE_PIECES = {'step_length': 'step_length', 'stroke_offsets': 'stroke_offsets',
                   'turn': 'step_turn'}
-"""Gait manager action kinds -> :class:`hexfft_cpg.controller.StrokeRequest` pieces."""
+"""Gait manager action kinds -> :class:`hexfft_cpg.stroke.StrokeRequest` pieces."""
 
 
 def _apply(cpg, action, pending):
