@@ -197,31 +197,98 @@ def test_reconnect_holds_where_the_robot_is_until_resumed():
     assert np.abs(np.array(frame['deg']) - robot).max() <= 30.0 * 0.01 + 1e-3
 
 
-def test_robot_hold_report_stops_following():
+@pytest.mark.parametrize('reason', ['watchdog', 'servo_overheat', 'x' * 64])
+@pytest.mark.parametrize('mode', ['following', 'startup', 'standing'])
+def test_any_robot_hold_stops_the_frames_until_a_resume(reason, mode):
+    """Whatever the reason (known or not) and whatever the bridge was doing, a held stops the
+    joint frames; only a resume (a walk, stand or photograph) lets them go again."""
+    bridge = _bridge()
+    if mode == 'startup':
+        far = bridge.ready_deg.copy()
+        far[:, 1] -= 20.0
+        bridge.on_session_up(far, 0.0)
+        now = 0.0
+    else:
+        now = _started(bridge)
+        if mode == 'following':
+            bridge.on_command(READY, now + 0.01)
+    held_seq = bridge.seq
+    bridge.on_robot_held(bridge.ready_deg, reason, now + 0.02, held_seq)
+    assert bridge.mode is Mode.HELD and bridge.hold_reason == reason
+    assert bridge.counters['robot_holds'] == 1 and bridge.awaiting_resume
+    for k in range(5):
+        assert _joints(bridge.on_command(READY, now + 0.03 + 0.01 * k)) == []
+        assert _joints(bridge.tick(now + 0.035 + 0.01 * k)) == []
+    bridge.resume(now + 0.1)
+    assert _joints(bridge.on_command(READY, now + 0.11))
+    # A skill that sends no seq (revision 1.1) is obeyed the same way.
+    bridge.on_robot_held(bridge.ready_deg, reason, now + 0.12)
+    assert bridge.awaiting_resume
+
+
+def test_a_held_from_before_the_current_run_changes_nothing():
+    """The echo of our own stop, arriving after the walk resumed, or a held the skill sent
+    before it processed the run's first frame, is superseded: the skill leaves that hold on
+    the frames still on their way."""
     bridge = _bridge()
     now = _started(bridge)
     bridge.on_command(READY, now + 0.01)
-    bridge.on_robot_held(bridge.ready_deg, 'watchdog', now + 0.02)
-    assert bridge.mode is Mode.HELD and bridge.hold_reason == 'watchdog'
-    assert bridge.counters['robot_holds'] == 1
-    assert bridge.awaiting_resume and bridge.on_command(READY, now + 0.03) == []
-    bridge.resume(now + 0.04)
-    assert _joints(bridge.on_command(READY, now + 0.05))
+    hold = bridge.on_stop(now + 0.02)[0]
+    bridge.resume(now + 0.03)
+    first = _joints(bridge.on_command(READY, now + 0.04))[0]
+    assert first['seq'] > hold['seq']
+    bridge.on_robot_held(bridge.ready_deg, 'stop', now + 0.045, hold['seq'])
+    bridge.on_robot_held(bridge.ready_deg, 'stop', now + 0.046, None)
+    assert bridge.mode in (Mode.ENGAGING, Mode.FOLLOWING) and not bridge.awaiting_resume
+    assert bridge.counters['robot_holds_superseded'] == 2
+    # One that saw the run's first frame is obeyed.
+    bridge.on_robot_held(bridge.ready_deg, 'watchdog', now + 0.05, first['seq'])
+    assert bridge.awaiting_resume
 
 
-def test_commands_faster_than_the_send_rate_are_merged():
-    bridge = _bridge(max_send_rate_hz=100.0)
+def test_every_command_becomes_one_frame_even_in_bursts():
+    """Commands arriving together (a loaded machine delivers them late, two at once) are all
+    sent: no command is merged into another."""
+    bridge = _bridge()
     now = _started(bridge)
-    sent = 0
-    for i in range(40):  # 400 Hz commands
-        now += 0.0025
-        sent += len(_joints(bridge.on_command(READY, now)))
-        if i % 4 == 3:
-            sent += len(_joints(bridge.tick(now)))
-    assert sent <= 12
-    assert bridge.counters['commands_merged'] >= 25
+    frames, rng, n = [], np.random.default_rng(3), 0
+    for _ in range(60):  # 100 Hz on average, delivered in bursts of 1..4
+        size = int(rng.integers(1, 5))
+        now += 0.01 * size
+        for k in range(size):
+            q = READY.copy()
+            q[:, 0] += 0.01 * np.sin(0.1 * n)
+            n += 1
+            frames += _joints(bridge.on_command(q, now + 1e-4 * k))
+        frames += _joints(bridge.tick(now))
+    assert len(frames) == n == bridge.counters['commands_received']
+    assert bridge.counters['commands_over_rate'] == 0
+    seqs = [f['seq'] for f in frames]
+    assert seqs == sorted(set(seqs))
+    # Only a sustained excess over the send rate is refused (and counted).
+    for k in range(200):  # 1 kHz for 0.2 s
+        bridge.on_command(READY, now + 0.01 + 1e-3 * k)
+    assert bridge.counters['commands_over_rate'] > 0
     with pytest.raises(ValueError):
         bridge.on_command(np.full((6, 3), np.nan), now)
+
+
+def test_no_frame_asks_for_more_than_the_slew_limit_over_its_duration():
+    """The step over ``duration_ms`` stays within the slew limit, also for a command that comes
+    late (a 40 ms gap) after a fast stretch: the robot is never asked to move faster."""
+    bridge = _bridge()
+    now = _started(bridge)
+    speed = np.array(bridge.config.max_speed_deg_s)
+    previous, rng = np.array(bridge.ready_deg), np.random.default_rng(5)
+    for k in range(400):
+        gap = 0.04 if k % 17 == 0 else (0.0005 if k % 5 == 0 else 0.01)
+        now += gap
+        q = READY + 0.6 * np.sin(0.3 * k + rng.uniform(0, 0.2, (6, 3)))
+        for frame in _joints(bridge.on_command(q, now)):
+            deg = np.array(frame['deg'])
+            assert np.all(np.abs(deg - previous) <= speed * frame['duration_ms'] * 1e-3 + 2e-3)
+            previous = deg
+    assert bridge.counters['slew_limited_frames'] > 50
 
 
 _event = st.one_of(
@@ -249,7 +316,7 @@ def test_no_joint_frame_ever_leaves_hexa_ranges(config, events, seed):
     rng = np.random.default_rng(seed)
     bridge = _bridge(**config)
     speed = np.array(bridge.config.max_speed_deg_s)
-    now, previous, prev_t = 0.0, None, None
+    now, previous = 0.0, None
     bridge.on_session_up(bridge.ready_deg + rng.uniform(-0.5, 0.5, (6, 3)), now)
     bridge.tick(now + 0.02)
     assert bridge.mode is Mode.HELD
@@ -287,9 +354,9 @@ def test_no_joint_frame_ever_leaves_hexa_ranges(config, events, seed):
             proto.check_ranges(decoded['deg'])
             assert 0 <= decoded['duration_ms'] <= proto.MAX_DURATION_MS
             if previous is not None:
-                dt = min(now - prev_t, bridge.config.max_frame_dt_s)
-                assert np.all(np.abs(deg - previous) <= speed * dt + 2e-3)
-            previous, prev_t = deg, now
+                allowed = speed * decoded['duration_ms'] * 1e-3
+                assert np.all(np.abs(deg - previous) <= allowed + 2e-3)
+            previous = deg
 
 
 def test_backoff_grows_caps_jitters_and_resets():

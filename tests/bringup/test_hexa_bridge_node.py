@@ -300,3 +300,28 @@ def test_a_skill_without_time_sync_gets_arrival_stamps_and_one_warning(
     finally:
         g.close()
         peer.stop()
+
+
+@pytest.mark.parametrize('reason', ['servo_overheat', 'watchdog'])
+def test_a_held_from_the_robot_stops_the_frames_whatever_its_reason(graph, peer, reason):
+    """The robot says it holds, for a reason the bridge knows or not: joint frames stop (the
+    commands keep coming), the link state says held, and only a walk resumes."""
+    import json
+
+    from hexfft_bringup.hexa import protocol as proto
+
+    assert graph.spin_until(lambda: _following(graph) and peer.counters['joint_frames'] > 10)
+    deg = peer.snapshot()['joint_deg']
+    peer.send_raw(json.dumps({'type': 'held', 'reason': reason, 'deg': deg}))
+    assert graph.spin_until(lambda: graph.bridge.bridge.awaiting_resume)
+    assert graph.bridge.bridge.hold_reason == reason
+    assert graph.spin_until(lambda: graph.link_is('held'))
+    frames = peer.counters['joint_frames']
+    ignored = graph.bridge.status()['commands_ignored']
+    graph.spin_until(lambda: False, timeout_s=0.5)
+    assert peer.counters['joint_frames'] == frames
+    assert graph.bridge.status()['commands_ignored'] > ignored + 10
+    assert peer.message_log[-1][0] in (proto.HEARTBEAT, proto.TIME_SYNC)
+    graph.gait.publish(topics.GAIT_COMMAND.msg_type(data='walk'))
+    assert graph.spin_until(lambda: peer.counters['joint_frames'] > frames + 10)
+    assert peer.violations == 0, peer.counters

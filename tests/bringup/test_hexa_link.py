@@ -213,3 +213,55 @@ def test_peer_camera_frames_decode(peer):
     finally:
         link.stop()
         cam.stop()
+
+
+def test_busy_is_retried_with_backoff_until_the_robot_is_free(peer):
+    """Another bridge holds the session: ``busy`` is not final, the link retries and comes up
+    once the other one has left."""
+    from websockets.sync.client import connect
+
+    other = connect(peer.url)
+    other.send(proto.encode(proto.hello(TOKEN.reveal(), 100, 250, 0, 0, 85)))
+    assert proto.decode_robot_message(other.recv(timeout=5.0))['type'] == proto.WELCOME
+    stop = threading.Event()
+
+    def keep_alive():  # a live session: heartbeats within its hold timeout
+        seq = 0
+        while not stop.wait(0.05):
+            seq += 1
+            other.send(proto.encode(proto.heartbeat(seq)))
+
+    feeder = threading.Thread(target=keep_alive)
+    feeder.start()
+    rec = Recorder()
+    link = _link(peer.url, rec)
+    link.start()
+    try:
+        assert wait_for(lambda: link.counters['refused_busy'] >= 2), link.counters
+        assert link.refused is None and 'busy' in link.last_error
+        stop.set()
+        feeder.join()
+        other.close()
+        assert wait_for(lambda: link.state == 'up', timeout_s=10.0), rec.states
+    finally:
+        stop.set()
+        link.stop()
+
+
+def test_a_half_open_session_is_freed_after_its_hold_timeout(peer):
+    """A session whose bridge went silent (a half-open connection) does not lock the robot:
+    after its hold timeout a new bridge takes over."""
+    from websockets.sync.client import connect
+
+    stale = connect(peer.url)
+    stale.send(proto.encode(proto.hello(TOKEN.reveal(), 100, 250, 0, 0, 85)))
+    assert proto.decode_robot_message(stale.recv(timeout=5.0))['type'] == proto.WELCOME
+    rec = Recorder()
+    link = _link(peer.url, rec)
+    link.start()
+    try:
+        assert wait_for(lambda: link.state == 'up', timeout_s=10.0), rec.states
+        assert peer.counters['sessions_replaced'] == 1
+    finally:
+        link.stop()
+        stale.close()

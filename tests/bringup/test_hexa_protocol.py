@@ -101,7 +101,7 @@ def test_each_side_accepts_only_its_peer_s_messages():
     ('{"type": "joints", "seq": 1, "duration_ms": 10, "deg": '
      + json.dumps([[90, 90, 45]] * 5 + [[90, 90, 'NaN']]).replace('"NaN"', 'NaN') + '}',
      proto.SCHEMA),
-    ('{"type": "hold", "seq": 1, "reason": "tired"}', proto.SCHEMA),
+    ('{"type": "hold", "seq": 1, "reason": ""}', proto.SCHEMA),
     ('{"type": "time_sync", "seq": 1}', proto.SCHEMA),
     ('{"type": "time_sync", "seq": 1, "t0": Infinity}', proto.SCHEMA),
     ('{"type": "hello", "protocol": "hexfft-hexa", "version": 1, "token": "t", "client": "c", '

@@ -19,7 +19,8 @@ from rclpy.node import Node
 
 from hexfft_bringup.gait.gait_manager import Phase
 from hexfft_bringup.hexa.bridge import TOKEN_ENV, Secret
-from hexfft_bringup.hexa.fake_peer import FakeHexaPeerProcess, PeerConfig, ready_posture
+from hexfft_bringup.hexa.fake_peer import PeerConfig
+from hexfft_bringup.hexa.fake_peer_process import FakeHexaPeerProcess, ready_posture
 from hexfft_bringup.run import Graph, parse_args
 from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
 from hexfft_bringup.sim.world import load_world_config

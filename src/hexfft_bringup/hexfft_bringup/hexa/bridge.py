@@ -6,7 +6,10 @@ joint command, a timer tick, a stop, the link going up or down, robot feedback),
 messages (:mod:`hexfft_bringup.hexa.protocol`) go to the robot. It owns every safety rule:
 
 - **ranges**: every joint frame is clamped to HEXA's ranges (minus a margin), last of all;
-- **slew**: no joint moves faster than ``max_speed_deg_s`` between two frames;
+- **every command delivered**: each joint command the CPG publishes becomes one joint frame
+  (none is merged into another); only a sustained rate above the send rate is refused, counted;
+- **slew**: no frame asks a joint to move faster than ``max_speed_deg_s``, measured as the step
+  from the previous frame divided by the frame's ``duration_ms``;
 - **move durations** match the measured command period, so the skill's interpolated moves join
   up instead of stopping at every frame;
 - **watchdog**: no command for ``watchdog_timeout_s`` -> one ``hold`` frame, then heartbeats;
@@ -16,8 +19,10 @@ messages (:mod:`hexfft_bringup.hexa.protocol`) go to the robot. It owns every sa
 - **start**: on the first session it moves slowly (``ready_speed_deg_s``) to the ready posture;
 - **engage**: leaving a hold, it moves towards the command slowly first (speed ramping up to
   ``max_speed_deg_s`` over ``engage_ramp_s``) and follows at full rate once it has caught up;
-- **resume only on command**: after a stop, a reconnect, or a hold mid-walk (our watchdog, or
-  one the robot reports), commands are ignored until :meth:`HexaBridge.resume` (a ``walk``,
+- **the robot's hold obeyed**: any ``held`` the robot reports (whatever its reason) stops the
+  joint frames, except one that predates the frames of the current run (its ``seq`` says so);
+- **resume only on command**: after a stop, a reconnect, or a hold (our watchdog, or one the
+  robot reports), commands are ignored until :meth:`HexaBridge.resume` (a ``walk``,
   ``stand`` or ``photograph`` on ``gait_command``); :attr:`HexaBridge.awaiting_resume` says so.
 
 Time is passed in explicitly (seconds of a monotonic clock), so the core is tested without
@@ -129,16 +134,17 @@ class BridgeConfig:
     command_rate_hz : float
         Expected joint command rate; first estimate of the command period.
     max_send_rate_hz : float
-        Most joint frames per second sent to the robot (commands arriving faster are merged).
+        Most joint frames per second sent to the robot, sustained: a token bucket with a burst
+        of :data:`SEND_BURST` frames, so commands arriving together all go out and only a
+        sustained excess is refused (counted as ``commands_over_rate``).
     min_move_ms, max_move_ms : int
-        Bounds of the move duration of a frame.
+        Bounds of the move duration of a frame (``min_move_ms`` >= 1: a frame's step is at most
+        the slew limit times its duration).
     tick_period_s : float
         Period at which :meth:`HexaBridge.tick` is called (start-up frames, heartbeats).
     heartbeat_period_s : float
         Longest silence towards the robot while holding; must be well under the skill's
         hold timeout.
-    max_frame_dt_s : float
-        Longest time step the slew limit grants a single frame.
     """
 
     watchdog_timeout_s: float = 0.1
@@ -152,7 +158,6 @@ class BridgeConfig:
     max_move_ms: int = 100
     tick_period_s: float = 0.02
     heartbeat_period_s: float = 0.05
-    max_frame_dt_s: float = 0.05
 
     def __post_init__(self):
         speeds = tuple(float(v) for v in self.max_speed_deg_s)
@@ -162,15 +167,15 @@ class BridgeConfig:
         object.__setattr__(self, 'max_speed_deg_s', speeds)
         for name in ('watchdog_timeout_s', 'ready_speed_deg_s', 'engage_ramp_s',
                      'engage_tolerance_deg', 'command_rate_hz', 'max_send_rate_hz',
-                     'tick_period_s', 'heartbeat_period_s', 'max_frame_dt_s'):
+                     'tick_period_s', 'heartbeat_period_s'):
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be finite and > 0, got {value!r}')
             object.__setattr__(self, name, value)
         if self.ready_speed_deg_s > min(speeds):
             raise ValueError('ready_speed_deg_s must not exceed max_speed_deg_s')
-        if not 0 <= int(self.min_move_ms) <= int(self.max_move_ms) <= proto.MAX_DURATION_MS:
-            raise ValueError(f'need 0 <= min_move_ms <= max_move_ms <= '
+        if not 1 <= int(self.min_move_ms) <= int(self.max_move_ms) <= proto.MAX_DURATION_MS:
+            raise ValueError(f'need 1 <= min_move_ms <= max_move_ms <= '
                              f'{proto.MAX_DURATION_MS}, got {self.min_move_ms}, '
                              f'{self.max_move_ms}')
         if self.heartbeat_period_s < self.tick_period_s:
@@ -187,10 +192,31 @@ class Mode(enum.StrEnum):
     FOLLOWING = 'following'
 
 
-_COUNTERS = ('commands_received', 'commands_ignored', 'commands_merged', 'frames_sent',
+_COUNTERS = ('commands_received', 'commands_ignored', 'commands_over_rate', 'frames_sent',
              'holds_sent', 'heartbeats_sent', 'clamped_values', 'slew_limited_frames',
-             'watchdog_holds', 'stops', 'resumes', 'sessions', 'robot_holds', 'robot_errors',
-             'time_syncs_sent')
+             'watchdog_holds', 'stops', 'resumes', 'sessions', 'robot_holds',
+             'robot_holds_superseded', 'robot_errors', 'time_syncs_sent')
+
+SEND_BURST = 25
+"""Joint frames the bridge sends back to back at most (half the skill's burst of 50, so the
+skill's token bucket never refuses what this one lets through)."""
+
+
+class _TokenBucket:
+    """``rate`` events per second, with bursts of ``burst`` (monotonic seconds passed in)."""
+
+    def __init__(self, rate, burst):
+        self.rate, self.burst = float(rate), float(burst)
+        self.tokens, self.t = self.burst, None
+
+    def allow(self, now):
+        if self.t is not None:
+            self.tokens = min(self.burst, self.tokens + max(now - self.t, 0.0) * self.rate)
+        self.t = now
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        return False
 
 
 class HexaBridge:
@@ -236,7 +262,8 @@ class HexaBridge:
         self._last_frame_t = None
         self._last_sent_t = None         # any message
         self._engage_start = None
-        self._pending = False            # a command waits for the send-rate limit
+        self._run_first_seq = None       # seq of the first joint frame since the last hold
+        self._bucket = None
         self.command_period_s = 1.0 / self.config.command_rate_hz
         self.robot_max_rate_hz = None
 
@@ -257,17 +284,19 @@ class HexaBridge:
     def _hold(self, now, reason):
         self.mode = Mode.HELD
         self.hold_reason = reason
-        self._pending = False
+        self._run_first_seq = None
         self._target = None
         self._last_sent_t = now
         self.counters['holds_sent'] += 1
         return [proto.hold(self._next_seq(), reason)]
 
     def _frame(self, now, speed_deg_s, duration_ms):
-        """Step from ``position_deg`` towards ``_target`` within the speed limit; one frame."""
-        dt = self.command_period_s if self._last_frame_t is None else now - self._last_frame_t
-        dt = min(max(dt, 0.0), self.config.max_frame_dt_s)
-        step = np.asarray(speed_deg_s) * dt
+        """Step from ``position_deg`` towards ``_target``; one frame of ``duration_ms``.
+
+        The step is at most ``speed_deg_s`` times the frame's own duration: what the robot is
+        asked (step over ``duration_ms``) never exceeds the speed, whenever the frame is sent.
+        """
+        step = np.asarray(speed_deg_s) * (duration_ms * 1e-3)
         delta = self._target - self.position_deg
         limited = np.clip(delta, -step, step)
         if np.any(limited != delta):
@@ -277,9 +306,11 @@ class HexaBridge:
         self.position_deg = deg
         self._last_frame_t = now
         self._last_sent_t = now
-        self._pending = False
         self.counters['frames_sent'] += 1
-        return [proto.joints(self._next_seq(), deg, duration_ms)]
+        seq = self._next_seq()
+        if self._run_first_seq is None:
+            self._run_first_seq = seq
+        return [proto.joints(seq, deg, duration_ms)]
 
     def _duration_ms(self, period_s):
         ms = int(round(period_s * 1000.0))
@@ -324,6 +355,8 @@ class HexaBridge:
             raise ValueError('robot_deg must be (6, 3) finite degrees')
         self.counters['sessions'] += 1
         self.robot_max_rate_hz = robot_max_rate_hz
+        self._bucket = _TokenBucket(self._send_rate_hz(), SEND_BURST)
+        self._run_first_seq = None
         self.position_deg, _ = self.mapper.clamp(robot_deg)
         self._last_frame_t = None
         self._last_command_t = None
@@ -343,7 +376,7 @@ class HexaBridge:
         self.mode = Mode.DISCONNECTED
         self.hold_reason = 'link_lost'
         self._target = None
-        self._pending = False
+        self._run_first_seq = None
         if self._had_session:
             self.resume_required = True
         return []
@@ -355,8 +388,9 @@ class HexaBridge:
         Returns
         -------
         list of dict
-            A joint frame, or nothing (ignored while disconnected, starting up or waiting for a
-            resume; merged when it comes faster than the send rate).
+            One joint frame for every command while engaging or following; nothing while
+            disconnected, starting up or waiting for a resume, or when the commands have come
+            faster than the send rate for longer than a burst of :data:`SEND_BURST` frames.
 
         Raises
         ------
@@ -383,10 +417,9 @@ class HexaBridge:
             self.hold_reason = None
             self._engage_start = now
             self._last_frame_t = None
-        if self._last_frame_t is not None and \
-                now - self._last_frame_t < 1.0 / self._send_rate_hz() - 1e-6:
-            self._pending = True
-            self.counters['commands_merged'] += 1
+            self._run_first_seq = None
+        if self._bucket is not None and not self._bucket.allow(now):
+            self.counters['commands_over_rate'] += 1
             return []
         return self._advance(now, self._duration_ms(self.command_period_s))
 
@@ -421,20 +454,44 @@ class HexaBridge:
             self.position_deg, _ = self.mapper.clamp(np.asarray(deg, dtype=np.float64))
         return []
 
-    def on_robot_held(self, deg, reason, now):
-        """The skill reports it holds (its own watchdog, an error, or our hold)."""
+    def on_robot_held(self, deg, reason, now, seq=proto.NO_SEQ):
+        """The skill reports it holds (its own watchdog, an error, our hold, or any reason).
+
+        Parameters
+        ----------
+        deg : array_like, shape (6, 3)
+            Where the robot holds (HEXA order, degrees).
+        reason : str
+            The skill's reason, known to this bridge or not: every reason is obeyed.
+        now : float
+        seq : int or None or :data:`hexfft_bringup.hexa.protocol.NO_SEQ`
+            The ``held`` message's ``seq``: the last bridge message the skill had processed
+            (None: none yet this session; ``NO_SEQ``: the skill does not send the field).
+
+        Returns
+        -------
+        list of dict
+            Always empty: the robot already holds; joint frames stop until :meth:`resume`.
+            A ``held`` whose ``seq`` lies before the first frame of the current run (an echo of
+            a hold that run already follows, or a repeat sent before the skill saw the run's
+            first frame) is counted as ``robot_holds_superseded`` and changes nothing: the
+            skill leaves that hold on the frames it has not processed yet.
+        """
         self.counters['robot_holds'] += 1
+        if self.mode is Mode.DISCONNECTED:
+            return []
+        if seq is not proto.NO_SEQ and self._run_first_seq is not None and \
+                self.mode in (Mode.FOLLOWING, Mode.ENGAGING, Mode.STARTUP) and \
+                (seq is None or seq < self._run_first_seq):
+            self.counters['robot_holds_superseded'] += 1
+            return []
         self.position_deg, _ = self.mapper.clamp(np.asarray(deg, dtype=np.float64))
-        if self.mode in (Mode.FOLLOWING, Mode.ENGAGING, Mode.STARTUP):
-            if self.mode is Mode.STARTUP:
-                self._had_session = True
-            else:
-                self.resume_required = True  # it stopped mid-stride, as after our watchdog
-            self.mode = Mode.HELD
-            self.hold_reason = reason
-            self._target = None
-            self._pending = False
-            self._last_sent_t = now
+        self._had_session = True
+        self.resume_required = True  # the robot decided to hold: a person decides to go on
+        self.mode = Mode.HELD
+        self.hold_reason = reason
+        self._target = None
+        self._run_first_seq = None
         return []
 
     @property
@@ -463,7 +520,7 @@ class HexaBridge:
         return self._next_seq()
 
     def tick(self, now):
-        """Periodic work: start-up frames, watchdog, merged commands, heartbeats."""
+        """Periodic work: start-up frames, watchdog, heartbeats."""
         cfg = self.config
         if self.mode is Mode.DISCONNECTED:
             return []
@@ -480,8 +537,6 @@ class HexaBridge:
                 self.counters['watchdog_holds'] += 1
                 self.resume_required = True  # stopped mid-stride: a person decides to go on
                 return self._hold(now, 'watchdog')
-            if self._pending and now - self._last_frame_t >= 1.0 / self._send_rate_hz() - 1e-6:
-                return self._advance(now, self._duration_ms(self.command_period_s))
         if self._last_sent_t is None or now - self._last_sent_t >= cfg.heartbeat_period_s:
             self._last_sent_t = now
             self.counters['heartbeats_sent'] += 1

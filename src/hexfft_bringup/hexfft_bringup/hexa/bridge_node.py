@@ -27,8 +27,6 @@ import time
 
 import cv2
 import numpy as np
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 
@@ -183,15 +181,13 @@ class HexaBridgeNode(Node, LinkHandlers):
         self._link_pub = create_publisher(self, topics.LINK_STATE)
         create_subscription(self, topics.JOINT_COMMANDS, self._on_joint_commands)
         create_subscription(self, topics.GAIT_COMMAND, self._on_gait_command)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(1.0 / self._tick_rate_hz, self._tick, clock=steady,
-                                        callback_group=MutuallyExclusiveCallbackGroup())
         self._publish_link_state('down', 'starting')
         self._camera = _CameraWorker(self._process_camera)
         self.link = HexaLink(
             self._url, self._token, self._hello, self, backoff=self._backoff,
             connect_timeout_s=self._connect_timeout_s, link_timeout_s=self._link_timeout_s,
-            max_text_bytes=self._max_text_bytes, max_jpeg_bytes=self._max_jpeg_bytes)
+            max_text_bytes=self._max_text_bytes, max_jpeg_bytes=self._max_jpeg_bytes,
+            tick_period_s=1.0 / self._tick_rate_hz)
         self.get_logger().info(
             f'HEXA bridge for {self._url}: watchdog {self.bridge.config.watchdog_timeout_s:g} s, '
             f'slew {list(self.bridge.config.max_speed_deg_s)} deg/s, ready move '
@@ -334,8 +330,9 @@ class HexaBridgeNode(Node, LinkHandlers):
                 f'the robot holds ({self.bridge.hold_reason}); joint commands wait for walk, '
                 f'stand or photograph on gait_command') if held else 'resumed')
 
-    def _tick(self):
-        now = time.monotonic()
+    def on_tick(self, now):
+        """The bridge's periodic work, called by the link's own loop while a session is up:
+        heartbeats, the start-up move and clock-sync pings never wait for an executor."""
         with self._lock:
             self._send(self.bridge.tick(now))
             self._refresh_link_state()
@@ -441,10 +438,16 @@ class HexaBridgeNode(Node, LinkHandlers):
             self.counters['joint_states_published'] += 1
         elif kind == proto.HELD:
             with self._lock:
-                self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now)
+                before = self.bridge.counters['robot_holds_superseded']
+                self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now,
+                                          msg.get('seq', proto.NO_SEQ))
+                obeyed = self.bridge.counters['robot_holds_superseded'] == before
                 self._refresh_link_state()
-            self.get_logger().info(f'robot holds ({msg["reason"]})',
-                                   throttle_duration_sec=self._warn_period_s)
+            if obeyed:
+                self.get_logger().warning(
+                    f'the robot holds ({msg["reason"][:proto.MAX_REASON_LENGTH]}): joint '
+                    f'commands wait for walk, stand or photograph on gait_command',
+                    throttle_duration_sec=self._warn_period_s)
         elif kind == proto.TIME_SYNC_REPLY:
             with self._clock_lock:
                 used = self.clock_sync.on_reply(msg['seq'], msg['t0'], msg['t1'], msg['t2'], now)

@@ -23,7 +23,6 @@ Run: ``python -m hexfft_bringup.hexa.fake_peer --port 7590`` (token from ``HEXFF
 or ``--token-file``; binds 127.0.0.1 unless ``--host`` says otherwise).
 """
 
-import argparse
 import asyncio
 import collections
 import contextlib
@@ -31,8 +30,6 @@ import dataclasses
 import hmac
 import json
 import math
-import os
-import signal
 import sys
 import threading
 import time
@@ -45,7 +42,7 @@ from websockets.asyncio.server import serve
 from websockets.exceptions import ConnectionClosed
 
 import hexfft_bringup.hexa.protocol as proto
-from hexfft_bringup.hexa.bridge import TOKEN_ENV, JointMapper, Secret, load_token
+from hexfft_bringup.hexa.bridge import JointMapper, Secret
 from hexfft_bringup.sim.fake_robot import FakeRobotConfig
 from hexfft_bringup.sim.simulation import build_simulation
 
@@ -63,8 +60,9 @@ class PeerConfig:
     path : str
         WebSocket path served.
     hold_timeout_ms : int
-        The skill holds when the bridge has sent nothing for this long (the hello may ask for
-        a shorter one, never a longer one).
+        The skill's maximum hold timeout: it holds when the bridge has sent nothing for
+        ``min(hello's hold_timeout_ms, this)`` (a hello without the field gets
+        :data:`hexfft_bringup.hexa.protocol.DEFAULT_HOLD_TIMEOUT_MS`).
     max_rate_hz : float
         Largest joint frame rate accepted (token bucket with ``rate_burst`` frames).
     rate_burst : int
@@ -90,7 +88,7 @@ class PeerConfig:
     host: str = '127.0.0.1'
     port: int = 0
     path: str = proto.DEFAULT_PATH
-    hold_timeout_ms: int = 250
+    hold_timeout_ms: int = proto.MAX_HOLD_TIMEOUT_MS
     max_rate_hz: float = 200.0
     rate_burst: int = 50
     physics_rate_hz: float = 100.0
@@ -145,6 +143,7 @@ class _Session:
         self.out_seq = 0
         self.camera_seq = 0
         self.last_sent = time.monotonic()
+        self.watchdog_fired = False
 
 
 class FakeHexaPeer:
@@ -196,6 +195,8 @@ class FakeHexaPeer:
         self.receive_log = collections.deque(maxlen=4096)
         self.capture_log = collections.deque(maxlen=4096)
         self.frame_gaps = collections.deque(maxlen=256)
+        self.message_log = collections.deque(maxlen=8192)
+        """``(type, seq, monotonic_ns)`` of every message from the bridge (the welcome too)."""
         self.delay_s = 0.0
         self.refuse_token = False
         self.held = True
@@ -324,7 +325,7 @@ class FakeHexaPeer:
                      'deg': [[90.0, 90.0, 45.0]] * 6},
                     {'type': 'teleport', 'x': 1.0},
                     [1, 2, 3],
-                    {'type': 'held', 'reason': 'bored', 'deg': [[90.0, 90.0, 45.0]] * 6}):
+                    {'type': 'held', 'reason': '', 'deg': [[90.0, 90.0, 45.0]] * 6}):
             self.send_raw(json.dumps(msg))
 
     def snapshot(self):
@@ -383,9 +384,14 @@ class FakeHexaPeer:
                                                          f'use {self.config.path}')
             return
         try:
-            async with asyncio.timeout(2.0):
+            async with asyncio.timeout(proto.HELLO_TIMEOUT_S):
                 raw = await ws.recv()
-        except (TimeoutError, ConnectionClosed):
+        except TimeoutError:
+            self.counters[f'violation_{proto.EXPECTED_HELLO}'] += 1
+            await self._refuse(ws, proto.EXPECTED_HELLO,
+                               f'no hello within {proto.HELLO_TIMEOUT_S:g} s')
+            return
+        except ConnectionClosed:
             return
         try:
             hello = proto.decode_bridge_message(raw, self.config.max_text_bytes)
@@ -407,10 +413,19 @@ class FakeHexaPeer:
             self.counters['refused_token'] += 1
             await self._refuse(ws, proto.UNAUTHORIZED, 'wrong token')
             return
-        if self._session is not None:
-            self.counters['refused_busy'] += 1
-            await self._refuse(ws, proto.BUSY, 'another bridge controls this robot')
-            return
+        previous = self._session
+        if previous is not None:
+            if time.monotonic() - previous.last_heard <= previous.hold_timeout_s:
+                self.counters['refused_busy'] += 1
+                await self._refuse(ws, proto.BUSY, 'another bridge controls this robot')
+                return
+            # Silent beyond its hold timeout: a half-open connection (its watchdog has held the
+            # robot already). The new bridge takes over.
+            self.counters['sessions_replaced'] += 1
+            with self._lock:
+                self._session = None
+                self._hold_locked('link_lost')
+            previous.ws.transport.abort()
         session = _Session(ws, hello)
         session.hold_timeout_s = min(hello['hold_timeout_ms'], self.config.hold_timeout_ms) / 1e3
         session.camera_rate_hz = min(hello['camera']['rate_hz'], self.config.max_camera_rate_hz)
@@ -428,10 +443,12 @@ class FakeHexaPeer:
             cam.width, cam.height, session.camera_rate_hz if self.config.camera_enabled else 0,
             self.mapper.hardware_lower_deg, self.mapper.hardware_upper_deg,
             features=(proto.FEATURE_TIME_SYNC,) if self.config.time_sync else ()))
+        self.message_log.append((proto.WELCOME, None, time.monotonic_ns()))
         try:
             async for raw in ws:
                 received_ns = time.monotonic_ns()
                 session.last_heard = received_ns * 1e-9
+                session.watchdog_fired = False
                 if self.delay_s > 0:
                     self._loop.call_later(self.delay_s, self._on_message, session, raw,
                                           received_ns)
@@ -472,6 +489,7 @@ class FakeHexaPeer:
             self._violation(session, proto.SCHEMA, "unknown message type 'time_sync'")
             return
         seq = msg['seq']
+        self.message_log.append((kind, seq, received_ns))
         if seq <= session.last_seq:
             self._violation(session, proto.STALE, f'seq {seq} after {session.last_seq}', seq)
             return
@@ -531,20 +549,19 @@ class FakeHexaPeer:
         return self._move_from + s * (self._move_to - self._move_from)
 
     def _hold_locked(self, reason):
-        """Freeze every joint where it is (hexabody.StopLegs) and tell the bridge."""
+        """Freeze every joint where it is (hexabody.StopLegs) and tell the bridge, every time
+        (a second hold while holding gets a second ``held``)."""
         q = self.simulation.robot.joint_positions
         self._move_from = q.copy()
         self._move_to = q.copy()
         self._move_t0 = self._move_t1 = 0.0
-        already = self.held and self.hold_reason == reason
         self.held = True
         self.hold_reason = reason
-        if already:
-            return
         self.counters[f'held_{reason}'] += 1
         session = self._session
         if session is not None and self._loop is not None:
-            msg = proto.held(reason, self.mapper.to_hexa(q))
+            last = session.last_seq if session.last_seq >= 0 else None
+            msg = proto.held(reason, self.mapper.to_hexa(q), seq=last)
             self._loop.call_soon_threadsafe(self._send_soon, session, msg)
 
     # ------------------------------------------------------------------ periodic tasks
@@ -556,8 +573,11 @@ class FakeHexaPeer:
             now = time.monotonic()
             with self._lock:
                 session = self._session
-                if session is not None and not self.held and \
+                # The watchdog runs whether the robot moves or stands: a bridge silent for the
+                # hold timeout is told so (once per silence) either way.
+                if session is not None and not session.watchdog_fired and \
                         now - session.last_heard > session.hold_timeout_s:
+                    session.watchdog_fired = True
                     self._hold_locked('watchdog')
                 robot = self.simulation.robot
                 # A late wake-up (a loaded machine) is simulated in physics periods, each with
@@ -632,214 +652,11 @@ class FakeHexaPeer:
             await asyncio.sleep(max(0.0, 1.0 / rate - (time.monotonic() - start)))
 
 
-def _serve_in_child(conn, token, config, peer_kwargs):
-    """Child process of :class:`FakeHexaPeerProcess`: run the peer, answer requests."""
-    try:
-        peer = FakeHexaPeer(Secret(token), config, **peer_kwargs).start()
-    except Exception as exc:  # report any start-up failure to the parent, then end
-        conn.send(('error', f'{exc!r}'))
-        return
-    del token
-    conn.send(('ok', peer.port))
-    requests = {'snapshot': peer.snapshot, 'drop_link': peer.drop_link,
-                'footfalls': peer.footfalls, 'body_path': peer.body_path,
-                'set_delay_s': lambda value: setattr(peer, 'delay_s', float(value))}
-    try:
-        while True:
-            if not conn.poll(0.5):
-                if os.getppid() == 1:  # the parent died without stopping us
-                    break
-                continue
-            name, args = conn.recv()
-            if name == 'stop':
-                break
-            try:
-                conn.send(('ok', requests[name](*args)))
-            except Exception as exc:  # a failed request must not end the peer
-                conn.send(('error', f'{exc!r}'))
-    except (EOFError, OSError):
-        pass
-    finally:
-        peer.stop()
-
-
-class FakeHexaPeerProcess:
-    """A :class:`FakeHexaPeer` in a child process, driven over a pipe.
-
-    The robot side of a real deployment runs on another machine; in one process the peer's
-    physics and camera renderer would compete with the ROS graph for the interpreter lock and
-    stall its wall-time loop (watchdog holds, late camera frames) in ways a real robot never
-    does. This wrapper gives it its own process and keeps the in-process API that tests need.
-
-    Parameters
-    ----------
-    token : Secret
-        Sent to the child over the pipe (never logged, never on a command line).
-    config : PeerConfig, optional
-    **peer_kwargs
-        More arguments of :class:`FakeHexaPeer` (``initial_q``, ``noise`` ...); picklable.
-    """
-
-    def __init__(self, token, config=None, **peer_kwargs):
-        import multiprocessing
-
-        if not isinstance(token, Secret):
-            raise ValueError('token must be a hexa_bridge.Secret')
-        self.config = config or PeerConfig()
-        context = multiprocessing.get_context('spawn')
-        self._conn, child = context.Pipe()
-        self._process = context.Process(
-            target=_serve_in_child, args=(child, token.reveal(), self.config, peer_kwargs),
-            name='fake_hexa_peer', daemon=True)
-        self._child_conn = child
-        self._lock = threading.Lock()
-        self.port = None
-
-    @property
-    def url(self):
-        """``ws://host:port/path`` of the running server."""
-        return f'ws://{self.config.host}:{self.port}{self.config.path}'
-
-    def start(self, timeout_s=60.0):
-        """Start the child and wait until it serves; returns self."""
-        self._process.start()
-        self._child_conn.close()
-        self.port = self._request(None, timeout_s=timeout_s)
-        return self
-
-    def _request(self, name, *args, timeout_s=10.0):
-        with self._lock:
-            if name is not None:
-                self._conn.send((name, args))
-            try:
-                if not self._conn.poll(timeout_s):
-                    raise RuntimeError(f'the fake HEXA peer process did not answer {name!r}')
-                status, value = self._conn.recv()
-            except (EOFError, OSError) as exc:
-                raise RuntimeError(f'the fake HEXA peer process ended (exit code '
-                                   f'{self._process.exitcode})') from exc
-        if status != 'ok':
-            raise RuntimeError(f'fake HEXA peer process: {value}')
-        return value
-
-    def snapshot(self):
-        """:meth:`FakeHexaPeer.snapshot` of the child."""
-        return self._request('snapshot')
-
-    def footfalls(self):
-        """:meth:`FakeHexaPeer.footfalls` of the child."""
-        return self._request('footfalls')
-
-    def body_path(self):
-        """:meth:`FakeHexaPeer.body_path` of the child."""
-        return self._request('body_path')
-
-    def drop_link(self):
-        """:meth:`FakeHexaPeer.drop_link` in the child."""
-        self._request('drop_link')
-
-    def set_delay_s(self, value):
-        """Set the child peer's ``delay_s`` fault."""
-        self._request('set_delay_s', float(value))
-
-    @property
-    def violations(self):
-        """Number of frames from the bridge that broke the protocol."""
-        counters = self.snapshot()['counters']
-        return sum(v for k, v in counters.items() if k.startswith('violation_'))
-
-    def stop(self, timeout_s=5.0):
-        """Stop the peer and end the child process."""
-        if self._process.is_alive():
-            with contextlib.suppress(OSError, BrokenPipeError), self._lock:
-                self._conn.send(('stop', ()))
-            self._process.join(timeout_s)
-        if self._process.is_alive():
-            self._process.terminate()
-            self._process.join(timeout_s)
-        self._conn.close()
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
-def ready_posture(cpg_file=None):
-    """The CPG controller's ready posture (6, 3) rad: where ``hexfft_bringup.run`` starts the
-    fake robot, and where the bridge's start-up move goes."""
-    from hexfft_bringup.sim.calibration_loop import controller_config_from_file
-    from hexfft_cpg.controller import GaitController
-    from hexfft_cpg.kinematics import load_hexa_model
-
-    return GaitController(load_hexa_model(), controller_config_from_file(cpg_file)).ready_q
-
-
 def main(argv=None):
-    parser = argparse.ArgumentParser(description='Fake HEXA skill on loopback for hexfft.')
-    parser.add_argument('--host', default='127.0.0.1',
-                        help='address to bind (default 127.0.0.1, loopback only)')
-    parser.add_argument('--port', type=int, default=proto.DEFAULT_PORT)
-    parser.add_argument('--token-file', default='',
-                        help=f'file with the shared token (default: ${TOKEN_ENV})')
-    parser.add_argument('--world-file', default=None)
-    parser.add_argument('--camera-file', default=None)
-    parser.add_argument('--no-noise', action='store_true', help='switch off world noise')
-    parser.add_argument('--no-camera', action='store_true')
-    parser.add_argument('--initial-posture', choices=('ready', 'standing'), default='ready',
-                        help="where the robot's joints start: the CPG's ready posture of "
-                             'config/cpg.yaml (default; as the fake robot of '
-                             "hexfft_bringup.run, so the fake robot's cached calibration "
-                             "applies) or the model's standing posture")
-    parser.add_argument('--delay-ms', type=float, default=0.0,
-                        help='fault: delay every message by this much')
-    parser.add_argument('--drop-every-s', type=float, default=0.0,
-                        help='fault: drop the link this often (0 = never)')
-    parser.add_argument('--refuse-token', action='store_true', help='fault: refuse every token')
-    parser.add_argument('--clock-offset-s', type=float, default=0.0,
-                        help="the robot clock's offset from this machine's monotonic clock "
-                             '(s); the bridge measures it with time_sync')
-    parser.add_argument('--no-time-sync', action='store_true',
-                        help='behave as a protocol revision 1.0 skill (no time_sync: the '
-                             'bridge stamps camera frames on arrival)')
-    args = parser.parse_args(argv)
-    try:
-        token, warning = load_token(args.token_file)
-    except (ValueError, OSError) as exc:
-        print(f'fake_hexa_peer: {exc}', file=sys.stderr)
-        return 2
-    if warning:
-        print(f'fake_hexa_peer: warning: {warning}', file=sys.stderr)
-    if args.host not in ('127.0.0.1', 'localhost', '::1'):
-        print(f'fake_hexa_peer: warning: listening on {args.host}, beyond loopback',
-              file=sys.stderr)
-    initial_q = ready_posture() if args.initial_posture == 'ready' else None
-    peer = FakeHexaPeer(token, PeerConfig(host=args.host, port=args.port,
-                                          camera_enabled=not args.no_camera,
-                                          clock_offset_s=args.clock_offset_s,
-                                          time_sync=not args.no_time_sync),
-                        world_file=args.world_file, camera_file=args.camera_file,
-                        noise=not args.no_noise, initial_q=initial_q)
-    peer.delay_s = args.delay_ms * 1e-3
-    peer.refuse_token = args.refuse_token
-    signal.signal(signal.SIGTERM, _interrupt)  # a clean stop and the summary on kill, too
-    peer.start()
-    print(f'fake_hexa_peer: serving {peer.url} (pid {os.getpid()}); Ctrl-C to stop', flush=True)
-    try:
-        next_drop = time.monotonic() + args.drop_every_s
-        while True:
-            time.sleep(0.2)
-            if args.drop_every_s > 0 and time.monotonic() >= next_drop:
-                peer.drop_link()
-                next_drop += args.drop_every_s
-    except KeyboardInterrupt:
-        pass
-    finally:
-        peer.stop()
-        snapshot = peer.snapshot()
-        print(f'fake_hexa_peer: {snapshot["counters"]}', flush=True)
-        # The footfalls are judged here, on the robot side (the ROS graph never sees them).
-        print(f'fake_hexa_peer: robot summary {json.dumps(snapshot["summary"])}', flush=True)
-    return 0
+    """``python -m hexfft_bringup.hexa.fake_peer``: see :func:`fake_peer_process.main`."""
+    from hexfft_bringup.hexa.fake_peer_process import main as run
+
+    return run(argv)
 
 
 if __name__ == '__main__':

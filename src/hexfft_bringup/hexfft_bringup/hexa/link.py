@@ -5,8 +5,13 @@
 :meth:`HexaLink.send` from any thread and passes every validated robot message to its handlers.
 Bad frames from the robot (corrupt, oversized, out of schema) are dropped and counted; the link
 stays up. A link that fails, or a robot that stays silent for ``link_timeout_s``, is closed and
-reopened after a :class:`~hexfft_bringup.hexa.bridge.Backoff` delay. A refused token is final:
-retrying the same secret cannot help, so the link stops and says so.
+reopened after a :class:`~hexfft_bringup.hexa.bridge.Backoff` delay. A refused token or protocol
+version is final: retrying cannot help, so the link stops and says so; ``busy`` (another bridge,
+or a half-open session the skill has not freed yet) and ``expected_hello`` are retried.
+
+While a session is up the loop also calls :meth:`LinkHandlers.on_tick` every ``tick_period_s``
+(heartbeats, the start-up move): the link is alive from the welcome on, whether or not any ROS
+executor spins yet.
 
 Handlers run in the link thread and must be quick (the node hands camera frames to a worker).
 The token is never logged; errors name the variable or file it came from instead.
@@ -94,6 +99,9 @@ class LinkHandlers:
     def on_dropped(self, code, detail):
         """A robot frame was dropped (``code`` from :data:`hexa_protocol.ERROR_CODES`)."""
 
+    def on_tick(self, now):
+        """Periodic call while a session is up (monotonic time, s)."""
+
 
 class HexaLink:
     """WebSocket client thread of the bridge.
@@ -121,12 +129,14 @@ class HexaLink:
         WebSocket keepalive pings.
     ssl : ssl.SSLContext, optional
         For ``wss://`` URLs.
+    tick_period_s : float, optional
+        Period of :meth:`LinkHandlers.on_tick` while a session is up (None: no ticks).
     """
 
     def __init__(self, url, token, hello, handlers, backoff=None, connect_timeout_s=2.0,
                  link_timeout_s=1.0, max_text_bytes=proto.DEFAULT_MAX_TEXT_BYTES,
                  max_jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES, max_outbox=32,
-                 ping_interval_s=1.0, ssl=None):
+                 ping_interval_s=1.0, ssl=None, tick_period_s=None):
         self.url = validate_url(url)
         if not isinstance(token, Secret):
             raise ValueError('token must be a hexa_bridge.Secret')
@@ -149,6 +159,9 @@ class HexaLink:
         self.max_outbox = max_outbox
         self.ping_interval_s = ping_interval_s
         self._ssl = ssl
+        if tick_period_s is not None and not tick_period_s > 0:
+            raise ValueError(f'tick_period_s must be > 0, got {tick_period_s!r}')
+        self.tick_period_s = tick_period_s
         self.state = DOWN
         self.refused = None
         """Set to the skill's message when it refused us for good (wrong token, version)."""
@@ -277,6 +290,9 @@ class HexaLink:
                 except BaseException:
                     ws.transport.abort()
                     raise
+        except _RetryError as exc:
+            self.last_error = exc.message
+            return exc.message
         except _RefusedError as exc:
             self.refused = exc.message
             self.last_error = exc.message
@@ -294,6 +310,7 @@ class HexaLink:
         sender = asyncio.create_task(self._sender(ws))
         reader = asyncio.create_task(self._reader(ws))
         stopper = asyncio.create_task(self._stop.wait())
+        ticker = asyncio.create_task(self._ticker())
         try:
             done, _ = await asyncio.wait({sender, reader, stopper},
                                          return_when=asyncio.FIRST_COMPLETED)
@@ -305,7 +322,7 @@ class HexaLink:
                 detail = task.result() if task.exception() is None else _describe(
                     task.exception())
         finally:
-            for task in (sender, reader, stopper):
+            for task in (sender, reader, stopper, ticker):
                 task.cancel()
             self._ws = None
             with contextlib.suppress(Exception):
@@ -328,17 +345,40 @@ class HexaLink:
             if msg['type'] == proto.ERROR:
                 if msg['code'] == proto.UNAUTHORIZED:
                     raise _RefusedError(f'the robot refused the token (unauthorized: '
-                                   f'{msg["message"]}); check that the bridge and the skill '
-                                   f'share the same secret')
+                                        f'{msg["message"]}); check that the bridge and the '
+                                        f'skill share the same secret')
+                if msg['code'] == proto.UNSUPPORTED_VERSION:
+                    raise _RefusedError(f'the robot refused protocol version '
+                                        f'{proto.PROTOCOL_VERSION} (unsupported_version: '
+                                        f'{msg["message"]})')
                 if msg['fatal']:
-                    raise _RefusedError(f'the robot refused the connection ({msg["code"]}: '
-                                   f'{msg["message"]})')
+                    # busy (another bridge, or a half-open session the skill frees after its
+                    # hold timeout) and expected_hello pass: retried with backoff.
+                    self.counters[f'refused_{msg["code"]}'] += 1
+                    raise _RetryError(f'the robot turned the connection down ({msg["code"]}: '
+                                      f'{msg["message"]}); retrying')
                 continue
             if msg['type'] == proto.WELCOME:
                 if msg['version'] != proto.PROTOCOL_VERSION:
                     raise _RefusedError(f'the robot speaks protocol version {msg["version"]}, '
                                    f'this bridge {proto.PROTOCOL_VERSION}')
                 return msg
+
+    async def _ticker(self):
+        """Calls ``on_tick`` every ``tick_period_s`` on this loop (no catching up after a
+        stall: one call, then the period again)."""
+        if self.tick_period_s is None:
+            return
+        loop = asyncio.get_running_loop()
+        due = loop.time()
+        while True:
+            due += self.tick_period_s
+            delay = due - loop.time()
+            if delay < 0:
+                due = loop.time()
+                delay = 0.0
+            await asyncio.sleep(delay)
+            self._call('on_tick', time.monotonic())
 
     async def _flush(self, ws):
         with contextlib.suppress(Exception):
@@ -404,6 +444,10 @@ class _RefusedError(Exception):
     def __init__(self, message):
         super().__init__(message)
         self.message = message
+
+
+class _RetryError(_RefusedError):
+    """The skill turned this attempt down for a reason that may pass (``busy``)."""
 
 
 def _text(item):

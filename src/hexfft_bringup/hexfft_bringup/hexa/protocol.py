@@ -36,6 +36,14 @@ DEFAULT_PORT = 7590
 """Port of the skill's server (HEXA's own remote channel is 7589; we never use it)."""
 DEFAULT_PATH = '/hexfft'
 
+HELLO_TIMEOUT_S = 2.0
+"""The skill waits this long for the first message (``hello``), then refuses with
+``expected_hello`` (close 4003)."""
+DEFAULT_HOLD_TIMEOUT_MS = 250
+"""Hold timeout of a ``hello`` without the field."""
+MAX_HOLD_TIMEOUT_MS = 1000
+"""Longest hold timeout a skill grants (a longer request is clamped to it)."""
+
 MAX_DURATION_MS = 9999
 """Longest move the MIND SDK accepts (hexabody durations are 0..9999 ms)."""
 
@@ -85,6 +93,12 @@ CLOSE_ROBOT_SILENT = 4000
 """The bridge closes with this code when the robot stopped talking (link timeout)."""
 
 HOLD_REASONS = ('watchdog', 'stop', 'startup', 'shutdown', 'error', 'link_lost', 'reconnected')
+"""The reasons this implementation sends. A reason is any string of 1..64 characters: a
+receiver accepts reasons it does not know (a skill may hold for its own, e.g. ``driver``)."""
+MAX_REASON_LENGTH = 64
+
+NO_SEQ = object()
+"""Marks a ``held`` without a ``seq`` field (a skill of revision 1.1 or older)."""
 
 # Message types.
 HELLO = 'hello'
@@ -261,21 +275,36 @@ def _camera_info(msg, what):
         _integer(camera, 'width', f'{what}.camera', low=0, high=16384)
         _integer(camera, 'height', f'{what}.camera', low=0, high=16384)
     else:
+        if camera.get('quality') is None:
+            camera['quality'] = 85
         _integer(camera, 'quality', f'{what}.camera', low=1, high=100)
     return camera
 
 
 # ---------------------------------------------------------------------------- validators
+HELLO_DEFAULTS = {'client': '', 'command_rate_hz': 100.0,
+                  'hold_timeout_ms': DEFAULT_HOLD_TIMEOUT_MS, 'feedback_rate_hz': 0.0}
+"""Values of the optional ``hello`` fields when a bridge leaves them out (``camera`` absent:
+no camera frames; quality 85)."""
+
+
 def _validate_hello(msg):
+    """Required: ``protocol``, ``version``, ``token``; the rest is optional (defaults in
+    :data:`HELLO_DEFAULTS`); a bad optional field is still an error."""
     _string(msg, 'protocol', HELLO, choices=(PROTOCOL_NAME,))
     _integer(msg, 'version', HELLO, low=1)
     token = _require(msg, 'token', HELLO)
-    if not isinstance(token, str):
-        raise ProtocolError(SCHEMA, 'hello.token must be a string')
+    if not isinstance(token, str) or not 0 < len(token) <= 1024:
+        raise ProtocolError(SCHEMA, 'hello.token must be a string of 1..1024 characters')
+    for key, value in HELLO_DEFAULTS.items():
+        if msg.get(key) is None:
+            msg[key] = value
     _string(msg, 'client', HELLO)
     _number(msg, 'command_rate_hz', HELLO, low=1.0, high=1000.0)
     _integer(msg, 'hold_timeout_ms', HELLO, low=20, high=MAX_DURATION_MS)
     _number(msg, 'feedback_rate_hz', HELLO, low=0.0, high=1000.0)
+    if msg.get('camera') is None:
+        msg['camera'] = {'rate_hz': 0.0, 'quality': 85}
     _camera_info(msg, HELLO)
     _features(msg, HELLO)
 
@@ -288,7 +317,7 @@ def _validate_joints(msg):
 
 def _validate_hold(msg):
     _integer(msg, 'seq', HOLD)
-    _string(msg, 'reason', HOLD, choices=HOLD_REASONS)
+    _reason(msg, HOLD)
 
 
 def _validate_heartbeat(msg):
@@ -323,8 +352,16 @@ def _validate_joint_state(msg):
     msg['deg'] = joint_matrix(_require(msg, 'deg', JOINT_STATE), 'joint_state.deg')
 
 
+def _reason(msg, what):
+    reason = _string(msg, 'reason', what, max_length=MAX_REASON_LENGTH)
+    if not reason:
+        raise ProtocolError(SCHEMA, f'{what}.reason must not be empty')
+
+
 def _validate_held(msg):
-    _string(msg, 'reason', HELD, choices=HOLD_REASONS)
+    _reason(msg, HELD)
+    if 'seq' in msg:
+        _integer(msg, 'seq', HELD, optional=True)
     msg['deg'] = joint_matrix(_require(msg, 'deg', HELD), 'held.deg')
 
 
@@ -467,8 +504,7 @@ def joints(seq, deg, duration_ms):
 
 def hold(seq, reason):
     """Hold every joint where it is now."""
-    if reason not in HOLD_REASONS:
-        raise ValueError(f'hold reason must be one of {HOLD_REASONS}, got {reason!r}')
+    _check_reason(reason)
     return {'type': HOLD, 'seq': int(seq), 'reason': reason}
 
 
@@ -505,11 +541,18 @@ def joint_state(seq, t, deg, source='measured'):
             'deg': _rounded(deg)}
 
 
-def held(reason, deg):
-    """The skill announces it holds (for ``reason``) with the joints at ``deg``."""
-    if reason not in HOLD_REASONS:
-        raise ValueError(f'hold reason must be one of {HOLD_REASONS}, got {reason!r}')
-    return {'type': HELD, 'reason': reason, 'deg': _rounded(deg)}
+def _check_reason(reason):
+    if not isinstance(reason, str) or not 0 < len(reason) <= MAX_REASON_LENGTH:
+        raise ValueError(f'a hold reason must be a string of 1..{MAX_REASON_LENGTH} '
+                         f'characters, got {reason!r}')
+
+
+def held(reason, deg, seq=NO_SEQ):
+    """The skill announces it holds (for ``reason``) with the joints at ``deg``; ``seq`` is the
+    last bridge message it had processed (None: none yet this session; left out by default)."""
+    _check_reason(reason)
+    extra = {} if seq is NO_SEQ else {'seq': None if seq is None else int(seq)}
+    return {'type': HELD, 'reason': reason, 'deg': _rounded(deg), **extra}
 
 
 def time_sync(seq, t0):

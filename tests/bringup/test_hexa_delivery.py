@@ -1,0 +1,149 @@
+"""The bridge node against the fake peer without any executor spinning: every command delivered
+as one frame, and the link alive (heartbeats, start-up move) from the welcome on."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+
+from hexfft_bringup.hexa import protocol as proto
+from hexfft_bringup.hexa.bridge import Mode, Secret
+from hexfft_bringup.hexa.fake_peer import FakeHexaPeer, PeerConfig
+from hexfft_bringup.hexa.fake_peer_process import ready_posture
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+from hexfft_interfaces.joints import joint_state_from_array
+
+pytestmark = pytest.mark.ros
+
+TOKEN_VAR = 'HEXFFT_TEST_HEXA_TOKEN'
+TOKEN = 'delivery-test-token'
+
+
+def _wait(predicate, timeout_s):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return predicate()
+
+
+@pytest.fixture
+def peer():
+    p = FakeHexaPeer(Secret(TOKEN), PeerConfig(camera_enabled=False), noise=False,
+                     robot_config=FakeRobotConfig(physics_dt_s=0.005))
+    p.start()
+    try:
+        yield p
+    finally:
+        p.stop()
+
+
+@pytest.fixture
+def bridge(ros_context, peer, monkeypatch):
+    """The node, never added to an executor: everything it sends comes from the link's loop
+    or from the test thread calling its subscription callback."""
+    from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
+
+    monkeypatch.setenv(TOKEN_VAR, TOKEN)
+    node = HexaBridgeNode(context=ros_context, parameter_overrides=[
+        Parameter('url', value=peer.url), Parameter('token_env', value=TOKEN_VAR),
+        Parameter('camera_rate_hz', value=0.0), Parameter('ready_speed_deg_s', value=30.0),
+        # The CPG's ready posture, as run.py passes it: away from the peer's standing start.
+        Parameter('ready_joint_positions', value=[float(v) for v in ready_posture().ravel()])])
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+
+
+def _gaps_ms(log, start_ns):
+    times = [ns for _, _, ns in log if ns >= start_ns]
+    return np.diff(times) * 1e-6
+
+
+def test_the_link_is_alive_from_the_welcome_before_any_executor_spins(bridge, peer):
+    """The peer starts in the standing posture, away from the ready posture: the start-up
+    move (30 deg/s) and then heartbeats reach it with no gap over 100 ms, and its watchdog
+    never fires, although no executor ever spins the node."""
+    assert bridge.wait_for_link(10.0), bridge.status()
+    distance = np.abs(bridge.bridge.ready_deg - np.asarray(
+        peer.snapshot()['command_deg'])).max()
+    assert distance > 3.0  # the move is exercised
+    assert _wait(lambda: bridge.bridge.mode is Mode.HELD and
+                 bridge.bridge.hold_reason == 'startup', distance / 30.0 * 3 + 5.0), \
+        bridge.status()
+    time.sleep(0.3)  # heartbeats only, now
+    log = list(peer.message_log)
+    welcome_ns = next(ns for kind, _, ns in log if kind == proto.WELCOME)
+    gaps = _gaps_ms(log, welcome_ns)
+    kinds = {kind for kind, _, _ in log}
+    print(f'\nafter the welcome: {len(gaps)} messages, gap p50 {np.median(gaps):.1f} ms, '
+          f'max {gaps.max():.1f} ms; start-up move of {distance:.1f} deg')
+    assert {proto.JOINTS, proto.HEARTBEAT} <= kinds
+    assert gaps.max() <= 100.0, gaps.max()
+    assert peer.counters.get('held_watchdog', 0) == 0, peer.counters
+    np.testing.assert_allclose(peer.snapshot()['command_deg'], bridge.bridge.ready_deg,
+                               atol=0.01)
+    assert peer.violations == 0, peer.counters
+
+
+def test_every_command_reaches_the_robot_as_one_frame_even_in_bursts(bridge, peer):
+    """N joint commands delivered in bursts of 1..4 (a loaded executor hands them over late,
+    several at once): the peer receives N joint frames, in order, none merged."""
+    assert bridge.wait_for_link(10.0)
+    assert _wait(lambda: bridge.bridge.mode is Mode.HELD, 20.0)
+    ready = bridge.bridge.mapper.from_hexa(bridge.bridge.ready_deg)
+    before = peer.counters['joint_frames']
+    first_seq = bridge.bridge.seq
+    rng = np.random.default_rng(11)
+    sent, k = 0, 0
+    n = 400
+    while sent < n:
+        size = min(int(rng.integers(1, 5)), n - sent)
+        for _ in range(size):
+            q = ready.copy()
+            q[:, 0] += 0.02 * np.sin(0.05 * k)
+            k += 1
+            bridge._on_joint_commands(joint_state_from_array(q))
+        sent += size
+        time.sleep(0.01 * size)
+    assert _wait(lambda: peer.counters['joint_frames'] - before >= n, 5.0), peer.counters
+    time.sleep(0.05)
+    received = peer.counters['joint_frames'] - before
+    seqs = [s for s, _ in peer.receive_log if s > first_seq]
+    times = np.array([ns for s, ns in peer.receive_log if s > first_seq]) * 1e-9
+    gaps = np.diff(times) * 1e3
+    print(f'\n{n} commands in bursts -> {received} frames at the peer, '
+          f'{(len(times) - 1) / (times[-1] - times[0]):.1f} Hz, inter-arrival p50 '
+          f'{np.median(gaps):.2f} ms, p99 {np.percentile(gaps, 99):.2f} ms, '
+          f'max {gaps.max():.2f} ms')
+    assert received == n, (received, bridge.status())
+    assert len(seqs) == n and seqs == sorted(set(seqs))
+    assert bridge.status()['commands_over_rate'] == 0
+    assert peer.violations == 0, peer.counters
+
+
+def test_concurrent_ticks_and_commands_keep_seq_order(bridge, peer):
+    """Commands from another thread while the link's loop ticks: the peer never sees a seq
+    out of order (one lock orders building and queueing)."""
+    assert bridge.wait_for_link(10.0)
+    assert _wait(lambda: bridge.bridge.mode is Mode.HELD, 20.0)
+    ready = bridge.bridge.mapper.from_hexa(bridge.bridge.ready_deg)
+    stop = threading.Event()
+
+    def stream():
+        while not stop.is_set():
+            bridge._on_joint_commands(joint_state_from_array(ready))
+            time.sleep(0.01)
+
+    worker = threading.Thread(target=stream)
+    worker.start()
+    try:
+        assert _wait(lambda: peer.counters['joint_frames'] > 100, 10.0)
+    finally:
+        stop.set()
+        worker.join()
+    assert peer.counters.get('violation_stale', 0) == 0, peer.counters
