@@ -96,7 +96,6 @@ def test_every_command_reaches_the_robot_as_one_frame_even_in_bursts(bridge, pee
     assert bridge.wait_for_link(10.0)
     assert _wait(lambda: bridge.bridge.mode is Mode.HELD, 20.0)
     ready = bridge.bridge.mapper.from_hexa(bridge.bridge.ready_deg)
-    before = peer.counters['joint_frames']
     first_seq = bridge.bridge.seq
     rng = np.random.default_rng(11)
     sent, k = 0, 0
@@ -110,10 +109,13 @@ def test_every_command_reaches_the_robot_as_one_frame_even_in_bursts(bridge, pee
             bridge._on_joint_commands(joint_state_from_array(q))
         sent += size
         time.sleep(0.01 * size)
-    assert _wait(lambda: peer.counters['joint_frames'] - before >= n, 5.0), peer.counters
+    def received_seqs():
+        return [s for s, _ in list(peer.receive_log) if s > first_seq]
+
+    assert _wait(lambda: len(received_seqs()) >= n, 5.0), peer.counters
     time.sleep(0.05)
-    received = peer.counters['joint_frames'] - before
-    seqs = [s for s, _ in peer.receive_log if s > first_seq]
+    seqs = received_seqs()
+    received = len(seqs)
     times = np.array([ns for s, ns in peer.receive_log if s > first_seq]) * 1e-9
     gaps = np.diff(times) * 1e3
     print(f'\n{n} commands in bursts -> {received} frames at the peer, '
