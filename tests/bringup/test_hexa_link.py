@@ -1,5 +1,6 @@
 """HexaLink against the fake HEXA peer on loopback (no ROS): handshake, token, faults, backoff."""
 
+import contextlib
 import threading
 import time
 
@@ -220,7 +221,8 @@ def test_busy_is_retried_with_backoff_until_the_robot_is_free(peer):
     once the other one has left."""
     from websockets.sync.client import connect
 
-    other = connect(peer.url)
+    stack = contextlib.ExitStack()
+    other = stack.enter_context(connect(peer.url))
     other.send(proto.encode(proto.hello(TOKEN.reveal(), 100, 250, 0, 0, 85)))
     assert proto.decode_robot_message(other.recv(timeout=5.0))['type'] == proto.WELCOME
     stop = threading.Event()
@@ -241,11 +243,12 @@ def test_busy_is_retried_with_backoff_until_the_robot_is_free(peer):
         assert link.refused is None and 'busy' in link.last_error
         stop.set()
         feeder.join()
-        other.close()
+        stack.close()
         assert wait_for(lambda: link.state == 'up', timeout_s=10.0), rec.states
     finally:
         stop.set()
         link.stop()
+        stack.close()
 
 
 def test_a_half_open_session_is_freed_after_its_hold_timeout(peer):
@@ -253,15 +256,14 @@ def test_a_half_open_session_is_freed_after_its_hold_timeout(peer):
     after its hold timeout a new bridge takes over."""
     from websockets.sync.client import connect
 
-    stale = connect(peer.url)
-    stale.send(proto.encode(proto.hello(TOKEN.reveal(), 100, 250, 0, 0, 85)))
-    assert proto.decode_robot_message(stale.recv(timeout=5.0))['type'] == proto.WELCOME
-    rec = Recorder()
-    link = _link(peer.url, rec)
-    link.start()
-    try:
-        assert wait_for(lambda: link.state == 'up', timeout_s=10.0), rec.states
-        assert peer.counters['sessions_replaced'] == 1
-    finally:
-        link.stop()
-        stale.close()
+    with connect(peer.url) as stale:
+        stale.send(proto.encode(proto.hello(TOKEN.reveal(), 100, 250, 0, 0, 85)))
+        assert proto.decode_robot_message(stale.recv(timeout=5.0))['type'] == proto.WELCOME
+        rec = Recorder()
+        link = _link(peer.url, rec)
+        link.start()
+        try:
+            assert wait_for(lambda: link.state == 'up', timeout_s=10.0), rec.states
+            assert peer.counters['sessions_replaced'] == 1
+        finally:
+            link.stop()

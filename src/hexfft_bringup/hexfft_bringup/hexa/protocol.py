@@ -28,7 +28,7 @@ import struct
 
 PROTOCOL_NAME = 'hexfft-hexa'
 PROTOCOL_VERSION = 1
-PROTOCOL_REVISION = '1.1'
+PROTOCOL_REVISION = '1.2'
 """Revision of version 1 described by ``docs/hexa-protocol.md``: 1.0 plus the optional
 ``features`` lists and the clock-sync exchange (additive: 1.0 peers keep working)."""
 
