@@ -282,8 +282,8 @@ func (s *session) run() {
 	s.sendText(encode(map[string]interface{}{"type": "welcome", "version": protocolVersion,
 		"robot": "hexa", "session": s.id, "hold_timeout_ms": s.holdTimeout.Milliseconds(),
 		"max_rate_hz": s.srv.cfg.MaxRateHz,
-		"ranges_deg": map[string]interface{}{"min": rangeMin[:], "max": rangeMax[:]},
-		"deg": round3(b.position()), "camera": cam,
+		"ranges_deg":  map[string]interface{}{"min": rangeMin[:], "max": rangeMax[:]},
+		"deg":         round3(b.position()), "camera": cam,
 		"features": []string{featureTimeSync}}))
 	go s.writer()
 	go s.ticker()
