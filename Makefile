@@ -12,7 +12,7 @@ PKG_META := $(foreach p,$(PACKAGES),src/$(p)/setup.py src/$(p)/package.xml)
 # Network safety: DDS discovery stays on loopback for everything make starts.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: all demo test lint unit bench install clean
+.PHONY: all demo test go-test lint unit bench install clean
 
 all: test
 
@@ -30,7 +30,24 @@ install: $(STAMP)
 lint: $(STAMP)
 	$(PY) -m ruff check src tests
 
-test: lint
+# The robot side in Go (hexa/skill), against the stand-in MIND drivers; needs Debian's Go and
+# gorilla/websocket (.ci/run installs them). Without them, a clear line and the Python suite
+# (whose Go tests then skip, saying why).
+SKILL_DIR := src/hexfft_bringup/hexfft_bringup/hexa/skill
+GO_ENV := GOFLAGS=-mod=mod GOPROXY=off GOSUMDB=off GO111MODULE=on \
+	GOCACHE=$(CURDIR)/build/go-cache GOPATH=$(CURDIR)/build/go-path
+GORILLA := /usr/share/gocode/src/github.com/gorilla/websocket
+
+go-test:
+	@if command -v go >/dev/null 2>&1 && [ -d $(GORILLA) ]; then \
+		echo "go vet + go test of the HEXA skill ($$(go version))"; \
+		cd $(SKILL_DIR) && $(GO_ENV) go vet ./... && $(GO_ENV) go test -count=1 ./...; \
+	else \
+		echo "NOTE: Go or gorilla/websocket missing: the HEXA skill is not built or tested" \
+		     "(apt-get install golang-go golang-github-gorilla-websocket-dev)"; \
+	fi
+
+test: lint go-test
 	$(PY) -m pytest
 
 # The paper's experiment (9.5 cm holes) in closed loop with the fake robot.

@@ -1,7 +1,8 @@
-"""The Go MIND skill (hexa/skill), built here against the stand-in MIND drivers: ``go vet``,
-``go test``, the conformance suite against the compiled skill on 127.0.0.1, and a short walk of
-the Python bridge against it. Skipped, saying why, where Go or Debian's gorilla/websocket is
-missing (``apt-get install golang-go golang-github-gorilla-websocket-dev``)."""
+"""The Go MIND skill (hexa/skill), built here against the stand-in MIND drivers: the
+conformance suite against the compiled skill on 127.0.0.1, and a short walk of the Python
+bridge against it (``make test`` runs ``go vet`` and ``go test`` of the skill itself).
+Skipped, saying why, where Go or Debian's gorilla/websocket is missing
+(``apt-get install golang-go golang-github-gorilla-websocket-dev``)."""
 
 import json
 import os
@@ -20,8 +21,11 @@ from hexfft_bringup.hexa.bridge import Mode
 from hexfft_bringup.hexa.fake_peer_process import ready_posture
 from hexfft_interfaces.joints import joint_state_from_array
 
-SKILL_DIR = (pathlib.Path(__file__).resolve().parents[2] / 'src' / 'hexfft_bringup' /
-             'hexfft_bringup' / 'hexa' / 'skill')
+REPO = pathlib.Path(__file__).resolve().parents[2]
+SKILL_DIR = REPO / 'src' / 'hexfft_bringup' / 'hexfft_bringup' / 'hexa' / 'skill'
+GO_CACHE = REPO / 'build' / 'go-cache'
+"""The build cache ``make test`` fills too (``go vet`` and ``go test``), so the build here reuses
+what it compiled."""
 GORILLA = pathlib.Path('/usr/share/gocode/src/github.com/gorilla/websocket')
 TOKEN = 'go-skill-test-token'
 TOKEN_VAR = 'HEXFFT_TEST_HEXA_TOKEN'
@@ -35,7 +39,7 @@ pytestmark = pytest.mark.skipif(
 def _go_env(tmp):
     env = dict(os.environ)
     env.update(GOFLAGS='-mod=mod', GOPROXY='off', GOSUMDB='off', GO111MODULE='on',
-               GOCACHE=str(tmp / 'gocache'), GOPATH=str(tmp / 'gopath'))
+               GOCACHE=str(GO_CACHE), GOPATH=str(tmp / 'gopath'))
     return env
 
 
@@ -91,12 +95,6 @@ def skill(skill_binary):
     finally:
         if process.process.poll() is None:
             process.stop()
-
-
-def test_go_vet_and_go_test_pass(go_tmp):
-    _go(['vet', './...'], go_tmp)
-    result = _go(['test', '-count=1', './...'], go_tmp)
-    assert 'ok' in result.stdout
 
 
 @pytest.mark.parametrize('check', CHECKS, ids=[c.__name__[len('check_'):] for c in CHECKS])

@@ -17,7 +17,8 @@ import (
 // from then on it knows where the joints are.
 var startDegrees = [3]float64{90, 110, 120}
 
-const startMoveMs = 1500
+// startMoveMs is the duration of that move (slow: the robot may stand anywhere before).
+var startMoveMs = 1500
 
 type frame struct {
 	deg        [6][3]float64
@@ -50,7 +51,7 @@ func newBody() *body {
 func (b *body) stand() error {
 	now := time.Now()
 	b.mu.Lock()
-	b.t0, b.t1 = now, now.Add(startMoveMs*time.Millisecond)
+	b.t0, b.t1 = now, now.Add(time.Duration(startMoveMs)*time.Millisecond)
 	b.mu.Unlock()
 	return b.moveLegs(legPositions(b.to), startMoveMs)
 }

@@ -18,6 +18,7 @@ const testToken = "go-test-token"
 
 func startServer(t *testing.T) (*Server, string) {
 	t.Helper()
+	startMoveMs = 20
 	hexabody.Reset()
 	if err := hexabody.Start(); err != nil {
 		t.Fatal(err)
