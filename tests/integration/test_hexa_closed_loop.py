@@ -20,7 +20,7 @@ from rclpy.node import Node
 from hexfft_bringup.gait.gait_manager import Phase
 from hexfft_bringup.hexa.bridge import TOKEN_ENV, Secret
 from hexfft_bringup.hexa.fake_peer import PeerConfig
-from hexfft_bringup.hexa.fake_peer_process import FakeHexaPeerProcess, ready_posture
+from hexfft_bringup.hexa.fake_peer_process import FakeHexaPeerProcess
 from hexfft_bringup.run import Graph, parse_args
 from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
 from hexfft_bringup.sim.world import load_world_config
@@ -43,10 +43,10 @@ to stamp camera frames with their capture time, so the default settle time holds
 
 
 def _peer(token):
-    """The fake HEXA on a free loopback port, in the CPG's ready posture (as run.py starts the
-    fake robot, so the fake robot's calibration holds for its camera)."""
-    return FakeHexaPeerProcess(Secret(token), PeerConfig(clock_offset_s=ROBOT_CLOCK_OFFSET_S),
-                               initial_q=ready_posture()).start()
+    """The fake HEXA on a free loopback port, standing in the model's standing posture (its
+    default), away from the CPG's ready posture: the bridge's start-up move takes it there."""
+    return FakeHexaPeerProcess(Secret(token),
+                               PeerConfig(clock_offset_s=ROBOT_CLOCK_OFFSET_S)).start()
 
 
 def _wait(predicate, timeout_s, poll_s=0.02):
@@ -100,7 +100,9 @@ def closed_loop_run():
           f'least margin {min((r[6] for r in result["footfalls"]), default=math.nan) * 1e3:.1f}'
           f' mm; bridge: '
           f'{result["bridge"].get("camera_stamped_capture", 0)} frames stamped at capture, '
-          f'clock offset {result["bridge"]["clock_offset_s"]} s')
+          f'clock offset {result["bridge"]["clock_offset_s"]} s; longest silence towards the '
+          f'robot {result["peer"]["counters"].get("bridge_max_silence_ms")} ms '
+          f'({result["peer"]["counters"].get("bridge_silences_over_100ms", 0)} over 100 ms)')
     return result
 
 
@@ -122,6 +124,11 @@ def test_the_closed_loop_runs_through_the_bridge(closed_loop_run):
     # Every frame the bridge sent was valid for the skill (schema, sequence, ranges, rate).
     assert run['violations'] == 0, run['peer']['counters']
     assert run['peer']['counters']['sessions'] == 1
+    # The bridge kept the robot's watchdog fed from the handshake on (its ticks run on the
+    # link's own loop, not on an executor that spins only later), and the start-up move ran.
+    assert run['peer']['counters'].get('held_watchdog', 0) == 0, run['peer']['counters']
+    assert run['bridge']['robot_holds'] - run['bridge']['robot_holds_superseded'] <= \
+        run['bridge']['holds_sent'], run['bridge']
     assert run['bridge']['resume_required'] is False
     # Frames were stamped with their capture time: the robot's clock offset was measured.
     bridge = run['bridge']

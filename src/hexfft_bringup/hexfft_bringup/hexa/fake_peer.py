@@ -447,6 +447,11 @@ class FakeHexaPeer:
         try:
             async for raw in ws:
                 received_ns = time.monotonic_ns()
+                silence_ms = (received_ns * 1e-9 - session.last_heard) * 1e3
+                self.counters['bridge_max_silence_ms'] = max(
+                    self.counters['bridge_max_silence_ms'], int(silence_ms))
+                if silence_ms > 100.0:
+                    self.counters['bridge_silences_over_100ms'] += 1
                 session.last_heard = received_ns * 1e-9
                 session.watchdog_fired = False
                 if self.delay_s > 0:
