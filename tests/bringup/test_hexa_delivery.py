@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+from hexa_conformance import bridge_trace_problems
 from rclpy.parameter import Parameter
 
 from hexfft_bringup.hexa import protocol as proto
@@ -85,6 +86,13 @@ def test_the_link_is_alive_from_the_welcome_before_any_executor_spins(bridge, pe
     assert {proto.JOINTS, proto.HEARTBEAT} <= kinds
     assert gaps.max() <= 100.0, gaps.max()
     assert peer.counters.get('held_watchdog', 0) == 0, peer.counters
+    # What the bridge sent obeys the bridge's rules: no silence over 100 ms, seq rising, and
+    # the start-up move at its documented 30 deg/s (step over duration_ms).
+    trace = list(peer.trace)
+    start = max(i for i, (_, m) in enumerate(trace) if m['type'] == proto.WELCOME)
+    problems = bridge_trace_problems(trace[start + 1:], trace[start][1]['deg'],
+                                     max_speed_deg_s=30.0, max_gap_s=0.1)
+    assert problems == [], problems
     np.testing.assert_allclose(peer.snapshot()['command_deg'], bridge.bridge.ready_deg,
                                atol=0.01)
     assert peer.violations == 0, peer.counters

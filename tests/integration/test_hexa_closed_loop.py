@@ -102,7 +102,10 @@ def closed_loop_run():
           f'{result["bridge"].get("camera_stamped_capture", 0)} frames stamped at capture, '
           f'clock offset {result["bridge"]["clock_offset_s"]} s; longest silence towards the '
           f'robot {result["peer"]["counters"].get("bridge_max_silence_ms")} ms '
-          f'({result["peer"]["counters"].get("bridge_silences_over_100ms", 0)} over 100 ms)')
+          f'({result["peer"]["counters"].get("bridge_silences_over_100ms", 0)} over 100 ms); '
+          f'joint frames at the robot {result["peer"]["joint_frame_timing"]}, the bridge got '
+          f'{result["bridge"]["commands_received"]} commands and sent '
+          f'{result["bridge"]["frames_sent"]} frames')
     return result
 
 

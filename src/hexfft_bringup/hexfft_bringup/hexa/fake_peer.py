@@ -197,6 +197,8 @@ class FakeHexaPeer:
         self.frame_gaps = collections.deque(maxlen=256)
         self.message_log = collections.deque(maxlen=8192)
         """``(type, seq, monotonic_ns)`` of every message from the bridge (the welcome too)."""
+        self.trace = collections.deque(maxlen=8192)
+        """``(monotonic s, message)`` of the welcome and every valid bridge message."""
         self.delay_s = 0.0
         self.refuse_token = False
         self.held = True
@@ -340,8 +342,24 @@ class FakeHexaPeer:
                 'joint_deg': self.mapper.to_hexa(robot.joint_positions).tolist(),
                 'counters': dict(self.counters),
                 'frame_gaps': list(self.frame_gaps),
+                'joint_frame_timing': self._frame_timing(),
                 'summary': robot.summary(),
             }
+
+    def _frame_timing(self):
+        """Rate (Hz) and inter-arrival p50/p99/max (ms) of the latest joint frames, over the
+        stretches without a hold (a gap over 1 s splits them)."""
+        times = np.array([ns for _, ns in list(self.receive_log)], dtype=np.float64) * 1e-9
+        if len(times) < 3:
+            return None
+        gaps = np.diff(times)
+        moving = gaps[gaps < 1.0]
+        if len(moving) < 2:
+            return None
+        return {'frames': int(len(times)), 'rate_hz': float(len(moving) / moving.sum()),
+                'p50_ms': float(np.percentile(moving, 50) * 1e3),
+                'p99_ms': float(np.percentile(moving, 99) * 1e3),
+                'max_ms': float(moving.max() * 1e3)}
 
     def footfalls(self):
         """Every footfall so far (list of rows, see ``FakeRobot.footfalls``; thread-safe)."""
@@ -438,12 +456,14 @@ class FakeHexaPeer:
             self.counters['sessions'] += 1
             deg = self.mapper.to_hexa(self.simulation.robot.joint_positions)
         cam = self.simulation.camera.intrinsics
-        await self._send(session, proto.welcome(
+        welcome = proto.welcome(
             session.id, deg, int(session.hold_timeout_s * 1e3), self.config.max_rate_hz,
             cam.width, cam.height, session.camera_rate_hz if self.config.camera_enabled else 0,
             self.mapper.hardware_lower_deg, self.mapper.hardware_upper_deg,
-            features=(proto.FEATURE_TIME_SYNC,) if self.config.time_sync else ()))
+            features=(proto.FEATURE_TIME_SYNC,) if self.config.time_sync else ())
+        await self._send(session, welcome)
         self.message_log.append((proto.WELCOME, None, time.monotonic_ns()))
+        self.trace.append((time.monotonic(), welcome))
         try:
             async for raw in ws:
                 received_ns = time.monotonic_ns()
@@ -486,6 +506,7 @@ class FakeHexaPeer:
             self._violation(session, exc.code, exc.detail)
             return
         kind = msg['type']
+        self.trace.append((received_ns * 1e-9, msg))
         t1 = self.robot_clock()
         if kind == proto.HELLO:
             self._violation(session, proto.SCHEMA, 'hello after the handshake')
