@@ -243,7 +243,11 @@ def test_a_held_from_before_the_current_run_changes_nothing():
     assert bridge.counters['robot_holds_superseded'] == 2
     # One that saw the run's first frame is obeyed.
     bridge.on_robot_held(bridge.ready_deg, 'watchdog', now + 0.05, first['seq'])
-    assert bridge.awaiting_resume
+    assert bridge.awaiting_resume and bridge.hold_reason == 'watchdog'
+    # The skill confirming our next hold changes nothing more (and is not logged as news).
+    hold = bridge.on_stop(now + 0.06)[0]
+    bridge.on_robot_held(bridge.ready_deg, 'stop', now + 0.07, hold['seq'])
+    assert bridge.counters['robot_holds_acknowledged'] == 1 and bridge.awaiting_resume
 
 
 def test_every_command_becomes_one_frame_even_in_bursts():

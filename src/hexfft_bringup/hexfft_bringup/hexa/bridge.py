@@ -195,7 +195,8 @@ class Mode(enum.StrEnum):
 _COUNTERS = ('commands_received', 'commands_ignored', 'commands_over_rate', 'frames_sent',
              'holds_sent', 'heartbeats_sent', 'clamped_values', 'slew_limited_frames',
              'watchdog_holds', 'stops', 'resumes', 'sessions', 'robot_holds',
-             'robot_holds_superseded', 'robot_errors', 'time_syncs_sent')
+             'robot_holds_superseded', 'robot_holds_acknowledged', 'robot_errors',
+             'time_syncs_sent')
 
 SEND_BURST = 25
 """Joint frames the bridge sends back to back at most (half the skill's burst of 50, so the
@@ -263,6 +264,7 @@ class HexaBridge:
         self._last_sent_t = None         # any message
         self._engage_start = None
         self._run_first_seq = None       # seq of the first joint frame since the last hold
+        self._last_hold_seq = None       # seq of our latest hold
         self._bucket = None
         self.command_period_s = 1.0 / self.config.command_rate_hz
         self.robot_max_rate_hz = None
@@ -288,7 +290,8 @@ class HexaBridge:
         self._target = None
         self._last_sent_t = now
         self.counters['holds_sent'] += 1
-        return [proto.hold(self._next_seq(), reason)]
+        self._last_hold_seq = self._next_seq()
+        return [proto.hold(self._last_hold_seq, reason)]
 
     def _frame(self, now, speed_deg_s, duration_ms):
         """Step from ``position_deg`` towards ``_target``; one frame of ``duration_ms``.
@@ -479,6 +482,12 @@ class HexaBridge:
         """
         self.counters['robot_holds'] += 1
         if self.mode is Mode.DISCONNECTED:
+            return []
+        if self.mode is Mode.HELD and seq is not proto.NO_SEQ and seq is not None and \
+                seq == self._last_hold_seq and self.resume_required:
+            # The skill confirms the hold we sent and still hold: nothing new.
+            self.counters['robot_holds_acknowledged'] += 1
+            self.position_deg, _ = self.mapper.clamp(np.asarray(deg, dtype=np.float64))
             return []
         if seq is not proto.NO_SEQ and self._run_first_seq is not None and \
                 self.mode in (Mode.FOLLOWING, Mode.ENGAGING, Mode.STARTUP) and \

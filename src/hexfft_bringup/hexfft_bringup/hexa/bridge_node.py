@@ -5,8 +5,11 @@ Subscribes ``joint_commands`` and ``gait_command``; publishes ``joint_states`` (
 ``config/camera.yaml``) and ``robot/link_state`` (``up``, ``down``, ``connecting``, ``held``;
 latched).
 The decisions are :class:`hexfft_bringup.hexa.bridge.HexaBridge`'s; the WebSocket client is
-:class:`hexfft_bringup.hexa.link.HexaLink` (its own thread); JPEG decoding runs in a camera
-worker thread (newest frame wins), so neither blocks the joint stream.
+:class:`hexfft_bringup.hexa.link.HexaLink` (its own thread), whose loop also runs the bridge's
+periodic work (heartbeats, the start-up move, clock-sync pings: :meth:`HexaBridgeNode.on_tick`)
+from the welcome on, whether or not an executor spins the node yet; each joint command is sent
+from its subscription callback as one frame. JPEG decoding runs in a camera worker thread
+(newest frame wins), so neither blocks the joint stream.
 
 Stop and resume: ``stop`` on ``gait_command`` sends an immediate hold and ignores joint commands
 until ``walk``, ``stand`` or ``photograph`` arrives (or :meth:`HexaBridgeNode.resume` is called).
@@ -438,10 +441,12 @@ class HexaBridgeNode(Node, LinkHandlers):
             self.counters['joint_states_published'] += 1
         elif kind == proto.HELD:
             with self._lock:
-                before = self.bridge.counters['robot_holds_superseded']
+                counters = self.bridge.counters
+                before = counters['robot_holds_superseded'] + counters['robot_holds_acknowledged']
                 self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now,
                                           msg.get('seq', proto.NO_SEQ))
-                obeyed = self.bridge.counters['robot_holds_superseded'] == before
+                obeyed = before == (counters['robot_holds_superseded'] +
+                                    counters['robot_holds_acknowledged'])
                 self._refresh_link_state()
             if obeyed:
                 self.get_logger().warning(

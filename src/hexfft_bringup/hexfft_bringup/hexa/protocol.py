@@ -30,7 +30,8 @@ PROTOCOL_NAME = 'hexfft-hexa'
 PROTOCOL_VERSION = 1
 PROTOCOL_REVISION = '1.2'
 """Revision of version 1 described by ``docs/hexa-protocol.md``: 1.0 plus the optional
-``features`` lists and the clock-sync exchange (additive: 1.0 peers keep working)."""
+``features`` lists and the clock-sync exchange (1.1), the settled open points and ``seq`` in
+``held`` (1.2); additive: older peers keep working."""
 
 DEFAULT_PORT = 7590
 """Port of the skill's server (HEXA's own remote channel is 7589; we never use it)."""
