@@ -80,6 +80,13 @@ func (b *body) positionLocked(now time.Time) [6][3]float64 {
 	return out
 }
 
+// setFault names who is told when a driver call fails (the current session).
+func (b *body) setFault(f func(reason string)) {
+	b.mu.Lock()
+	b.onFault = f
+	b.mu.Unlock()
+}
+
 // position is where the commanded motion has the joints now.
 func (b *body) position() [6][3]float64 {
 	b.mu.Lock()
@@ -89,11 +96,7 @@ func (b *body) position() [6][3]float64 {
 
 // command hands a frame to the motion goroutine (newest wins) and leaves any hold.
 func (b *body) command(deg [6][3]float64, durationMs int) {
-	now := time.Now()
 	b.mu.Lock()
-	b.from = b.positionLocked(now)
-	b.to = deg
-	b.t0, b.t1 = now, now.Add(time.Duration(durationMs)*time.Millisecond)
 	b.held, b.reason = false, ""
 	f := frame{deg: deg, durationMs: durationMs, gen: b.gen}
 	b.mu.Unlock()
@@ -136,8 +139,16 @@ func (b *body) run(done <-chan struct{}) {
 		case <-done:
 			return
 		case f := <-b.slot:
+			// The commanded motion starts when the driver gets the frame, not when it came:
+			// a frame a hold dropped never moved anything.
+			now := time.Now()
 			b.mu.Lock()
 			current := f.gen == b.gen
+			if current {
+				b.from = b.positionLocked(now)
+				b.to = f.deg
+				b.t0, b.t1 = now, now.Add(time.Duration(f.durationMs)*time.Millisecond)
+			}
 			b.mu.Unlock()
 			if !current {
 				continue
@@ -145,8 +156,11 @@ func (b *body) run(done <-chan struct{}) {
 			if err := b.moveLegs(legPositions(f.deg), f.durationMs); err != nil {
 				log.Error.Println("hexabody.MoveLegs:", err)
 				b.hold("driver")
-				if b.onFault != nil {
-					b.onFault("driver")
+				b.mu.Lock()
+				onFault := b.onFault
+				b.mu.Unlock()
+				if onFault != nil {
+					onFault("driver")
 				}
 			}
 		}

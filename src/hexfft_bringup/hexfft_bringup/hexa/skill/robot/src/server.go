@@ -290,12 +290,12 @@ func (s *session) run() {
 	if s.cameraRate > 0 {
 		go s.camera()
 	}
-	b.onFault = func(reason string) {
+	b.setFault(func(reason string) {
 		s.mu.Lock()
 		seq := s.lastSeqPtr()
 		s.mu.Unlock()
 		s.sendText(heldMessage(reason, b.position(), seq))
-	}
+	})
 	for {
 		kind, data, err := s.conn.ReadMessage()
 		if err != nil {
