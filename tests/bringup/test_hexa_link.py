@@ -267,3 +267,18 @@ def test_a_half_open_session_is_freed_after_its_hold_timeout(peer):
             assert peer.counters['sessions_replaced'] == 1
         finally:
             link.stop()
+
+
+def test_a_connection_the_bridge_closed_says_why():
+    """Invalid UTF-8 or an oversized message: the library closes (1007, 1009), and the reason
+    is named instead of 'connection lost'."""
+    from websockets.exceptions import ConnectionClosedError
+    from websockets.frames import Close
+
+    from hexfft_bringup.hexa.link import _describe
+
+    exc = ConnectionClosedError(None, Close(1007, 'invalid start byte'))
+    assert _describe(exc) == 'closed by the bridge (1007 invalid start byte)'
+    assert _describe(ConnectionClosedError(Close(4001, 'unauthorized'), None)) == \
+        'closed by the robot (4001 unauthorized)'
+    assert _describe(ConnectionClosedError(None, None)) == 'connection lost'

@@ -101,6 +101,7 @@ class _CameraWorker:
         self._item = None
         self._stopped = False
         self.replaced = 0
+        self.errors = 0
         self._thread = threading.Thread(target=self._run, name='hexa_camera', daemon=True)
         self._thread.start()
 
@@ -125,7 +126,12 @@ class _CameraWorker:
                 if self._stopped:
                     return
                 item, self._item = self._item, None
-            self._process(*item)
+            try:
+                self._process(*item)
+            except Exception:  # noqa: BLE001 - e.g. publishing while the context shuts down
+                if self._stopped:
+                    return
+                self.errors += 1
 
 
 class HexaBridgeNode(Node, LinkHandlers):
@@ -388,6 +394,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         status.update({f'link_{k}': v for k, v in self.link.counters.items()})
         status.update(self.counters)
         status['camera_frames_replaced'] = self._camera.replaced
+        status['camera_worker_errors'] = self._camera.errors
         status['link_state'] = self.link_state
         status['link_refused'] = self.link.refused
         with self._clock_lock:

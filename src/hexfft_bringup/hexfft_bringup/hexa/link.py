@@ -457,9 +457,11 @@ def _text(item):
 
 def _describe(exc):
     if isinstance(exc, ConnectionClosed):
-        rcvd = exc.rcvd
+        rcvd, sent = exc.rcvd, exc.sent
         if rcvd is not None:
             return f'closed by the robot ({rcvd.code} {rcvd.reason})'.strip()
+        if sent is not None:  # we closed it: 1007 invalid UTF-8, 1009 too large ...
+            return f'closed by the bridge ({sent.code} {sent.reason})'.strip()
         return 'connection lost'
     text = str(exc)
     return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
