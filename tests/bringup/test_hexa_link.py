@@ -1,5 +1,6 @@
 """HexaLink against the fake HEXA peer on loopback (no ROS): handshake, token, faults, backoff."""
 
+import contextlib
 import threading
 
 import numpy as np
@@ -258,3 +259,71 @@ def test_the_peer_drives_any_robot_behind_its_plant_interface():
     finally:
         link.stop()
         peer.stop()
+
+
+def test_busy_is_retried_with_backoff_until_the_robot_is_free(peer):
+    """Another bridge holds the session: ``busy`` is not final, the link retries and comes up
+    once the other one has left."""
+    from websockets.sync.client import connect
+
+    stack = contextlib.ExitStack()
+    other = stack.enter_context(connect(peer.url))
+    other.send(proto.encode(proto.hello(TOKEN.reveal(), 100, 250, 0, 0, 85)))
+    assert proto.decode_robot_message(other.recv(timeout=5.0))['type'] == proto.WELCOME
+    stop = threading.Event()
+
+    def keep_alive():  # a live session: heartbeats within its hold timeout
+        seq = 0
+        while not stop.wait(0.05):
+            seq += 1
+            other.send(proto.encode(proto.heartbeat(seq)))
+
+    feeder = threading.Thread(target=keep_alive)
+    feeder.start()
+    rec = Recorder()
+    link = _link(peer.url, rec)
+    link.start()
+    try:
+        assert wait_until(lambda: link.counters['refused_busy'] >= 2), link.counters
+        assert link.refused is None and 'busy' in link.last_error
+        stop.set()
+        feeder.join()
+        stack.close()
+        assert wait_until(lambda: link.state == 'up', timeout_s=10.0), rec.states
+    finally:
+        stop.set()
+        link.stop()
+        stack.close()
+
+
+def test_a_half_open_session_is_freed_after_its_hold_timeout(peer):
+    """A session whose bridge went silent (a half-open connection) does not lock the robot:
+    after its hold timeout a new bridge takes over."""
+    from websockets.sync.client import connect
+
+    with connect(peer.url) as stale:
+        stale.send(proto.encode(proto.hello(TOKEN.reveal(), 100, 250, 0, 0, 85)))
+        assert proto.decode_robot_message(stale.recv(timeout=5.0))['type'] == proto.WELCOME
+        rec = Recorder()
+        link = _link(peer.url, rec)
+        link.start()
+        try:
+            assert wait_until(lambda: link.state == 'up', timeout_s=10.0), rec.states
+            assert peer.counters['sessions_replaced'] == 1
+        finally:
+            link.stop()
+
+
+def test_a_connection_the_bridge_closed_says_why():
+    """Invalid UTF-8 or an oversized message: the library closes (1007, 1009), and the reason
+    is named instead of 'connection lost'."""
+    from websockets.exceptions import ConnectionClosedError
+    from websockets.frames import Close
+
+    from hexfft_bringup.hexa.link import _describe
+
+    exc = ConnectionClosedError(None, Close(1007, 'invalid start byte'))
+    assert _describe(exc) == 'closed by the bridge (1007 invalid start byte)'
+    assert _describe(ConnectionClosedError(Close(4001, 'unauthorized'), None)) == \
+        'closed by the robot (4001 unauthorized)'
+    assert _describe(ConnectionClosedError(None, None)) == 'connection lost'

@@ -51,7 +51,8 @@ PLUGIN_KEYS = {'python3-pytest-timeout'}
 # The tests of each package (tests/integration runs the whole graph, started by bringup).
 TEST_DIRS = {'hexfft_interfaces': ('interfaces',), 'hexfft_perception': ('perception',),
              'hexfft_cpg': ('cpg',), 'hexfft_bringup': ('bringup', 'integration')}
-LOCAL_TEST_MODULES = {'ros_helpers', 'param_helpers', 'conftest'}
+LOCAL_TEST_MODULES = {path.stem for path in (ROOT / 'tests').rglob('*.py')}
+"""The tests' own helper modules (tests/*.py imported by name), which need no key."""
 
 
 def imported_modules(paths):

@@ -5,8 +5,11 @@ Subscribes ``joint_commands`` and ``gait_command``; publishes ``joint_states`` (
 ``config/camera.yaml``) and ``robot/link_state`` (``up``, ``down``, ``connecting``, ``held``;
 latched).
 The decisions are :class:`hexfft_bringup.hexa.bridge.HexaBridge`'s; the WebSocket client is
-:class:`hexfft_bringup.hexa.link.HexaLink` (its own thread); JPEG decoding runs in a camera
-worker thread (newest frame wins), so neither blocks the joint stream.
+:class:`hexfft_bringup.hexa.link.HexaLink` (its own thread), whose loop also runs the bridge's
+periodic work (heartbeats, the start-up move, clock-sync pings: :meth:`HexaBridgeNode.on_tick`)
+from the welcome on, whether or not an executor spins the node yet; each joint command is sent
+from its subscription callback as one frame. JPEG decoding runs in a camera worker thread
+(newest frame wins), so neither blocks the joint stream.
 
 Stop and resume: ``stop`` on ``gait_command`` sends an immediate hold and ignores joint commands
 until ``walk``, ``stand`` or ``photograph`` arrives (or :meth:`HexaBridgeNode.resume` is called).
@@ -28,8 +31,6 @@ import time
 
 import cv2
 import numpy as np
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 
@@ -65,6 +66,7 @@ class _CameraWorker:
         self._item = None
         self._stopped = False
         self.replaced = 0
+        self.errors = 0
         self._thread = threading.Thread(target=self._run, name='hexa_camera', daemon=True)
         self._thread.start()
 
@@ -89,7 +91,12 @@ class _CameraWorker:
                 if self._stopped:
                     return
                 item, self._item = self._item, None
-            self._process(*item)
+            try:
+                self._process(*item)
+            except Exception:  # noqa: BLE001 - e.g. publishing while the context shuts down
+                if self._stopped:
+                    return
+                self.errors += 1
 
 
 class HexaBridgeNode(Node, LinkHandlers):
@@ -149,16 +156,14 @@ class HexaBridgeNode(Node, LinkHandlers):
         self._link_pub = create_publisher(self, topics.LINK_STATE)
         create_subscription(self, topics.JOINT_COMMANDS, self._on_joint_commands)
         create_subscription(self, topics.GAIT_COMMAND, self._on_gait_command)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(1.0 / self._tick_rate_hz, self._tick, clock=steady,
-                                        callback_group=MutuallyExclusiveCallbackGroup())
         self._publish_link_state('down', 'starting')
         self.add_on_set_parameters_callback(SCHEMA.on_set_callback(apply=self._apply_parameter))
         self._camera = _CameraWorker(self._process_camera)
         self.link = HexaLink(
             self._url, self._token, self._hello, self, backoff=self._backoff,
             connect_timeout_s=self._connect_timeout_s, link_timeout_s=self._link_timeout_s,
-            max_text_bytes=self._max_text_bytes, max_jpeg_bytes=self._max_jpeg_bytes)
+            max_text_bytes=self._max_text_bytes, max_jpeg_bytes=self._max_jpeg_bytes,
+            tick_period_s=1.0 / self._tick_rate_hz)
         self.get_logger().info(
             f'HEXA bridge for {self._url}: watchdog {self.bridge.config.watchdog_timeout_s:g} s, '
             f'slew {list(self.bridge.config.max_speed_deg_s)} deg/s, ready move '
@@ -308,8 +313,9 @@ class HexaBridgeNode(Node, LinkHandlers):
                 f'the robot holds ({self.bridge.hold_reason}); joint commands wait for walk, '
                 f'stand or photograph on gait_command') if held else 'resumed')
 
-    def _tick(self):
-        now = time.monotonic()
+    def on_tick(self, now):
+        """The bridge's periodic work, called by the link's own loop while a session is up:
+        heartbeats, the start-up move and clock-sync pings never wait for an executor."""
         with self._lock:
             self._send(self.bridge.tick(now))
             self._refresh_link_state()
@@ -362,6 +368,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         status.update({f'link_{k}': v for k, v in self.link.counters.items()})
         status.update(self.counters)
         status['camera_frames_replaced'] = self._camera.replaced
+        status['camera_worker_errors'] = self._camera.errors
         status['link_state'] = self.link_state
         status['link_refused'] = self.link.refused
         with self._clock_lock:
@@ -415,10 +422,18 @@ class HexaBridgeNode(Node, LinkHandlers):
             self.counters['joint_states_published'] += 1
         elif kind == proto.HELD:
             with self._lock:
-                self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now)
+                counters = self.bridge.counters
+                before = counters['robot_holds_superseded'] + counters['robot_holds_acknowledged']
+                self.bridge.on_robot_held(np.asarray(msg['deg']), msg['reason'], now,
+                                          msg.get('seq', proto.NO_SEQ))
+                obeyed = before == (counters['robot_holds_superseded'] +
+                                    counters['robot_holds_acknowledged'])
                 self._refresh_link_state()
-            self.get_logger().info(f'robot holds ({msg["reason"]})',
-                                   throttle_duration_sec=self._warn_period_s)
+            if obeyed:
+                self.get_logger().warning(
+                    f'the robot holds ({msg["reason"][:proto.MAX_REASON_LENGTH]}): joint '
+                    f'commands wait for walk, stand or photograph on gait_command',
+                    throttle_duration_sec=self._warn_period_s)
         elif kind == proto.TIME_SYNC_REPLY:
             with self._clock_lock:
                 used = self.clock_sync.on_reply(msg['seq'], msg['t0'], msg['t1'], msg['t2'], now)

@@ -119,8 +119,9 @@ class PeerConfig:
     path : str
         WebSocket path served.
     hold_timeout_ms : int
-        The skill holds when the bridge has sent nothing for this long (the hello may ask for
-        a shorter one, never a longer one).
+        The skill's maximum hold timeout: it holds when the bridge has sent nothing for
+        ``min(hello's hold_timeout_ms, this)`` (a hello without the field gets
+        :data:`hexfft_bringup.hexa.protocol.DEFAULT_HOLD_TIMEOUT_MS`).
     max_rate_hz : float
         Largest joint frame rate accepted (token bucket with ``rate_burst`` frames).
     rate_burst : int
@@ -146,7 +147,7 @@ class PeerConfig:
     host: str = '127.0.0.1'
     port: int = 0
     path: str = proto.DEFAULT_PATH
-    hold_timeout_ms: int = 250
+    hold_timeout_ms: int = proto.MAX_HOLD_TIMEOUT_MS
     max_rate_hz: float = 200.0
     rate_burst: int = 50
     physics_rate_hz: float = 100.0
@@ -201,6 +202,7 @@ class _Session:
         self.out_seq = 0
         self.camera_seq = 0
         self.last_sent = time.monotonic()
+        self.watchdog_fired = False
 
 
 class FakeHexaPeer:
@@ -245,6 +247,10 @@ class FakeHexaPeer:
         self.receive_log = collections.deque(maxlen=4096)
         self.capture_log = collections.deque(maxlen=4096)
         self.frame_gaps = collections.deque(maxlen=256)
+        self.message_log = collections.deque(maxlen=8192)
+        """``(type, seq, monotonic_ns)`` of every message from the bridge (the welcome too)."""
+        self.trace = collections.deque(maxlen=8192)
+        """``(monotonic s, message)`` of the welcome and every valid bridge message."""
         self.delay_s = 0.0
         self.refuse_token = False
         self.held = True
@@ -373,7 +379,7 @@ class FakeHexaPeer:
                      'deg': [[90.0, 90.0, 45.0]] * 6},
                     {'type': 'teleport', 'x': 1.0},
                     [1, 2, 3],
-                    {'type': 'held', 'reason': 'bored', 'deg': [[90.0, 90.0, 45.0]] * 6}):
+                    {'type': 'held', 'reason': '', 'deg': [[90.0, 90.0, 45.0]] * 6}):
             self.send_raw(json.dumps(msg))
 
     def snapshot(self):
@@ -388,8 +394,24 @@ class FakeHexaPeer:
                 'joint_deg': self.mapper.to_hexa(robot.joint_positions).tolist(),
                 'counters': dict(self.counters),
                 'frame_gaps': list(self.frame_gaps),
+                'joint_frame_timing': self._frame_timing(),
                 'summary': robot.summary(),
             }
+
+    def _frame_timing(self):
+        """Rate (Hz) and inter-arrival p50/p99/max (ms) of the latest joint frames, over the
+        stretches without a hold (a gap over 1 s splits them)."""
+        times = np.array([ns for _, ns in list(self.receive_log)], dtype=np.float64) * 1e-9
+        if len(times) < 3:
+            return None
+        gaps = np.diff(times)
+        moving = gaps[gaps < 1.0]
+        if len(moving) < 2:
+            return None
+        return {'frames': int(len(times)), 'rate_hz': float(len(moving) / moving.sum()),
+                'p50_ms': float(np.percentile(moving, 50) * 1e3),
+                'p99_ms': float(np.percentile(moving, 99) * 1e3),
+                'max_ms': float(moving.max() * 1e3)}
 
     def footfalls(self):
         """Every footfall so far (list of rows, see ``FakeRobot.footfalls``; thread-safe)."""
@@ -432,9 +454,14 @@ class FakeHexaPeer:
                                                          f'use {self.config.path}')
             return
         try:
-            async with asyncio.timeout(2.0):
+            async with asyncio.timeout(proto.HELLO_TIMEOUT_S):
                 raw = await ws.recv()
-        except (TimeoutError, ConnectionClosed):
+        except TimeoutError:
+            self.counters[f'violation_{proto.EXPECTED_HELLO}'] += 1
+            await self._refuse(ws, proto.EXPECTED_HELLO,
+                               f'no hello within {proto.HELLO_TIMEOUT_S:g} s')
+            return
+        except ConnectionClosed:
             return
         try:
             hello = proto.decode_bridge_message(raw, self.config.max_text_bytes)
@@ -456,10 +483,19 @@ class FakeHexaPeer:
             self.counters['refused_token'] += 1
             await self._refuse(ws, proto.UNAUTHORIZED, 'wrong token')
             return
-        if self._session is not None:
-            self.counters['refused_busy'] += 1
-            await self._refuse(ws, proto.BUSY, 'another bridge controls this robot')
-            return
+        previous = self._session
+        if previous is not None:
+            if time.monotonic() - previous.last_heard <= previous.hold_timeout_s:
+                self.counters['refused_busy'] += 1
+                await self._refuse(ws, proto.BUSY, 'another bridge controls this robot')
+                return
+            # Silent beyond its hold timeout: a half-open connection (its watchdog has held the
+            # robot already). The new bridge takes over.
+            self.counters['sessions_replaced'] += 1
+            with self._lock:
+                self._session = None
+                self._hold_locked('link_lost')
+            previous.ws.transport.abort()
         session = _Session(ws, hello)
         session.hold_timeout_s = min(hello['hold_timeout_ms'], self.config.hold_timeout_ms) / 1e3
         session.camera_rate_hz = min(hello['camera']['rate_hz'], self.config.max_camera_rate_hz)
@@ -472,15 +508,24 @@ class FakeHexaPeer:
             self.counters['sessions'] += 1
             deg = self.mapper.to_hexa(self.simulation.robot.joint_positions)
         cam = self.simulation.camera.intrinsics
-        await self._send(session, proto.welcome(
+        welcome = proto.welcome(
             session.id, deg, int(session.hold_timeout_s * 1e3), self.config.max_rate_hz,
             cam.width, cam.height, session.camera_rate_hz if self.config.camera_enabled else 0,
             self.mapper.hardware_lower_deg, self.mapper.hardware_upper_deg,
-            features=(proto.FEATURE_TIME_SYNC,) if self.config.time_sync else ()))
+            features=(proto.FEATURE_TIME_SYNC,) if self.config.time_sync else ())
+        await self._send(session, welcome)
+        self.message_log.append((proto.WELCOME, None, time.monotonic_ns()))
+        self.trace.append((time.monotonic(), welcome))
         try:
             async for raw in ws:
                 received_ns = time.monotonic_ns()
+                silence_ms = (received_ns * 1e-9 - session.last_heard) * 1e3
+                self.counters['bridge_max_silence_ms'] = max(
+                    self.counters['bridge_max_silence_ms'], int(silence_ms))
+                if silence_ms > 100.0:
+                    self.counters['bridge_silences_over_100ms'] += 1
                 session.last_heard = received_ns * 1e-9
+                session.watchdog_fired = False
                 if self.delay_s > 0:
                     self._loop.call_later(self.delay_s, self._on_message, session, raw,
                                           received_ns)
@@ -513,6 +558,7 @@ class FakeHexaPeer:
             self._violation(session, exc.code, exc.detail)
             return
         kind = msg['type']
+        self.trace.append((received_ns * 1e-9, msg))
         t1 = self.robot_clock()
         if kind == proto.HELLO:
             self._violation(session, proto.SCHEMA, 'hello after the handshake')
@@ -521,6 +567,7 @@ class FakeHexaPeer:
             self._violation(session, proto.SCHEMA, "unknown message type 'time_sync'")
             return
         seq = msg['seq']
+        self.message_log.append((kind, seq, received_ns))
         if seq <= session.last_seq:
             self._violation(session, proto.STALE, f'seq {seq} after {session.last_seq}', seq)
             return
@@ -580,20 +627,19 @@ class FakeHexaPeer:
         return self._move_from + s * (self._move_to - self._move_from)
 
     def _hold_locked(self, reason):
-        """Freeze every joint where it is (hexabody.StopLegs) and tell the bridge."""
+        """Freeze every joint where it is (hexabody.StopLegs) and tell the bridge, every time
+        (a second hold while holding gets a second ``held``)."""
         q = self.simulation.robot.joint_positions
         self._move_from = q.copy()
         self._move_to = q.copy()
         self._move_t0 = self._move_t1 = 0.0
-        already = self.held and self.hold_reason == reason
         self.held = True
         self.hold_reason = reason
-        if already:
-            return
         self.counters[f'held_{reason}'] += 1
         session = self._session
         if session is not None and self._loop is not None:
-            msg = proto.held(reason, self.mapper.to_hexa(q))
+            last = session.last_seq if session.last_seq >= 0 else None
+            msg = proto.held(reason, self.mapper.to_hexa(q), seq=last)
             self._loop.call_soon_threadsafe(self._send_soon, session, msg)
 
     # ------------------------------------------------------------------ periodic tasks
@@ -605,8 +651,11 @@ class FakeHexaPeer:
             now = time.monotonic()
             with self._lock:
                 session = self._session
-                if session is not None and not self.held and \
+                # The watchdog runs whether the robot moves or stands: a bridge silent for the
+                # hold timeout is told so (once per silence) either way.
+                if session is not None and not session.watchdog_fired and \
                         now - session.last_heard > session.hold_timeout_s:
+                    session.watchdog_fired = True
                     self._hold_locked('watchdog')
                 robot = self.simulation.robot
                 # A late wake-up (a loaded machine) is simulated in physics periods, each with

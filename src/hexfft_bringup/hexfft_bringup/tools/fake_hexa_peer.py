@@ -205,11 +205,11 @@ def main(argv=None):
     parser.add_argument('--camera-file', default=None)
     parser.add_argument('--no-noise', action='store_true', help='switch off world noise')
     parser.add_argument('--no-camera', action='store_true')
-    parser.add_argument('--initial-posture', choices=('ready', 'standing'), default='ready',
-                        help="where the robot's joints start: the CPG's ready posture of "
-                             'config/cpg.yaml (default; as the fake robot of '
-                             "hexfft_bringup.run, so the fake robot's cached calibration "
-                             "applies) or the model's standing posture")
+    parser.add_argument('--initial-posture', choices=('ready', 'standing'), default='standing',
+                        help="where the robot's joints start: the model's standing posture "
+                             "(default: away from the CPG's ready posture, as a robot that "
+                             'just stood up, so the bridge makes its start-up move) or the '
+                             'ready posture of config/cpg.yaml')
     parser.add_argument('--delay-ms', type=float, default=0.0,
                         help='fault: delay every message by this much')
     parser.add_argument('--drop-every-s', type=float, default=0.0,
