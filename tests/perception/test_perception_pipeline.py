@@ -200,14 +200,23 @@ def test_calibrate_and_estimate_clis(tmp_path, capsys):
     cal = tmp_path / 'cal.yaml'
     assert scenes.main(['board', str(board)]) == 0
     assert scenes.main(['holes', str(holes), '--period', '0.115', '--seed', '2']) == 0
+    views = tmp_path / 'views'
+    info = tmp_path / 'camera_info.yaml'
+    assert scenes.main(['views', str(views), '--count', '8']) == 0
     cv2.imwrite(str(blank), np.full((480, 640, 3), 128, np.uint8))
     assert calibrate.main(['--image', str(blank), '--pattern', '4x8', '--square', '0.03',
                            '--out', str(cal)]) == 2
     assert not cal.exists()
     assert 'nothing written' in capsys.readouterr().err
-    assert calibrate.main(['--image', str(board), '--pattern', '4x8', '--square', '0.03',
-                           '--out', str(cal)]) == 0
-    assert json.loads(capsys.readouterr().out)['reprojection_rms_px'] < 0.3
+    # The configured camera has a lens: the intrinsics first, then the ground board.
+    assert calibrate.main(['--intrinsics', *sorted(map(str, views.glob('*.png'))), str(blank),
+                           '--pattern', '9x6', '--square', '0.02', '--out', str(info)]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)['views_used'] == 8 and 'blank.png' in err
+    assert calibrate.main(['--image', str(board), '--camera-info', str(info), '--pattern', '4x8',
+                           '--square', '0.03', '--out', str(cal)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary['reprojection_rms_px'] < 0.3 and summary['undistorted']
     plots = tmp_path / 'plots'
     assert estimate.main([str(holes), '--calibration', str(cal), '--json', '--plot',
                           str(plots)]) == 0

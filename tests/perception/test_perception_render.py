@@ -121,5 +121,5 @@ def test_invalid_arguments_raise_value_error(make):
 
 def test_camera_config_file_matches_builtin_defaults():
     intrinsics, mount = camera.load_camera_config(camera.default_camera_config_path())
-    assert intrinsics == camera.DEFAULT_INTRINSICS
+    assert intrinsics == camera.DEFAULT_CAMERA
     assert mount == camera.DEFAULT_MOUNT

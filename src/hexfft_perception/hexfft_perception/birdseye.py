@@ -10,6 +10,13 @@ pointing to the image's left:
 A :class:`Calibration` holds the homography from camera pixels to bird's-eye pixels, the camera
 image size it was made for, the region and how it was made. It is written and read as YAML by
 :meth:`Calibration.save` and :func:`load_calibration`.
+
+A calibration made with the camera's intrinsics (``calibrate --camera-info``) also carries K and
+the lens distortion; its homography then maps *undistorted* pixels (through the same K) to the
+bird's-eye view, and :func:`warp_to_birdseye` undistorts and warps in one ``cv2.remap`` through
+maps computed once per image size (:meth:`Calibration.remap_maps`), so a frame costs what a
+``cv2.warpPerspective`` costs. A calibration without intrinsics (older files) warps with
+``cv2.warpPerspective`` as before.
 """
 
 from __future__ import annotations
@@ -24,11 +31,14 @@ import cv2
 import numpy as np
 import yaml
 
+from .camera import monotonic_radius_sq
+
 __all__ = [
     'DEFAULT_REGION',
     'BirdseyeRegion',
     'Calibration',
     'CalibrationError',
+    'distort_points',
     'load_calibration',
     'scaled_homography',
     'warp_to_birdseye',
@@ -162,6 +172,15 @@ class Calibration:
         Largest accepted factor between the calibrated and the processed image size, either way.
     strict_size : bool
         Refuse any image size other than ``image_size`` instead of scaling the homography.
+    camera_matrix : numpy.ndarray, shape (3, 3), or None
+        K of the camera at ``image_size`` when the calibration was made on undistorted corners;
+        None for a calibration that assumes an undistorted pinhole (the homography then acts on
+        raw pixels).
+    distortion : numpy.ndarray, shape (N,), or None
+        The lens' coefficients (OpenCV ``distCoeffs``: plumb_bob k1, k2, p1, p2[, k3], or
+        rational_polynomial's 8), with ``camera_matrix``.
+    distortion_model : str
+        ``plumb_bob`` or ``rational_polynomial``.
     """
 
     homography: np.ndarray
@@ -172,6 +191,9 @@ class Calibration:
     provenance: dict = dataclasses.field(default_factory=dict)
     max_rescale: float = 4.0
     strict_size: bool = False
+    camera_matrix: np.ndarray | None = None
+    distortion: np.ndarray | None = None
+    distortion_model: str = 'plumb_bob'
 
     def __post_init__(self):
         h = np.array(self.homography, dtype=float)
@@ -195,6 +217,88 @@ class Calibration:
             object.__setattr__(self, name, value)
         if not math.isfinite(self.max_rescale) or self.max_rescale < 1:
             raise CalibrationError(f'max_rescale must be >= 1, got {self.max_rescale!r}')
+        if (self.camera_matrix is None) != (self.distortion is None):
+            raise CalibrationError('camera_matrix and distortion come together (or neither)')
+        if self.camera_matrix is not None:
+            k = np.array(self.camera_matrix, dtype=float)
+            d = np.array(self.distortion, dtype=float).ravel()
+            if k.shape != (3, 3) or not np.all(np.isfinite(k)) or not (k[0, 0] > 0 and
+                                                                       k[1, 1] > 0):
+                raise CalibrationError(f'camera_matrix must be a finite 3x3 K with fx, fy > 0, '
+                                       f'got {k.tolist()}')
+            lengths = {'plumb_bob': (4, 5), 'rational_polynomial': (8,)}
+            if self.distortion_model not in lengths or d.size not in lengths[
+                    self.distortion_model] or not np.all(np.isfinite(d)):
+                raise CalibrationError(f'distortion must be finite {self.distortion_model} '
+                                       f'coefficients (plumb_bob: 4 or 5, rational_polynomial: '
+                                       f'8), got {d.size} of model {self.distortion_model!r}')
+            k.setflags(write=False)
+            d.setflags(write=False)
+            object.__setattr__(self, 'camera_matrix', k)
+            object.__setattr__(self, 'distortion', d)
+        # Remap tables per image size (computed on first use; see remap_maps).
+        object.__setattr__(self, '_remap_cache', {})
+
+    @property
+    def has_intrinsics(self):
+        """Whether the calibration knows K and the lens (undistortion is part of the warp)."""
+        return self.camera_matrix is not None
+
+    def birdseye_to_camera(self, uv):
+        """Bird's-eye pixels -> camera pixels at ``image_size``, through the lens if known.
+
+        Parameters
+        ----------
+        uv : array_like, shape (N, 2)
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, 2)
+            NaN where the point lies behind the camera or beyond the radius the lens model
+            holds to.
+        """
+        uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+        ideal = np.linalg.inv(self.homography) @ np.column_stack([uv, np.ones(len(uv))]).T
+        with np.errstate(divide='ignore', invalid='ignore'):
+            out = (ideal[:2] / ideal[2]).T
+        out[ideal[2] == 0] = np.nan
+        if self.has_intrinsics:
+            out = distort_points(out, self.camera_matrix, self.distortion)
+        return out
+
+    def remap_maps(self, image_size):
+        """``cv2.remap`` tables for frames of ``(width, height)``: for each bird's-eye pixel, the
+        camera pixel it shows (undistortion and the homography in one map).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(map1, map2)`` in OpenCV's fixed-point form (``CV_16SC2`` and ``CV_16UC1``), kept
+            for later frames of that size.
+
+        Raises
+        ------
+        CalibrationError
+            As :meth:`homography_for` for a size this calibration cannot serve.
+        """
+        size = (int(image_size[0]), int(image_size[1]))
+        cached = self._remap_cache.get(size)
+        if cached is not None:
+            return cached
+        self.homography_for(size)  # the same size checks
+        w, h = self.birdseye_size
+        gu, gv = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        cam = self.birdseye_to_camera(np.column_stack([gu.ravel(), gv.ravel()]))
+        sx, sy = size[0] / self.image_size[0], size[1] / self.image_size[1]
+        # Pixel centres scale as cv2.resize samples them (see scaled_homography).
+        map_x = ((cam[:, 0] + 0.5) * sx - 0.5).reshape(h, w)
+        map_y = ((cam[:, 1] + 0.5) * sy - 0.5).reshape(h, w)
+        bad = ~(np.isfinite(map_x) & np.isfinite(map_y))
+        map_x[bad], map_y[bad] = -100.0, -100.0  # outside: the border value (0)
+        maps = cv2.convertMaps(map_x.astype(np.float32), map_y.astype(np.float32),
+                               cv2.CV_16SC2)
+        self._remap_cache[size] = maps
+        return maps
 
     @property
     def scale(self):
@@ -253,6 +357,12 @@ class Calibration:
             },
             'reprojection_error_px': {'rms': self.reprojection_rms_px,
                                       'max': self.reprojection_max_px},
+            **({'camera': {
+                'camera_matrix': [[float(c) for c in row] for row in self.camera_matrix],
+                'distortion_model': self.distortion_model,
+                'distortion_coefficients': [float(c) for c in self.distortion],
+                'homography_input': 'undistorted pixels through camera_matrix',
+            }} if self.has_intrinsics else {}),
             'provenance': dict(self.provenance),
         }
 
@@ -292,11 +402,16 @@ class Calibration:
                     f'its region and scale ({region.size[0]}x{region.size[1]})')
             size = data['image_size']
             error = data.get('reprojection_error_px', {})
+            lens = data.get('camera')
+            if lens is not None:
+                lens = dict(camera_matrix=np.asarray(lens['camera_matrix'], dtype=float),
+                            distortion=np.asarray(lens['distortion_coefficients'], dtype=float),
+                            distortion_model=str(lens.get('distortion_model', 'plumb_bob')))
             return cls(homography=np.asarray(data['homography'], dtype=float),
                        image_size=(size['width'], size['height']), region=region,
                        reprojection_rms_px=error.get('rms', 0.0),
                        reprojection_max_px=error.get('max', 0.0),
-                       provenance=dict(data.get('provenance') or {}))
+                       provenance=dict(data.get('provenance') or {}), **(lens or {}))
         except CalibrationError:
             raise
         except (KeyError, TypeError, ValueError) as exc:
@@ -342,11 +457,50 @@ def warp_to_birdseye(image, calibration, interpolation=cv2.INTER_LINEAR):
     Returns
     -------
     numpy.ndarray, shape (h_bird, w_bird) or (h_bird, w_bird, C)
-        Pixels outside the camera view are 0.
+        Pixels outside the camera view are 0. With the camera's intrinsics in the calibration
+        the lens is undistorted in the same ``cv2.remap``.
     """
     if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
         raise ValueError(f'image must be a non-empty (H, W) or (H, W, C) array, got '
                          f'{getattr(image, "shape", type(image).__name__)}')
+    if calibration.has_intrinsics:
+        map1, map2 = calibration.remap_maps((image.shape[1], image.shape[0]))
+        return cv2.remap(image, map1, map2, interpolation, borderMode=cv2.BORDER_CONSTANT,
+                         borderValue=0)
     homography = calibration.homography_for((image.shape[1], image.shape[0]))
     return cv2.warpPerspective(image, homography, calibration.birdseye_size, flags=interpolation,
                                borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+
+def distort_points(ideal_uv, camera_matrix, distortion):
+    """Ideal pinhole pixels (through K) -> pixels of the lens, shape (N, 2).
+
+    Points beyond the radius where the radial polynomial stops growing (a strong barrel lens
+    folds the far field back into the image there) come back as NaN.
+
+    Parameters
+    ----------
+    ideal_uv : array_like, shape (N, 2)
+    camera_matrix : array_like, shape (3, 3)
+    distortion : array_like, shape (4,), (5,) or (8,)
+        OpenCV ``distCoeffs``.
+    """
+    uv = np.asarray(ideal_uv, dtype=np.float64).reshape(-1, 2)
+    k = np.asarray(camera_matrix, dtype=np.float64)
+    d = np.asarray(distortion, dtype=np.float64).ravel()
+    finite = np.all(np.isfinite(uv), axis=1)
+    out = np.full_like(uv, np.nan)
+    if not finite.any():
+        return out
+    normalised = (np.linalg.inv(k) @ np.column_stack([uv[finite], np.ones(finite.sum())]).T).T
+    projected, _ = cv2.projectPoints(normalised.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), k, d)
+    out[finite] = projected.reshape(-1, 2)
+    r2 = normalised[:, 0] ** 2 + normalised[:, 1] ** 2
+    radial = np.zeros(5)
+    radial[:min(d.size, 5)] = d[:5]
+    limit = monotonic_radius_sq(radial)
+    fold = np.zeros(len(uv), dtype=bool)
+    fold[np.flatnonzero(finite)[r2 > limit]] = True
+    out[fold] = np.nan
+    return out
+

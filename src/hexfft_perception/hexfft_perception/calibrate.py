@@ -8,8 +8,26 @@ robot, its centre ``--board-x`` metres ahead of ``base_footprint`` (0.33 m by de
     python -m hexfft_perception.calibrate --image board.png --pattern 4x8 --square 0.03 \\
         --out calibration.yaml
 
-Exit status 0 on success, 2 when the board is not found, the re-projection error is above the
-bound, or an argument is wrong; nothing is written then.
+With a real lens, first calibrate the intrinsics from a dozen views of a hand-held board
+(whole board in view, tilted various ways, in every part of the image, corners included)::
+
+    python -m hexfft_perception.calibrate --intrinsics view*.png --pattern 9x6 --square 0.02 \
+        --out camera_info.yaml
+
+which writes the ROS camera_info YAML (the file ``camera_calibration`` writes and
+``camera_info_manager`` reads; one from ``ros2 run camera_calibration cameracalibrator`` works
+the same), naming the views whose board was not found. Then fit the ground homography on
+undistorted corners::
+
+    python -m hexfft_perception.calibrate --image board.png --camera-info camera_info.yaml \
+        --pattern 4x8 --square 0.03 --out calibration.yaml
+
+The calibration file then carries K and the distortion, and ``estimate`` and
+``perception_node`` undistort and warp every frame in one remap.
+
+Exit status 0 on success, 2 when the board is not found (in fewer than ``--min-views`` views
+for ``--intrinsics``), the re-projection error is above the bound, or an argument is wrong;
+nothing is written then.
 
 ``--focal-table FILE.csv`` fits a pinhole focal length from rows of (pixel length, distance,
 real length), as in the paper's Table 1 (Eqs. 9-10); alone it prints the fit, with images it
@@ -25,7 +43,15 @@ import sys
 import cv2
 
 from .birdseye import DEFAULT_REGION, BirdseyeRegion, CalibrationError
-from .calibration import BoardPlacement, calibrate_birdseye, fit_focal_length, read_focal_table
+from .calibration import (
+    MIN_INTRINSIC_VIEWS,
+    BoardPlacement,
+    calibrate_birdseye,
+    calibrate_intrinsics,
+    fit_focal_length,
+    read_focal_table,
+)
+from .camera_info import CameraInfoError, read_camera_info, write_camera_info
 
 
 def _pattern(text):
@@ -47,6 +73,19 @@ def build_parser():
                     'images, and/or fit a focal length from a table (Eqs. 9-10).')
     parser.add_argument('--image', action='append', default=[], metavar='IMG',
                         help='chessboard photograph (repeat for several shots of one placement)')
+    parser.add_argument('--intrinsics', nargs='+', metavar='IMG',
+                        help='views of a hand-held board: calibrate K and the lens distortion '
+                             'and write camera_info YAML to --out')
+    parser.add_argument('--camera-info', metavar='FILE.yaml',
+                        help='camera_info YAML (from --intrinsics or camera_calibration): fit '
+                             'the ground homography on undistorted corners')
+    parser.add_argument('--min-views', type=int, default=MIN_INTRINSIC_VIEWS, metavar='N',
+                        help='views with a found board needed by --intrinsics (default '
+                             '%(default)s)')
+    parser.add_argument('--k-coefficients', type=int, choices=(2, 3), default=2,
+                        help='radial coefficients --intrinsics fits (2: k3 = 0, default)')
+    parser.add_argument('--camera-name', default='camera',
+                        help='camera_name written by --intrinsics (default %(default)s)')
     parser.add_argument('--pattern', type=_pattern, metavar='COLSxROWS',
                         help='inner corners across x along the walking direction, e.g. 4x8')
     parser.add_argument('--square', type=float, metavar='METRES', help='square side (m)')
@@ -72,9 +111,61 @@ def build_parser():
     return parser
 
 
+def _intrinsics(args):
+    missing = [name for name, value in (('--pattern', args.pattern), ('--square', args.square),
+                                        ('--out', args.out)) if value is None]
+    if missing:
+        print(f'error: --intrinsics needs {", ".join(missing)}', file=sys.stderr)
+        return 2
+    if args.image or args.camera_info:
+        print('error: --intrinsics writes a camera_info; run the ground calibration (--image '
+              '--camera-info) as a second command', file=sys.stderr)
+        return 2
+    images, names = [], []
+    for path in args.intrinsics:
+        image = cv2.imread(path, cv2.IMREAD_COLOR)
+        if image is None:
+            print(f'warning: {path}: cannot read the image; skipped', file=sys.stderr)
+            continue
+        images.append(image)
+        names.append(path)
+    try:
+        fit = calibrate_intrinsics(images, args.pattern[0], args.pattern[1], args.square,
+                                   image_names=names, min_views=args.min_views,
+                                   k_coefficients=args.k_coefficients,
+                                   camera_name=args.camera_name)
+    except (CalibrationError, ValueError) as exc:
+        print(f'error: intrinsics failed: {exc}; nothing written to {args.out}',
+              file=sys.stderr)
+        return 2
+    for name, reason in fit.skipped:
+        print(f'warning: {name}: {reason}; skipped', file=sys.stderr)
+    try:
+        write_camera_info(args.out, fit.camera_info)
+    except OSError as exc:
+        print(f'error: cannot write {args.out}: {exc}', file=sys.stderr)
+        return 2
+    info = fit.camera_info
+    k = info.camera_matrix
+    print(json.dumps({
+        'out': args.out, 'image_size': [info.width, info.height],
+        'views_used': len(fit.used), 'views_skipped': [name for name, _ in fit.skipped],
+        'rms_px': round(fit.rms_px, 4),
+        'worst_view': {'image': fit.used[int(max(range(len(fit.used)),
+                                                 key=lambda i: fit.per_view_rms_px[i]))],
+                       'rms_px': round(max(fit.per_view_rms_px), 4)},
+        'fx': round(float(k[0, 0]), 3), 'fy': round(float(k[1, 1]), 3),
+        'cx': round(float(k[0, 2]), 3), 'cy': round(float(k[1, 2]), 3),
+        'distortion_model': info.distortion_model,
+        'distortion_coefficients': [round(float(c), 6) for c in info.distortion]}))
+    return 0
+
+
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.intrinsics:
+        return _intrinsics(args)
     focal = None
     if args.focal_table:
         try:
@@ -89,8 +180,8 @@ def main(argv=None):
             return 0
     if not args.image:
         parser.print_usage(sys.stderr)
-        print('error: give --image (and --pattern, --square, --out), or --focal-table',
-              file=sys.stderr)
+        print('error: give --intrinsics or --image (and --pattern, --square, --out), or '
+              '--focal-table', file=sys.stderr)
         return 2
     missing = [name for name, value in (('--pattern', args.pattern), ('--square', args.square),
                                         ('--out', args.out)) if value is None]
@@ -105,6 +196,13 @@ def main(argv=None):
     except ValueError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2
+    camera = None
+    if args.camera_info:
+        try:
+            camera = read_camera_info(args.camera_info)
+        except CameraInfoError as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            return 2
     images = []
     for path in args.image:
         image = cv2.imread(path, cv2.IMREAD_COLOR)
@@ -114,7 +212,7 @@ def main(argv=None):
         images.append(image)
     try:
         calibration = calibrate_birdseye(images, board, region, args.max_reprojection_error,
-                                         image_names=args.image)
+                                         image_names=args.image, camera=camera)
     except (CalibrationError, ValueError) as exc:
         print(f'error: calibration failed: {exc}', file=sys.stderr)
         print(f'nothing written to {args.out}', file=sys.stderr)
@@ -133,7 +231,8 @@ def main(argv=None):
                'birdseye_size': [w, h], 'scale_px_per_m': calibration.scale,
                'reprojection_rms_px': round(calibration.reprojection_rms_px, 4),
                'reprojection_max_px': round(calibration.reprojection_max_px, 4),
-               'region_fully_in_view': calibration.provenance['region_fully_in_view']}
+               'region_fully_in_view': calibration.provenance['region_fully_in_view'],
+               'undistorted': calibration.has_intrinsics}
     print(json.dumps(summary))
     if not calibration.provenance['region_fully_in_view']:
         print("warning: part of the bird's-eye region lies outside the camera view; it will be "

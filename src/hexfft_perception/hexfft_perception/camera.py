@@ -22,6 +22,8 @@ import numpy as np
 import yaml
 
 __all__ = [
+    'DEFAULT_CAMERA',
+    'DEFAULT_DISTORTION',
     'DEFAULT_INTRINSICS',
     'DEFAULT_MOUNT',
     'CameraIntrinsics',
@@ -30,6 +32,7 @@ __all__ = [
     'default_camera_config_path',
     'ground_to_pixel_homography',
     'load_camera_config',
+    'monotonic_radius_sq',
     'pixel_to_ground_homography',
     'project_ground_points',
 ]
@@ -44,10 +47,12 @@ def _finite_positive(name, value):
 
 @dataclasses.dataclass(frozen=True)
 class CameraIntrinsics:
-    """Intrinsics of an undistorted pinhole camera.
+    """Intrinsics of a pinhole camera with an optional plumb_bob lens distortion.
 
     Pixel centres sit at integer coordinates (OpenCV convention): the image spans
-    u in [-0.5, width - 0.5], v in [-0.5, height - 0.5].
+    u in [-0.5, width - 0.5], v in [-0.5, height - 0.5]. A lens maps the ideal normalised image
+    point ``(x, y)`` to ``x (1 + k1 r^2 + k2 r^4 + k3 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2)`` (and
+    likewise for y), OpenCV's and ROS's ``plumb_bob`` model, before K.
 
     Attributes
     ----------
@@ -57,6 +62,8 @@ class CameraIntrinsics:
         Focal lengths in pixels.
     cx, cy : float
         Principal point in pixels.
+    distortion : tuple of 5 float
+        ``(k1, k2, p1, p2, k3)``; all zero (the default) for an ideal pinhole.
     """
 
     width: int
@@ -65,6 +72,7 @@ class CameraIntrinsics:
     fy: float
     cx: float
     cy: float
+    distortion: tuple = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self):
         for name in ('width', 'height'):
@@ -79,6 +87,25 @@ class CameraIntrinsics:
             if not math.isfinite(value):
                 raise ValueError(f'{name} must be finite, got {value!r}')
             object.__setattr__(self, name, value)
+        coeffs = tuple(float(c) for c in np.ravel(self.distortion))
+        if len(coeffs) != 5 or not all(math.isfinite(c) for c in coeffs):
+            raise ValueError(f'distortion must be 5 finite numbers (k1, k2, p1, p2, k3), got '
+                             f'{self.distortion!r}')
+        object.__setattr__(self, 'distortion', coeffs)
+
+    @property
+    def distorted(self):
+        """Whether the lens has any distortion."""
+        return any(self.distortion)
+
+    @property
+    def distortion_coefficients(self):
+        """``(k1, k2, p1, p2, k3)`` as a float64 array of shape (5,), OpenCV's ``distCoeffs``."""
+        return np.array(self.distortion, dtype=np.float64)
+
+    def with_distortion(self, k1=0.0, k2=0.0, p1=0.0, p2=0.0, k3=0.0):
+        """The same K with another lens."""
+        return dataclasses.replace(self, distortion=(k1, k2, p1, p2, k3))
 
     @classmethod
     def centred(cls, width=640, height=480, focal_px=685.0):
@@ -107,7 +134,56 @@ class CameraIntrinsics:
         """Intrinsics of the same camera after resizing its images to ``width`` x ``height``."""
         sx, sy = width / self.width, height / self.height
         return CameraIntrinsics(width, height, self.fx * sx, self.fy * sy,
-                                (self.cx + 0.5) * sx - 0.5, (self.cy + 0.5) * sy - 0.5)
+                                (self.cx + 0.5) * sx - 0.5, (self.cy + 0.5) * sy - 0.5,
+                                self.distortion)
+
+    def distort_pixels(self, ideal_uv):
+        """Ideal pinhole pixels (through K, no lens) -> pixels of this lens, shape (N, 2).
+
+        Points beyond the radius where the distortion polynomial stops growing (a strong
+        barrel lens folds the far field back into the image there) come back as NaN.
+        """
+        uv = np.asarray(ideal_uv, dtype=np.float64).reshape(-1, 2)
+        if not self.distorted:
+            return uv.copy()
+        x = (uv[:, 0] - self.cx) / self.fx
+        y = (uv[:, 1] - self.cy) / self.fy
+        k1, k2, p1, p2, k3 = self.distortion
+        r2 = x * x + y * y
+        radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+        yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+        out = np.column_stack([xd * self.fx + self.cx, yd * self.fy + self.cy])
+        out[r2 > monotonic_radius_sq(self.distortion)] = np.nan
+        return out
+
+    def undistort_pixels(self, uv):
+        """Pixels of this lens -> ideal pinhole pixels through the same K, shape (N, 2)."""
+        uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+        if not self.distorted:
+            return uv.copy()
+        import cv2
+
+        k = self.matrix
+        criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-10)
+        return cv2.undistortPoints(uv.reshape(-1, 1, 2), k, self.distortion_coefficients,
+                                   P=k, criteria=criteria).reshape(-1, 2)
+
+
+def monotonic_radius_sq(distortion):
+    """Largest squared normalised radius up to which ``r (1 + k1 r^2 + k2 r^4 + k3 r^6)``
+    still grows (inf when it always does): beyond it a lens model means nothing.
+
+    Parameters
+    ----------
+    distortion : sequence of float
+        ``(k1, k2, p1, p2, k3)``.
+    """
+    k1, k2, _p1, _p2, k3 = (float(c) for c in distortion)
+    # d/dr of r (1 + k1 r^2 + k2 r^4 + k3 r^6) = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3, s = r^2.
+    roots = np.roots([7 * k3, 5 * k2, 3 * k1, 1.0]) if (k1 or k2 or k3) else []
+    real = [r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and r.real > 0]
+    return min(real) if real else math.inf
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,7 +228,15 @@ class CameraMount:
 
 
 DEFAULT_INTRINSICS = CameraIntrinsics.centred(640, 480, 685.0)
-"""640x480, f = 685 px (paper, Table 1), principal point at the centre."""
+"""640x480, f = 685 px (paper, Table 1), principal point at the centre, an ideal pinhole (the
+perception tests' camera)."""
+
+DEFAULT_DISTORTION = (-0.2, 0.05, 0.0, 0.0, 0.0)
+"""The lens of ``config/camera.yaml``: a plausible wide-angle barrel lens (k1, k2, p1, p2, k3)."""
+
+DEFAULT_CAMERA = dataclasses.replace(DEFAULT_INTRINSICS, distortion=DEFAULT_DISTORTION)
+"""``config/camera.yaml``'s camera: :data:`DEFAULT_INTRINSICS` through :data:`DEFAULT_DISTORTION`
+(the fake robot's camera)."""
 
 DEFAULT_MOUNT = CameraMount(x=0.05, y=0.0, z=0.14, pitch=math.radians(33.0))
 """Photograph posture: 5 cm ahead of the body centre, 14 cm above the ground, 33 deg down."""
@@ -254,7 +338,8 @@ def project_ground_points(intrinsics, T_ref_camera, points_xy):
     Returns
     -------
     pixels : numpy.ndarray, shape (N, 2)
-        ``(u, v)`` in pixels.
+        ``(u, v)`` in pixels, through the lens distortion if any (NaN beyond the radius the
+        lens model holds to).
     in_front : numpy.ndarray of bool, shape (N,)
         Whether each point lies in front of the camera (positive depth).
     """
@@ -268,6 +353,9 @@ def project_ground_points(intrinsics, T_ref_camera, points_xy):
     with np.errstate(divide='ignore', invalid='ignore'):
         uv = (cam[:, :2] / depth[:, None]) * [intrinsics.fx, intrinsics.fy] + [
             intrinsics.cx, intrinsics.cy]
+    if intrinsics.distorted:
+        with np.errstate(invalid='ignore'):
+            uv = intrinsics.distort_pixels(uv)
     return uv, depth > 0
 
 
@@ -282,10 +370,12 @@ def load_camera_config(path=None):
     Parameters
     ----------
     path : str or pathlib.Path, optional
-        YAML file with ``camera: {width, height, fx, fy, cx, cy}`` and
-        ``photograph_mount: {x, y, z, pitch_deg, yaw_deg, roll_deg}``. When omitted, the
-        workspace's ``config/camera.yaml`` is read if it exists, else the built-in defaults
-        (which equal that file) are returned.
+        YAML file with ``camera: {width, height, fx, fy, cx, cy}`` (optionally
+        ``distortion_model: plumb_bob`` and ``distortion: [k1, k2, p1, p2, k3]``; none means
+        an ideal pinhole) and ``photograph_mount: {x, y, z, pitch_deg, yaw_deg, roll_deg}``.
+        When omitted, the workspace's ``config/camera.yaml`` is read if it exists, else the
+        built-in defaults (:data:`DEFAULT_CAMERA`, :data:`DEFAULT_MOUNT`, which equal that
+        file) are returned.
 
     Returns
     -------
@@ -302,15 +392,20 @@ def load_camera_config(path=None):
     if path is None:
         path = default_camera_config_path()
         if not path.exists():
-            return DEFAULT_INTRINSICS, DEFAULT_MOUNT
+            return DEFAULT_CAMERA, DEFAULT_MOUNT
     path = Path(path)
     with path.open() as handle:
         data = yaml.safe_load(handle) or {}
     try:
         cam = data['camera']
         mount = data['photograph_mount']
+        model = cam.get('distortion_model', 'plumb_bob')
+        if model != 'plumb_bob':
+            raise ValueError(f"{path}: camera.distortion_model must be 'plumb_bob', got "
+                             f'{model!r}')
         intrinsics = CameraIntrinsics(cam['width'], cam['height'], cam['fx'], cam['fy'],
-                                      cam['cx'], cam['cy'])
+                                      cam['cx'], cam['cy'],
+                                      tuple(cam.get('distortion') or (0.0,) * 5))
         camera_mount = CameraMount(
             x=mount['x'], y=mount['y'], z=mount['z'], pitch=math.radians(mount['pitch_deg']),
             yaw=math.radians(mount.get('yaw_deg', 0.0)),

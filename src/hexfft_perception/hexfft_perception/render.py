@@ -1,4 +1,4 @@
-"""Pinhole renderer of a flat ground with holes, a chessboard and distractor objects.
+"""Renderer of a flat ground with holes, a chessboard and distractor objects, through a lens.
 
 Used by the tests, the benchmark, calibration in the loop and the fake robot's camera.
 
@@ -9,7 +9,12 @@ axis-aligned box spanned by the four corner hits; coverage of bars, bands and ch
 such a box is computed in closed form (separable integrals), so edges are anti-aliased and their
 50 % crossings sit at the true sub-pixel positions. For the default camera (no yaw or roll) the
 box is exact along the walking direction. Discs and rotated boxes use a signed-distance ramp of
-one footprint width.
+one footprint width. A camera with lens distortion (``CameraIntrinsics.distortion``, plumb_bob)
+casts each pixel corner along the ray of its undistorted position, so the image is the one that
+lens takes.
+
+A hand-held board is rendered the same way: the reference frame is the board's own (its plane
+z = 0, the camera on its front side at z > 0).
 
 Example
 -------
@@ -24,6 +29,7 @@ Example
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import cv2
@@ -415,9 +421,13 @@ def ground_footprints(intrinsics, T_ref_camera):
         raise ValueError(f'intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}')
     g = pixel_to_ground_homography(intrinsics, T_ref_camera)
     scale = np.abs(g).max()
-    separable = abs(g[0, 0]) <= 1e-12 * scale and abs(g[2, 0]) <= 1e-12 * scale
+    separable = (abs(g[0, 0]) <= 1e-12 * scale and abs(g[2, 0]) <= 1e-12 * scale
+                 and not intrinsics.distorted)
     u = np.arange(intrinsics.width + 1, dtype=np.float64) - 0.5
     v = np.arange(intrinsics.height + 1, dtype=np.float64)[:, None] - 0.5
+    if intrinsics.distorted:
+        # A lens bends each corner ray: cast the ideal pinhole ray of its undistorted position.
+        u, v = _undistorted_corner_grid(intrinsics)
     w = g[2, 1] * v + g[2, 2] if separable else g[2, 0] * u + g[2, 1] * v + g[2, 2]
     # Rays towards the ground have w < 0 (dz < 0); the others never reach it.
     miss = w > -1e-9
@@ -444,17 +454,43 @@ def ground_footprints(intrinsics, T_ref_camera):
     return x0, x1, y0, y1, misses
 
 
+@functools.lru_cache(maxsize=4)
+def _undistorted_corner_grid(intrinsics):
+    """Ideal pinhole positions (u, v), each (height + 1, width + 1), of the pixel corners of a
+    lens (the costly part of a distorted render, the same for every pose: kept)."""
+    u = np.arange(intrinsics.width + 1, dtype=np.float64) - 0.5
+    v = np.arange(intrinsics.height + 1, dtype=np.float64) - 0.5
+    grid_u, grid_v = np.meshgrid(u, v)
+    ideal = intrinsics.undistort_pixels(np.column_stack([grid_u.ravel(), grid_v.ravel()]))
+    ideal_u = ideal[:, 0].reshape(grid_u.shape)
+    ideal_v = ideal[:, 1].reshape(grid_u.shape)
+    ideal_u.setflags(write=False)
+    ideal_v.setflags(write=False)
+    return ideal_u, ideal_v
+
+
 def _pixel_window(intrinsics, T_ref_camera, bounds, margin_px=2):
     """Row and column slices that contain a ground rectangle's image, or the whole image."""
     full = (slice(0, intrinsics.height), slice(0, intrinsics.width))
     if bounds is None:
         return full
     x_lo, x_hi, y_lo, y_hi = bounds
-    corners = np.array([[x_lo, y_lo], [x_lo, y_hi], [x_hi, y_lo], [x_hi, y_hi]])
+    if intrinsics.distorted:
+        # A lens bends the rectangle's edges: bound it by points along them.
+        t = np.linspace(0.0, 1.0, 33)
+        xs, ys = x_lo + t * (x_hi - x_lo), y_lo + t * (y_hi - y_lo)
+        corners = np.concatenate([np.column_stack([xs, np.full_like(xs, y_lo)]),
+                                  np.column_stack([xs, np.full_like(xs, y_hi)]),
+                                  np.column_stack([np.full_like(ys, x_lo), ys]),
+                                  np.column_stack([np.full_like(ys, x_hi), ys])])
+        margin_px += 1
+    else:
+        corners = np.array([[x_lo, y_lo], [x_lo, y_hi], [x_hi, y_lo], [x_hi, y_hi]])
     uv, in_front = project_ground_points(intrinsics, T_ref_camera, corners)
     if not in_front.all() or not np.all(np.isfinite(uv)):
         return full
-    # A ground rectangle maps to a convex quadrilateral; its corners bound it.
+    # A ground rectangle maps to a convex quadrilateral; its corners bound it (with a lens,
+    # the points along its edges do).
     c0 = int(np.clip(np.floor(uv[:, 0].min()) - margin_px, 0, intrinsics.width))
     c1 = int(np.clip(np.ceil(uv[:, 0].max()) + margin_px + 1, 0, intrinsics.width))
     r0 = int(np.clip(np.floor(uv[:, 1].min()) - margin_px, 0, intrinsics.height))
