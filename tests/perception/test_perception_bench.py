@@ -11,3 +11,12 @@ def test_bench_size_reports_stages_and_the_paper_baseline():
     # Same frames: the paper's bin argmax is far off, ours is sub-millimetre.
     assert report['error_mm_ours']['max'] < 1.0
     assert report['error_mm_paper']['median'] > 5 * report['error_mm_ours']['median']
+
+
+def test_bench_lens_times_the_remap_against_the_perspective_warp_on_the_same_frames():
+    report = bench.bench_lens(640, 480, n_frames=4, n_scenes=3)
+    p50, p95 = report['remap_ms']
+    assert 0 < p50 <= p95 and report['warp_perspective_ms'][0] > 0
+    assert report['time_ratio_remap_to_warp_perspective_p50'] > 0
+    assert abs(report['intrinsics_fit']['k1'] - report['lens'][0]) < 0.05
+    assert report['error_mm_through_lens']['max'] < 1.0

@@ -156,8 +156,8 @@ def numpy_to_image(image, encoding, stamp=None, frame_id='', buffer=None):
     return msg
 
 
-def camera_info(width, height, fx, fy, cx, cy, stamp=None, frame_id=''):
-    """CameraInfo of an undistorted pinhole camera.
+def camera_info(width, height, fx, fy, cx, cy, stamp=None, frame_id='', distortion=None):
+    """CameraInfo of a pinhole camera with a plumb_bob lens.
 
     Parameters
     ----------
@@ -168,10 +168,13 @@ def camera_info(width, height, fx, fy, cx, cy, stamp=None, frame_id=''):
     cx, cy : float
         Principal point in pixels.
 
+    distortion : sequence of 5 float, optional
+        ``(k1, k2, p1, p2, k3)``; zero (an ideal pinhole) by default.
+
     Returns
     -------
     sensor_msgs.msg.CameraInfo
-        ``plumb_bob`` model with zero distortion, identity rectification.
+        ``plumb_bob`` model, identity rectification, P = [K | 0].
     """
     if width <= 0 or height <= 0 or fx <= 0 or fy <= 0:
         raise ValueError(f'camera_info needs positive size and focal lengths, got '
@@ -182,7 +185,10 @@ def camera_info(width, height, fx, fy, cx, cy, stamp=None, frame_id=''):
     msg.header.frame_id = frame_id
     msg.width, msg.height = int(width), int(height)
     msg.distortion_model = 'plumb_bob'
-    msg.d = [0.0] * 5
+    d = [0.0] * 5 if distortion is None else [float(c) for c in distortion]
+    if len(d) != 5 or not all(np.isfinite(d)):
+        raise ValueError(f'camera_info distortion must be 5 finite numbers, got {distortion!r}')
+    msg.d = d
     msg.k = [float(fx), 0.0, float(cx), 0.0, float(fy), float(cy), 0.0, 0.0, 1.0]
     msg.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     msg.p = [float(fx), 0.0, float(cx), 0.0, 0.0, float(fy), float(cy), 0.0, 0.0, 0.0, 1.0, 0.0]

@@ -6,6 +6,9 @@ Prints, for 640x480 and 1280x720 frames (each calibrated in the loop at its own 
 - the paper's approach measured in the same run on the same frames (full bird's-eye mask,
   2-D FFT, central column, largest non-DC bin) and the time ratio ours / paper;
 - the period error (mm) of both;
+- through a lens (:data:`hexfft_perception.camera.DEFAULT_DISTORTION`, calibrated in the loop
+  in both steps): p50 / p95 ms of the undistorting remap and of ``cv2.warpPerspective`` on the
+  same frames, their ratio, and the period error through the lens;
 - with ``--node``: image received -> ``hole_period`` published latency of perception_node
   at 640x480 through rclpy on loopback, and the interval of a 100 Hz timer in the same process
   while frames stream in.
@@ -97,6 +100,69 @@ def bench_size(width, height, n_frames, n_scenes=8):
     }
 
 
+def bench_lens(width, height, n_frames, n_scenes=8):
+    """The undistorting remap against today's ``cv2.warpPerspective``, in the same run.
+
+    The camera has :data:`hexfft_perception.camera.DEFAULT_DISTORTION`; it is calibrated in the
+    loop in both steps (14 hand-held views, then the ground board through the camera_info).
+    Both warps run on the same distorted frames, interleaved; the pinhole calibration (no
+    intrinsics) is what an older calibration file does with them.
+    """
+    from .calibration import calibrate_intrinsics
+    from .camera import DEFAULT_DISTORTION
+
+    lens = CameraIntrinsics.centred(width, height).with_distortion(*DEFAULT_DISTORTION)
+    board = scenes.INTRINSICS_BOARD
+    fit = calibrate_intrinsics(scenes.handheld_board_views(lens, 14, seed=1), board.cols,
+                               board.rows, board.square)
+    undistorting = scenes.calibrate_in_the_loop(intrinsics=lens, camera=fit.camera_info)
+    pinhole = scenes.calibrate_in_the_loop(intrinsics=CameraIntrinsics.centred(width, height))
+    frames, truths = [], []
+    for seed in range(n_scenes):
+        rng = np.random.default_rng(700 + seed)
+        hole_scene = scenes.random_hole_scene(rng)
+        frames.append(render.render(lens, DEFAULT_MOUNT.pose(), hole_scene.scene,
+                                    scenes.HARD_EFFECTS, rng=rng))
+        truths.append(hole_scene.field.period)
+    for frame in frames:  # warm-up: the remap tables are made on the first frame
+        warp_to_birdseye(frame, undistorting)
+        warp_to_birdseye(frame, pinhole)
+    remap_ms, perspective_ms = [], []
+    for i in range(n_frames):
+        frame = frames[i % n_scenes]
+        t0 = time.perf_counter()
+        warp_to_birdseye(frame, undistorting)
+        t1 = time.perf_counter()
+        warp_to_birdseye(frame, pinhole)
+        t2 = time.perf_counter()
+        remap_ms.append((t1 - t0) * 1e3)
+        perspective_ms.append((t2 - t1) * 1e3)
+    pipeline, old_pipeline = HolePipeline(undistorting), HolePipeline(pinhole)
+    totals, old_totals = [], []
+    for i in range(n_frames):
+        frame = frames[i % n_scenes]
+        totals.append(pipeline.process(frame).timings_ms['total'])
+        old_totals.append(old_pipeline.process(frame).timings_ms['total'])
+    errors = [abs(pipeline.process(f).period_m - t) * 1e3 for f, t in zip(frames, truths,
+                                                                           strict=True)]
+    k = fit.camera_info.camera_matrix
+    return {
+        'size': f'{width}x{height}',
+        'lens': list(DEFAULT_DISTORTION),
+        'intrinsics_fit': {'fx': float(k[0, 0]), 'k1': float(fit.camera_info.distortion[0]),
+                           'rms_px': fit.rms_px},
+        'remap_ms': _percentiles(remap_ms),
+        'warp_perspective_ms': _percentiles(perspective_ms),
+        'time_ratio_remap_to_warp_perspective_p50': _percentiles(remap_ms)[0]
+        / _percentiles(perspective_ms)[0],
+        'frame_total_ms': {'undistorting': _percentiles(totals),
+                           'pinhole_calibration': _percentiles(old_totals)},
+        'time_ratio_frame_total_p50': _percentiles(totals)[0] / _percentiles(old_totals)[0],
+        'error_mm_through_lens': {'median': float(np.median(errors)),
+                                  'max': float(np.max(errors))},
+    }
+
+
 def bench_node(n_frames=60, rate_hz=20.0):
     """perception_node latency (image published -> hole_period received) and timer jitter."""
     import tempfile
@@ -177,7 +243,8 @@ def main(argv=None):
     parser.add_argument('--json', action='store_true', help='print one JSON object')
     args = parser.parse_args(argv)
     cv2.setNumThreads(1)  # one core per stage, as inside a busy robot process
-    report = {'sizes': [bench_size(640, 480, args.frames), bench_size(1280, 720, args.frames)]}
+    report = {'sizes': [bench_size(640, 480, args.frames), bench_size(1280, 720, args.frames)],
+              'lens': [bench_lens(640, 480, args.frames), bench_lens(1280, 720, args.frames)]}
     if args.node:
         report['node'] = bench_node()
     if args.json:
@@ -193,6 +260,23 @@ def main(argv=None):
         ours, paper = entry['error_mm_ours'], entry['error_mm_paper']
         print(f"  period error: ours median {ours['median']:.3f} mm max {ours['max']:.3f} mm;"
               f" paper median {paper['median']:.2f} mm max {paper['max']:.2f} mm")
+    for entry in report['lens']:
+        print(f"== {entry['size']} through a lens {entry['lens']} ({args.frames} frames)")
+        fit = entry['intrinsics_fit']
+        print(f"  intrinsics in the loop: fx {fit['fx']:.2f} px, k1 {fit['k1']:.4f}, rms "
+              f"{fit['rms_px']:.3f} px")
+        for name in ('remap_ms', 'warp_perspective_ms'):
+            p50, p95 = entry[name]
+            print(f'  {name[:-3]:16s} p50 {p50:6.3f} ms   p95 {p95:6.3f} ms')
+        print(f"  time undistorting remap / warpPerspective (p50): "
+              f"{entry['time_ratio_remap_to_warp_perspective_p50']:.2f}")
+        new, old = (entry['frame_total_ms'][k][0] for k in ('undistorting',
+                                                             'pinhole_calibration'))
+        print(f'  whole frame p50: {new:.3f} ms undistorting, {old:.3f} ms with a pinhole '
+              f"calibration; ratio {entry['time_ratio_frame_total_p50']:.2f}")
+        err = entry['error_mm_through_lens']
+        print(f"  period error through the lens: median {err['median']:.3f} mm max "
+              f"{err['max']:.3f} mm")
     if 'node' in report:
         node = report['node']
         lat, tick = node['latency_ms'], node['timer_100hz_interval_ms']

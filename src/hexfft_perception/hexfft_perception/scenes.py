@@ -115,12 +115,14 @@ def handheld_board_views(intrinsics, count=14, seed=0, board=INTRINSICS_BOARD,
     views = []
     for i in range(count):
         fu, fv = spots[i % len(spots)]
-        for _attempt in range(200):
+        for attempt in range(300):
             u = (fu + rng.uniform(-0.08, 0.08)) * w
             v = (fv + rng.uniform(-0.08, 0.08)) * h
             ray = np.array([(u - intrinsics.cx) / intrinsics.fx,
                             (v - intrinsics.cy) / intrinsics.fy, 1.0])
-            centre = rng.uniform(*distance_m) * ray / np.linalg.norm(ray)
+            # Farther after each miss: near the image corners the board must be smaller.
+            reach = 1.0 + attempt / 60.0
+            centre = rng.uniform(*distance_m) * reach * ray / np.linalg.norm(ray)
             a, b, c = np.radians(rng.uniform(-tilt_deg, tilt_deg, 2)).tolist() + [
                 float(np.radians(rng.uniform(-20.0, 20.0)))]
             rotation = _rot_x(a) @ _rot_y(b) @ _rot_z(c) @ frontal

@@ -1,16 +1,22 @@
 """Calibration in the loop: the bird's-eye calibration of the fake robot's own camera.
 
-The demo calibrates exactly as a user calibrates a real HEXA: the robot takes its photograph
-posture (driven by the CPG controller, with the same parameters as the CPG node), a chessboard
-lies flat in front of it, the camera takes a picture, and the real calibration code
-(:func:`hexfft_perception.calibration.calibrate_birdseye`) fits the homography from that
-picture. The true camera pose of the simulation is never handed over; the simulated mount
-error (``camera_pitch_error_rad``, ``camera_height_error_m`` of ``config/world.yaml``) is what
-the calibration must absorb.
+The demo calibrates exactly as a user calibrates a real HEXA, in two steps. First the
+intrinsics: a hand-held chessboard is shown to the camera in a dozen poses
+(:func:`hexfft_perception.scenes.handheld_board_views`, rendered through the camera's lens) and
+:func:`hexfft_perception.calibration.calibrate_intrinsics` fits K and the lens distortion (what
+``calibrate --intrinsics`` does). Then the ground: the robot takes its photograph posture
+(driven by the CPG controller, with the same parameters as the CPG node), a chessboard lies flat
+in front of it, the camera takes a picture, and
+:func:`hexfft_perception.calibration.calibrate_birdseye` fits the homography on the undistorted
+corners (``calibrate --camera-info``). The true camera pose and lens of the simulation are never
+handed over; the simulated mount error (``camera_pitch_error_rad``, ``camera_height_error_m`` of
+``config/world.yaml``) and the lens of ``config/camera.yaml`` are what the calibration must
+absorb.
 
 The result is cached under ``config/calibration/`` with a key made from everything that
-decides the camera geometry (camera, HEXA and CPG configuration and the world's camera error),
-so it is recomputed only when one of them changes.
+decides the camera geometry (camera and lens, HEXA and CPG configuration and the world's camera
+error), so it is recomputed only when one of them changes; the camera_info of the first step is
+kept beside it (``fake_robot_<key>_camera_info.yaml``).
 """
 
 import dataclasses
@@ -62,9 +68,17 @@ def controller_config_from_file(cpg_file=None):
     return ControllerConfig(**fields)
 
 
-def _cache_key(world, controller_config, files):
+INTRINSIC_VIEWS = 12
+"""Hand-held board views the in-loop intrinsics calibration takes."""
+
+
+def _cache_key(world, controller_config, files, lens=None):
     world_noise = world.get('noise', {}) if isinstance(world, dict) else {}
     parts = {
+        # The camera's intrinsics and lens (also in the camera file's hash; explicit because
+        # they decide the whole calibration), and the two-step procedure itself.
+        'lens': None if lens is None else [float(c) for c in lens],
+        'steps': f'intrinsics ({INTRINSIC_VIEWS} hand-held views) + ground board',
         'camera_errors': {k: world_noise.get(k) for k in ('camera_pitch_error_rad',
                                                           'camera_height_error_m')},
         "noise": bool(world_noise),
@@ -135,6 +149,7 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
         calibrate_birdseye,
         find_board_corners,
     )
+    from hexfft_perception.camera_info import write_camera_info
 
     log = log or (lambda text: None)
     world_path = pathlib.Path(world_file) if world_file else config_path('world.yaml')
@@ -142,7 +157,13 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     files = {'camera': config_path('camera.yaml'), 'hexa': config_path('hexa.yaml'),
              'world': world_path}
     world = yaml.safe_load(world_path.read_text()) if noise else {}
-    key = _cache_key(world, config, files)
+    from hexfft_perception.camera import load_camera_config
+
+    camera_intrinsics, _ = load_camera_config(files['camera'])
+    key = _cache_key(world, config, files,
+                     lens=(*camera_intrinsics.size, camera_intrinsics.fx, camera_intrinsics.fy,
+                           camera_intrinsics.cx, camera_intrinsics.cy,
+                           *camera_intrinsics.distortion))
     cache = pathlib.Path(cache_dir) if cache_dir else default_cache_dir()
     target = cache / f'fake_robot_{key}.yaml'
     if target.is_file():
@@ -153,6 +174,9 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     controller = GaitController(model, config)
     sim = build_simulation(world_file=world_path, noise=noise, initial_q=controller.ready_q)
     robot = sim.robot
+    camera_info = _calibrate_intrinsics(sim.camera, log)
+    info_target = cache / f'fake_robot_{key}_camera_info.yaml'
+    write_camera_info(info_target, camera_info)
     dt = 1.0 / config.rate_hz
     robot.set_command(controller.tick())
     robot.advance(dt)
@@ -195,18 +219,36 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     # Cover what this camera sees at full width, up to MAX_REGION_X_M: the default region may
     # reach nearer than it sees (the calibrate CLI's message tells a user the same).
     probe = calibrate_birdseye([image], placement, image_names=['fake robot camera'],
-                               require_in_view=False)
-    region = visible_region(lambda r: np.linalg.inv(region_homography(probe, r)),
-                            probe.region, probe.image_size)
+                               require_in_view=False, camera=camera_info)
+    region = visible_region(
+        lambda r: dataclasses.replace(probe, region=r,
+                                      homography=region_homography(probe, r)).birdseye_to_camera,
+        probe.region, probe.image_size)
     if region is None:
         raise CalibrationError("the fake robot's camera sees none of the bird's-eye region")
     calibration = calibrate_birdseye([image], placement, region,
-                                     image_names=['fake robot camera'])
+                                     image_names=['fake robot camera'], camera=camera_info)
     cache.mkdir(parents=True, exist_ok=True)
     calibration.save(target)
-    log(f'calibration: made {target} from a rendered chessboard '
-        f'(re-projection error {calibration.reprojection_rms_px:.3f} px RMS)')
+    log(f'calibration: made {target} from a rendered chessboard on undistorted corners '
+        f'(re-projection error {calibration.reprojection_rms_px:.3f} px RMS), intrinsics '
+        f'{info_target}')
     return target
+
+
+def _calibrate_intrinsics(fake_camera, log):
+    """Step one: K and the lens from rendered views of a hand-held board (camera_info)."""
+    from hexfft_perception import scenes
+    from hexfft_perception.calibration import calibrate_intrinsics
+
+    board = scenes.INTRINSICS_BOARD
+    views = scenes.handheld_board_views(fake_camera.intrinsics, INTRINSIC_VIEWS, seed=0)
+    fit = calibrate_intrinsics(views, board.cols, board.rows, board.square,
+                               camera_name='fake_robot_camera')
+    k, d = fit.camera_info.camera_matrix, fit.camera_info.distortion
+    log(f'calibration: intrinsics from {len(fit.used)} hand-held views, fx {k[0, 0]:.1f} px, '
+        f'k1 {d[0]:.3f}, {fit.rms_px:.3f} px RMS')
+    return fit.camera_info
 
 
 def visible_region(inverse_for, region, image_size):
@@ -216,8 +258,8 @@ def visible_region(inverse_for, region, image_size):
     Parameters
     ----------
     inverse_for : callable
-        ``inverse_for(region)``: the homography (3, 3) from that region's bird's-eye pixels to
-        camera pixels.
+        ``inverse_for(region)``: the map from that region's bird's-eye pixels to camera pixels,
+        a homography (3, 3) or a function of (N, 2) points (through the lens).
     region : hexfft_perception.birdseye.BirdseyeRegion
         Lateral range and scale to keep.
     image_size : tuple of int
@@ -255,11 +297,13 @@ def pose_region(intrinsics, T_footprint_camera, region=None):
     hexfft_perception.birdseye.BirdseyeRegion or None
     """
     from hexfft_perception.birdseye import BirdseyeRegion
-    from hexfft_perception.camera import ground_to_pixel_homography
+    from hexfft_perception.camera import project_ground_points
 
-    ground_to_pixel = ground_to_pixel_homography(intrinsics, T_footprint_camera)
-    return visible_region(lambda r: ground_to_pixel @ np.linalg.inv(_pixel_from_metric(r)),
-                          BirdseyeRegion() if region is None else region,
+    def to_camera(r):  # bird's-eye pixels -> camera pixels, through the lens
+        return lambda uv: project_ground_points(intrinsics, T_footprint_camera,
+                                                r.pixel_to_metric(uv))[0]
+
+    return visible_region(to_camera, BirdseyeRegion() if region is None else region,
                           (intrinsics.width, intrinsics.height))
 
 

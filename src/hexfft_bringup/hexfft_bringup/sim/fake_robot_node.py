@@ -300,7 +300,8 @@ class FakeRobotNode(Node):
         self._image_pub.publish(numpy_to_image(image, self._encoding, stamp=stamp,
                                                frame_id=frames.CAMERA_OPTICAL))
         self._info_pub.publish(camera_info(cam.width, cam.height, cam.fx, cam.fy, cam.cx, cam.cy,
-                                           stamp=stamp, frame_id=frames.CAMERA_OPTICAL))
+                                           stamp=stamp, frame_id=frames.CAMERA_OPTICAL,
+                                           distortion=cam.distortion))
         self.frames_published += 1
 
 
