@@ -23,3 +23,10 @@ perception_node:
     # the CPG's 100 Hz keeps p99 10.0-10.1 ms beside 30 frames a second (in this process's
     # thread: 10.0-11.0 ms); it adds 4-6 ms per frame. false: the pipeline runs in this process.
     pipeline_process: true
+    # Measure only frames taken in the photograph posture the calibration was made in, once it
+    # has settled: at least settle_time_s after the CPG's gait_state reports it and, with joint
+    # feedback, after the first joint_states within posture_tolerance_rad of joint_commands.
+    # Other frames are counted on perception/status, never published. false: every frame.
+    require_photograph_posture: true
+    settle_time_s: 0.07
+    posture_tolerance_rad: 0.01

@@ -33,3 +33,15 @@ def test_cache_in_the_user_cache_when_the_configuration_is_read_only(tmp_path, m
     monkeypatch.delenv('XDG_CACHE_HOME')
     assert calibration_loop.default_cache_dir() == (pathlib.Path.home() / '.cache' / 'hexfft' /
                                                     'calibration')
+
+
+def test_the_cache_key_changes_with_the_lens(tmp_path):
+    camera = tmp_path / 'camera.yaml'
+    camera.write_text('{}\n')
+    files = {'camera': camera}
+    lens = (640, 480, 685.0, 685.0, 319.5, 239.5, -0.2, 0.05, 0.0, 0.0, 0.0)
+    key = calibration_loop._cache_key({}, 'controller', files, lens=lens)
+    assert key == calibration_loop._cache_key({}, 'controller', files, lens=lens)
+    assert key != calibration_loop._cache_key({}, 'controller', files,
+                                              lens=(*lens[:6], -0.25, *lens[7:]))
+    assert key != calibration_loop._cache_key({}, 'controller', files, lens=None)

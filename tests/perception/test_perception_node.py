@@ -37,6 +37,9 @@ def _make_node(ros_context, calibration_file, **params):
 
     from hexfft_perception.perception_node import PerceptionNode
 
+    # These tests feed frames without a CPG: every frame is measured unless a test says
+    # otherwise (the posture gate has its own tests, test_perception_pose_gate.py).
+    params.setdefault('require_photograph_posture', False)
     overrides = [Parameter('calibration_file', value=calibration_file),
                  Parameter('max_rate_hz', value=100.0)]
     overrides += [Parameter(k, value=v) for k, v in params.items()]

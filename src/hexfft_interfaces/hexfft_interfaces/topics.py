@@ -68,6 +68,11 @@ HOLES = TopicSpec(
 PERCEPTION_DEBUG_IMAGE = TopicSpec(
     'perception/debug_image', Image, qos.SENSOR, 'pixels (bgr8)',
     "Cropped bird's-eye view with the detected holes and period drawn; only when subscribed.")
+PERCEPTION_STATUS = TopicSpec(
+    'perception/status', String, qos.LATCHED, 'JSON object',
+    'Perception diagnostics: frames received, processed and published, and frames not '
+    'published with the reason (taken out of the settled photograph posture, no estimate, '
+    'low confidence, errors).')
 STEP_LENGTH = TopicSpec(
     'step_length', Float64, qos.COMMAND, 'm',
     'Requested body advance per gait cycle (= touchdown-to-touchdown foot displacement).')
@@ -120,8 +125,8 @@ CLOCK = TopicSpec(
 
 TOPICS = (
     CAMERA_IMAGE, CAMERA_INFO, HOLE_PERIOD, HOLE_SPACING, HOLE_CONFIDENCE, HOLES,
-    PERCEPTION_DEBUG_IMAGE, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN, GAIT_COMMAND, GAIT_STATE,
-    STEP_COUNT, CPG_STATUS,
+    PERCEPTION_DEBUG_IMAGE, PERCEPTION_STATUS, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN,
+    GAIT_COMMAND, GAIT_STATE, STEP_COUNT, CPG_STATUS,
     JOINT_COMMANDS, JOINT_STATES, FOOTFALLS, BODY_POSE, GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
 )
 """All topics of the contract, in the order of the README table."""

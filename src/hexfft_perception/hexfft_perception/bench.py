@@ -193,7 +193,8 @@ def bench_node(n_frames=60, rate_hz=20.0):
         path = f'{tmp}/calibration.yaml'
         scenes.calibrate_in_the_loop(intrinsics=intrinsics).save(path)
         node = PerceptionNode(context=context, parameter_overrides=[
-            Parameter('calibration_file', value=path), Parameter('max_rate_hz', value=100.0)])
+            Parameter('calibration_file', value=path), Parameter('max_rate_hz', value=100.0),
+            Parameter('require_photograph_posture', value=False)])
         client = Node('perception_bench_client', context=context)
         received = threading.Event()
         pub = create_publisher(client, topics.CAMERA_IMAGE)

@@ -5,6 +5,13 @@ and in this order, ``HOLES`` (stamped with the source image's time), ``HOLE_PERI
 ``HOLE_SPACING`` and ``HOLE_CONFIDENCE``; ``PERCEPTION_DEBUG_IMAGE`` only while someone
 subscribes to it (see :mod:`hexfft_interfaces.topics`).
 
+Only frames whose camera pose is the calibrated one are measured and published: with
+``require_photograph_posture`` (the default) a frame counts when its stamp lies in the CPG's
+photograph posture (``GAIT_STATE``), at least ``settle_time_s`` after it was reported and, once
+``JOINT_STATES`` and ``JOINT_COMMANDS`` are seen, after the first joint measurement within
+``posture_tolerance_rad`` of the command (:mod:`.pose_gate`). Every other frame is counted,
+not processed, and ``PERCEPTION_STATUS`` (JSON) says how many and why.
+
 Threading: the subscription callback only stores the message (microseconds) in its own callback
 group; a worker thread owned by the node takes the newest stored frame, at most
 ``max_rate_hz`` times a second, and runs the pipeline. Frames that arrive meanwhile replace the
@@ -22,12 +29,14 @@ is processed at once; a child that dies is started again (logged) and the frame 
 
 Parameters (validated at start; see ``config/perception.yaml``): ``calibration_file``,
 ``hsv_lower``, ``hsv_upper``, ``min_confidence``, ``max_rate_hz``, ``method``, ``metric``,
-``focal_px``, ``pinhole_distance_m``, ``warn_period_s``, ``pipeline_process``.
+``focal_px``, ``pinhole_distance_m``, ``warn_period_s``, ``pipeline_process``,
+``require_photograph_posture``, ``settle_time_s``, ``posture_tolerance_rad``.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import json
 import math
 import multiprocessing
 import os
@@ -38,20 +47,24 @@ import time
 from concurrent.futures.process import BrokenProcessPool
 
 import cv2
+import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, String
 
 from hexfft_interfaces import topics
 from hexfft_interfaces.holes import holes_to_pose_array
 from hexfft_interfaces.image import image_to_numpy, numpy_to_image
+from hexfft_interfaces.joints import array_from_joint_state
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
+from hexfft_interfaces.stamps import stamp_to_seconds
 
 from .birdseye import CalibrationError, load_calibration
 from .debug_view import annotate_crop
 from .pipeline import PIPELINE_METHODS, HolePipeline, PinholeScale, PipelineConfig
+from .pose_gate import REASONS, GateConfig, PoseGate
 from .segmentation import ORANGE_HSV_LOWER, ORANGE_HSV_UPPER, SegmentationConfig
 
 _TO_BGR = {
@@ -118,11 +131,22 @@ class PerceptionNode(Node):
         self._spacing_pub = create_publisher(self, topics.HOLE_SPACING)
         self._confidence_pub = create_publisher(self, topics.HOLE_CONFIDENCE)
         self._debug_pub = create_publisher(self, topics.PERCEPTION_DEBUG_IMAGE)
+        self._status_pub = create_publisher(self, topics.PERCEPTION_STATUS)
         self._condition = threading.Condition()
         self._latest = None
         self._stopping = False
         self._stats = {'received': 0, 'dropped': 0, 'processed': 0, 'published': 0,
-                       'rejected': 0, 'errors': 0}
+                       'rejected': 0, 'errors': 0, 'not_in_pose': 0}
+        self._not_in_pose = dict.fromkeys(REASONS, 0)
+        self._last_refusal = ''
+        self._joint_command = None
+        self._joints_seen = False
+        self._pose_group = MutuallyExclusiveCallbackGroup()
+        if self._require_pose:
+            for spec, callback in ((topics.GAIT_STATE, self._on_gait_state),
+                                   (topics.JOINT_COMMANDS, self._on_joint_commands),
+                                   (topics.JOINT_STATES, self._on_joint_states)):
+                create_subscription(self, spec, callback, callback_group=self._pose_group)
         self._pool = None
         if self._use_process:
             self._pool = self._start_pool()
@@ -137,7 +161,11 @@ class PerceptionNode(Node):
             f'calibration {self.get_parameter("calibration_file").value}: camera '
             f'{cal.image_size[0]}x{cal.image_size[1]}, bird\'s-eye {cal.birdseye_size[0]}x'
             f'{cal.birdseye_size[1]} px at {cal.scale:g} px/m; at most '
-            f'{1.0 / self._min_interval:g} Hz, min confidence {self._min_confidence:g}')
+            f'{1.0 / self._min_interval:g} Hz, min confidence {self._min_confidence:g}, '
+            + ('lens undistorted in the warp, ' if cal.has_intrinsics else
+               'no intrinsics in the calibration (an ideal pinhole is assumed), ')
+            + ('frames measured only in the settled photograph posture' if self._require_pose
+               else 'every frame measured (require_photograph_posture false)'))
 
     # -- parameters ---------------------------------------------------------------------------
 
@@ -165,11 +193,21 @@ class PerceptionNode(Node):
                                describe('seconds between repeated warnings'))
         self.declare_parameter('pipeline_process', True, describe(
             'run the pipeline in a child process (keeps its Python off this process\'s GIL)'))
+        self.declare_parameter('require_photograph_posture', True, describe(
+            'measure only frames taken in the settled photograph posture (gait_state, '
+            'joint_states): the calibrated camera pose'))
+        self.declare_parameter('settle_time_s', 0.07, describe(
+            'frames stamped less than this after the photograph posture was reported are not '
+            'measured (s)'))
+        self.declare_parameter('posture_tolerance_rad', 0.01, describe(
+            'with joint feedback, frames count from the first joint_states within this of the '
+            'joint_commands in the posture (rad); 0: the settle time alone'))
 
     def _read_parameters(self):
         p = {name: self.get_parameter(name).value for name in (
             'calibration_file', 'hsv_lower', 'hsv_upper', 'min_confidence', 'max_rate_hz',
-            'method', 'metric', 'focal_px', 'pinhole_distance_m', 'warn_period_s')}
+            'method', 'metric', 'focal_px', 'pinhole_distance_m', 'warn_period_s',
+            'require_photograph_posture', 'settle_time_s', 'posture_tolerance_rad')}
 
         def number(name, low=None, high=None, low_open=False):
             value = p[name]
@@ -185,6 +223,13 @@ class PerceptionNode(Node):
             return float(value)
 
         min_confidence = number('min_confidence', 0.0, 1.0)
+        if not isinstance(p['require_photograph_posture'], bool):
+            raise PerceptionConfigError(f'parameter require_photograph_posture must be true or '
+                                        f'false, got {p["require_photograph_posture"]!r}')
+        self._require_pose = p['require_photograph_posture']
+        self._gate = PoseGate(GateConfig(
+            settle_time_s=number('settle_time_s', 0.0, 10.0),
+            posture_tolerance_rad=number('posture_tolerance_rad', 0.0, 1.0)))
         rate = number('max_rate_hz', 0.0, 1000.0, low_open=True)
         warn_period = number('warn_period_s', 0.0, low_open=True)
         if p['method'] not in PIPELINE_METHODS:
@@ -258,11 +303,69 @@ class PerceptionNode(Node):
             self._latest = msg
             self._condition.notify()
 
+    def _now_s(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_gait_state(self, msg):
+        with self._condition:
+            self._gate.on_gait_state(msg.data, self._now_s())
+
+    def _on_joint_commands(self, msg):
+        self._joint_command = msg  # converted only when a measurement is compared with it
+
+    def _on_joint_states(self, msg):
+        command = self._joint_command
+        if command is None:
+            return
+        try:
+            error = float(np.max(np.abs(array_from_joint_state(msg)
+                                        - array_from_joint_state(command))))
+        except ValueError as exc:
+            self.get_logger().warning(f'ignoring joint_states for the posture check: {exc}',
+                                      throttle_duration_sec=self._warn_period)
+            return
+        stamp = stamp_to_seconds(msg.header.stamp) or self._now_s()
+        with self._condition:
+            self._joints_seen = True
+            self._gate.on_posture_error(error, stamp)
+
     def stats(self):
         """Counters: received, dropped (replaced before processing), processed, published,
-        rejected (no holes / low confidence) and errors (bad frames)."""
+        rejected (no holes / low confidence), errors (bad frames) and not_in_pose (frames
+        taken out of the settled photograph posture, not processed)."""
         with self._condition:
             return dict(self._stats)
+
+    def status(self):
+        """The ``PERCEPTION_STATUS`` payload (a dict)."""
+        with self._condition:
+            return {
+                'frames': {k: self._stats[k] for k in ('received', 'dropped', 'processed',
+                                                       'published', 'errors')},
+                'not_published': {'not_in_pose': dict(self._not_in_pose),
+                                  'no_estimate_or_low_confidence': self._stats['rejected'],
+                                  'errors': self._stats['errors']},
+                'last_refusal': self._last_refusal,
+                'require_photograph_posture': self._require_pose,
+                'gait_state': self._gate.state,
+                'joint_feedback': self._joints_seen,
+            }
+
+    def _publish_status(self):
+        self._status_pub.publish(String(data=json.dumps(self.status())))
+
+    def _pose_refusal(self, msg):
+        """Why the frame's camera pose is not the calibrated one ('' when it is)."""
+        if not self._require_pose:
+            return ''
+        with self._condition:
+            reason = self._gate.check(stamp_to_seconds(msg.header.stamp),
+                                      joints_expected=self._joints_seen)
+            if reason:
+                self._stats['not_in_pose'] += 1
+                self._not_in_pose[reason] += 1
+                self._last_refusal = reason
+        return reason
 
     def _work(self):
         next_allowed = 0.0
@@ -275,9 +378,14 @@ class PerceptionNode(Node):
                 if self._stopping:
                     return
                 msg, self._latest = self._latest, None
+            if self._pose_refusal(msg):
+                # Not measured at all: the next frame may be the first one in the posture.
+                self._publish_status()
+                continue
             next_allowed = time.monotonic() + self._min_interval
             try:
                 self._process(msg)
+                self._publish_status()
             except Exception as exc:  # noqa: BLE001 - one bad frame must not stop the node
                 if not rclpy.ok(context=self.context) or self._stopping:
                     return
@@ -315,9 +423,8 @@ class PerceptionNode(Node):
         if result.confidence < self._min_confidence:
             with self._condition:
                 self._stats['rejected'] += 1
-            # Expected for every frame taken out of the photograph posture the bird's-eye view
-            # is calibrated for (while walking): a note, not a warning. The gait manager says
-            # when it waited for an estimate in vain.
+            # A note, not a warning: the gait manager says when it waited for an estimate in
+            # vain.
             log.info(f'estimate {result.period_m:.4f} m dropped: confidence '
                      f'{result.confidence:.2f} < min_confidence {self._min_confidence:g}',
                      throttle_duration_sec=self._warn_period)
