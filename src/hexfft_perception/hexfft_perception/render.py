@@ -358,7 +358,8 @@ class Scene:
 
 @dataclasses.dataclass(frozen=True)
 class Effects:
-    """Image degradations, applied in this order: lighting, blur, noise, JPEG.
+    """Image degradations, applied in this order: lighting (gradient, shadow band, brightness,
+    white balance), blur, noise, JPEG.
 
     Attributes
     ----------
@@ -374,6 +375,15 @@ class Effects:
         Standard deviation of additive Gaussian noise (grey levels of 0..255).
     jpeg_quality : int or None
         Encode and decode as JPEG with this quality (1..100), or not at all.
+    brightness : float
+        Overall exposure factor (0.5 half as bright; the sensor clips at 255).
+    white_balance_bgr : tuple of 3 float
+        Gains of the B, G and R channels (a colour cast: (0.8, 1.0, 1.2) is warm).
+    shadow_band : tuple of 4 float or None
+        ``(angle_rad, offset_px, width_px, depth)``: a straight shadow across the image, its
+        centre line at ``offset_px`` from the image centre along the direction ``angle_rad``
+        (0: a vertical band, pi/2: a horizontal one), ``width_px`` wide with 6 px soft edges,
+        darkening by the fraction ``depth``.
     """
 
     lighting_gradient: float = 0.0
@@ -381,6 +391,9 @@ class Effects:
     blur_sigma: float = 0.0
     noise_sigma: float = 0.0
     jpeg_quality: int | None = None
+    brightness: float = 1.0
+    white_balance_bgr: tuple = (1.0, 1.0, 1.0)
+    shadow_band: tuple | None = None
 
     def __post_init__(self):
         gradient = _finite('lighting_gradient', self.lighting_gradient)
@@ -396,6 +409,20 @@ class Effects:
                 int(self.jpeg_quality) != self.jpeg_quality or not 1 <= self.jpeg_quality <= 100):
             raise ValueError(f'jpeg_quality must be an integer 1..100 or None, '
                              f'got {self.jpeg_quality!r}')
+        object.__setattr__(self, 'brightness',
+                           _finite('brightness', self.brightness, positive=True))
+        gains = np.asarray(self.white_balance_bgr, dtype=float)
+        if gains.shape != (3,) or not np.all(np.isfinite(gains)) or gains.min() <= 0:
+            raise ValueError(f'white_balance_bgr must be 3 positive gains, got '
+                             f'{self.white_balance_bgr!r}')
+        object.__setattr__(self, 'white_balance_bgr', tuple(float(g) for g in gains))
+        if self.shadow_band is not None:
+            band = np.asarray(self.shadow_band, dtype=float)
+            if band.shape != (4,) or not np.all(np.isfinite(band)) or band[2] <= 0 or \
+                    not 0 <= band[3] < 1:
+                raise ValueError(f'shadow_band must be (angle_rad, offset_px, width_px > 0, '
+                                 f'0 <= depth < 1), got {self.shadow_band!r}')
+            object.__setattr__(self, 'shadow_band', tuple(float(b) for b in band))
 
 
 def ground_footprints(intrinsics, T_ref_camera):
@@ -563,6 +590,16 @@ def render_optical(intrinsics, T_ref_camera, scene, effects=None):
     if effects.lighting_gradient:
         ramp = _unit_ramp(w, h, effects.lighting_angle)
         canvas *= (1.0 + effects.lighting_gradient * ramp)[..., None]
+    if effects.shadow_band is not None:
+        angle, offset, width, depth = effects.shadow_band
+        c, s = math.cos(angle), math.sin(angle)
+        u = (np.arange(w, dtype=np.float32) - (w - 1) / 2)[None, :]
+        v = (np.arange(h, dtype=np.float32) - (h - 1) / 2)[:, None]
+        inside = np.clip((width / 2 - np.abs(c * u + s * v - offset)) / 6.0 + 0.5, 0.0, 1.0)
+        canvas *= (1.0 - depth * inside)[..., None]
+    gains = effects.brightness * np.asarray(effects.white_balance_bgr, dtype=np.float32)
+    if np.any(gains != 1.0):
+        canvas *= gains.astype(np.float32)
     if effects.blur_sigma > 0:
         canvas = cv2.GaussianBlur(canvas, (0, 0), effects.blur_sigma)
     return canvas
