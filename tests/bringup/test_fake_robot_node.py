@@ -98,6 +98,9 @@ def test_commands_in_states_pose_camera_and_footfalls_out(graph, executor):
     stamps = {stamp_to_seconds(m.header.stamp) for m in infos.messages}
     assert stamps <= {stamp_to_seconds(m.header.stamp) for m in images.messages} | stamps
     assert infos.last.k[0] == pytest.approx(cam.fx)
+    # The camera renders through config/camera.yaml's lens, and camera_info says which.
+    assert cam.distorted and infos.last.distortion_model == 'plumb_bob'
+    assert list(infos.last.d) == pytest.approx(list(cam.distortion))
 
 
 def test_bad_commands_are_ignored_and_the_last_command_held(graph, executor):

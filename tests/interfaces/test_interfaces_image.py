@@ -125,6 +125,11 @@ def test_camera_info_round_trip():
     assert intrinsics_from_camera_info(info) == (685.0, 685.0, 319.5, 239.5, 640, 480)
     with pytest.raises(ValueError):
         camera_info(0, 480, 685.0, 685.0, 0.0, 0.0)
+    assert list(info.d) == [0.0] * 5
+    lens = camera_info(640, 480, 685.0, 685.0, 319.5, 239.5, distortion=(-0.2, 0.05, 0, 0, 0))
+    assert list(lens.d) == [-0.2, 0.05, 0.0, 0.0, 0.0] and lens.distortion_model == 'plumb_bob'
+    with pytest.raises(ValueError):
+        camera_info(640, 480, 685.0, 685.0, 0.0, 0.0, distortion=(0.1, 0.2))
 
 
 def test_a_reused_buffer_carries_each_frame_and_is_resized_to_fit():
