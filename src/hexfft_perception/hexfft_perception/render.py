@@ -47,6 +47,7 @@ __all__ = [
     'Scene',
     'expose',
     'ground_footprints',
+    'prepare_lens',
     'render',
     'render_optical',
 ]
@@ -479,6 +480,16 @@ def ground_footprints(intrinsics, T_ref_camera):
     miss = np.broadcast_to(miss, gy.shape)
     misses = miss[:-1, :-1] | miss[:-1, 1:] | miss[1:, :-1] | miss[1:, 1:]
     return x0, x1, y0, y1, misses
+
+
+def prepare_lens(intrinsics):
+    """Compute and keep what every render through this lens needs (the undistorted pixel
+    corners: a few hundred milliseconds for 640x480), so the first frame costs no more than
+    the next. Rendering calls it itself; a camera with a frame deadline calls it at start."""
+    if not isinstance(intrinsics, CameraIntrinsics):
+        raise ValueError(f'intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}')
+    if intrinsics.distorted:
+        _undistorted_corner_grid(intrinsics)
 
 
 @functools.lru_cache(maxsize=4)

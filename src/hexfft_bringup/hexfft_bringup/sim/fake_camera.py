@@ -1,8 +1,9 @@
 """The fake robot's camera: what a camera rigidly mounted on the body sees of the hole world.
 
 Pure (no rclpy). Images come from :mod:`hexfft_perception.render`, the perception package's
-pinhole renderer (optical image, then the sensor's noise and JPEG; a camera that stands still
-reuses its optical image and only draws new noise), with the camera pose
+renderer, through the lens of the camera's intrinsics (``config/camera.yaml``): optical image,
+then the sensor's noise and JPEG (a camera that stands still reuses its optical image and only
+draws new noise), with the camera pose
 ``T_world_camera = T_world_base_link @ T_base_link_camera`` taken from the simulated body pose,
 so body height, roll, pitch and yaw (the photograph posture included) all show in the image.
 
@@ -133,6 +134,9 @@ class FakeCamera:
         """Frames exposed from the previous frame's optical image (the camera stood still)."""
         self._optical = None
         self._optical_pose = None
+        # The lens' ray table is made now, not in the first frame (which runs in the
+        # simulation's tick: a stall there reads as a silent robot).
+        render.prepare_lens(intrinsics)
 
     def pose_in_world(self, T_world_base):
         """True camera pose ``T_world_camera`` (4, 4) for a body pose ``T_world_base`` (4, 4)."""
