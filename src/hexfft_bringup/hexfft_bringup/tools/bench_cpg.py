@@ -228,7 +228,9 @@ def run_configuration(name, seconds, domain_id, calibration_file=None, tick_thre
             perception = PerceptionNode(context=context, parameter_overrides=[
                 Parameter('calibration_file', value=calibration_file),
                 Parameter('max_rate_hz', value=FRAME_RATE_HZ * 2),
-                Parameter('pipeline_process', value=bool(perception_process))])
+                Parameter('pipeline_process', value=bool(perception_process)),
+                # The load under test is a frame processed while the CPG walks.
+                Parameter('require_photograph_posture', value=False)])
             nodes.append(perception)
         spinners = ExecutorSet(context=context, switch_interval_s=switch_interval_s)
         for node in nodes:
