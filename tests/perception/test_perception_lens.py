@@ -139,6 +139,8 @@ def lens_files(tmp_path_factory):
 def test_intrinsics_recover_focal_length_and_k1(lens_files):
     info = read_camera_info(lens_files[1])
     k = info.camera_matrix
+    print(f'14 views: fx {k[0, 0]:.2f} fy {k[1, 1]:.2f} px (true {LENS.fx}), k1 '
+          f'{info.distortion[0]:.4f} (true {LENS.distortion[0]})')
     assert abs(k[0, 0] / LENS.fx - 1) < 0.01 and abs(k[1, 1] / LENS.fy - 1) < 0.01
     assert abs(info.distortion[0] - LENS.distortion[0]) < 0.05
     assert abs(k[0, 2] - LENS.cx) < 3 and abs(k[1, 2] - LENS.cy) < 3
@@ -162,6 +164,8 @@ def test_periods_9_to_13_cm_through_a_strong_lens_within_1_mm(lens_files, capsys
     errors = [abs(r['period_m'] - truth[r['image']]) * 1e3
               for r in map(json.loads, capsys.readouterr().out.splitlines())]
     assert len(errors) == 9
+    print(f'period errors through the k1 = -0.25 lens (mm): {np.round(errors, 3).tolist()}, '
+          f'max {max(errors):.3f}, median {float(np.median(errors)):.3f}')
     assert max(errors) < 1.0 and float(np.median(errors)) < 0.3
 
 

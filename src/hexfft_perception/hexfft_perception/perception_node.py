@@ -64,7 +64,7 @@ from hexfft_interfaces.stamps import stamp_to_seconds
 from .birdseye import CalibrationError, load_calibration
 from .debug_view import annotate_crop
 from .pipeline import PIPELINE_METHODS, HolePipeline, PinholeScale, PipelineConfig
-from .pose_gate import REASONS, GateConfig, PoseGate
+from .pose_gate import PHOTOGRAPH_STATE, REASONS, GateConfig, PoseGate
 from .segmentation import ORANGE_HSV_LOWER, ORANGE_HSV_UPPER, SegmentationConfig
 
 _TO_BGR = {
@@ -316,6 +316,11 @@ class PerceptionNode(Node):
     def _on_joint_states(self, msg):
         command = self._joint_command
         if command is None:
+            return
+        if self._gate.state != PHOTOGRAPH_STATE:
+            # Only the posture's own measurements matter: no conversions at 100 Hz while the
+            # robot walks (this callback shares the process with the CPG's tick).
+            self._joints_seen = True
             return
         try:
             error = float(np.max(np.abs(array_from_joint_state(msg)
