@@ -10,6 +10,9 @@ Prints one line per image (one JSON object per line with ``--json``: ``period_m`
 ``<image>_spectrum.png`` (single-sided amplitude spectrum, like the paper's Fig. 4) and
 ``<image>_crop.png`` (the cropped bird's-eye view with the holes, like Fig. 6).
 
+A calibration made with ``calibrate --camera-info`` carries the camera's intrinsics: the lens
+is then undistorted in the same remap as the bird's-eye warp.
+
 Exit status: 0 when every image gave an estimate, 1 when no holes (or no period) were found in
 at least one image, 2 for unusable arguments, files or calibration.
 """
