@@ -105,8 +105,8 @@ def bench_lens(width, height, n_frames, n_scenes=8):
 
     The camera has :data:`hexfft_perception.camera.DEFAULT_DISTORTION`; it is calibrated in the
     loop in both steps (14 hand-held views, then the ground board through the camera_info).
-    Both warps run on the same distorted frames, interleaved; the pinhole calibration (no
-    intrinsics) is what an older calibration file does with them.
+    Both warps run on the same distorted frames, interleaved, each first on every other frame;
+    the pinhole calibration (no intrinsics) is what an older calibration file does with them.
     """
     from .calibration import calibrate_intrinsics
     from .camera import DEFAULT_DISTORTION
@@ -130,19 +130,19 @@ def bench_lens(width, height, n_frames, n_scenes=8):
     remap_ms, perspective_ms = [], []
     for i in range(n_frames):
         frame = frames[i % n_scenes]
-        t0 = time.perf_counter()
-        warp_to_birdseye(frame, undistorting)
-        t1 = time.perf_counter()
-        warp_to_birdseye(frame, pinhole)
-        t2 = time.perf_counter()
-        remap_ms.append((t1 - t0) * 1e3)
-        perspective_ms.append((t2 - t1) * 1e3)
+        # Alternate which warp goes first: the second one finds the frame in the cache.
+        order = ((undistorting, remap_ms), (pinhole, perspective_ms))
+        for calibration, times in order if i % 2 == 0 else order[::-1]:
+            t0 = time.perf_counter()
+            warp_to_birdseye(frame, calibration)
+            times.append((time.perf_counter() - t0) * 1e3)
     pipeline, old_pipeline = HolePipeline(undistorting), HolePipeline(pinhole)
     totals, old_totals = [], []
     for i in range(n_frames):
         frame = frames[i % n_scenes]
-        totals.append(pipeline.process(frame).timings_ms['total'])
-        old_totals.append(old_pipeline.process(frame).timings_ms['total'])
+        order = ((pipeline, totals), (old_pipeline, old_totals))
+        for runner, times in order if i % 2 == 0 else order[::-1]:
+            times.append(runner.process(frame).timings_ms['total'])
     errors = [abs(pipeline.process(f).period_m - t) * 1e3 for f, t in zip(frames, truths,
                                                                            strict=True)]
     k = fit.camera_info.camera_matrix
