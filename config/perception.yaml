@@ -28,3 +28,12 @@ perception_node:
     warn_period_s: 5.0
     # run the pipeline in a child process, off this process's GIL (adds a few ms per frame)
     pipeline_process: true
+    # measure only frames taken in the settled photograph posture (gait_state, joint_states):
+    # the calibrated camera pose; false measures every frame
+    require_photograph_posture: true
+    # frames stamped less than this after the photograph posture was reported are not measured
+    # [s]; 0 .. 10
+    settle_time_s: 0.07
+    # with joint feedback, frames count from the first joint_states within this of the
+    # joint_commands in the posture; 0: the settle time alone [rad]; 0 .. 1
+    posture_tolerance_rad: 0.01

@@ -43,5 +43,14 @@ SCHEMA = NodeSchema(
                       'kind', 's', range=(0.0, None), min_exclusive=True),
         ParameterSpec('pipeline_process', 'bool', True, "run the pipeline in a child process, "
                       "off this process's GIL (adds a few ms per frame)"),
+        ParameterSpec('require_photograph_posture', 'bool', True, 'measure only frames taken '
+                      'in the settled photograph posture (gait_state, joint_states): the '
+                      'calibrated camera pose; false measures every frame'),
+        ParameterSpec('settle_time_s', 'float', 0.07, 'frames stamped less than this after '
+                      'the photograph posture was reported are not measured', 's',
+                      range=(0.0, 10.0)),
+        ParameterSpec('posture_tolerance_rad', 'float', 0.01, 'with joint feedback, frames '
+                      'count from the first joint_states within this of the joint_commands in '
+                      'the posture; 0: the settle time alone', 'rad', range=(0.0, 1.0)),
     ),
 )

@@ -1,4 +1,4 @@
-"""Pinhole renderer of a flat ground with holes, a chessboard and distractor objects.
+"""Renderer of a flat ground with holes, a chessboard and distractor objects, through a lens.
 
 Used by the tests, the benchmark, calibration in the loop and the fake robot's camera.
 
@@ -9,7 +9,12 @@ axis-aligned box spanned by the four corner hits; coverage of bars, bands and ch
 such a box is computed in closed form (separable integrals), so edges are anti-aliased and their
 50 % crossings sit at the true sub-pixel positions. For the default camera (no yaw or roll) the
 box is exact along the walking direction. Discs and rotated boxes use a signed-distance ramp of
-one footprint width.
+one footprint width. A camera with lens distortion (``CameraIntrinsics.distortion``, plumb_bob)
+casts each pixel corner along the ray of its undistorted position, so the image is the one that
+lens takes.
+
+A hand-held board is rendered the same way: the reference frame is the board's own (its plane
+z = 0, the camera on its front side at z > 0).
 
 Example
 -------
@@ -24,6 +29,7 @@ Example
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import cv2
@@ -41,6 +47,7 @@ __all__ = [
     'Scene',
     'expose',
     'ground_footprints',
+    'prepare_lens',
     'render',
     'render_optical',
 ]
@@ -352,7 +359,8 @@ class Scene:
 
 @dataclasses.dataclass(frozen=True)
 class Effects:
-    """Image degradations, applied in this order: lighting, blur, noise, JPEG.
+    """Image degradations, applied in this order: lighting (gradient, shadow band, brightness,
+    white balance), blur, noise, JPEG.
 
     Attributes
     ----------
@@ -368,6 +376,15 @@ class Effects:
         Standard deviation of additive Gaussian noise (grey levels of 0..255).
     jpeg_quality : int or None
         Encode and decode as JPEG with this quality (1..100), or not at all.
+    brightness : float
+        Overall exposure factor (0.5 half as bright; the sensor clips at 255).
+    white_balance_bgr : tuple of 3 float
+        Gains of the B, G and R channels (a colour cast: (0.8, 1.0, 1.2) is warm).
+    shadow_band : tuple of 4 float or None
+        ``(angle_rad, offset_px, width_px, depth)``: a straight shadow across the image, its
+        centre line at ``offset_px`` from the image centre along the direction ``angle_rad``
+        (0: a vertical band, pi/2: a horizontal one), ``width_px`` wide with 6 px soft edges,
+        darkening by the fraction ``depth``.
     """
 
     lighting_gradient: float = 0.0
@@ -375,6 +392,9 @@ class Effects:
     blur_sigma: float = 0.0
     noise_sigma: float = 0.0
     jpeg_quality: int | None = None
+    brightness: float = 1.0
+    white_balance_bgr: tuple = (1.0, 1.0, 1.0)
+    shadow_band: tuple | None = None
 
     def __post_init__(self):
         gradient = _finite('lighting_gradient', self.lighting_gradient)
@@ -390,6 +410,20 @@ class Effects:
                 int(self.jpeg_quality) != self.jpeg_quality or not 1 <= self.jpeg_quality <= 100):
             raise ValueError(f'jpeg_quality must be an integer 1..100 or None, '
                              f'got {self.jpeg_quality!r}')
+        object.__setattr__(self, 'brightness',
+                           _finite('brightness', self.brightness, positive=True))
+        gains = np.asarray(self.white_balance_bgr, dtype=float)
+        if gains.shape != (3,) or not np.all(np.isfinite(gains)) or gains.min() <= 0:
+            raise ValueError(f'white_balance_bgr must be 3 positive gains, got '
+                             f'{self.white_balance_bgr!r}')
+        object.__setattr__(self, 'white_balance_bgr', tuple(float(g) for g in gains))
+        if self.shadow_band is not None:
+            band = np.asarray(self.shadow_band, dtype=float)
+            if band.shape != (4,) or not np.all(np.isfinite(band)) or band[2] <= 0 or \
+                    not 0 <= band[3] < 1:
+                raise ValueError(f'shadow_band must be (angle_rad, offset_px, width_px > 0, '
+                                 f'0 <= depth < 1), got {self.shadow_band!r}')
+            object.__setattr__(self, 'shadow_band', tuple(float(b) for b in band))
 
 
 def ground_footprints(intrinsics, T_ref_camera):
@@ -415,9 +449,13 @@ def ground_footprints(intrinsics, T_ref_camera):
         raise ValueError(f'intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}')
     g = pixel_to_ground_homography(intrinsics, T_ref_camera)
     scale = np.abs(g).max()
-    separable = abs(g[0, 0]) <= 1e-12 * scale and abs(g[2, 0]) <= 1e-12 * scale
+    separable = (abs(g[0, 0]) <= 1e-12 * scale and abs(g[2, 0]) <= 1e-12 * scale
+                 and not intrinsics.distorted)
     u = np.arange(intrinsics.width + 1, dtype=np.float64) - 0.5
     v = np.arange(intrinsics.height + 1, dtype=np.float64)[:, None] - 0.5
+    if intrinsics.distorted:
+        # A lens bends each corner ray: cast the ideal pinhole ray of its undistorted position.
+        u, v = _undistorted_corner_grid(intrinsics)
     w = g[2, 1] * v + g[2, 2] if separable else g[2, 0] * u + g[2, 1] * v + g[2, 2]
     # Rays towards the ground have w < 0 (dz < 0); the others never reach it.
     miss = w > -1e-9
@@ -444,17 +482,53 @@ def ground_footprints(intrinsics, T_ref_camera):
     return x0, x1, y0, y1, misses
 
 
+def prepare_lens(intrinsics):
+    """Compute and keep what every render through this lens needs (the undistorted pixel
+    corners: a few hundred milliseconds for 640x480), so the first frame costs no more than
+    the next. Rendering calls it itself; a camera with a frame deadline calls it at start."""
+    if not isinstance(intrinsics, CameraIntrinsics):
+        raise ValueError(f'intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}')
+    if intrinsics.distorted:
+        _undistorted_corner_grid(intrinsics)
+
+
+@functools.lru_cache(maxsize=4)
+def _undistorted_corner_grid(intrinsics):
+    """Ideal pinhole positions (u, v), each (height + 1, width + 1), of the pixel corners of a
+    lens (the costly part of a distorted render, the same for every pose: kept)."""
+    u = np.arange(intrinsics.width + 1, dtype=np.float64) - 0.5
+    v = np.arange(intrinsics.height + 1, dtype=np.float64) - 0.5
+    grid_u, grid_v = np.meshgrid(u, v)
+    ideal = intrinsics.undistort_pixels(np.column_stack([grid_u.ravel(), grid_v.ravel()]))
+    ideal_u = ideal[:, 0].reshape(grid_u.shape)
+    ideal_v = ideal[:, 1].reshape(grid_u.shape)
+    ideal_u.setflags(write=False)
+    ideal_v.setflags(write=False)
+    return ideal_u, ideal_v
+
+
 def _pixel_window(intrinsics, T_ref_camera, bounds, margin_px=2):
     """Row and column slices that contain a ground rectangle's image, or the whole image."""
     full = (slice(0, intrinsics.height), slice(0, intrinsics.width))
     if bounds is None:
         return full
     x_lo, x_hi, y_lo, y_hi = bounds
-    corners = np.array([[x_lo, y_lo], [x_lo, y_hi], [x_hi, y_lo], [x_hi, y_hi]])
+    if intrinsics.distorted:
+        # A lens bends the rectangle's edges: bound it by points along them.
+        t = np.linspace(0.0, 1.0, 33)
+        xs, ys = x_lo + t * (x_hi - x_lo), y_lo + t * (y_hi - y_lo)
+        corners = np.concatenate([np.column_stack([xs, np.full_like(xs, y_lo)]),
+                                  np.column_stack([xs, np.full_like(xs, y_hi)]),
+                                  np.column_stack([np.full_like(ys, x_lo), ys]),
+                                  np.column_stack([np.full_like(ys, x_hi), ys])])
+        margin_px += 1
+    else:
+        corners = np.array([[x_lo, y_lo], [x_lo, y_hi], [x_hi, y_lo], [x_hi, y_hi]])
     uv, in_front = project_ground_points(intrinsics, T_ref_camera, corners)
     if not in_front.all() or not np.all(np.isfinite(uv)):
         return full
-    # A ground rectangle maps to a convex quadrilateral; its corners bound it.
+    # A ground rectangle maps to a convex quadrilateral; its corners bound it (with a lens,
+    # the points along its edges do).
     c0 = int(np.clip(np.floor(uv[:, 0].min()) - margin_px, 0, intrinsics.width))
     c1 = int(np.clip(np.ceil(uv[:, 0].max()) + margin_px + 1, 0, intrinsics.width))
     r0 = int(np.clip(np.floor(uv[:, 1].min()) - margin_px, 0, intrinsics.height))
@@ -527,6 +601,16 @@ def render_optical(intrinsics, T_ref_camera, scene, effects=None):
     if effects.lighting_gradient:
         ramp = _unit_ramp(w, h, effects.lighting_angle)
         canvas *= (1.0 + effects.lighting_gradient * ramp)[..., None]
+    if effects.shadow_band is not None:
+        angle, offset, width, depth = effects.shadow_band
+        c, s = math.cos(angle), math.sin(angle)
+        u = (np.arange(w, dtype=np.float32) - (w - 1) / 2)[None, :]
+        v = (np.arange(h, dtype=np.float32) - (h - 1) / 2)[:, None]
+        inside = np.clip((width / 2 - np.abs(c * u + s * v - offset)) / 6.0 + 0.5, 0.0, 1.0)
+        canvas *= (1.0 - depth * inside)[..., None]
+    gains = effects.brightness * np.asarray(effects.white_balance_bgr, dtype=np.float32)
+    if np.any(gains != 1.0):
+        canvas *= gains.astype(np.float32)
     if effects.blur_sigma > 0:
         canvas = cv2.GaussianBlur(canvas, (0, 0), effects.blur_sigma)
     return canvas
