@@ -34,9 +34,12 @@ test: lint
 	$(PY) -m pytest
 
 # The paper's experiment (9.5 cm holes) in closed loop with the fake robot.
-DEMO_ARGS ?= --steps 30 --summary out/demo_summary.json --plot out/demo_footfalls.png
+# It also records every topic into the rosbag2 directory out/demo_bag (replaced on each run).
+DEMO_ARGS ?= --steps 30 --summary out/demo_summary.json --plot out/demo_footfalls.png \
+	--record out/demo_bag
 demo: $(STAMP)
 	mkdir -p out
+	rm -rf out/demo_bag
 	$(PY) -m hexfft_bringup.run $(DEMO_ARGS)
 
 bench: $(STAMP)

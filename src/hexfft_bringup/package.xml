@@ -12,6 +12,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>hexfft_interfaces</exec_depend>
   <exec_depend>hexfft_perception</exec_depend>
   <exec_depend>hexfft_cpg</exec_depend>

@@ -25,6 +25,7 @@ setup(
             'hexa_bridge_node = hexfft_bringup.hexa.bridge_node:main',
             'fake_hexa_peer = hexfft_bringup.hexa.fake_peer:main',
             'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',
+            'recorder_node = hexfft_bringup.recorder_node:main',
         ],
     },
 )

@@ -16,12 +16,21 @@ from hexfft_bringup import run
     (['--holes', '0'], '--holes'),
     (['--real-time-factor', '0'], '--real-time-factor'),
     (['--robot', 'hexa'], '--hexa-url'),
+    (['--record-camera-every', '0'], '--record-camera-every'),
 ])
 def test_bad_options_exit_with_a_message(argv, match, capsys):
     with pytest.raises(SystemExit) as exited:
         run.parse_args(argv)
     assert exited.value.code == 2
     assert match in capsys.readouterr().err
+
+
+def test_record_never_overwrites_a_directory(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        run.parse_args(['--record', str(tmp_path)])
+    assert 'never overwritten' in capsys.readouterr().err
+    args = run.parse_args(['--record', str(tmp_path / 'new'), '--record-camera-every', '3'])
+    assert (args.record, args.record_camera_every) == (str(tmp_path / 'new'), 3)
 
 
 def test_world_overrides_give_a_longer_uniform_field():

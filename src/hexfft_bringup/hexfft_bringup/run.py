@@ -27,6 +27,7 @@ stopped safely before that (the reason is printed), 2 for bad arguments or confi
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -80,6 +81,10 @@ def parse_args(argv=None):
                              'machine allows)')
     parser.add_argument('--summary', metavar='FILE', help='write a JSON summary')
     parser.add_argument('--plot', metavar='FILE.png', help='write the footfall map')
+    parser.add_argument('--record', metavar='DIR',
+                        help='record every topic into this new rosbag2 directory (MCAP)')
+    parser.add_argument('--record-camera-every', type=int, default=1, metavar='N',
+                        help='with --record: keep every N-th camera frame (default 1: all)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     parser.add_argument('--offline', action='store_true',
                         help='run the pieces in plain Python without a ROS graph')
@@ -94,6 +99,10 @@ def parse_args(argv=None):
         parser.error('--holes must be >= 1')
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0):
         parser.error('--real-time-factor must be positive')
+    if args.record_camera_every < 1:
+        parser.error('--record-camera-every must be >= 1')
+    if args.record and os.path.exists(args.record):
+        parser.error(f'--record {args.record} exists: a recording is never overwritten')
     if args.robot == 'hexa' and not args.hexa_url:
         parser.error('--robot hexa needs --hexa-url ws://HOST:PORT/PATH')
     if not (math.isfinite(args.hexa_link_timeout) and args.hexa_link_timeout > 0):
@@ -305,6 +314,29 @@ def plot_footfalls(path, world, footfalls, body_path, title=''):
     plt.close(fig)
 
 
+def _start_recorder(args, context, nodes, calibration_file):
+    """The recorder node of ``--record``, with what a replay needs stored beside the bag."""
+    import yaml
+    from rclpy.parameter import Parameter
+
+    from hexfft_bringup.recorder_node import RecorderNode
+
+    recorder = RecorderNode(context=context, namespace=args.namespace, parameter_overrides=[
+        Parameter('use_sim_time', value=args.robot == 'fake'),
+        Parameter('output_dir', value=str(args.record)),
+        Parameter('camera_every', value=int(args.record_camera_every))])
+    if calibration_file:
+        with open(calibration_file) as handle:
+            recorder.add_side_file('calibration.yaml', handle.read())
+    perception = nodes.get('perception')
+    if perception is not None:
+        values = {name: param.value for name, param in
+                  perception.get_parameters_by_prefix('').items() if name != 'use_sim_time'}
+        recorder.add_side_file('perception_parameters.yaml', yaml.safe_dump(
+            {perception.get_name(): {'ros__parameters': values}}, sort_keys=True))
+    return recorder
+
+
 class Graph:
     """The hexfft graph of one process: build, spin, watch, tear down.
 
@@ -321,6 +353,7 @@ class Graph:
         self.args = args
         self.nodes = {}
         self.monitor = None
+        self.recorder = None
         self.context = None
         self._spinners = None
         self._frozen = False
@@ -360,10 +393,13 @@ class Graph:
         self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
                                   use_sim_time=args.robot == 'fake', total_steps=args.steps,
                                   quiet=args.quiet)
+        if args.record:
+            self.recorder = _start_recorder(args, self.context, self.nodes,
+                                            self.calibration_file)
         # Every callback group of every node gets its own executor and thread, so a CPG tick
         # never waits behind a camera render, a perception frame or a step-length solve.
         self._spinners = ExecutorSet(context=self.context)
-        for node in list(self.nodes.values()) + [self.monitor]:
+        for node in list(self.nodes.values()) + [self.monitor] + self._recorders():
             self._spinners.add_node(node)
         freeze_startup_heap()  # full collections of the start-up heap stalled CPG ticks
         self._frozen = True
@@ -371,6 +407,9 @@ class Graph:
         print(f'hexfft: running {", ".join(self.nodes)} ({args.robot} robot'
               + (', open loop' if args.open_loop else '') + ')', flush=True)
         return self
+
+    def _recorders(self):
+        return [self.recorder] if self.recorder is not None else []
 
     @property
     def manager(self):
@@ -408,7 +447,13 @@ class Graph:
                 print(f'hexfft: a callback raised: {error!r}', file=sys.stderr)
         for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []):
             node.destroy_node()
-        self.nodes, self.monitor, self._spinners = {}, None, None
+        if self.recorder is not None:  # last: it has every message the others sent
+            counts = self.recorder.close()
+            print(f'hexfft: recorded {sum(counts.values())} messages on '
+                  f'{sum(1 for c in counts.values() if c)} topics into {self.recorder.path}',
+                  flush=True)
+            self.recorder.destroy_node()
+        self.nodes, self.monitor, self.recorder, self._spinners = {}, None, None, None
         if self._frozen:
             thaw_heap()
             self._frozen = False
