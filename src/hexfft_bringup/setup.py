@@ -26,6 +26,7 @@ setup(
             'fake_hexa_peer = hexfft_bringup.hexa.fake_peer:main',
             'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',
             'recorder_node = hexfft_bringup.recorder_node:main',
+            'markers_node = hexfft_bringup.markers_node:main',
         ],
     },
 )

@@ -172,11 +172,11 @@ def test_recorder_node_records_every_topic_with_its_definition(ros_context, exec
     from hexfft_interfaces.image import numpy_to_image
 
     frame = np.zeros((4, 6, 3), np.uint8)
+    camera = '/' + topics.CAMERA_IMAGE.name
     for _ in range(9):  # best effort: wait for each frame so none is dropped on the way
-        seen = recorder.received()['/camera/image_raw']
-        pubs['camera/image_raw'].publish(numpy_to_image(frame, 'bgr8'))
-        assert spin_until(executor, lambda s=seen: recorder.received()['/camera/image_raw'] > s,
-                          5.0)
+        seen = recorder.received()[camera]
+        pubs[topics.CAMERA_IMAGE.name].publish(numpy_to_image(frame, 'bgr8'))
+        assert spin_until(executor, lambda s=seen: recorder.received()[camera] > s, 5.0)
     assert spin_until(executor, lambda: recorder.counts()['/joint_commands'] == 30
                       and recorder.counts()['/footfalls'] == 1, 10.0)
     hashes = {name: source.get_publishers_info_by_topic('/' + name)[0].topic_type_hash
@@ -188,8 +188,7 @@ def test_recorder_node_records_every_topic_with_its_definition(ros_context, exec
         counts[topic] = counts.get(topic, 0) + 1
         assert msgtype == next(s.type_name for s in topics.TOPICS if '/' + s.name == topic
                                or s.name == topic)
-    assert counts == {'/hole_period': 1, '/joint_commands': 30, '/footfalls': 1,
-                      '/camera/image_raw': 3}
+    assert counts == {'/hole_period': 1, '/joint_commands': 30, '/footfalls': 1, camera: 3}
     info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     recorded = {t['topic_metadata']['name']: t['topic_metadata']
                 for t in info['topics_with_message_count']}

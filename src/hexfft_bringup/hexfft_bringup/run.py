@@ -314,6 +314,13 @@ def plot_footfalls(path, world, footfalls, body_path, title=''):
     plt.close(fig)
 
 
+def use_sim_time_override(args):
+    """``[use_sim_time]``: on with the fake robot (it publishes ``/clock``)."""
+    from rclpy.parameter import Parameter
+
+    return [Parameter('use_sim_time', value=args.robot == 'fake')]
+
+
 def _start_recorder(args, context, nodes, calibration_file):
     """The recorder node of ``--record``, with what a replay needs stored beside the bag."""
     import yaml
@@ -322,8 +329,7 @@ def _start_recorder(args, context, nodes, calibration_file):
     from hexfft_bringup.recorder_node import RecorderNode
 
     recorder = RecorderNode(context=context, namespace=args.namespace, parameter_overrides=[
-        Parameter('use_sim_time', value=args.robot == 'fake'),
-        Parameter('output_dir', value=str(args.record)),
+        *use_sim_time_override(args), Parameter('output_dir', value=str(args.record)),
         Parameter('camera_every', value=int(args.record_camera_every))])
     if calibration_file:
         with open(calibration_file) as handle:
@@ -354,6 +360,7 @@ class Graph:
         self.nodes = {}
         self.monitor = None
         self.recorder = None
+        self.markers = None
         self.context = None
         self._spinners = None
         self._frozen = False
@@ -393,13 +400,18 @@ class Graph:
         self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
                                   use_sim_time=args.robot == 'fake', total_steps=args.steps,
                                   quiet=args.quiet)
+        if 'fake_robot' in args.nodes:  # the markers need the fake robot's ground truth
+            from hexfft_bringup.markers_node import MarkersNode
+
+            self.markers = MarkersNode(context=self.context, namespace=args.namespace,
+                                       parameter_overrides=use_sim_time_override(args))
         if args.record:
             self.recorder = _start_recorder(args, self.context, self.nodes,
                                             self.calibration_file)
         # Every callback group of every node gets its own executor and thread, so a CPG tick
         # never waits behind a camera render, a perception frame or a step-length solve.
         self._spinners = ExecutorSet(context=self.context)
-        for node in list(self.nodes.values()) + [self.monitor] + self._recorders():
+        for node in list(self.nodes.values()) + [self.monitor] + self._extra_nodes():
             self._spinners.add_node(node)
         freeze_startup_heap()  # full collections of the start-up heap stalled CPG ticks
         self._frozen = True
@@ -408,8 +420,8 @@ class Graph:
               + (', open loop' if args.open_loop else '') + ')', flush=True)
         return self
 
-    def _recorders(self):
-        return [self.recorder] if self.recorder is not None else []
+    def _extra_nodes(self):
+        return [n for n in (self.markers, self.recorder) if n is not None]
 
     @property
     def manager(self):
@@ -445,7 +457,8 @@ class Graph:
             self._spinners.shutdown(timeout_sec=5.0)
             for error in self._spinners.errors:
                 print(f'hexfft: a callback raised: {error!r}', file=sys.stderr)
-        for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []):
+        for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []) + (
+                [self.markers] if self.markers else []):
             node.destroy_node()
         if self.recorder is not None:  # last: it has every message the others sent
             counts = self.recorder.close()
@@ -453,7 +466,8 @@ class Graph:
                   f'{sum(1 for c in counts.values() if c)} topics into {self.recorder.path}',
                   flush=True)
             self.recorder.destroy_node()
-        self.nodes, self.monitor, self.recorder, self._spinners = {}, None, None, None
+        self.nodes, self.monitor, self._spinners = {}, None, None
+        self.markers, self.recorder = None, None
         if self._frozen:
             thaw_heap()
             self._frozen = False

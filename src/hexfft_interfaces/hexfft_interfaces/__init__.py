@@ -6,7 +6,8 @@ Importable without a running ROS graph (messages and QoS profiles need no ``rclp
 - :mod:`.qos`: the QoS profiles.
 - :mod:`.joints`: leg and joint names, the mapping to the paper and to HEXA, JointState helpers.
 - :mod:`.image`: sensor_msgs/Image and CameraInfo <-> numpy without cv_bridge.
-- :mod:`.footfalls`, :mod:`.holes`: the ``footfalls`` and ``holes`` payloads.
+- :mod:`.footfalls`, :mod:`.holes`, :mod:`.markers`: the ``footfalls``, ``holes`` and
+  ``markers`` payloads.
 - :mod:`.gait`: the ``gait_command`` and ``gait_state`` vocabularies.
 - :mod:`.frames`, :mod:`.stamps`: frame ids and time conversions.
 - :func:`ensure_local_discovery`: keep DDS on loopback unless the user chose otherwise.

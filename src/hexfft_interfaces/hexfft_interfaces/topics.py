@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseArray, PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64, Float64MultiArray, String, UInt32
+from visualization_msgs.msg import MarkerArray
 
 from . import frames, qos
 
@@ -107,6 +108,10 @@ FOOTFALLS = TopicSpec(
 BODY_POSE = TopicSpec(
     'body_pose', PoseStamped, qos.COMMAND, f'm, rad, frame {frames.WORLD}',
     'Pose of base_link in the world (fake robot ground truth).')
+MARKERS = TopicSpec(
+    'markers', MarkerArray, qos.LATCHED, f'm, frame {frames.WORLD}',
+    'The walk for RViz and Foxglove: measured holes, footfalls (green safe, red in a hole) '
+    'and the body path, one list marker each (markers_node, fake robot).')
 GAIT_MANAGER_STATE = TopicSpec(
     'gait_manager/state', String, qos.LATCHED, 'state name and reason',
     'State of the gait manager; says why it stopped.')
@@ -122,7 +127,8 @@ TOPICS = (
     CAMERA_IMAGE, CAMERA_INFO, HOLE_PERIOD, HOLE_SPACING, HOLE_CONFIDENCE, HOLES,
     PERCEPTION_DEBUG_IMAGE, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN, GAIT_COMMAND, GAIT_STATE,
     STEP_COUNT, CPG_STATUS,
-    JOINT_COMMANDS, JOINT_STATES, FOOTFALLS, BODY_POSE, GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
+    JOINT_COMMANDS, JOINT_STATES, FOOTFALLS, BODY_POSE, MARKERS, GAIT_MANAGER_STATE, LINK_STATE,
+    CLOCK,
 )
 """All topics of the contract, in the order of the README table."""
 

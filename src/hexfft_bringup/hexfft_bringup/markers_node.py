@@ -1,0 +1,145 @@
+"""markers_node: the walk as a visualization_msgs/MarkerArray on ``markers`` (frame ``world``).
+
+Listens to ``holes`` (placed in the world with the ``body_pose`` at the photograph's stamp),
+``hole_period`` and ``hole_spacing`` (their difference is the hole width drawn), ``footfalls``
+and ``body_pose``, and publishes the picture of :func:`hexfft_interfaces.markers.walk_markers`
+latched, at most once per ``publish_period_s`` of wall time and only when something changed.
+``body_pose`` is the fake robot's ground truth, so this node belongs to fake-robot runs. The
+planned touchdowns are not drawn: the gait manager publishes no topic with them.
+
+Parameters: ``publish_period_s``, ``lateral_extent_m`` (length of a hole across the walk),
+``path_spacing_m`` (least distance between two drawn body-path points).
+"""
+
+import math
+import sys
+import threading
+
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from hexfft_interfaces import frames, topics
+from hexfft_interfaces.footfalls import footfalls_from_msg
+from hexfft_interfaces.holes import pose_array_to_holes
+from hexfft_interfaces.markers import holes_in_world, walk_markers
+from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
+from hexfft_interfaces.stamps import stamp_to_seconds
+
+
+class MarkersConfigError(ValueError):
+    """A parameter of markers_node is invalid; the message says which and how to fix it."""
+
+
+def _yaw(q):
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class MarkersNode(Node):
+    """Publishes ``markers`` (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('markers_node', **kwargs)
+        describe = lambda text: ParameterDescriptor(description=text)  # noqa: E731
+        self.declare_parameter('publish_period_s', 0.5, describe(
+            'least wall time between two markers messages (s)'))
+        self.declare_parameter('lateral_extent_m', 0.3, describe(
+            'length of a drawn hole across the walking direction (m)'))
+        self.declare_parameter('path_spacing_m', 0.005, describe(
+            'least distance between two drawn body-path points (m)'))
+        period = self.get_parameter('publish_period_s').value
+        self._extent = self.get_parameter('lateral_extent_m').value
+        self._path_spacing = self.get_parameter('path_spacing_m').value
+        for name, value in (('publish_period_s', period), ('lateral_extent_m', self._extent),
+                            ('path_spacing_m', self._path_spacing)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not (math.isfinite(value) and value > 0):
+                raise MarkersConfigError(f'parameter {name} must be a positive number, got '
+                                         f'{value!r}')
+        self._lock = threading.Lock()
+        self._poses = []  # (t_s, x, y, z, yaw)
+        self._path = []
+        self._holes = []
+        self._footfalls = []
+        self._period = math.nan
+        self._spacing = math.nan
+        self._dirty = False
+        self._pub = create_publisher(self, topics.MARKERS)
+        create_subscription(self, topics.BODY_POSE, self._on_body_pose)
+        create_subscription(self, topics.HOLES, self._on_holes)
+        create_subscription(self, topics.HOLE_PERIOD, self._on_period)
+        create_subscription(self, topics.HOLE_SPACING, self._on_spacing)
+        create_subscription(self, topics.FOOTFALLS, self._on_footfalls)
+        self.create_timer(float(period), self.publish_if_changed,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_body_pose(self, msg):
+        if msg.header.frame_id not in ('', frames.WORLD):
+            self.get_logger().warning(f'body_pose in frame {msg.header.frame_id!r}, not '
+                                      f'{frames.WORLD!r}: ignored', throttle_duration_sec=5.0)
+            return
+        p = msg.pose.position
+        row = (stamp_to_seconds(msg.header.stamp), p.x, p.y, p.z, _yaw(msg.pose.orientation))
+        with self._lock:
+            self._poses.append(row)
+            if not self._path or math.dist(self._path[-1], row[1:4]) >= self._path_spacing:
+                self._path.append(row[1:4])
+                self._dirty = True
+
+    def _pose_at(self, t_s):
+        """Body (x, y, yaw) at time ``t_s``, interpolated; None before any pose."""
+        if not self._poses:
+            return None
+        poses = np.asarray(self._poses)
+        x = np.interp(t_s, poses[:, 0], poses[:, 1])
+        y = np.interp(t_s, poses[:, 0], poses[:, 2])
+        yaw = np.interp(t_s, poses[:, 0], np.unwrap(poses[:, 4]))
+        return (x, y), yaw
+
+    def _on_holes(self, msg):
+        centres, _yaws = pose_array_to_holes(msg)
+        with self._lock:
+            pose = self._pose_at(stamp_to_seconds(msg.header.stamp))
+            if pose is None or not len(centres):
+                return
+            self._holes.extend(holes_in_world(centres, *pose))
+            self._dirty = True
+
+    def _on_period(self, msg):
+        with self._lock:
+            self._period = float(msg.data)
+
+    def _on_spacing(self, msg):
+        with self._lock:
+            self._spacing = float(msg.data)
+
+    def _on_footfalls(self, msg):
+        try:
+            rows = footfalls_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'ignoring footfalls: {exc}', throttle_duration_sec=5.0)
+            return
+        with self._lock:
+            self._footfalls.extend(rows)
+            self._dirty = True
+
+    def publish_if_changed(self):
+        """Publish the picture if anything changed since the last one; returns whether."""
+        with self._lock:
+            if not self._dirty:
+                return False
+            self._dirty = False
+            msg = walk_markers(self._holes, self._period - self._spacing, self._footfalls,
+                               self._path, lateral_extent_m=self._extent,
+                               stamp=self.get_clock().now().to_msg())
+        self._pub.publish(msg)
+        return True
+
+
+def main(args=None):
+    return run_node(MarkersNode, args, config_errors=(MarkersConfigError,))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
