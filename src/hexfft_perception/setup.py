@@ -24,6 +24,7 @@ setup(
             'perception_node = hexfft_perception.perception_node:main',
             'hexfft_calibrate = hexfft_perception.calibrate:main',
             'hexfft_estimate = hexfft_perception.estimate:main',
+            'hexfft_replay = hexfft_perception.replay:main',
             'hexfft_perception_bench = hexfft_perception.bench:main',
         ],
     },
