@@ -27,6 +27,7 @@ setup(
             'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',
             'recorder_node = hexfft_bringup.recorder_node:main',
             'markers_node = hexfft_bringup.markers_node:main',
+            'joint_relay_node = hexfft_bringup.joint_relay_node:main',
         ],
     },
 )

@@ -321,16 +321,21 @@ def use_sim_time_override(args):
     return [Parameter('use_sim_time', value=args.robot == 'fake')]
 
 
-def _start_recorder(args, context, nodes, calibration_file):
-    """The recorder node of ``--record``, with what a replay needs stored beside the bag."""
-    import yaml
+def _start_recorder(args, context):
+    """The recorder node of ``--record``."""
     from rclpy.parameter import Parameter
 
     from hexfft_bringup.recorder_node import RecorderNode
 
-    recorder = RecorderNode(context=context, namespace=args.namespace, parameter_overrides=[
+    return RecorderNode(context=context, namespace=args.namespace, parameter_overrides=[
         *use_sim_time_override(args), Parameter('output_dir', value=str(args.record)),
         Parameter('camera_every', value=int(args.record_camera_every))])
+
+
+def _store_replay_inputs(recorder, nodes, calibration_file):
+    """The calibration and the perception node's parameters, beside the recording."""
+    import yaml
+
     if calibration_file:
         with open(calibration_file) as handle:
             recorder.add_side_file('calibration.yaml', handle.read())
@@ -340,7 +345,6 @@ def _start_recorder(args, context, nodes, calibration_file):
                   perception.get_parameters_by_prefix('').items() if name != 'use_sim_time'}
         recorder.add_side_file('perception_parameters.yaml', yaml.safe_dump(
             {perception.get_name(): {'ros__parameters': values}}, sort_keys=True))
-    return recorder
 
 
 class Graph:
@@ -396,18 +400,21 @@ class Graph:
         files = [str(f) for f in default_parameter_files()] + list(args.params)
         ros_args = ['--ros-args'] + [a for f in files for a in ('--params-file', f)]
         rclpy.init(args=ros_args, context=self.context)
-        self.nodes = build_nodes(args, self.context, self.calibration_file, initial_q)
-        self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
-                                  use_sim_time=args.robot == 'fake', total_steps=args.steps,
-                                  quiet=args.quiet)
+        # The recorder and the markers are built first: the fake robot's clock runs from its
+        # construction, so slow start-ups after it read as a silent robot.
         if 'fake_robot' in args.nodes:  # the markers need the fake robot's ground truth
             from hexfft_bringup.markers_node import MarkersNode
 
             self.markers = MarkersNode(context=self.context, namespace=args.namespace,
                                        parameter_overrides=use_sim_time_override(args))
         if args.record:
-            self.recorder = _start_recorder(args, self.context, self.nodes,
-                                            self.calibration_file)
+            self.recorder = _start_recorder(args, self.context)
+        self.nodes = build_nodes(args, self.context, self.calibration_file, initial_q)
+        if self.recorder is not None:
+            _store_replay_inputs(self.recorder, self.nodes, self.calibration_file)
+        self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
+                                  use_sim_time=args.robot == 'fake', total_steps=args.steps,
+                                  quiet=args.quiet)
         # Every callback group of every node gets its own executor and thread, so a CPG tick
         # never waits behind a camera render, a perception frame or a step-length solve.
         self._spinners = ExecutorSet(context=self.context)
@@ -453,6 +460,11 @@ class Graph:
             if self.monitor is not None else None
         self.footfalls = self.monitor.footfall_rows() if self.monitor is not None else None
         self.body_path = self.monitor.body_path() if self.monitor is not None else None
+        monitor = self.monitor
+        self.timeline = None if monitor is None else dict(
+            step_times_s=list(monitor.step_length_times), step_lengths_m=list(
+                monitor.step_lengths), period_times_s=list(monitor.period_times),
+            periods_m=list(monitor.periods))
         if self._spinners is not None:
             self._spinners.shutdown(timeout_sec=5.0)
             for error in self._spinners.errors:
@@ -506,7 +518,21 @@ def run_graph(args):
                              f'footfalls in holes, {summary["steps"]} steps, period '
                              f'{summary["true_period_m"] * 100:.1f} cm'
                              + (' (open loop)' if args.open_loop else ''))
+        _plot_timeline(args.plot, graph, summary)
     return status, summary
+
+
+def _plot_timeline(footfall_png, graph, summary):
+    """The per-step time line next to the footfall map (``x.png`` -> ``x_timeline.png``)."""
+    from hexfft_bringup.timeline import plot_timeline, step_table, timeline_path
+
+    data = graph.timeline
+    table = step_table(data['step_times_s'], data['step_lengths_m'], graph.footfalls,
+                       summary['photograph_pauses_s'])
+    plot_timeline(timeline_path(footfall_png), table, data['period_times_s'], data['periods_m'],
+                  true_period_m=summary['true_period_m'],
+                  title=f'{summary["steps"]} steps: period estimates, step length, least '
+                        f'margin and photograph pause per step')
 
 
 def main(argv=None):

@@ -26,7 +26,9 @@ class RunMonitor(Node):
         self._quiet = bool(quiet)
         self.step_count = None
         self.periods = []
+        self.period_times = []  # robot time (s) each estimate arrived
         self.step_lengths = []
+        self.step_length_times = []
         self._footfalls = []
         self._path = []
         self._manager_state = ''
@@ -78,9 +80,11 @@ class RunMonitor(Node):
     def _on_period(self, msg):
         self._last_period = float(msg.data)
         self.periods.append(float(msg.data))
+        self.period_times.append(self.robot_time_s())
 
     def _on_step_length(self, msg):
         self.step_lengths.append(float(msg.data))
+        self.step_length_times.append(self.robot_time_s())
 
     def _on_manager_state(self, msg):
         self._manager_state = msg.data

@@ -101,6 +101,11 @@ JOINT_COMMANDS = TopicSpec(
 JOINT_STATES = TopicSpec(
     'joint_states', JointState, qos.COMMAND, 'rad, 18 joints',
     'Measured joint angles from the robot.')
+POSITION_COMMANDS = TopicSpec(
+    'forward_position_controller/commands', Float64MultiArray, qos.COMMAND,
+    "rad, the controller's joint order, 100 Hz",
+    'The joint commands for a ros2_control forward position controller (joint_relay_node; '
+    'remap for another controller name).')
 FOOTFALLS = TopicSpec(
     'footfalls', Float64MultiArray, qos.EVENTS,
     f'rows of (t_s, leg, x_m, y_m, z_m, in_hole, margin_m), frame {frames.WORLD}',
@@ -127,8 +132,8 @@ TOPICS = (
     CAMERA_IMAGE, CAMERA_INFO, HOLE_PERIOD, HOLE_SPACING, HOLE_CONFIDENCE, HOLES,
     PERCEPTION_DEBUG_IMAGE, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN, GAIT_COMMAND, GAIT_STATE,
     STEP_COUNT, CPG_STATUS,
-    JOINT_COMMANDS, JOINT_STATES, FOOTFALLS, BODY_POSE, MARKERS, GAIT_MANAGER_STATE, LINK_STATE,
-    CLOCK,
+    JOINT_COMMANDS, JOINT_STATES, POSITION_COMMANDS, FOOTFALLS, BODY_POSE, MARKERS,
+    GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
 )
 """All topics of the contract, in the order of the README table."""
 

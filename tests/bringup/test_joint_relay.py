@@ -1,0 +1,91 @@
+"""joint_relay_node against a stand-in forward position controller: order, units and rate."""
+
+import numpy as np
+import numpy.testing as npt
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from hexfft_bringup.controller_map import ControllerJointMap
+from hexfft_bringup.joint_relay_node import JointRelayNode, RelayConfigError
+from hexfft_interfaces import topics
+from hexfft_interfaces.joints import JOINT_NAMES, joint_state_from_array
+from hexfft_interfaces.ros import create_publisher, create_subscription
+from hexfft_interfaces.stamps import seconds_to_stamp
+from tests.ros_helpers import Collector, spin_until
+
+# A robot description of another hexapod: legs numbered 1-6 counter-clockwise from the
+# right front, joints named j1..j3, the right legs' coxa turned the other way.
+CONTROLLER_ORDER = ('rf', 'rm', 'rr', 'lr', 'lm', 'lf')
+CONTROLLER_JOINTS = [f'leg{i + 1}_j{k + 1}' for i in range(6) for k in range(3)]
+SOURCE = [f'{leg}_{j}' for leg in CONTROLLER_ORDER for j in ('coxa', 'femur', 'tibia')]
+SIGNS = [-1.0 if leg.startswith('r') and j == 'coxa' else 1.0
+         for leg in CONTROLLER_ORDER for j in ('coxa', 'femur', 'tibia')]
+OFFSETS = [0.5 if j == 'tibia' else 0.0 for _ in CONTROLLER_ORDER for j in ('coxa', 'femur',
+                                                                          'tibia')]
+
+
+def test_map_reorders_turns_and_shifts():
+    q = np.arange(18) * 0.01
+    mapped = ControllerJointMap(CONTROLLER_JOINTS, SOURCE, SIGNS, OFFSETS).command(q)
+    for i, (source, sign, offset) in enumerate(zip(SOURCE, SIGNS, OFFSETS, strict=True)):
+        assert mapped[i] == pytest.approx(sign * q[JOINT_NAMES.index(source)] + offset)
+    npt.assert_allclose(ControllerJointMap(JOINT_NAMES).command(q), q)
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    (dict(joints=['a', 'a']), 'distinct'),
+    (dict(joints=['a']), 'not hexfft joints'),
+    (dict(joints=['a', 'b'], source_joints=['lf_coxa', 'lf_coxa']), 'two controller joints'),
+    (dict(joints=['a'], source_joints=['lf_coxa'], signs=[2.0]), r'\+1 or -1'),
+    (dict(joints=['a'], source_joints=['lf_coxa'], offsets_rad=[1.0, 2.0]), 'offsets_rad'),
+])
+def test_bad_maps_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ControllerJointMap(**kwargs)
+
+
+def test_relay_feeds_a_stand_in_controller(ros_context, executor):
+    relay = JointRelayNode(context=ros_context, parameter_overrides=[
+        Parameter('joints', value=CONTROLLER_JOINTS), Parameter('source_joints', value=SOURCE),
+        Parameter('signs', value=SIGNS), Parameter('offsets_rad', value=OFFSETS)])
+    controller = Node('forward_position_controller_stand_in', context=ros_context)
+    commands = Collector()
+    create_subscription(controller, topics.POSITION_COMMANDS, commands)
+    cpg = Node('cpg_stand_in', context=ros_context)
+    pub = create_publisher(cpg, topics.JOINT_COMMANDS)
+    for node in (relay, controller, cpg):
+        executor.add_node(node)
+    assert spin_until(executor, lambda: pub.get_subscription_count() >= 1 and
+                      relay._pub.get_subscription_count() >= 1, 10.0)
+    rng = np.random.default_rng(7)
+    sent = []
+    for k in range(100):  # one second of a 100 Hz CPG, names in a shuffled order
+        q = rng.uniform(-0.8, 0.8, 18)
+        msg = joint_state_from_array(q, stamp=seconds_to_stamp(0.01 * k))
+        order = rng.permutation(18)
+        msg.name = [msg.name[i] for i in order]
+        msg.position = [msg.position[i] for i in order]
+        pub.publish(msg)
+        sent.append(q)
+        assert spin_until(executor, lambda n=k + 1: len(commands) == n, 5.0)
+    bad = joint_state_from_array(np.zeros(18))
+    bad.name = bad.name[:17]
+    bad.position = bad.position[:17]
+    pub.publish(bad)  # not relayed: a joint is missing
+    spin_until(executor, lambda: False, 0.3)
+    assert len(commands) == 100 and relay.relayed == 100  # one command per CPG tick
+    expected = np.array([ControllerJointMap(CONTROLLER_JOINTS, SOURCE, SIGNS, OFFSETS)
+                         .command(q) for q in sent])
+    got = np.array([m.data for m in commands.messages])
+    assert got.shape == (100, 18)
+    npt.assert_allclose(got, expected, atol=0)
+    # Units are radians as sent: the first controller joint follows rf_coxa, turned.
+    npt.assert_allclose(got[:, 0], -np.array(sent)[:, JOINT_NAMES.index('rf_coxa')])
+    relay.destroy_node()
+
+
+def test_bad_parameters_fail_at_start(ros_context):
+    with pytest.raises(RelayConfigError, match='signs'):
+        JointRelayNode(context=ros_context, parameter_overrides=[
+            Parameter('signs', value=[1.0, -1.0])])
