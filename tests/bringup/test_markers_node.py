@@ -4,7 +4,7 @@ import numpy as np
 import numpy.testing as npt
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, String
 from visualization_msgs.msg import Marker
 
 from hexfft_bringup.markers_node import MarkersNode
@@ -23,7 +23,7 @@ def test_markers_node_draws_the_walk_in_the_world(ros_context, executor):
     executor.add_node(source)
     pubs = {spec.name: create_publisher(source, spec) for spec in (
         topics.BODY_POSE, topics.HOLES, topics.HOLE_PERIOD, topics.HOLE_SPACING,
-        topics.FOOTFALLS)}
+        topics.FOOTFALLS, topics.GAIT_STATE)}
     got = Collector()
     create_subscription(source, topics.MARKERS, got)
     assert spin_until(executor, lambda: all(
@@ -38,6 +38,13 @@ def test_markers_node_draws_the_walk_in_the_world(ros_context, executor):
         assert spin_until(executor, lambda n=i + 1: len(node._poses) == n, 10.0)
     pubs['hole_period'].publish(Float64(data=0.095))
     pubs['hole_spacing'].publish(Float64(data=0.065))
+    # Seen while walking: not drawn (the bird's-eye view holds in the photograph posture).
+    pubs['gait_state'].publish(String(data='walking'))
+    assert spin_until(executor, lambda: node._gait_state == 'walking', 10.0)
+    pubs['holes'].publish(holes_to_pose_array([0.3], stamp=seconds_to_stamp(0.2)))
+    assert spin_until(executor, lambda: node.holes_received == 1, 10.0)
+    pubs['gait_state'].publish(String(data='photograph'))
+    assert spin_until(executor, lambda: node._gait_state == 'photograph', 10.0)
     # Photograph at t = 0.5 s (body at x = 0.05 m): holes 0.45 and 0.545 m ahead.
     pubs['holes'].publish(holes_to_pose_array([0.45, 0.545], stamp=seconds_to_stamp(0.5)))
     pubs['footfalls'].publish(footfalls_to_msg([[0.6, 0, 0.3, 0.1, 0.0, 0.0, 0.01],

@@ -1,6 +1,8 @@
 """markers_node: the walk as a visualization_msgs/MarkerArray on ``markers`` (frame ``world``).
 
-Listens to ``holes`` (placed in the world with the ``body_pose`` at the photograph's stamp),
+Listens to ``holes`` (placed in the world with the ``body_pose`` at the photograph's stamp;
+only those that arrive while ``gait_state`` is ``photograph``, the posture the bird's-eye view
+is calibrated for, unless ``photograph_only`` is false),
 ``hole_period`` and ``hole_spacing`` (their difference is the hole width drawn), ``footfalls``
 and ``body_pose``, and publishes the picture of :func:`hexfft_interfaces.markers.walk_markers`
 latched, at most once per ``publish_period_s`` of wall time and only when something changed.
@@ -8,7 +10,7 @@ latched, at most once per ``publish_period_s`` of wall time and only when someth
 planned touchdowns are not drawn: the gait manager publishes no topic with them.
 
 Parameters: ``publish_period_s``, ``lateral_extent_m`` (length of a hole across the walk),
-``path_spacing_m`` (least distance between two drawn body-path points).
+``path_spacing_m`` (least distance between two drawn body-path points), ``photograph_only``.
 """
 
 import math
@@ -20,7 +22,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from hexfft_interfaces import frames, topics
+from hexfft_interfaces import GaitState, frames, topics
 from hexfft_interfaces.footfalls import footfalls_from_msg
 from hexfft_interfaces.holes import pose_array_to_holes
 from hexfft_interfaces.markers import holes_in_world, walk_markers
@@ -48,6 +50,9 @@ class MarkersNode(Node):
             'length of a drawn hole across the walking direction (m)'))
         self.declare_parameter('path_spacing_m', 0.005, describe(
             'least distance between two drawn body-path points (m)'))
+        self.declare_parameter('photograph_only', True, describe(
+            'draw only the holes seen in the photograph posture'))
+        self._photograph_only = bool(self.get_parameter('photograph_only').value)
         period = self.get_parameter('publish_period_s').value
         self._extent = self.get_parameter('lateral_extent_m').value
         self._path_spacing = self.get_parameter('path_spacing_m').value
@@ -65,7 +70,10 @@ class MarkersNode(Node):
         self._period = math.nan
         self._spacing = math.nan
         self._dirty = False
+        self._gait_state = ''
+        self.holes_received = 0
         self._pub = create_publisher(self, topics.MARKERS)
+        create_subscription(self, topics.GAIT_STATE, self._on_gait_state)
         create_subscription(self, topics.BODY_POSE, self._on_body_pose)
         create_subscription(self, topics.HOLES, self._on_holes)
         create_subscription(self, topics.HOLE_PERIOD, self._on_period)
@@ -97,9 +105,16 @@ class MarkersNode(Node):
         yaw = np.interp(t_s, poses[:, 0], np.unwrap(poses[:, 4]))
         return (x, y), yaw
 
+    def _on_gait_state(self, msg):
+        with self._lock:
+            self._gait_state = msg.data
+
     def _on_holes(self, msg):
         centres, _yaws = pose_array_to_holes(msg)
         with self._lock:
+            self.holes_received += 1
+            if self._photograph_only and self._gait_state != GaitState.PHOTOGRAPH:
+                return
             pose = self._pose_at(stamp_to_seconds(msg.header.stamp))
             if pose is None or not len(centres):
                 return
