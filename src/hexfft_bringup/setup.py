@@ -37,6 +37,9 @@ setup(
             'hexa_bridge_node = hexfft_bringup.hexa.bridge_node:main',
             'fake_hexa_peer = hexfft_bringup.tools.fake_hexa_peer:main',
             'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',
+            'recorder_node = hexfft_bringup.recorder_node:main',
+            'markers_node = hexfft_bringup.markers_node:main',
+            'joint_relay_node = hexfft_bringup.joint_relay_node:main',
         ],
     },
 )

@@ -56,6 +56,7 @@ MESSAGE_MODULES = {
     'hexfft_interfaces/hexfft_interfaces/holes.py',
     'hexfft_interfaces/hexfft_interfaces/image.py',
     'hexfft_interfaces/hexfft_interfaces/joints.py',
+    'hexfft_interfaces/hexfft_interfaces/markers.py',
     'hexfft_interfaces/hexfft_interfaces/stamps.py',
     'hexfft_interfaces/hexfft_interfaces/topics.py',
 }

@@ -44,6 +44,11 @@ ROSDEP_KEYS = {
     'std_msgs': 'std_msgs',
     'websockets': 'python3-websockets',
     'yaml': 'python3-yaml',
+    'visualization_msgs': 'visualization_msgs',
+    # Not packaged for Debian/Ubuntu: rosdep's pip keys.
+    'rosbags': 'python3-rosbags-pip',
+    'mcap': 'python3-mcap-pip',
+    'mcap_ros2': 'python3-mcap-ros2-support-pip',
 }
 # Keys with no import of their own: pytest-timeout is the plugin pyproject's `timeout` option
 # needs.

@@ -33,6 +33,7 @@ The parameters are listed in ``docs/parameters.md``.
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -86,6 +87,10 @@ def parse_args(argv=None):
                              'machine allows)')
     parser.add_argument('--summary', metavar='FILE', help='write a JSON summary')
     parser.add_argument('--plot', metavar='FILE.png', help='write the footfall map')
+    parser.add_argument('--record', metavar='DIR',
+                        help='record every topic into this new rosbag2 directory (MCAP)')
+    parser.add_argument('--record-camera-every', type=int, default=1, metavar='N',
+                        help='with --record: keep every N-th camera frame (default 1: all)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     parser.add_argument('--offline', action='store_true',
                         help='run the pieces in plain Python without a ROS graph')
@@ -100,6 +105,10 @@ def parse_args(argv=None):
         parser.error('--holes must be >= 1')
     if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0):
         parser.error('--real-time-factor must be positive')
+    if args.record_camera_every < 1:
+        parser.error('--record-camera-every must be >= 1')
+    if args.record and os.path.exists(args.record):
+        parser.error(f'--record {args.record} exists: a recording is never overwritten')
     if args.robot == 'hexa' and not args.hexa_url:
         parser.error('--robot hexa needs --hexa-url ws://HOST:PORT/PATH')
     if not (math.isfinite(args.hexa_link_timeout) and args.hexa_link_timeout > 0):
@@ -342,6 +351,39 @@ def plot_footfalls(path, world, footfalls, body_path, title=''):
     plt.close(fig)
 
 
+def use_sim_time_override(args):
+    """``[use_sim_time]``: on with the fake robot (it publishes ``/clock``)."""
+    from rclpy.parameter import Parameter
+
+    return [Parameter('use_sim_time', value=args.robot == 'fake')]
+
+
+def _start_recorder(args, context):
+    """The recorder node of ``--record``."""
+    from rclpy.parameter import Parameter
+
+    from hexfft_bringup.recorder_node import RecorderNode
+
+    return RecorderNode(context=context, namespace=args.namespace, parameter_overrides=[
+        *use_sim_time_override(args), Parameter('output_dir', value=str(args.record)),
+        Parameter('camera_every', value=int(args.record_camera_every))])
+
+
+def _store_replay_inputs(recorder, nodes, calibration_file):
+    """The calibration and the perception node's parameters, beside the recording."""
+    import yaml
+
+    if calibration_file:
+        with open(calibration_file) as handle:
+            recorder.add_side_file('calibration.yaml', handle.read())
+    perception = nodes.get('perception')
+    if perception is not None:
+        values = {name: param.value for name, param in
+                  perception.get_parameters_by_prefix('').items() if name != 'use_sim_time'}
+        recorder.add_side_file('perception_parameters.yaml', yaml.safe_dump(
+            {perception.get_name(): {'ros__parameters': values}}, sort_keys=True))
+
+
 class Graph:
     """The hexfft graph of one process: build, spin, watch, tear down.
 
@@ -358,6 +400,8 @@ class Graph:
         self.args = args
         self.nodes = {}
         self.monitor = None
+        self.recorder = None
+        self.markers = None
         self.context = None
         self._spinners = None
         self._frozen = False
@@ -393,14 +437,25 @@ class Graph:
         files = [str(f) for f in default_parameter_files()] + list(args.params)
         ros_args = ['--ros-args'] + [a for f in files for a in ('--params-file', f)]
         rclpy.init(args=ros_args, context=self.context)
+        # The recorder and the markers are built first: the fake robot's clock runs from its
+        # construction, so slow start-ups after it read as a silent robot.
+        if 'fake_robot' in args.nodes:  # the markers need the fake robot's ground truth
+            from hexfft_bringup.markers_node import MarkersNode
+
+            self.markers = MarkersNode(context=self.context, namespace=args.namespace,
+                                       parameter_overrides=use_sim_time_override(args))
+        if args.record:
+            self.recorder = _start_recorder(args, self.context)
         self.nodes = build_nodes(args, self.context, self.calibration_file, initial_q)
+        if self.recorder is not None:
+            _store_replay_inputs(self.recorder, self.nodes, self.calibration_file)
         self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
                                   use_sim_time=args.robot == 'fake', total_steps=args.steps,
                                   quiet=args.quiet)
         # Every callback group of every node gets its own executor and thread, so a CPG tick
         # never waits behind a camera render, a perception frame or a step-length solve.
         self._spinners = ExecutorSet(context=self.context)
-        for node in list(self.nodes.values()) + [self.monitor]:
+        for node in list(self.nodes.values()) + [self.monitor] + self._extra_nodes():
             self._spinners.add_node(node)
         freeze_startup_heap()  # full collections of the start-up heap stalled CPG ticks
         self._frozen = True
@@ -408,6 +463,9 @@ class Graph:
         print(f'hexfft: running {", ".join(self.nodes)} ({args.robot} robot'
               + (', open loop' if args.open_loop else '') + ')', flush=True)
         return self
+
+    def _extra_nodes(self):
+        return [n for n in (self.markers, self.recorder) if n is not None]
 
     @property
     def manager(self):
@@ -439,13 +497,26 @@ class Graph:
             if self.monitor is not None else None
         self.footfalls = self.monitor.footfall_rows() if self.monitor is not None else None
         self.body_path = self.monitor.body_path() if self.monitor is not None else None
+        monitor = self.monitor
+        self.timeline = None if monitor is None else dict(
+            step_times_s=list(monitor.step_length_times), step_lengths_m=list(
+                monitor.step_lengths), period_times_s=list(monitor.period_times),
+            periods_m=list(monitor.periods))
         if self._spinners is not None:
             self._spinners.shutdown(timeout_sec=5.0)
             for error in self._spinners.errors:
                 print(f'hexfft: a callback raised: {error!r}', file=sys.stderr)
-        for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []):
+        for node in list(self.nodes.values()) + ([self.monitor] if self.monitor else []) + (
+                [self.markers] if self.markers else []):
             node.destroy_node()
+        if self.recorder is not None:  # last: it has every message the others sent
+            counts = self.recorder.close()
+            print(f'hexfft: recorded {sum(counts.values())} messages on '
+                  f'{sum(1 for c in counts.values() if c)} topics into {self.recorder.path}',
+                  flush=True)
+            self.recorder.destroy_node()
         self.nodes, self.monitor, self._spinners = {}, None, None
+        self.markers, self.recorder = None, None
         if self._frozen:
             thaw_heap()
             self._frozen = False
@@ -484,7 +555,21 @@ def run_graph(args):
                              f'footfalls in holes, {summary["steps"]} steps, period '
                              f'{summary["true_period_m"] * 100:.1f} cm'
                              + (' (open loop)' if args.open_loop else ''))
+        _plot_timeline(args.plot, graph, summary)
     return status, summary
+
+
+def _plot_timeline(footfall_png, graph, summary):
+    """The per-step time line next to the footfall map (``x.png`` -> ``x_timeline.png``)."""
+    from hexfft_bringup.timeline import plot_timeline, step_table, timeline_path
+
+    data = graph.timeline
+    table = step_table(data['step_times_s'], data['step_lengths_m'], graph.footfalls,
+                       summary['photograph_pauses_s'])
+    plot_timeline(timeline_path(footfall_png), table, data['period_times_s'], data['periods_m'],
+                  true_period_m=summary['true_period_m'],
+                  title=f'{summary["steps"]} steps: period estimates, step length, least '
+                        f'margin and photograph pause per step')
 
 
 def main(argv=None):

@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseArray, PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64, Float64MultiArray, String, UInt32
+from visualization_msgs.msg import MarkerArray
 
 from . import frames, qos
 
@@ -105,6 +106,11 @@ JOINT_COMMANDS = TopicSpec(
 JOINT_STATES = TopicSpec(
     'joint_states', JointState, qos.COMMAND, 'rad, 18 joints',
     'Measured joint angles from the robot.')
+POSITION_COMMANDS = TopicSpec(
+    'forward_position_controller/commands', Float64MultiArray, qos.COMMAND,
+    "rad, the controller's joint order, 100 Hz",
+    'The joint commands for a ros2_control forward position controller (joint_relay_node; '
+    'remap for another controller name).')
 FOOTFALLS = TopicSpec(
     'footfalls', Float64MultiArray, qos.EVENTS,
     f'rows of (t_s, leg, x_m, y_m, z_m, in_hole, margin_m), frame {frames.WORLD}',
@@ -112,6 +118,10 @@ FOOTFALLS = TopicSpec(
 BODY_POSE = TopicSpec(
     'body_pose', PoseStamped, qos.COMMAND, f'm, rad, frame {frames.WORLD}',
     'Pose of base_link in the world (fake robot ground truth).')
+MARKERS = TopicSpec(
+    'markers', MarkerArray, qos.LATCHED, f'm, frame {frames.WORLD}',
+    'The walk for RViz and Foxglove: measured holes, footfalls (green safe, red in a hole) '
+    'and the body path, one list marker each (markers_node, fake robot).')
 GAIT_MANAGER_STATE = TopicSpec(
     'gait_manager/state', String, qos.LATCHED, 'state name and reason',
     'State of the gait manager; says why it stopped.')
@@ -127,7 +137,8 @@ TOPICS = (
     CAMERA_IMAGE, CAMERA_INFO, HOLE_PERIOD, HOLE_SPACING, HOLE_CONFIDENCE, HOLES,
     PERCEPTION_DEBUG_IMAGE, PERCEPTION_STATUS, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN,
     GAIT_COMMAND, GAIT_STATE, STEP_COUNT, CPG_STATUS,
-    JOINT_COMMANDS, JOINT_STATES, FOOTFALLS, BODY_POSE, GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
+    JOINT_COMMANDS, JOINT_STATES, POSITION_COMMANDS, FOOTFALLS, BODY_POSE, MARKERS,
+    GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
 )
 """All topics of the contract, in the order of the README table."""
 
