@@ -22,6 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'fake_robot_node = hexfft_bringup.sim.fake_robot_node:main',
+            'mujoco_robot_node = hexfft_bringup.sim.mujoco_node:main',
             'hexa_bridge_node = hexfft_bringup.hexa.bridge_node:main',
             'fake_hexa_peer = hexfft_bringup.hexa.fake_peer:main',
             'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',

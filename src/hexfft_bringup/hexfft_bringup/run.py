@@ -14,6 +14,7 @@ Examples::
 
     python -m hexfft_bringup.run --steps 30 --summary out.json --plot out.png
     python -m hexfft_bringup.run --open-loop --steps 10        # the paper's fixed 10 cm step
+    python -m hexfft_bringup.run --robot mujoco --steps 30      # HEXA in MuJoCo physics
     python -m hexfft_bringup.run --spacing 0.11 --hole-width 0.035
     python -m hexfft_bringup.run --nodes perception             # one part, over DDS
     python -m hexfft_bringup.run --robot hexa --hexa-url ws://127.0.0.1:7590/hexfft \\
@@ -35,7 +36,9 @@ import time
 from hexfft_interfaces import ensure_local_discovery
 from hexfft_interfaces.ros import ExecutorSet, freeze_startup_heap, thaw_heap
 
-NODE_KEYS = ('fake_robot', 'hexa_bridge', 'cpg', 'perception', 'gait_manager')
+NODE_KEYS = ('fake_robot', 'mujoco_robot', 'hexa_bridge', 'cpg', 'perception', 'gait_manager')
+ROBOT_NODES = {'fake': 'fake_robot', 'mujoco': 'mujoco_robot', 'hexa': 'hexa_bridge'}
+SIMULATED = ('fake', 'mujoco')  # robots that own /clock and calibrate in the loop
 OPEN_LOOP_STEP_M = 0.10  # the paper's open-loop step (section 4.4)
 
 
@@ -44,7 +47,8 @@ def parse_args(argv=None):
         prog='python -m hexfft_bringup.run',
         description='Start the hexfft graph (fake robot or HEXA bridge, CPG, perception, gait '
                     'manager) in one process.')
-    parser.add_argument('--robot', choices=('fake', 'hexa'), default='fake')
+    parser.add_argument('--robot', choices=tuple(ROBOT_NODES), default='fake',
+                        help='fake (kinematic), mujoco (physics) or hexa (the bridge)')
     parser.add_argument('--hexa-url', help='ws://HOST:PORT/PATH of the HEXA skill (--robot hexa)')
     parser.add_argument('--hexa-token-file', metavar='FILE',
                         help='file holding the shared HEXA token (default: the environment '
@@ -99,7 +103,8 @@ def parse_args(argv=None):
     if not (math.isfinite(args.hexa_link_timeout) and args.hexa_link_timeout > 0):
         parser.error('--hexa-link-timeout must be positive')
     args.nodes = tuple(args.nodes) if args.nodes else tuple(
-        k for k in NODE_KEYS if k != ('hexa_bridge' if args.robot == 'fake' else 'fake_robot'))
+        k for k in NODE_KEYS
+        if k not in ROBOT_NODES.values() or k == ROBOT_NODES[args.robot])
     return args
 
 
@@ -107,12 +112,17 @@ def build_nodes(args, context, calibration_file, initial_q):
     """Construct the requested nodes with their parameter overrides."""
     from rclpy.parameter import Parameter
 
-    sim = args.robot == 'fake'
+    sim = args.robot in SIMULATED
     common = dict(context=context, namespace=args.namespace)
     use_sim_time = [Parameter('use_sim_time', value=sim)]
     nodes = {}
-    if 'fake_robot' in args.nodes:
-        from hexfft_bringup.sim.fake_robot_node import FakeRobotNode
+    for key in ('fake_robot', 'mujoco_robot'):
+        if key not in args.nodes:
+            continue
+        if key == 'fake_robot':
+            from hexfft_bringup.sim.fake_robot_node import FakeRobotNode as RobotNode
+        else:
+            from hexfft_bringup.sim.mujoco_node import MujocoRobotNode as RobotNode
 
         overrides = [Parameter('publish_clock', value=True),
                      Parameter('real_time_factor', value=float(args.real_time_factor)),
@@ -129,7 +139,7 @@ def build_nodes(args, context, calibration_file, initial_q):
             overrides.append(Parameter('override_hole_width_m', value=float(args.hole_width)))
         if args.holes:
             overrides.append(Parameter('override_hole_count', value=int(args.holes)))
-        nodes['fake_robot'] = FakeRobotNode(parameter_overrides=overrides, **common)
+        nodes[key] = RobotNode(parameter_overrides=overrides, **common)
     if 'hexa_bridge' in args.nodes:
         from hexfft_bringup.hexa.bridge_node import HexaBridgeNode
 
@@ -175,8 +185,8 @@ def build_nodes(args, context, calibration_file, initial_q):
     return nodes
 
 
-DEFAULT_PARAMETER_FILES = ('fake_robot.yaml', 'hexa_bridge.yaml', 'cpg.yaml', 'perception.yaml',
-                           'gait_manager.yaml')
+DEFAULT_PARAMETER_FILES = ('fake_robot.yaml', 'mujoco_robot.yaml', 'hexa_bridge.yaml',
+                           'cpg.yaml', 'perception.yaml', 'gait_manager.yaml')
 
 
 def default_parameter_files():
@@ -324,7 +334,7 @@ class Graph:
         self.context = None
         self._spinners = None
         self._frozen = False
-        self.world = _world_for(args) if args.robot == 'fake' else None
+        self.world = _world_for(args) if args.robot in SIMULATED else None
         self.calibration_file = args.calibration
 
     def start(self):
@@ -337,7 +347,7 @@ class Graph:
         args = self.args
         ensure_local_discovery()
         if 'perception' in args.nodes and not self.calibration_file:
-            if args.robot != 'fake':
+            if args.robot not in SIMULATED:
                 raise ValueError('--robot hexa needs --calibration FILE (python -m '
                                  'hexfft_perception.calibrate on a photograph of the board)')
             from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
@@ -346,7 +356,7 @@ class Graph:
                 noise=not args.no_noise, world_file=args.world,
                 log=lambda t: print(f'hexfft: {t}'))
         initial_q = None
-        if 'fake_robot' in args.nodes:
+        if 'fake_robot' in args.nodes or 'mujoco_robot' in args.nodes:
             from hexfft_bringup.sim.calibration_loop import controller_config_from_file
             from hexfft_cpg.controller import GaitController
             from hexfft_cpg.kinematics import load_hexa_model
@@ -358,7 +368,7 @@ class Graph:
         rclpy.init(args=ros_args, context=self.context)
         self.nodes = build_nodes(args, self.context, self.calibration_file, initial_q)
         self.monitor = RunMonitor(context=self.context, namespace=args.namespace,
-                                  use_sim_time=args.robot == 'fake', total_steps=args.steps,
+                                  use_sim_time=args.robot in SIMULATED, total_steps=args.steps,
                                   quiet=args.quiet)
         # Every callback group of every node gets its own executor and thread, so a CPG tick
         # never waits behind a camera render, a perception frame or a step-length solve.

@@ -81,15 +81,15 @@ class FakeRobotNode(Node):
         the body path for summaries and plots.
     """
 
+    node_name = 'fake_robot'
+
     def __init__(self, **kwargs):
-        super().__init__('fake_robot', **kwargs)
-        for name, default in _PARAMETERS.items():
-            self.declare_parameter(name, default)
-        p = {name: self.get_parameter(name).value for name in _PARAMETERS}
+        super().__init__(self.node_name, **kwargs)
+        p = self._declare_parameters()
         try:
             self._configure(p)
         except (TypeError, ValueError, FileNotFoundError) as exc:
-            raise ValueError(f'fake_robot: bad parameter: {exc}') from exc
+            raise ValueError(f'{self.node_name}: bad parameter: {exc}') from exc
         robot = self.simulation.robot
 
         self._joint_pub = create_publisher(self, topics.JOINT_STATES)
@@ -118,7 +118,7 @@ class FakeRobotNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         world = robot.world
         self.get_logger().info(
-            f'fake robot ready: {world!r}; start body x {robot.body_position[0]:.4f} m; '
+            f'{self.node_name} ready: {world!r}; start body x {robot.body_position[0]:.4f} m; '
             f'physics {1.0 / robot.config.physics_dt_s:.0f} Hz, '
             + (f'owning /clock at {self._real_time_factor:g}x real time'
                if self._publish_clock else 'following the node clock')
@@ -146,6 +146,12 @@ class FakeRobotNode(Node):
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ set-up
+    def _declare_parameters(self):
+        """Declare this node's parameters; returns their values by name."""
+        for name, default in _PARAMETERS.items():
+            self.declare_parameter(name, default)
+        return {name: self.get_parameter(name).value for name in _PARAMETERS}
+
     def _configure(self, p):
         def positive(name):
             value = float(p[name])
@@ -185,6 +191,21 @@ class FakeRobotNode(Node):
         seed = int(p['seed'])
         if seed < -1:
             raise ValueError(f'seed must be >= 0, or -1 for the world file seed, got {seed}')
+        self.simulation = self._build_simulation(p, positive, dict(
+            world_file=p['world_file'] or None, hexa_file=p['hexa_model_file'] or None,
+            camera_file=p['camera_file'] or None,
+            period_override_m=override('override_hole_period_m'),
+            width_override_m=override('override_hole_width_m'),
+            holes_override=holes or None,
+            noise=bool(p['noise']), seed=None if seed == -1 else seed,
+            initial_q=self._initial_q(p['initial_joint_positions'])))
+        if self._update_period_s < self.simulation.robot.config.physics_dt_s:
+            raise ValueError('update_period_s must be >= physics_dt_s')
+
+    def _build_simulation(self, p, positive, files_and_world):
+        """The simulation this node runs, from its parameters ``p``; ``positive(name)`` reads
+        a parameter that must be > 0, ``files_and_world`` holds the keyword arguments of
+        :func:`~hexfft_bringup.sim.simulation.build_simulation` shared by every plant."""
         robot_config = FakeRobotConfig(
             physics_dt_s=positive('physics_dt_s'), foot_radius_m=positive('foot_radius_m'),
             servo_time_constant_s=positive('servo_time_constant_s'),
@@ -193,16 +214,7 @@ class FakeRobotNode(Node):
             release_height_m=positive('release_height_m'),
             path_log_period_s=positive('path_log_period_s'),
             slide_threshold_m=positive('slide_threshold_m'))
-        if self._update_period_s < robot_config.physics_dt_s:
-            raise ValueError('update_period_s must be >= physics_dt_s')
-        self.simulation = build_simulation(
-            world_file=p['world_file'] or None, hexa_file=p['hexa_model_file'] or None,
-            camera_file=p['camera_file'] or None, robot_config=robot_config,
-            period_override_m=override('override_hole_period_m'),
-            width_override_m=override('override_hole_width_m'),
-            holes_override=holes or None,
-            noise=bool(p['noise']), seed=None if seed == -1 else seed,
-            initial_q=self._initial_q(p['initial_joint_positions']))
+        return build_simulation(robot_config=robot_config, **files_and_world)
 
     @staticmethod
     def _initial_q(values):

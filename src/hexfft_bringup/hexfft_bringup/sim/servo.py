@@ -1,11 +1,22 @@
-"""Position servos of the fake robot: first-order lag plus a slew-rate limit (pure, no rclpy).
+"""Position servos of the simulated HEXA: lag, slew limit, deadband, backlash (pure, no rclpy).
 
-Each joint follows its command like a hobby servo with a position loop: the angle approaches the
-command exponentially with time constant ``tau``, and never moves faster than the slew limit.
-Over a step ``dt`` the exact solution of ``dq/dt = (q_cmd - q) / tau`` is taken and the change is
-then clipped to ``slew * dt``, so the response does not depend on the step size for small
-commands, and a large command produces a ramp at the slew rate followed by the exponential tail.
-Joint limits clip the command (a servo cannot be told to go past its end stops).
+Each joint follows its command like a hobby servo with a position loop: the motor angle
+approaches the command exponentially with time constant ``tau``, and never moves faster than
+the slew limit. Over a step ``dt`` the exact solution of ``dq/dt = (q_cmd - q) / tau`` is taken
+and the change is then clipped to ``slew * dt``, so the response does not depend on the step
+size for small commands, and a large command produces a ramp at the slew rate followed by the
+exponential tail. Joint limits clip the command (a servo cannot be told to go past its end
+stops).
+
+Two imperfections of real servos are optional (zero by default):
+
+- deadband (full width ``deadband_rad``): the electronics do not drive the motor while the error
+  is within half the deadband, so the motor stops up to ``deadband_rad / 2`` short of the
+  command (the lag acts on the error beyond the band);
+- backlash (full width ``backlash_rad``): play in the gear train between motor and output. The
+  output (:attr:`ServoBank.position_rad`) stays put until the motor has taken up the play, then
+  is dragged ``backlash_rad / 2`` behind it (the classic backlash operator of an unloaded
+  joint); :attr:`ServoBank.motor_rad` is the motor side.
 """
 
 import numpy as np
@@ -34,15 +45,18 @@ class ServoBank:
         Joint limits (rad); commands are clipped to them. None for no limits.
     initial_rad : array_like, shape (6, 3)
         Initial joint angles (rad); also the initial command.
+    deadband_rad, backlash_rad : float or array_like, shape (6, 3)
+        Full widths (rad, >= 0) of the deadband and of the gear play (module docstring).
 
     Raises
     ------
     ValueError
-        On non-positive time constants or slew rates, limits with lower > upper, or a bad shape.
+        On non-positive time constants or slew rates, negative deadband or backlash, limits
+        with lower > upper, or a bad shape.
     """
 
     def __init__(self, time_constant_s, slew_rate_rad_s, initial_rad, lower_rad=None,
-                 upper_rad=None):
+                 upper_rad=None, deadband_rad=0.0, backlash_rad=0.0):
         self.time_constant_s = _per_joint('time_constant_s', time_constant_s)
         slew = np.broadcast_to(np.asarray(slew_rate_rad_s, dtype=np.float64), SHAPE).copy()
         if np.any(np.isnan(slew)) or np.any(slew <= 0):
@@ -57,7 +71,13 @@ class ServoBank:
         q0 = np.asarray(initial_rad, dtype=np.float64)
         if q0.shape != SHAPE or not np.all(np.isfinite(q0)):
             raise ValueError(f'initial_rad must be a finite (6, 3) array, got {q0.shape}')
+        self.deadband_rad = _per_joint('deadband_rad', deadband_rad, positive=False)
+        self.backlash_rad = _per_joint('backlash_rad', backlash_rad, positive=False)
+        if np.any(self.deadband_rad < 0) or np.any(self.backlash_rad < 0):
+            raise ValueError('deadband_rad and backlash_rad must be >= 0')
         self.position_rad = np.clip(q0, self.lower_rad, self.upper_rad)
+        self.motor_rad = self.position_rad.copy()
+        """Motor-side angles (6, 3) rad: the output lags them by up to half the backlash."""
         self.velocity_rad_s = np.zeros(SHAPE)
         self.command_rad = self.position_rad.copy()
         self.clipped_commands = 0
@@ -88,13 +108,19 @@ class ServoBank:
         return was_clipped
 
     def step(self, dt_s):
-        """Advance the servos by ``dt_s`` seconds (> 0) and return the new angles (6, 3) rad."""
+        """Advance the servos by ``dt_s`` seconds (> 0) and return the output angles (6, 3) rad."""
         if not dt_s > 0:
             raise ValueError(f'dt_s must be > 0, got {dt_s!r}')
-        q = self.position_rad
-        target = self.command_rad + (q - self.command_rad) * np.exp(-dt_s / self.time_constant_s)
+        m = self.motor_rad
+        error = self.command_rad - m
+        half_band = 0.5 * self.deadband_rad
+        # Only the error beyond the deadband drives the motor.
+        goal = m + np.sign(error) * np.maximum(np.abs(error) - half_band, 0.0)
+        target = goal + (m - goal) * np.exp(-dt_s / self.time_constant_s)
         max_step = self.slew_rate_rad_s * dt_s
-        new = q + np.clip(target - q, -max_step, max_step)
-        self.velocity_rad_s = (new - q) / dt_s
+        self.motor_rad = m + np.clip(target - m, -max_step, max_step)
+        half_play = 0.5 * self.backlash_rad
+        new = np.clip(self.position_rad, self.motor_rad - half_play, self.motor_rad + half_play)
+        self.velocity_rad_s = (new - self.position_rad) / dt_s
         self.position_rad = new
         return new

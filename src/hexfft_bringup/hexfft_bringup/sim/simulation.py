@@ -87,24 +87,60 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
     ValueError
         On a bad configuration (the message names the file and key).
     """
-    world_file = config_path('world.yaml') if world_file is None else world_file
-    config = load_world_config(world_file)
-    world = config.world
-    world = world.with_overrides(period_m=period_override_m, width_m=width_override_m,
-                                 holes=holes_override)
-    noise_config = config.noise if noise else config.noise.without_noise()
-    if seed is not None:
-        noise_config = dataclasses.replace(noise_config, seed=int(seed))
+    world_file, config, world, noise_config = load_world(
+        world_file, period_override_m, width_override_m, holes_override, noise, seed)
     model = load_hexa_model(hexa_file)
     q0 = standing_posture(model) if initial_q is None else initial_q
     robot = FakeRobot.from_model(model, world, q0, config=robot_config or FakeRobotConfig(),
                                  noise=noise_config,
                                  start=config.start if start is None else start)
-    intrinsics, _ = load_camera_config(camera_file)
-    mount = mount_from_body(model.camera_mount_xyz, model.camera_mount_pitch)
-    camera = FakeCamera(intrinsics, mount, world, camera_effects(noise_config),
-                        pitch_error_rad=noise_config.camera_pitch_error_rad,
-                        height_error_m=noise_config.camera_height_error_m,
-                        seed=noise_config.seed + 1)
+    camera = build_camera(model, world, noise_config, camera_file)
     return Simulation(robot, camera, model, world_file)
 
+
+def load_world(world_file=None, period_override_m=None, width_override_m=None,
+               holes_override=None, noise=True, seed=None):
+    """The world file with the overrides of :func:`build_simulation` applied.
+
+    Returns
+    -------
+    world_file : pathlib.Path or str
+        The file read.
+    config : hexfft_bringup.sim.world.WorldConfig
+        As read (start pose and noise of the file).
+    world : hexfft_bringup.sim.world.HoleWorld
+        With the overrides.
+    noise_config : hexfft_bringup.sim.world.NoiseConfig
+        Without noise when ``noise`` is false, with ``seed`` when given.
+    """
+    world_file = config_path('world.yaml') if world_file is None else world_file
+    config = load_world_config(world_file)
+    world = config.world.with_overrides(period_m=period_override_m, width_m=width_override_m,
+                                        holes=holes_override)
+    noise_config = config.noise if noise else config.noise.without_noise()
+    if seed is not None:
+        noise_config = dataclasses.replace(noise_config, seed=int(seed))
+    return world_file, config, world, noise_config
+
+
+def build_camera(model, world, noise_config, camera_file=None):
+    """The simulated camera on the HEXA model's mount, with the world's camera errors.
+
+    Parameters
+    ----------
+    model : hexfft_cpg.kinematics.HexaModel
+    world : hexfft_bringup.sim.world.HoleWorld
+    noise_config : hexfft_bringup.sim.world.NoiseConfig
+    camera_file : str or os.PathLike, optional
+        ``config/camera.yaml`` by default.
+
+    Returns
+    -------
+    FakeCamera
+    """
+    intrinsics, _ = load_camera_config(camera_file)
+    mount = mount_from_body(model.camera_mount_xyz, model.camera_mount_pitch)
+    return FakeCamera(intrinsics, mount, world, camera_effects(noise_config),
+                      pitch_error_rad=noise_config.camera_pitch_error_rad,
+                      height_error_m=noise_config.camera_height_error_m,
+                      seed=noise_config.seed + 1)
