@@ -46,7 +46,7 @@ mujoco_robot:
     foot_radius_m: 0.01
     ground_friction: 0.8
     contact_time_constant_s: 0.005
-    # Masses (kg): 0.90 + 6 x (0.035 + 0.045 + 0.025) = 1.53 kg with the feet.
+    # Masses (kg): 0.90 + 6 x (0.035 + 0.045 + 0.025 + 0.001 foot) = 1.536 kg.
     body_mass_kg: 0.90
     coxa_mass_kg: 0.035
     femur_mass_kg: 0.045

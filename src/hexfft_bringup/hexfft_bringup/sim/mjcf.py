@@ -11,12 +11,13 @@ and of this MJCF agree at the foot point (the contact point differs from it by
 
 Masses are ESTIMATES (HEXA's are not published): body 0.90 kg (shell, battery, board, head and
 camera), per leg coxa 0.035 kg, femur 0.045 kg and tibia 0.025 kg (the hip and knee servos
-ride in the coxa and femur): 1.53 kg in all. MuJoCo derives the inertias from the geoms'
-shapes at those masses. Each hinge carries ``armature``, the gearbox-reflected rotor inertia
-of a hobby servo (about 1e-3 kg m^2 for a 1:300 train), and ``damping``, the motor's back-EMF
-(stall torque / no-load speed). The actuators are torque motors limited to the servo's stall
-torque; the servo's position loop (reference lag, slew, deadband, backlash, stiffness) runs in
-:class:`hexfft_bringup.sim.mujoco_plant.MujocoPlant`, which sets their torque every step.
+ride in the coxa and femur) and 1 g per foot: 1.536 kg in all. MuJoCo derives the inertias
+from the geoms' shapes at those masses. Each hinge carries ``armature``, the gearbox-reflected
+rotor inertia of a hobby servo (about 1e-3 kg m^2 for a 1:300 train), and ``damping``, the
+motor's back-EMF (stall torque / no-load speed). The actuators are torque motors limited to
+the servo's stall torque; the servo's position loop (reference lag, slew, deadband, backlash,
+stiffness) runs in :class:`hexfft_bringup.sim.mujoco_plant.MujocoPlant`, which sets their
+torque every step.
 
 The ground is the hole world (:class:`hexfft_bringup.sim.world.HoleWorld`) built from boxes
 whose tops are at z = 0: one box across the walkway between consecutive holes, one before
@@ -41,6 +42,9 @@ FOOT_SITE = '{leg}_foot'
 """Site at the model's foot point of each leg (``lf_foot`` ...)."""
 FOOT_GEOM = '{leg}_foot_geom'
 GROUND_MARGIN_M = 1.5
+"""Ground beyond the holes: behind the start, after the last hole and to either side (m)."""
+FOOT_MASS_KG = 0.001
+"""Mass of each foot sphere (kg): the rubber tip."""
 """Ground beyond the holes: behind the start, after the last hole and to either side (m)."""
 
 
@@ -102,7 +106,7 @@ class MjcfConfig:
     def total_mass_kg(self):
         """Mass of the whole robot (kg)."""
         return self.body_mass_kg + 6 * (self.coxa_mass_kg + self.femur_mass_kg
-                                        + self.tibia_mass_kg)
+                                        + self.tibia_mass_kg + FOOT_MASS_KG)
 
 
 def _fmt(values):
@@ -221,7 +225,7 @@ def hexa_mjcf(model, world, config=None, physics_dt_s=0.002, x_start_m=0.0):
              size=_fmt(0.6 * r_link), fromto=_fmt([0, 0, 0, shank - r_foot, 0, 0]),
              mass=f'{config.tibia_mass_kg:.9g}')
         _sub(tibia, 'geom', name=FOOT_GEOM.format(leg=name), type='sphere', conaffinity='1',
-             size=_fmt(r_foot), pos=_fmt([shank, 0, 0]), mass='0.001')
+             size=_fmt(r_foot), pos=_fmt([shank, 0, 0]), mass=f'{FOOT_MASS_KG:.9g}')
         _sub(tibia, 'site', name=FOOT_SITE.format(leg=name),
              pos=_fmt([model.tibia_length, 0, 0]), size='0.002')
 
