@@ -41,3 +41,17 @@ noise:
   camera_jpeg_quality: 85           # JPEG round trip, as HEXA's camera (0 = off)
   camera_pitch_error_rad: 0.005     # true camera mount pitched 0.29 deg further down than nominal
   camera_height_error_m: 0.001      # and 1 mm higher
+  # The fake robot's servo imperfections (full widths, rad) and its joint read-back: true
+  # reports measured angles, false echoes the commands as a HEXA skill must (the MIND SDK has
+  # no joint getter). The MuJoCo plant's servo is in config/mujoco_robot.yaml.
+  servo_deadband_rad: 0.0
+  servo_backlash_rad: 0.0
+  joint_readback: true
+  # Plant kinematics against the HEXA model the planner uses (m): longer links, hips further
+  # out, and a body standing higher for the same joint angles. Used by the fake robot and the
+  # MuJoCo plant; the planner, CPG and calibration only know config/hexa.yaml.
+  plant_coxa_length_error_m: 0.0
+  plant_femur_length_error_m: 0.0
+  plant_tibia_length_error_m: 0.0
+  plant_hip_radius_error_m: 0.0
+  plant_standing_height_error_m: 0.0

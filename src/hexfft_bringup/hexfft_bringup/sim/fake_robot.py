@@ -142,7 +142,9 @@ class FakeRobot:
         factors = 1.0 + spread * np.clip(servo_rng.standard_normal((NUM_LEGS, 3)), -3.0, 3.0)
         self.servos = ServoBank(self.config.servo_time_constant_s * factors,
                                 self.config.servo_slew_rate_rad_s, initial_q,
-                                joint_lower_rad, joint_upper_rad)
+                                joint_lower_rad, joint_upper_rad,
+                                deadband_rad=self.noise.servo_deadband_rad,
+                                backlash_rad=self.noise.servo_backlash_rad)
         self._steps = 0
         self._target_steps = 0.0
         feet_b = self._forward(self.servos.position_rad)
@@ -467,11 +469,16 @@ class FakeRobot:
 
     @property
     def joint_velocities(self):
-        """Joint velocities (6, 3) rad/s over the last physics step."""
+        """Joint velocities (6, 3) rad/s over the last physics step; zero without read-back."""
+        if not self.noise.joint_readback:
+            return np.zeros_like(self.servos.velocity_rad_s)
         return self.servos.velocity_rad_s.copy()
 
     def measured_joint_positions(self):
-        """Joint angles (6, 3) rad as the servos report them (with measurement noise)."""
+        """Joint angles (6, 3) rad as the robot reports them: measured (with measurement
+        noise), or the last command when the world has no joint read-back."""
+        if not self.noise.joint_readback:
+            return self.servos.command_rad.copy()
         sigma = self.noise.joint_measurement_sigma_rad
         q = self.servos.position_rad
         if sigma == 0.0:

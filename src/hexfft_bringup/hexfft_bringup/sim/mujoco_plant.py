@@ -407,6 +407,8 @@ def build_mujoco_simulation(world_file=None, hexa_file=None, camera_file=None,
 
     Parameters are those of :func:`hexfft_bringup.sim.simulation.build_simulation`, with
     ``plant_config`` (:class:`MujocoPlantConfig`) in place of the fake robot's configuration.
+    The MJCF is built from the model with the world's plant errors; the world's servo
+    deadband, backlash and read-back are the fake robot's (this plant has its own).
 
     Returns
     -------
@@ -417,7 +419,8 @@ def build_mujoco_simulation(world_file=None, hexa_file=None, camera_file=None,
         world_file, period_override_m, width_override_m, holes_override, noise, seed)
     model = load_hexa_model(hexa_file)
     q0 = standing_posture(model) if initial_q is None else initial_q
-    plant = MujocoPlant(model, world, q0, config=plant_config, noise=noise_config,
+    plant = MujocoPlant(noise_config.plant_model(model), world, q0, config=plant_config,
+                        noise=noise_config,
                         start=config.start if start is None else start)
     return Simulation(plant, build_camera(model, world, noise_config, camera_file), model,
                       world_file)

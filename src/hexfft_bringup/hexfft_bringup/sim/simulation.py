@@ -78,6 +78,10 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
     start : hexfft_bringup.sim.world.StartPose, optional
         Replaces the world file's start pose.
 
+    The robot's kinematics are the model's with the world's plant errors
+    (:meth:`~hexfft_bringup.sim.world.NoiseConfig.plant_model`); ``Simulation.model`` stays
+    the model the planner knows.
+
     Returns
     -------
     Simulation
@@ -91,7 +95,8 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
         world_file, period_override_m, width_override_m, holes_override, noise, seed)
     model = load_hexa_model(hexa_file)
     q0 = standing_posture(model) if initial_q is None else initial_q
-    robot = FakeRobot.from_model(model, world, q0, config=robot_config or FakeRobotConfig(),
+    robot = FakeRobot.from_model(noise_config.plant_model(model), world, q0,
+                                 config=robot_config or FakeRobotConfig(),
                                  noise=noise_config,
                                  start=config.start if start is None else start)
     camera = build_camera(model, world, noise_config, camera_file)

@@ -405,6 +405,21 @@ class NoiseConfig:
         Error of the true camera mount against the nominal calibration: the renderer uses
         the nominal mount pitched down by ``camera_pitch_error_rad`` and raised by
         ``camera_height_error_m``; the perception side only knows the nominal mount.
+    servo_deadband_rad, servo_backlash_rad : float
+        Full widths (rad, >= 0) of the fake robot's servo deadband and gear play
+        (:class:`hexfft_bringup.sim.servo.ServoBank`; the MuJoCo plant has its own servo
+        parameters).
+    joint_readback : bool
+        True: the robot reports its measured joint angles. False: it echoes the commanded
+        angles, as a HEXA skill must (the MIND SDK has no joint getter). True is the ideal.
+    plant_coxa_length_error_m, plant_femur_length_error_m, plant_tibia_length_error_m : float
+        How much longer (m) the simulated robot's links are than the HEXA model's.
+    plant_hip_radius_error_m : float
+        How much further out (m) the simulated robot's hips sit than the model's.
+    plant_standing_height_error_m : float
+        How much higher (m) the simulated body stands than the model says for the same joint
+        angles (its hips sit that much lower in ``base_link``). The planner, the CPG and the
+        camera calibration only know the model.
     """
 
     seed: int = 0
@@ -417,15 +432,28 @@ class NoiseConfig:
     camera_jpeg_quality: int = 0
     camera_pitch_error_rad: float = 0.0
     camera_height_error_m: float = 0.0
+    servo_deadband_rad: float = 0.0
+    servo_backlash_rad: float = 0.0
+    joint_readback: bool = True
+    plant_coxa_length_error_m: float = 0.0
+    plant_femur_length_error_m: float = 0.0
+    plant_tibia_length_error_m: float = 0.0
+    plant_hip_radius_error_m: float = 0.0
+    plant_standing_height_error_m: float = 0.0
 
     def __post_init__(self):
         for name in ('foot_slip_sigma_m', 'servo_time_constant_spread',
-                     'joint_measurement_sigma_rad', 'camera_noise_sigma', 'camera_blur_sigma_px'):
+                     'joint_measurement_sigma_rad', 'camera_noise_sigma', 'camera_blur_sigma_px',
+                     'servo_deadband_rad', 'servo_backlash_rad'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f'noise {name} must be finite and >= 0, got {value!r}')
-        for name in ('foot_slip_bias_m', 'camera_pitch_error_rad', 'camera_height_error_m'):
+        for name in ('foot_slip_bias_m', 'camera_pitch_error_rad', 'camera_height_error_m',
+                     *self.PLANT_ERRORS):
             _finite(f'noise {name}', getattr(self, name))
+        if not isinstance(self.joint_readback, bool):
+            raise ValueError(f'noise joint_readback must be true or false, got '
+                             f'{self.joint_readback!r}')
         if self.servo_time_constant_spread >= 1.0 / 3.0:
             raise ValueError('noise servo_time_constant_spread must be < 1/3 so that every '
                              'time constant stays positive')
@@ -443,12 +471,48 @@ class NoiseConfig:
             raise ValueError(f'unknown noise keys {unknown}; allowed: {sorted(fields)}')
         values = {}
         for name, value in config.items():
-            values[name] = int(value) if fields[name].type in (int, 'int') else float(value)
+            kind = fields[name].type
+            if kind in (bool, 'bool'):
+                values[name] = value
+            else:
+                values[name] = int(value) if kind in (int, 'int') else float(value)
         return cls(**values)
 
     def without_noise(self):
         """The same configuration with every noise and error set to zero (seed kept)."""
         return NoiseConfig(seed=self.seed)
+
+    PLANT_ERRORS = ('plant_coxa_length_error_m', 'plant_femur_length_error_m',
+                    'plant_tibia_length_error_m', 'plant_hip_radius_error_m',
+                    'plant_standing_height_error_m')
+    """The fields that make the simulated robot's kinematics differ from the model's."""
+
+    def plant_model(self, model):
+        """The simulated robot's kinematics: ``model`` with this configuration's plant errors.
+
+        Parameters
+        ----------
+        model : hexfft_cpg.kinematics.HexaModel
+            What the planner knows.
+
+        Returns
+        -------
+        hexfft_cpg.kinematics.HexaModel
+            ``model`` itself when every plant error is zero.
+
+        Raises
+        ------
+        ValueError
+            If the errors leave no valid model (e.g. a link of length <= 0).
+        """
+        if not any(getattr(self, name) for name in self.PLANT_ERRORS):
+            return model
+        return dataclasses.replace(
+            model, coxa_length=model.coxa_length + self.plant_coxa_length_error_m,
+            femur_length=model.femur_length + self.plant_femur_length_error_m,
+            tibia_length=model.tibia_length + self.plant_tibia_length_error_m,
+            hip_radius=model.hip_radius + self.plant_hip_radius_error_m,
+            hip_height=model.hip_height - self.plant_standing_height_error_m)
 
 
 @dataclasses.dataclass(frozen=True)
