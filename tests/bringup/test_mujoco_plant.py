@@ -210,3 +210,18 @@ def test_bad_configuration_is_refused():
         MujocoPlantConfig(servo_backlash_rad=-0.01)
     with pytest.raises(ValueError, match='max_torque_nm'):
         MjcfConfig(max_torque_nm=-1.0)
+
+
+def test_in_loop_calibration_photographs_the_board_from_the_mujoco_plant(tmp_path):
+    from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
+    from hexfft_perception.birdseye import load_calibration
+
+    mujoco_file = calibrate_fake_robot_camera(noise=False, cache_dir=tmp_path, plant='mujoco')
+    fake_file = calibrate_fake_robot_camera(noise=False, cache_dir=tmp_path, plant='fake')
+    assert mujoco_file.name.startswith('mujoco_robot_') and mujoco_file != fake_file
+    mujoco_h = load_calibration(mujoco_file).homography
+    fake_h = load_calibration(fake_file).homography
+    # Two pictures from two slightly different body poses (the MuJoCo body sags on its servos).
+    assert not np.allclose(mujoco_h / mujoco_h[2, 2], fake_h / fake_h[2, 2], rtol=1e-6)
+    with pytest.raises(ValueError, match='plant'):
+        calibrate_fake_robot_camera(noise=False, cache_dir=tmp_path, plant='gazebo')

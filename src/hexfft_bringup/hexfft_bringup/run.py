@@ -354,7 +354,7 @@ class Graph:
 
             self.calibration_file = calibrate_fake_robot_camera(
                 noise=not args.no_noise, world_file=args.world,
-                log=lambda t: print(f'hexfft: {t}'))
+                log=lambda t: print(f'hexfft: {t}'), plant=args.robot)
         initial_q = None
         if 'fake_robot' in args.nodes or 'mujoco_robot' in args.nodes:
             from hexfft_bringup.sim.calibration_loop import controller_config_from_file

@@ -96,7 +96,7 @@ def default_cache_dir():
 
 
 def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cache_dir=None,
-                                log=None):
+                                log=None, plant='fake'):
     """Calibrate the fake robot's camera from a rendered chessboard, with caching.
 
     Parameters
@@ -112,6 +112,10 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
         ``$XDG_CACHE_HOME/hexfft/calibration`` (``~/.cache/hexfft/calibration``).
     log : callable, optional
         Progress messages.
+    plant : str
+        The simulated robot that takes the picture: ``'fake'`` (kinematic) or ``'mujoco'``
+        (:mod:`hexfft_bringup.sim.mujoco_plant`, with its default parameters: a body that
+        sags under its weight sees the board from where it really stands).
 
     Returns
     -------
@@ -144,13 +148,17 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     world = yaml.safe_load(world_path.read_text()) if noise else {}
     key = _cache_key(world, config, files)
     cache = pathlib.Path(cache_dir) if cache_dir else default_cache_dir()
-    target = cache / f'fake_robot_{key}.yaml'
+    if plant not in ('fake', 'mujoco'):
+        raise ValueError(f"plant must be 'fake' or 'mujoco', got {plant!r}")
+    target = cache / f'{plant}_robot_{key}.yaml'
     if target.is_file():
         log(f'calibration: cached {target}')
         return target
 
     model = load_hexa_model()
     controller = GaitController(model, config)
+    if plant == 'mujoco':
+        from hexfft_bringup.sim.mujoco_plant import build_mujoco_simulation as build_simulation
     sim = build_simulation(world_file=world_path, noise=noise, initial_q=controller.ready_q)
     robot = sim.robot
     dt = 1.0 / config.rate_hz
