@@ -26,6 +26,7 @@
   <exec_depend>python3-websockets</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
 
   <!-- the tests under tests/ that belong to this package -->
   <test_depend>python3-pytest</test_depend>

@@ -11,6 +11,7 @@ CONFIG_FILES = [
     '../../config/fake_robot.yaml',
     '../../config/gait_manager.yaml',
     '../../config/hexa_bridge.yaml',
+    '../../config/mujoco_robot.yaml',
     '../../config/offset_limits.yaml',
     '../../config/world.yaml',
 ]
@@ -34,6 +35,7 @@ setup(
     entry_points={
         'console_scripts': [
             'fake_robot_node = hexfft_bringup.sim.fake_robot_node:main',
+            'mujoco_robot_node = hexfft_bringup.sim.mujoco_node:main',
             'hexa_bridge_node = hexfft_bringup.hexa.bridge_node:main',
             'fake_hexa_peer = hexfft_bringup.tools.fake_hexa_peer:main',
             'gait_manager_node = hexfft_bringup.gait.gait_manager_node:main',

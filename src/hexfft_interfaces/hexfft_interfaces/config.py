@@ -28,6 +28,7 @@ CONFIG_OWNERS = {
     'fake_robot.yaml': 'hexfft_bringup',
     'gait_manager.yaml': 'hexfft_bringup',
     'hexa_bridge.yaml': 'hexfft_bringup',
+    'mujoco_robot.yaml': 'hexfft_bringup',
     'world.yaml': 'hexfft_bringup',
     'offset_limits.yaml': 'hexfft_bringup',
 }

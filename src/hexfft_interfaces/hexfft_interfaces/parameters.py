@@ -51,6 +51,7 @@ SCHEMA_MODULES = (
     'hexfft_perception.perception_parameters',
     'hexfft_bringup.gait.gait_manager_parameters',
     'hexfft_bringup.sim.fake_robot_parameters',
+    'hexfft_bringup.sim.mujoco_robot_parameters',
     'hexfft_bringup.hexa.bridge_parameters',
 )
 """Modules that define a node's ``SCHEMA`` (imported lazily by :func:`all_schemas`)."""
