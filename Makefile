@@ -12,7 +12,7 @@ PKG_META := $(foreach p,$(PACKAGES),src/$(p)/setup.py src/$(p)/package.xml)
 # Network safety: DDS discovery stays on loopback for everything make starts.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: all demo test lint unit bench install clean
+.PHONY: all demo test lint unit bench results install clean
 
 all: test
 
@@ -41,6 +41,11 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m hexfft_interfaces.bench
+
+# Regenerates docs/results/: the sweep, the long run, the planning loop and the benchmarks, each
+# page with its commands, the date and the machine load (about 30 minutes on 2 cores).
+results: $(STAMP)
+	$(PY) -m hexfft_bringup.tools.results
 
 clean:
 	rm -rf $(VENV) .pytest_cache build
