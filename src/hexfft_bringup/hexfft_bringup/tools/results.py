@@ -264,7 +264,7 @@ SWEEP = {'full': ['--spacings', '0.09', '0.105', '0.12', '--steps', '30', '--ope
          'quick': ['--spacings', '0.105', '--steps', '2', '--open-steps', '1']}
 LONG_RUN = {'full': ['--spacing', '0.105', '--holes', '130', '--steps', '100'],
             'quick': ['--spacing', '0.105', '--holes', '20', '--steps', '2']}
-PLANNING = {'full': (['0.09', '0.105', '0.12'], [1, 2, 3], '50'),
+PLANNING = {'full': (['0.09', '0.105', '0.12'], [1, 2, 3], '40'),
             'quick': (['0.105'], [1], '4')}
 BENCHES = {
     'full': [['-m', 'hexfft_interfaces.bench'],
