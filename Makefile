@@ -43,7 +43,7 @@ bench: $(STAMP)
 	$(PY) -m hexfft_interfaces.bench
 
 # Regenerates docs/results/: the sweep, the long run, the planning loop and the benchmarks, each
-# page with its commands, the date and the machine load (about 30 minutes on 2 cores).
+# page with its commands, the date and the machine load (20-40 minutes on 2 cores).
 results: $(STAMP)
 	$(PY) -m hexfft_bringup.tools.results
 

@@ -346,8 +346,9 @@ ITEMS = {
 def index_page(out):
     """``index.md``: the result pages present in ``out`` with their titles."""
     lines = ['# Results', '',
-             'Regenerate with `make results` (about 30 minutes on 2 cores) or one page with '
-             '`python -m hexfft_bringup.tools.results --only NAME`. Each page holds its '
+             'Regenerate with `make results` (20-40 minutes on 2 cores, with the load) or '
+             'one page with `python -m hexfft_bringup.tools.results --only NAME`. Each page '
+             'holds its '
              'commands, the date, the machine and its load.', '']
     for name, (title, _, about) in ITEMS.items():
         if (out / f'{name}.md').exists():
