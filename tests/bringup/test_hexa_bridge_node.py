@@ -351,6 +351,10 @@ def test_a_held_from_the_robot_stops_the_frames_whatever_its_reason(graph, peer,
     assert graph.spin_until(lambda: graph.bridge.bridge.awaiting_resume)
     assert graph.bridge.bridge.hold_reason == reason
     assert graph.spin_until(lambda: graph.link_is('held'))
+    # One WebSocket keeps its order: once a heartbeat sent in the hold has arrived, so has every
+    # frame sent before the bridge took the hold.
+    heartbeats = peer.counters['heartbeats']
+    assert graph.spin_until(lambda: peer.counters['heartbeats'] > heartbeats)
     frames = peer.counters['joint_frames']
     ignored = graph.bridge.status()['commands_ignored']
     graph.spin_until(lambda: False, timeout_s=0.5)
