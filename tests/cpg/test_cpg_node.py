@@ -323,6 +323,7 @@ def test_parameters_are_described_checked_on_set_and_live_where_declared(ros_con
         assert (rate.floating_point_range[0].from_value,
                 rate.floating_point_range[0].to_value) == (0.0, 1000.0)
         assert 'tripod, wave, ripple' in remote.describe('gait').additional_constraints
+        assert '/clock' in remote.describe('use_sim_time').description  # rclpy's own
         assert_refused(remote.set('rate_hz', -5.0), 'read-only')
         assert_refused(remote.set('gait', 'wave'), 'read-only')
         assert node.get_parameter('rate_hz').value == 100.0

@@ -27,6 +27,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from hexfft_interfaces import topics
+from hexfft_interfaces.parameters import describe_builtin_parameters
 from hexfft_interfaces.ros import run_node
 
 from .recording import BagWriter, qos_profile, recover
@@ -58,6 +59,7 @@ class RecorderNode(Node):
     def __init__(self, specs=None, **kwargs):
         super().__init__('recorder', **kwargs)
         self._declare_parameters()
+        describe_builtin_parameters(self)
         output_dir = self.get_parameter('output_dir').value
         self._camera_every = self.get_parameter('camera_every').value
         flush_period = self.get_parameter('flush_period_s').value

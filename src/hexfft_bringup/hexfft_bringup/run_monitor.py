@@ -12,6 +12,7 @@ from rclpy.parameter import Parameter
 
 from hexfft_interfaces import topics
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS, footfalls_from_msg
+from hexfft_interfaces.parameters import describe_builtin_parameters
 from hexfft_interfaces.ros import create_subscription
 
 
@@ -21,6 +22,7 @@ class RunMonitor(Node):
     def __init__(self, total_steps=0, quiet=False, use_sim_time=True, **kwargs):
         super().__init__('hexfft_run', parameter_overrides=[
             Parameter('use_sim_time', value=bool(use_sim_time))], **kwargs)
+        describe_builtin_parameters(self)
         self._lock = threading.Lock()
         self._total = int(total_steps)
         self._quiet = bool(quiet)

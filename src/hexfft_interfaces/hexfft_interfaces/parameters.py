@@ -292,6 +292,22 @@ def yaml_value(value):
     return _yaml_scalar(value)
 
 
+USE_SIM_TIME_DESCRIPTION = ('follow simulated time on /clock (published by the fake robot or the '
+                            'MuJoCo plant) instead of the system clock; set at start')
+"""The description rclpy leaves empty on every node's built-in ``use_sim_time``."""
+
+
+def describe_builtin_parameters(node):
+    """Give rclpy's built-in ``use_sim_time`` of ``node`` a description (it has none, so
+    ``ros2 param describe`` would show a bare entry). Returns nothing."""
+    from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+
+    if node.has_parameter('use_sim_time') and \
+            not node.describe_parameter('use_sim_time').description:
+        node.set_descriptor('use_sim_time', ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, description=USE_SIM_TIME_DESCRIPTION))
+
+
 @dataclasses.dataclass(frozen=True)
 class NodeSchema:
     """The parameters of one node.
@@ -413,6 +429,7 @@ class NodeSchema:
         for name in self.unknown_overrides(node):
             node.get_logger().warning(f'ignoring parameter {self.unknown_reason(name)} '
                                       f'(docs/parameters.md lists {self.node}\'s)')
+        describe_builtin_parameters(node)
         return {spec.name: _copy(node.get_parameter(spec.name).value) for spec in self.specs}
 
     @staticmethod
