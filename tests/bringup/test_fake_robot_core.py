@@ -12,11 +12,8 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup.sim.fake_robot import (
-    BODY_PATH_COLUMNS,
-    FakeRobot,
-    FakeRobotConfig,
-)
+from hexfft_bringup.sim.fake_robot import FakeRobot, FakeRobotConfig
+from hexfft_bringup.sim.plant_records import BODY_PATH_COLUMNS
 from hexfft_bringup.sim.world import HoleSegment, HoleWorld, NoiseConfig, StartPose
 from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces.footfalls import FOOTFALL_COLUMNS

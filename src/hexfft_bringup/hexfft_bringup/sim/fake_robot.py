@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from hexfft_bringup.sim import rigid
+from hexfft_bringup.sim.plant_records import PlantRecords
 from hexfft_bringup.sim.servo import ServoBank
 from hexfft_bringup.sim.world import NoiseConfig, StartPose
 from hexfft_cpg.kinematics import standing_posture
@@ -43,11 +44,6 @@ FRONT_LEGS = (0, 1)
 MAX_TIP_RAD = math.radians(30.0)
 """Farthest an unstable body tips over a support edge looking for a foot to fall onto."""
 
-BODY_PATH_COLUMNS = ('t_s', 'x_m', 'y_m', 'z_m', 'roll_rad', 'pitch_rad', 'yaw_rad',
-                     'stance_feet', 'support_margin_m')
-"""Columns of :attr:`FakeRobot.body_path`: time, ``base_link`` position and attitude in
-``world``, number of stance feet and the signed distance (m) of the body centre's ground
-projection from the edge of the support polygon (positive inside, -inf with < 3 feet)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,7 +97,7 @@ class FakeRobotConfig:
             raise ValueError('release_height_m must exceed touch_tolerance_m (hysteresis)')
 
 
-class FakeRobot:
+class FakeRobot(PlantRecords):
     """Kinematic, quasi-static HEXA on a hole world.
 
     Parameters
@@ -524,37 +520,10 @@ class FakeRobot:
         """Which feet (6,) bool are in stance."""
         return self._contact.copy()
 
-    @property
-    def footfalls(self):
-        """Every footfall so far, shape (N, 7), columns ``FOOTFALL_COLUMNS``."""
-        return np.array(self._footfalls, dtype=np.float64).reshape(-1, len(FOOTFALL_COLUMNS))
-
-    @property
-    def footfall_fell_in(self):
-        """Per footfall (N,) bool: the footprint lay wholly inside a hole and the foot fell in."""
-        return np.array(self._fell, dtype=bool)
-
-    @property
-    def body_path(self):
-        """Body path (M, 9), columns ``BODY_PATH_COLUMNS``, every ``path_log_period_s``."""
-        return np.array(self._path, dtype=np.float64).reshape(-1, len(BODY_PATH_COLUMNS))
-
-    def camera_pose(self, T_base_camera):
-        """Pose ``T_world_camera`` (4, 4) of a camera rigidly mounted at ``T_base_camera``."""
-        T = np.asarray(T_base_camera, dtype=np.float64)
-        if T.shape != (4, 4):
-            raise ValueError(f'T_base_camera must be (4, 4), got {T.shape}')
-        return self.body_transform @ T
-
     def summary(self):
         """Counts and figures of the run so far (plain Python types, JSON-ready)."""
-        falls = self.footfalls
         return {
-            'time_s': self.time_s,
-            'footfalls': int(falls.shape[0]),
-            'footfalls_in_holes': int(falls[:, 5].sum()) if falls.size else 0,
-            'feet_fallen_in': int(np.count_nonzero(self._fell)),
-            'min_margin_m': float(falls[:, 6].min()) if falls.size else math.nan,
+            **self.footfall_summary(),
             'body_x_m': float(self._t[0]),
             'max_stance_residual_m': self.max_stance_residual_m,
             'slide_distance_m': self.slide_distance_m,

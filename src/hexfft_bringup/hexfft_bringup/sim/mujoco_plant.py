@@ -35,8 +35,9 @@ import mujoco
 import numpy as np
 
 from hexfft_bringup.sim import rigid
-from hexfft_bringup.sim.fake_robot import BODY_PATH_COLUMNS, FRONT_LEGS, NUM_LEGS
+from hexfft_bringup.sim.fake_robot import FRONT_LEGS, NUM_LEGS
 from hexfft_bringup.sim.mjcf import BODY_NAME, FOOT_GEOM, MjcfConfig, hexa_mjcf
+from hexfft_bringup.sim.plant_records import PlantRecords
 from hexfft_bringup.sim.servo import ServoBank
 from hexfft_bringup.sim.simulation import Simulation, build_camera, load_world
 from hexfft_bringup.sim.world import NoiseConfig, StartPose
@@ -110,7 +111,7 @@ class MujocoPlantConfig:
         return self.mjcf.foot_radius_m
 
 
-class MujocoPlant:
+class MujocoPlant(PlantRecords):
     """HEXA simulated by MuJoCo on a hole world.
 
     Parameters
@@ -362,37 +363,10 @@ class MujocoPlant:
         """Which feet (6,) bool touch the ground."""
         return self._contact.copy()
 
-    @property
-    def footfalls(self):
-        """Every footfall so far, shape (N, 7), columns ``FOOTFALL_COLUMNS``."""
-        return np.array(self._footfalls, dtype=np.float64).reshape(-1, len(FOOTFALL_COLUMNS))
-
-    @property
-    def footfall_fell_in(self):
-        """Per footfall (N,) bool: the footprint lay wholly inside a hole."""
-        return np.array(self._fell, dtype=bool)
-
-    @property
-    def body_path(self):
-        """Body path (M, 9), columns ``BODY_PATH_COLUMNS``, every ``path_log_period_s``."""
-        return np.array(self._path, dtype=np.float64).reshape(-1, len(BODY_PATH_COLUMNS))
-
-    def camera_pose(self, T_base_camera):
-        """Pose ``T_world_camera`` (4, 4) of a camera rigidly mounted at ``T_base_camera``."""
-        T = np.asarray(T_base_camera, dtype=np.float64)
-        if T.shape != (4, 4):
-            raise ValueError(f'T_base_camera must be (4, 4), got {T.shape}')
-        return self.body_transform @ T
-
     def summary(self):
         """Counts and figures of the run so far (plain Python types, JSON-ready)."""
-        falls = self.footfalls
         return {
-            'time_s': self.time_s,
-            'footfalls': int(falls.shape[0]),
-            'footfalls_in_holes': int(falls[:, 5].sum()) if falls.size else 0,
-            'feet_fallen_in': int(np.count_nonzero(self._fell)),
-            'min_margin_m': float(falls[:, 6].min()) if falls.size else math.nan,
+            **self.footfall_summary(),
             'body_x_m': float(self.body_position[0]),
             'min_body_height_m': self.min_body_height_m,
             'max_tilt_rad': self.max_tilt_rad,
