@@ -13,9 +13,11 @@
   <!-- what the modules import (tests/interfaces/test_package_dependencies.py checks it) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>hexfft_interfaces</exec_depend>
   <exec_depend>hexfft_perception</exec_depend>
   <exec_depend>hexfft_cpg</exec_depend>

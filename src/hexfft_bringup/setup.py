@@ -13,6 +13,7 @@ CONFIG_FILES = [
     '../../config/hexa_bridge.yaml',
     '../../config/mujoco_robot.yaml',
     '../../config/offset_limits.yaml',
+    '../../config/robot_generic_hexapod.yaml',
     '../../config/world.yaml',
 ]
 

@@ -45,6 +45,7 @@ ROSDEP_KEYS = {
     'websockets': 'python3-websockets',
     'yaml': 'python3-yaml',
     'visualization_msgs': 'visualization_msgs',
+    'trajectory_msgs': 'trajectory_msgs',
     'mujoco': 'python3-mujoco-pip',
     # Not packaged for Debian/Ubuntu: rosdep's pip keys.
     'rosbags': 'python3-rosbags-pip',

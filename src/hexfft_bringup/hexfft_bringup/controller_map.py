@@ -5,12 +5,26 @@ JointGroupPositionController``) takes a ``std_msgs/Float64MultiArray`` whose ``d
 position (rad) of the i-th joint of its ``joints`` parameter. :class:`ControllerJointMap` maps
 the 18 canonical hexfft joints (:data:`hexfft_interfaces.joints.JOINT_NAMES`) to that order:
 ``command[i] = signs[i] * q[source[i]] + offsets_rad[i]``, for a robot whose joints are named,
-turned or zeroed differently.
+turned or zeroed differently. A joint trajectory controller takes the same order as the
+``joint_names`` of a ``trajectory_msgs/JointTrajectory``.
+
+The map can come from one robot file (:func:`load_robot_file`, example
+``config/robot_generic_hexapod.yaml``)::
+
+    robot: my_hexapod                 # free text, for logs
+    joints:                           # the controller's joints, in its order
+      - {name: leg1_coxa_joint, follows: rf_coxa, sign: -1, offset_rad: 0.0}
+      - {name: leg1_femur_joint, follows: rf_femur}          # sign 1, offset 0 by default
+      ...
+
+``follows`` defaults to ``name`` (then a hexfft joint name), ``sign`` to +1, ``offset_rad`` to 0.
 """
 
 import math
+import pathlib
 
 import numpy as np
+import yaml
 
 from hexfft_interfaces.joints import JOINT_NAMES
 
@@ -81,3 +95,83 @@ class ControllerJointMap:
         if q.size != len(JOINT_NAMES):
             raise ValueError(f'expected {len(JOINT_NAMES)} joint angles, got {q.size}')
         return self.signs * q[self.source_index] + self.offsets_rad
+
+
+_ROBOT_JOINT_KEYS = {'name', 'follows', 'sign', 'offset_rad'}
+
+
+def robot_map_from_mapping(data, source='robot file'):
+    """A :class:`ControllerJointMap` from the mapping of a robot file.
+
+    Parameters
+    ----------
+    data : dict
+        ``{'robot': str (optional), 'joints': [{'name', 'follows', 'sign', 'offset_rad'}, ...]}``
+        (``follows``, ``sign`` and ``offset_rad`` optional).
+    source : str
+        What to name in error messages (the file).
+
+    Returns
+    -------
+    ControllerJointMap
+
+    Raises
+    ------
+    ValueError
+        For a missing or empty ``joints`` list, unknown keys, or a map
+        :class:`ControllerJointMap` rejects.
+    """
+    if not isinstance(data, dict) or not isinstance(data.get('joints'), list) \
+            or not data['joints']:
+        raise ValueError(f'{source}: needs a non-empty list "joints" of '
+                         '{name, follows, sign, offset_rad} entries')
+    unknown = set(data) - {'robot', 'joints'}
+    if unknown:
+        raise ValueError(f'{source}: unknown keys {sorted(unknown)} (known: robot, joints)')
+    names, follows, signs, offsets = [], [], [], []
+    for i, entry in enumerate(data['joints']):
+        if not isinstance(entry, dict) or 'name' not in entry:
+            raise ValueError(f'{source}: joints[{i}] must be a mapping with a "name"')
+        extra = set(entry) - _ROBOT_JOINT_KEYS
+        if extra:
+            raise ValueError(f'{source}: joints[{i}] has unknown keys {sorted(extra)} '
+                             f'(known: {sorted(_ROBOT_JOINT_KEYS)})')
+        names.append(str(entry['name']))
+        follows.append(str(entry.get('follows', entry['name'])))
+        try:
+            signs.append(float(entry.get('sign', 1.0)))
+            offsets.append(float(entry.get('offset_rad', 0.0)))
+        except (TypeError, ValueError):
+            raise ValueError(f'{source}: joints[{i}] sign and offset_rad must be numbers') \
+                from None
+    try:
+        return ControllerJointMap(names, follows, signs, offsets)
+    except ValueError as exc:
+        raise ValueError(f'{source}: {exc}') from None
+
+
+def load_robot_file(path):
+    """Read a robot file (format in the module docstring).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        YAML file.
+
+    Returns
+    -------
+    ControllerJointMap
+
+    Raises
+    ------
+    ValueError
+        For a file that is missing, not YAML or not a valid map.
+    """
+    path = pathlib.Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ValueError(f'robot file {path}: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f'robot file {path}: not YAML ({exc})') from None
+    return robot_map_from_mapping(data, source=f'robot file {path}')

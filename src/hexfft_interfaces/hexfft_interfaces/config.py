@@ -31,6 +31,7 @@ CONFIG_OWNERS = {
     'mujoco_robot.yaml': 'hexfft_bringup',
     'world.yaml': 'hexfft_bringup',
     'offset_limits.yaml': 'hexfft_bringup',
+    'robot_generic_hexapod.yaml': 'hexfft_bringup',
 }
 
 

@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseArray, PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64, Float64MultiArray, String, UInt32
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from . import frames, qos
@@ -111,6 +112,9 @@ POSITION_COMMANDS = TopicSpec(
     "rad, the controller's joint order, 100 Hz",
     'The joint commands for a ros2_control forward position controller (joint_relay_node; '
     'remap for another controller name).')
+JOINT_TRAJECTORY = TopicSpec(
+    'joint_trajectory_controller/joint_trajectory', JointTrajectory, qos.COMMAND,
+    'rad, s', 'joint_relay_node output trajectory: one point per tick.')
 FOOTFALLS = TopicSpec(
     'footfalls', Float64MultiArray, qos.EVENTS,
     f'rows of (t_s, leg, x_m, y_m, z_m, in_hole, margin_m), frame {frames.WORLD}',
@@ -137,7 +141,8 @@ TOPICS = (
     CAMERA_IMAGE, CAMERA_INFO, HOLE_PERIOD, HOLE_SPACING, HOLE_CONFIDENCE, HOLES,
     PERCEPTION_DEBUG_IMAGE, PERCEPTION_STATUS, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN,
     GAIT_COMMAND, GAIT_STATE, STEP_COUNT, CPG_STATUS,
-    JOINT_COMMANDS, JOINT_STATES, POSITION_COMMANDS, FOOTFALLS, BODY_POSE, MARKERS,
+    JOINT_COMMANDS, JOINT_STATES, POSITION_COMMANDS, JOINT_TRAJECTORY, FOOTFALLS, BODY_POSE,
+    MARKERS,
     GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
 )
 """All topics of the contract, in the order of the README table."""
