@@ -380,7 +380,8 @@ def _start_recorder(args, context):
 
 
 def _store_replay_inputs(recorder, nodes, calibration_file):
-    """The calibration and the perception node's parameters, beside the recording."""
+    """The calibration and the perception and gait manager nodes' parameters, beside the
+    recording."""
     import yaml
 
     if calibration_file:
@@ -392,6 +393,12 @@ def _store_replay_inputs(recorder, nodes, calibration_file):
                   perception.get_parameters_by_prefix('').items() if name != 'use_sim_time'}
         recorder.add_side_file('perception_parameters.yaml', yaml.safe_dump(
             {perception.get_name(): {'ros__parameters': values}}, sort_keys=True))
+    manager = nodes.get('gait_manager')
+    if manager is not None:  # for python -m hexfft_bringup.tools.replay_gait
+        values = {name: param.value for name, param in
+                  manager.get_parameters_by_prefix('').items() if name != 'use_sim_time'}
+        recorder.add_side_file('gait_manager_parameters.yaml', yaml.safe_dump(
+            {manager.get_name(): {'ros__parameters': values}}, sort_keys=True))
 
 
 class Graph:

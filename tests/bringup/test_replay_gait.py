@@ -1,0 +1,77 @@
+"""replay_gait: a recorded run's inputs through the pure GaitManager give its decisions."""
+
+import math
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from hexfft_bringup.tools import replay_gait
+
+
+def test_decisions_pair_in_order_and_fail_when_missing_or_different():
+    recorded = [replay_gait.Decision('gait_command', 'photograph', 1.0),
+                replay_gait.Decision('step_length', 0.095, 2.0),
+                replay_gait.Decision('gait_command', 'walk 1', 2.1)]
+    same = [replay_gait.Decision('gait_command', 'photograph', 1.01),
+            replay_gait.Decision('step_length', 0.095 + 5e-6, 1.9),
+            replay_gait.Decision('gait_command', 'walk 1', 2.2)]
+    assert all(ok for *_, ok in replay_gait.compare(same, recorded))
+    off = same[:1] + [replay_gait.Decision('step_length', 0.0951, 1.9)]
+    rows = replay_gait.compare(off, recorded)
+    assert [(kind, ok) for kind, _, _, ok in rows] == [
+        ('gait_command', True), ('gait_command', False), ('step_length', False)]
+    assert rows[1][2] is None  # the replay never sent its walk
+
+
+def test_state_lines_give_the_accepted_period():
+    decision = replay_gait._decision('state', 'plan: period 0.0951 m; planning the step', 3.0)
+    assert (decision.kind, decision.value) == ('accepted_period', 0.0951)
+    assert replay_gait._decision('state', 'estimate: collecting estimates', 3.0) is None
+    assert replay_gait._decision('stroke_offsets', [0.01] * 6, 3.0).value == (0.01,) * 6
+
+
+@pytest.fixture(scope='module')
+def recording(tmp_path_factory):
+    """A 2-step closed-loop run of the whole graph, recorded."""
+    path = tmp_path_factory.mktemp('replay_gait') / 'run'
+    result = subprocess.run([sys.executable, '-m', 'hexfft_bringup.run', '--steps', '2',
+                             '--record', str(path)], capture_output=True, text=True,
+                            timeout=240, cwd=path.parent)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    return path
+
+
+def test_a_recorded_run_replays_its_decisions(recording, capsys):
+    assert replay_gait.main([str(recording)]) == 0
+    out = capsys.readouterr().out
+    assert 'manager ends done: walked 2 steps' in out
+    replayed, recorded, manager = replay_gait.replay(recording)
+    rows = replay_gait.compare(replayed, recorded)
+    kinds = [kind for kind, *_ in rows]
+    # Two pauses: photograph and walk each, one accepted period and one stroke per pause.
+    assert kinds.count('gait_command') == 4 and kinds.count('accepted_period') == 2
+    assert kinds.count('step_length') == 2
+    assert len(manager.accepted_periods) == 2
+    for kind, theirs, mine, _ok in rows:
+        if kind == 'step_length':
+            assert mine.value == pytest.approx(theirs.value, abs=1e-5)
+        if kind == 'stroke_offsets':  # a grid step or two; not required (timing)
+            assert max(abs(a - b) for a, b in zip(mine.value, theirs.value, strict=True)) <= 0.003
+
+
+def test_other_parameters_give_other_decisions(recording, tmp_path, capsys):
+    parameters = yaml.safe_load((recording / 'gait_manager_parameters.yaml').read_text())
+    node = next(iter(parameters))
+    parameters[node]['ros__parameters']['total_steps'] = 1
+    changed = tmp_path / 'one_step.yaml'
+    changed.write_text(yaml.safe_dump(parameters))
+    assert replay_gait.main([str(recording), '--params', str(changed)]) == 1
+    assert 'NO' in capsys.readouterr().out
+
+
+def test_a_recording_without_the_parameters_is_refused(tmp_path, capsys):
+    assert replay_gait.main([str(tmp_path)]) == 2
+    assert 'gait_manager_parameters.yaml' in capsys.readouterr().err
+    assert math.isfinite(replay_gait.Tolerances().step_m)
