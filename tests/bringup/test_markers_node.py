@@ -23,7 +23,7 @@ def test_markers_node_draws_the_walk_in_the_world(ros_context, executor):
     executor.add_node(source)
     pubs = {spec.name: create_publisher(source, spec) for spec in (
         topics.BODY_POSE, topics.HOLES, topics.HOLE_PERIOD, topics.HOLE_SPACING,
-        topics.FOOTFALLS, topics.GAIT_STATE)}
+        topics.FOOTFALLS, topics.GAIT_STATE, topics.PLANNED_TOUCHDOWNS)}
     got = Collector()
     create_subscription(source, topics.MARKERS, got)
     assert spin_until(executor, lambda: all(
@@ -49,18 +49,24 @@ def test_markers_node_draws_the_walk_in_the_world(ros_context, executor):
     pubs['holes'].publish(holes_to_pose_array([0.45, 0.545], stamp=seconds_to_stamp(0.5)))
     pubs['footfalls'].publish(footfalls_to_msg([[0.6, 0, 0.3, 0.1, 0.0, 0.0, 0.01],
                                                 [0.6, 3, 0.5, -0.1, 0.0, 1.0, -0.005]]))
+    # A plan made in the pause at t = 0.8 s (body at x = 0.08 m), in its base_footprint.
+    pubs[topics.PLANNED_TOUCHDOWNS.name].publish(holes_to_pose_array(
+        [0.1, 0.12], [0.1, -0.1], line_yaw=0.0, stamp=seconds_to_stamp(0.8)))
 
     def complete():
         last = got.last
         return last is not None and all(m.action == Marker.ADD for m in last.markers)
 
     assert spin_until(executor, complete, 10.0)
-    cubes, safe, bad, path = got.last.markers
+    cubes, safe, bad, path, planned = got.last.markers
     npt.assert_allclose([[p.x, p.y] for p in cubes.points], [[0.5, 0.0], [0.595, 0.0]])
     assert cubes.scale.x == np.float64(0.095 - 0.065)
     npt.assert_allclose([[p.x, p.y] for p in safe.points], [[0.3, 0.1]])
     npt.assert_allclose([[p.x, p.y] for p in bad.points], [[0.5, -0.1]])
     npt.assert_allclose([p.x for p in path.points], 0.01 * np.arange(11), atol=1e-12)
+    npt.assert_allclose([[p.x, p.y] for p in planned.points], [[0.18, 0.1], [0.2, -0.1]],
+                        atol=1e-12)
+    assert planned.ns == 'planned_touchdowns' and node.plans_received == 1
     assert {m.header.frame_id for m in got.last.markers} == {'world'}
     count = len(got)
     assert not node.publish_if_changed()  # nothing new: nothing sent

@@ -1,9 +1,12 @@
 """replay_gait: a recorded run's inputs through the pure GaitManager give its decisions."""
 
+import dataclasses
 import math
 import subprocess
 import sys
 
+import numpy as np
+import numpy.testing as npt
 import pytest
 import yaml
 
@@ -75,3 +78,17 @@ def test_a_recording_without_the_parameters_is_refused(tmp_path, capsys):
     assert replay_gait.main([str(tmp_path)]) == 2
     assert 'gait_manager_parameters.yaml' in capsys.readouterr().err
     assert math.isfinite(replay_gait.Tolerances().step_m)
+
+
+def test_planned_touchdowns_leave_the_rows_coordinate():
+    from hexfft_bringup.gait.footfall_planner import Plan
+    from hexfft_bringup.gait.gait_manager_node import planned_touchdowns_xy
+
+    feet_y = np.array([0.1, -0.1, 0.15, -0.15, 0.1, -0.1])
+    plan = Plan(step_length_m=0.09, offsets_m=np.zeros(6), touchdowns_x_m=np.arange(6) * 0.01,
+                margins_m=np.full(6, 0.01), body_advance_m=0.09, heading_rad=0.1)
+    xy = planned_touchdowns_xy(plan, feet_y)
+    npt.assert_allclose(xy[:, 0], np.arange(6) * 0.01 + feet_y * math.tan(0.1))
+    npt.assert_allclose(xy[:, 1], feet_y)
+    square = planned_touchdowns_xy(dataclasses.replace(plan, heading_rad=None), feet_y)
+    npt.assert_allclose(square[:, 0], plan.touchdowns_x_m)

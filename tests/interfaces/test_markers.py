@@ -22,11 +22,14 @@ def test_every_kind_is_one_list_marker_in_the_world_frame():
     rows[:, 2:5] = rng.uniform(-0.2, 0.6, (6, 3))
     rows[[1, 4], 5] = 1.0
     path = np.column_stack([np.linspace(0, 0.3, 40), rng.normal(0, 0.002, 40), np.full(40, 0.1)])
-    msg = walk_markers(holes, 0.03, rows, path)
+    planned = rng.uniform(-0.2, 0.6, (6, 2))
+    msg = walk_markers(holes, 0.03, rows, path, planned_xy=planned)
     assert [m.ns for m in msg.markers] == list(NAMESPACES)
     assert all(m.header.frame_id == frames.WORLD and m.action == Marker.ADD and m.id == 0
                for m in msg.markers)
-    cubes, safe, bad, line = msg.markers
+    cubes, safe, bad, line, touchdowns = msg.markers
+    assert touchdowns.type == Marker.SPHERE_LIST
+    npt.assert_allclose(_xyz(touchdowns), np.column_stack([planned, np.zeros(6)]))
     assert (cubes.type, safe.type, bad.type, line.type) == (
         Marker.CUBE_LIST, Marker.SPHERE_LIST, Marker.SPHERE_LIST, Marker.LINE_STRIP)
     npt.assert_allclose(_xyz(cubes)[:, :2], holes)
@@ -40,7 +43,7 @@ def test_every_kind_is_one_list_marker_in_the_world_frame():
 
 def test_empty_kinds_are_deleted_not_sent_empty():
     msg = walk_markers(np.zeros((0, 2)), math.nan, np.zeros((0, 7)), [[0.0, 0.0, 0.1]])
-    assert [m.action for m in msg.markers] == [Marker.DELETE] * 4
+    assert [m.action for m in msg.markers] == [Marker.DELETE] * 5
     assert [m.ns for m in msg.markers] == list(NAMESPACES)
     assert walk_markers([[0.5, 0.0]], math.nan, [], []).markers[0].scale.x == pytest.approx(0.01)
 
@@ -48,6 +51,8 @@ def test_empty_kinds_are_deleted_not_sent_empty():
 def test_bad_input_raises():
     with pytest.raises(ValueError, match='footfalls'):
         walk_markers([], 0.03, [[0, 0, math.nan, 0, 0, 0, 0]], [])
+    with pytest.raises(ValueError, match='planned_xy'):
+        walk_markers([], 0.03, [], [], planned_xy=[[math.inf, 0.0]])
     with pytest.raises(ValueError):
         walk_markers([[0.1, 0.2, 0.3]], 0.03, [], [])
 

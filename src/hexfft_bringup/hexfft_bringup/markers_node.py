@@ -3,11 +3,12 @@
 Listens to ``holes`` (placed in the world with the ``body_pose`` at the photograph's stamp;
 only those that arrive while ``gait_state`` is ``photograph``, the posture the bird's-eye view
 is calibrated for, unless ``photograph_only`` is false),
-``hole_period`` and ``hole_spacing`` (their difference is the hole width drawn), ``footfalls``
-and ``body_pose``, and publishes the picture of :func:`hexfft_interfaces.markers.walk_markers`
-latched, at most once per ``publish_period_s`` of wall time and only when something changed.
-``body_pose`` is the fake robot's ground truth, so this node belongs to fake-robot runs. The
-planned touchdowns are not drawn: the gait manager publishes no topic with them.
+``hole_period`` and ``hole_spacing`` (their difference is the hole width drawn), ``footfalls``,
+``gait_manager/planned_touchdowns`` (placed with the ``body_pose`` at their stamp, the pause
+they were planned in) and ``body_pose``, and publishes the picture of
+:func:`hexfft_interfaces.markers.walk_markers` latched, at most once per ``publish_period_s``
+of wall time and only when something changed. ``body_pose`` is the fake robot's ground truth,
+so this node belongs to fake-robot runs.
 
 Parameters: ``publish_period_s``, ``lateral_extent_m`` (length of a hole across the walk),
 ``path_spacing_m`` (least distance between two drawn body-path points), ``photograph_only``.
@@ -67,6 +68,8 @@ class MarkersNode(Node):
         self._path = []
         self._holes = []
         self._footfalls = []
+        self._planned = []  # planned touchdowns (x, y) in the world
+        self.plans_received = 0
         self._period = math.nan
         self._spacing = math.nan
         self._dirty = False
@@ -79,6 +82,7 @@ class MarkersNode(Node):
         create_subscription(self, topics.HOLE_PERIOD, self._on_period)
         create_subscription(self, topics.HOLE_SPACING, self._on_spacing)
         create_subscription(self, topics.FOOTFALLS, self._on_footfalls)
+        create_subscription(self, topics.PLANNED_TOUCHDOWNS, self._on_planned)
         self.create_timer(float(period), self.publish_if_changed,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -121,6 +125,16 @@ class MarkersNode(Node):
             self._holes.extend(holes_in_world(centres, *pose))
             self._dirty = True
 
+    def _on_planned(self, msg):
+        touchdowns, _yaws = pose_array_to_holes(msg)
+        with self._lock:
+            self.plans_received += 1
+            pose = self._pose_at(stamp_to_seconds(msg.header.stamp))
+            if pose is None or not len(touchdowns):
+                return
+            self._planned.extend(holes_in_world(touchdowns, *pose))
+            self._dirty = True
+
     def _on_period(self, msg):
         with self._lock:
             self._period = float(msg.data)
@@ -147,7 +161,7 @@ class MarkersNode(Node):
             self._dirty = False
             msg = walk_markers(self._holes, self._period - self._spacing, self._footfalls,
                                self._path, lateral_extent_m=self._extent,
-                               stamp=self.get_clock().now().to_msg())
+                               stamp=self.get_clock().now().to_msg(), planned_xy=self._planned)
         self._pub.publish(msg)
         return True
 

@@ -7,7 +7,9 @@ id modifies it) and a viewer needs nothing but that frame:
 - ``measured_holes`` (CUBE_LIST, orange): every hole centre perception reported, placed in the
   world with the body pose at the photograph, as wide as its measured width;
 - ``footfalls_safe`` (SPHERE_LIST, green) and ``footfalls_in_hole`` (SPHERE_LIST, red);
-- ``body_path`` (LINE_STRIP, black): the body positions.
+- ``body_path`` (LINE_STRIP, black): the body positions;
+- ``planned_touchdowns`` (SPHERE_LIST, translucent blue): where the gait manager's plans put
+  the feet (``gait_manager/planned_touchdowns``), placed with the body pose of their pause.
 
 An empty list is sent as ``DELETE`` of its marker (a list marker without points is invalid in
 RViz).
@@ -27,11 +29,14 @@ HOLE_COLOUR = (1.0, 0.55, 0.1, 0.6)
 SAFE_COLOUR = (0.1, 0.7, 0.2, 1.0)
 IN_HOLE_COLOUR = (0.9, 0.1, 0.1, 1.0)
 PATH_COLOUR = (0.0, 0.0, 0.0, 1.0)
+PLANNED_COLOUR = (0.2, 0.4, 1.0, 0.5)
 
 FOOTFALL_DIAMETER_M = 0.015
 PATH_WIDTH_M = 0.005
 HOLE_THICKNESS_M = 0.002
-NAMESPACES = ('measured_holes', 'footfalls_safe', 'footfalls_in_hole', 'body_path')
+PLANNED_DIAMETER_M = 0.02
+NAMESPACES = ('measured_holes', 'footfalls_safe', 'footfalls_in_hole', 'body_path',
+              'planned_touchdowns')
 
 
 def holes_in_world(centres, body_xy, body_yaw):
@@ -85,7 +90,7 @@ def _marker(ns, kind, points, scale, rgba, frame_id, stamp):
 
 
 def walk_markers(holes_xy, hole_width_m, footfalls, body_path, lateral_extent_m=0.3,
-                 frame_id=frames.WORLD, stamp=None):
+                 frame_id=frames.WORLD, stamp=None, planned_xy=()):
     """The ``markers`` message.
 
     Parameters
@@ -102,11 +107,13 @@ def walk_markers(holes_xy, hole_width_m, footfalls, body_path, lateral_extent_m=
         Length of a hole across the walk (m).
     frame_id : str
     stamp : builtin_interfaces.msg.Time, optional
+    planned_xy : array_like, shape (T, 2), optional
+        Planned touchdowns (m) in ``frame_id``, drawn on the ground.
 
     Returns
     -------
     visualization_msgs.msg.MarkerArray
-        Four markers, namespaces :data:`NAMESPACES` in that order.
+        Five markers, namespaces :data:`NAMESPACES` in that order.
 
     Raises
     ------
@@ -118,7 +125,10 @@ def walk_markers(holes_xy, hole_width_m, footfalls, body_path, lateral_extent_m=
     rows = rows.reshape(-1, 7) if rows.size else np.zeros((0, 7))
     path = np.asarray(body_path, dtype=float)
     path = path.reshape(-1, 3) if path.size else np.zeros((0, 3))
-    for name, array in (('holes_xy', holes), ('footfalls', rows), ('body_path', path)):
+    planned = np.asarray(planned_xy, dtype=float)
+    planned = planned.reshape(-1, 2) if planned.size else np.zeros((0, 2))
+    for name, array in (('holes_xy', holes), ('footfalls', rows), ('body_path', path),
+                        ('planned_xy', planned)):
         if not np.all(np.isfinite(array)):
             raise ValueError(f'{name} must be finite')
     width = hole_width_m if math.isfinite(hole_width_m) and hole_width_m > 0 else 0.01
@@ -135,5 +145,8 @@ def walk_markers(holes_xy, hole_width_m, footfalls, body_path, lateral_extent_m=
                 frame_id, stamp),
         _marker(NAMESPACES[3], Marker.LINE_STRIP, path, (PATH_WIDTH_M, 0.0, 0.0), PATH_COLOUR,
                 frame_id, stamp),
+        _marker(NAMESPACES[4], Marker.SPHERE_LIST,
+                np.column_stack([planned, np.zeros(len(planned))]), (PLANNED_DIAMETER_M,) * 3,
+                PLANNED_COLOUR, frame_id, stamp),
     ]
     return msg

@@ -109,12 +109,10 @@ JOINT_STATES = TopicSpec(
     'Measured joint angles from the robot.')
 POSITION_COMMANDS = TopicSpec(
     'forward_position_controller/commands', Float64MultiArray, qos.COMMAND,
-    "rad, the controller's joint order, 100 Hz",
-    'The joint commands for a ros2_control forward position controller (joint_relay_node; '
-    'remap for another controller name).')
+    'rad, 100 Hz', 'joint_relay_node output position.')
 JOINT_TRAJECTORY = TopicSpec(
     'joint_trajectory_controller/joint_trajectory', JointTrajectory, qos.COMMAND,
-    'rad, s', 'joint_relay_node output trajectory: one point per tick.')
+    'rad, s', 'joint_relay_node output trajectory.')
 FOOTFALLS = TopicSpec(
     'footfalls', Float64MultiArray, qos.EVENTS,
     f'rows of (t_s, leg, x_m, y_m, z_m, in_hole, margin_m), frame {frames.WORLD}',
@@ -126,6 +124,9 @@ MARKERS = TopicSpec(
     'markers', MarkerArray, qos.LATCHED, f'm, frame {frames.WORLD}',
     'The walk for RViz and Foxglove: measured holes, footfalls (green safe, red in a hole) '
     'and the body path, one list marker each (markers_node, fake robot).')
+PLANNED_TOUCHDOWNS = TopicSpec(
+    'gait_manager/planned_touchdowns', PoseArray, qos.LATCHED, f'm, {frames.BASE_FOOTPRINT}',
+    "Each plan's six touchdowns.")
 GAIT_MANAGER_STATE = TopicSpec(
     'gait_manager/state', String, qos.LATCHED, 'state name and reason',
     'State of the gait manager; says why it stopped.')
@@ -142,7 +143,7 @@ TOPICS = (
     PERCEPTION_DEBUG_IMAGE, PERCEPTION_STATUS, STEP_LENGTH, STROKE_OFFSETS, STEP_TURN,
     GAIT_COMMAND, GAIT_STATE, STEP_COUNT, CPG_STATUS,
     JOINT_COMMANDS, JOINT_STATES, POSITION_COMMANDS, JOINT_TRAJECTORY, FOOTFALLS, BODY_POSE,
-    MARKERS,
+    MARKERS, PLANNED_TOUCHDOWNS,
     GAIT_MANAGER_STATE, LINK_STATE, CLOCK,
 )
 """All topics of the contract, in the order of the README table."""

@@ -6,6 +6,7 @@ boundary, feeds the core with robot time (``use_sim_time`` aware) and publishes 
 
 import collections
 import json
+import math
 import sys
 
 import numpy as np
@@ -25,11 +26,34 @@ from hexfft_bringup.gait.step_planning import (
     manager_config,
 )
 from hexfft_interfaces import topics
-from hexfft_interfaces.holes import pose_array_to_holes
+from hexfft_interfaces.holes import holes_to_pose_array, pose_array_to_holes
 from hexfft_interfaces.joints import array_from_joint_state
 from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import stamp_to_seconds
+
+
+def planned_touchdowns_xy(plan, feet_y):
+    """A plan's six touchdowns in the ``base_footprint`` of its pause.
+
+    Parameters
+    ----------
+    plan : hexfft_bringup.gait.footfall_planner.Plan
+        Its ``touchdowns_x_m`` are in the rows' coordinate ``x - y tan(heading)``.
+    feet_y : array_like, shape (6,)
+        Where the feet stand across the walk (m); the planner predicts x only, and a foot
+        steps along its line.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 2)
+        (x, y) per leg, canonical order (m).
+    """
+    y = np.asarray(feet_y, dtype=float).reshape(6)
+    x = np.asarray(plan.touchdowns_x_m, dtype=float).reshape(6)
+    if plan.heading_rad is not None:
+        x = x + y * math.tan(plan.heading_rad)
+    return np.column_stack([x, y])
 
 
 class GaitManagerNode(Node):
@@ -57,7 +81,7 @@ class GaitManagerNode(Node):
         # Validated above in this process; the child builds the same planner from ``p``.
         self._planning = PlanningProcess(p, timeout) if p['planning_process'] else planning
         self.manager = GaitManager(self._config, self._plan,
-                                   on_standing=self._planning.record_feet,
+                                   on_standing=self._on_standing,
                                    plan_ahead=self._plan_ahead if p['plan_ahead'] else None,
                                    planner_ready=getattr(self._planning, 'poll_ready', None))
 
@@ -66,6 +90,10 @@ class GaitManagerNode(Node):
         self._offsets_pub = create_publisher(self, topics.STROKE_OFFSETS)
         self._turn_pub = create_publisher(self, topics.STEP_TURN)
         self._state_pub = create_publisher(self, topics.GAIT_MANAGER_STATE)
+        self._touchdowns_pub = create_publisher(self, topics.PLANNED_TOUCHDOWNS)
+        self._joints = None           # the latest measured joints (6, 3) rad
+        self._standing_feet_y = None  # where the feet stood at the last pause (6,) m
+        self._standing_stamp = None
         self._latest = {'period': None, 'spacing': None, 'confidence': 1.0, 'holes': None,
                         'command': None}
         # Inputs run in their own callback group (their own thread under ExecutorSet) and only
@@ -105,8 +133,25 @@ class GaitManagerNode(Node):
         self.get_logger().info(f'parameter {name} set to {value!r}')
 
     # ------------------------------------------------------------------ planning
+    def _on_standing(self):
+        """The robot stands before a photograph: the planner records the feet, and so does
+        the node for the planned touchdowns' y."""
+        self._planning.record_feet()
+        if self._joints is not None:
+            self._standing_feet_y = self._twin.model.forward_kinematics(self._joints)[:, 1]
+            # The plan's base_footprint is the one the feet were recorded in.
+            self._standing_stamp = self.get_clock().now().to_msg()
+
+    def _publish_touchdowns(self, plan):
+        if self._standing_feet_y is None:
+            return
+        xy = planned_touchdowns_xy(plan, self._standing_feet_y)
+        self._touchdowns_pub.publish(holes_to_pose_array(
+            xy[:, 0], xy[:, 1], line_yaw=0.0, stamp=self._standing_stamp))
+
     def _plan(self, period, spacing, holes, blind=False, hint=None):
         plan = self._planning.plan(period, spacing, holes, blind=blind, hint=hint)
+        self._publish_touchdowns(plan)
         taken = '' if plan.from_hint is None else ' (the plan made ahead holds)' \
             if plan.from_hint == 0 else ' (an alternative made ahead holds)'
         self.get_logger().info(describe_plan(plan, self._planning.map_drift_m) + taken)
@@ -146,6 +191,7 @@ class GaitManagerNode(Node):
             return
         now = self._now()
         self._post(self.manager.on_robot_alive, now)
+        self._joints = q
         self._planning.set_joints(q)
         command = self._latest['command']
         if command is not None and self.manager.phase in (Phase.PHOTOGRAPH, Phase.ESTIMATE):
