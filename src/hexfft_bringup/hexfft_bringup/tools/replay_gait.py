@@ -134,7 +134,10 @@ class GaitReplay:
         self.substituted_reports = 0
 
     def _planner_ready(self):
-        return self._now is not None and self._now >= self.ready_at_s
+        # Ready from the update before the recorded photograph: the live manager decided at
+        # that instant, and an input arriving then (the CPG leaving standing) must not come
+        # first.
+        return self._now is not None and self._now >= self.ready_at_s - self.period_s
 
     def _plan_ahead(self, period, spacing):
         plan = self.planning.plan_ahead(period, spacing)
@@ -173,10 +176,11 @@ class GaitReplay:
     def advance(self, now):
         """Run the periodic updates due up to robot time ``now`` (s)."""
         if self._next_tick is None:
-            self._next_tick = now
-        while self._next_tick <= now:
-            self._update(self._next_tick)
-            self._next_tick += self.period_s
+            self._start, self._next_tick = now, 0
+        # Tick k at start + k / rate (no sum of periods drifting past a recorded time).
+        while self._start + self._next_tick * self.period_s <= now + 1e-9:
+            self._update(self._start + self._next_tick * self.period_s)
+            self._next_tick += 1
 
     def feed(self, kind, msg, now):
         """One recorded input message (``kind`` from :data:`INPUTS`) received at ``now`` (s)."""
