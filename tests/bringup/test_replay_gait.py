@@ -92,3 +92,24 @@ def test_planned_touchdowns_leave_the_rows_coordinate():
     npt.assert_allclose(xy[:, 1], feet_y)
     square = planned_touchdowns_xy(dataclasses.replace(plan, heading_rad=None), feet_y)
     npt.assert_allclose(square[:, 0], plan.touchdowns_x_m)
+
+
+def test_the_run_published_each_plans_touchdowns(recording):
+    from rosbags.highlevel import AnyReader
+
+    from hexfft_interfaces import frames, topics
+
+    with AnyReader([recording]) as reader:
+        connections = [c for c in reader.connections
+                       if c.topic == '/' + topics.PLANNED_TOUCHDOWNS.name]
+        plans = [reader.deserialize(raw, c.msgtype)
+                 for c, _t, raw in reader.messages(connections=connections)]
+    assert len(plans) == 2  # one per pause of the 2-step run
+    for msg in plans:
+        assert msg.header.frame_id == frames.BASE_FOOTPRINT and len(msg.poses) == 6
+        assert msg.header.stamp.sec + msg.header.stamp.nanosec > 0
+        x = np.array([p.position.x for p in msg.poses])
+        y = np.array([p.position.y for p in msg.poses])
+        # Left legs (lf, lm, lr) left of the body, right legs right; feet within a leg's reach.
+        assert np.all(y[0::2] > 0.05) and np.all(y[1::2] < -0.05)
+        assert np.all(np.abs(x) < 0.35)
