@@ -7,25 +7,32 @@ gait manager node subscribes to (``gait_state``, ``step_count``, ``cpg/status``,
 and at their recorded receive times, to the pure :class:`~hexfft_bringup.gait.gait_manager.
 GaitManager` with a planner built as ``gait_manager_node`` builds it, from the node's
 parameters the recording keeps (``DIR/gait_manager_parameters.yaml``, or ``--params FILE``).
-Its decisions (``step_length``, ``stroke_offsets``, ``step_turn``, ``gait_command``) are
-printed beside the recorded ones, in order; exit status 0 when every kind has as many
-decisions as recorded and each agrees within the tolerances, 1 otherwise, 2 for bad input.
+Its decisions (``gait_command``, the accepted period of each ``gait_manager/state`` line
+``plan: period X m``, ``step_length``, ``step_turn``, ``stroke_offsets``) are printed beside
+the recorded ones, in order; exit status 0 when the gait commands are the same and the
+periods, step lengths and turns agree within the tolerances (the offsets too with
+``--offset-tolerance-mm``), 1 otherwise, 2 for bad input. The replayed manager is told that the
+CPG applied its own latest stroke whenever the recorded CPG reports the live one.
 
 What the replay cannot reproduce, because it depends on timing in the live graph:
 
+- the stroke offsets: the planner puts them on a 0.5 mm grid from the holes of the latest
+  settled frame the node had when it accepted an estimate (its four perception callbacks run
+  in the order DDS delivers them; the replay takes one frame's holes, spacing and confidence
+  before its period) and, in a pause planned ahead, from the alternatives for shifted hole
+  maps the planning process had made by then (the replay makes all of them). Printed and
+  counted, not required by default;
 - the update instants: the node updates at ``update_rate_hz`` and at once on ``gait_state``,
-  ``cpg/status`` and ``hole_period``; the replay does the same on the recorded clock, so a
-  decision may fall a tick (1 / ``update_rate_hz``) from the recorded one. Times are printed,
-  not compared;
-- the planning process's work between requests: after a plan made ahead it plans alternatives
-  for shifted hole maps until the next request comes. The replay plans all of them (the
-  process's result when the pause leaves it time), so a live pause that took a plan from an
-  alternative the process had not yet made may differ here;
-- the wait for the planning process to start (the replay's planner is ready at once).
+  ``cpg/status`` and ``hole_period``; the replay does the same on the recorded clock, whose
+  receive times can be a clock tick later than the node's, so a decision may fall a tick
+  from the recorded one (times are printed, not compared), and a frame stamped right at
+  ``settle_time_s`` after the posture may count live but not here (the replay then waits for
+  a later estimate, and reports what it missed);
+- the wait for the planning process to start: the replay's planner is ready from the update
+  before the recorded first photograph.
 
-Everything a decision depends on besides (the estimates, the holes, the feet from the
-recorded joints, the planner's carried map) is the recording's, so on a recording of an
-undisturbed run the decisions agree to the CPG's reporting precision.
+Everything else a decision depends on (the estimates, the holes, the feet from the recorded
+joints, the planner's carried map) is the recording's.
 """
 
 import argparse
