@@ -34,6 +34,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from hexfft_interfaces import topics
 from hexfft_interfaces.config import config_path
 from hexfft_interfaces.joints import JOINT_NAMES, array_from_joint_state
+from hexfft_interfaces.parameters import describe_builtin_parameters
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 
 from .controller_map import ControllerJointMap, load_robot_file
@@ -67,6 +68,7 @@ class JointRelayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('joint_relay', **kwargs)
+        describe_builtin_parameters(self)
 
         def describe(text, kind):
             return ParameterDescriptor(description=text, type=kind)

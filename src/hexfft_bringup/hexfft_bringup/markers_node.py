@@ -27,6 +27,7 @@ from hexfft_interfaces import GaitState, frames, topics
 from hexfft_interfaces.footfalls import footfalls_from_msg
 from hexfft_interfaces.holes import pose_array_to_holes
 from hexfft_interfaces.markers import holes_in_world, walk_markers
+from hexfft_interfaces.parameters import describe_builtin_parameters
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_interfaces.stamps import stamp_to_seconds
 
@@ -44,6 +45,7 @@ class MarkersNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('markers_node', **kwargs)
+        describe_builtin_parameters(self)
         describe = lambda text: ParameterDescriptor(description=text)  # noqa: E731
         self.declare_parameter('publish_period_s', 0.5, describe(
             'least wall time between two markers messages (s)'))
