@@ -17,6 +17,9 @@ hexa_bridge:
     hexa_model_file: ""
     # camera intrinsics of the robot's frames ('': config/camera.yaml)
     camera_file: ""
+    # ROS camera_info YAML of the robot's camera (calibrate --intrinsics, camera_calibration):
+    # its K and D are published on camera_info ('': the intrinsics and lens of camera_file)
+    camera_info_file: ""
     # no joint command for this long: hold [s]; > 0
     watchdog_timeout_s: 0.1
     # the skill holds by itself when the bridge sends nothing for this long [s]; 0.02 .. 9.999

@@ -21,7 +21,8 @@ pytestmark = pytest.mark.ros
 
 TOKEN_VAR = 'HEXFFT_TEST_HEXA_TOKEN'
 TOKEN = 'node-test-token'
-CAMERA_YAML = """camera: {width: 160, height: 120, fx: 171.25, fy: 171.25, cx: 79.5, cy: 59.5}
+CAMERA_YAML = """camera: {width: 160, height: 120, fx: 171.25, fy: 171.25, cx: 79.5, cy: 59.5,
+         distortion: [-0.2, 0.05, 0.0, 0.0, 0.0]}
 photograph_mount: {x: 0.05, y: 0.0, z: 0.14, pitch_deg: 33.0, yaw_deg: 0.0, roll_deg: 0.0}
 """
 
@@ -120,6 +121,8 @@ def test_streams_commands_camera_feedback_and_link_state(graph, peer):
     image = graph.images.last
     assert (image.width, image.height, image.encoding) == (160, 120, 'bgr8')
     assert graph.infos.last.k[0] == pytest.approx(171.25)
+    # The lens goes out with K: a user's image_proc undistorts what perception undistorts.
+    assert list(graph.infos.last.d) == pytest.approx([-0.2, 0.05, 0.0, 0.0, 0.0])
     image_stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in graph.images.messages}
     assert any((m.header.stamp.sec, m.header.stamp.nanosec) in image_stamps
                for m in graph.infos.messages)
@@ -398,3 +401,21 @@ def test_a_second_joint_commands_publisher_holds_the_robot_until_it_leaves(graph
         rclpy.try_shutdown(context=other)
     assert graph.spin_until(lambda: graph.bridge.command_source.foreign is None, 10.0)
     assert peer.violations == 0, peer.counters
+
+
+def test_camera_info_file_gives_the_published_intrinsics_and_lens(tmp_path, camera_file):
+    from hexfft_bringup.hexa.bridge_node import _camera_intrinsics
+    from hexfft_perception.camera import CameraIntrinsics
+    from hexfft_perception.camera_info import CameraInfoError, CameraInfoFile, write_camera_info
+
+    assert _camera_intrinsics(camera_file, '').distortion == (-0.2, 0.05, 0.0, 0.0, 0.0)
+    calibrated = CameraIntrinsics(160, 120, 170.1, 170.4, 80.2, 58.9,
+                                  (-0.23, 0.07, 0.001, -0.002, 0.0))
+    path = tmp_path / 'camera_info.yaml'
+    write_camera_info(path, CameraInfoFile.from_intrinsics(calibrated, camera_name='hexa'))
+    read = _camera_intrinsics(camera_file, str(path))
+    assert (read.width, read.height) == (160, 120)
+    assert [read.fx, read.fy, read.cx, read.cy] == pytest.approx([170.1, 170.4, 80.2, 58.9])
+    assert list(read.distortion) == pytest.approx(list(calibrated.distortion))
+    with pytest.raises(CameraInfoError, match='does not exist'):
+        _camera_intrinsics(camera_file, str(tmp_path / 'missing.yaml'))

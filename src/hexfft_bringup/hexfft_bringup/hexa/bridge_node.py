@@ -55,9 +55,29 @@ from hexfft_interfaces.logs import ReasonLogger, describe_clamps
 from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_perception.camera import load_camera_config
+from hexfft_perception.camera_info import CameraInfoError, read_camera_info
 
 _PARAMETERS = SCHEMA.defaults()
 """name -> default (the schema's, as shipped in config/hexa_bridge.yaml)."""
+
+
+def _camera_intrinsics(camera_file, camera_info_file):
+    """The robot camera's intrinsics and lens: from ``camera_info_file`` (a ROS camera_info
+    YAML) when set, else from ``camera_file`` (the project's camera YAML; '' its default).
+
+    Raises
+    ------
+    ValueError
+        For a missing or unusable file (CameraInfoError is one).
+    """
+    if not camera_info_file:
+        return load_camera_config(camera_file or None)[0]
+    info = read_camera_info(camera_info_file)
+    info.check_monocular(camera_info_file)
+    try:
+        return info.intrinsics()
+    except CameraInfoError as exc:
+        raise CameraInfoError(f'{camera_info_file}: {exc}') from None
 
 
 class _CameraWorker:
@@ -252,7 +272,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         if not 1 <= window <= 1000:
             raise ValueError(f'clock_sync_window must be 1..1000, got {window}')
         self.clock_sync = ClockSync(period_s=positive('clock_sync_period_s'), window=window)
-        self._intrinsics, _ = load_camera_config(p['camera_file'] or None)
+        self._intrinsics = _camera_intrinsics(p['camera_file'], p['camera_info_file'])
 
     @staticmethod
     def _ready_q(values):
@@ -557,7 +577,8 @@ class HexaBridgeNode(Node, LinkHandlers):
                                                frame_id=frames.CAMERA_OPTICAL,
                                                buffer=self._frame_buffer))
         self._info_pub.publish(camera_info(cam.width, cam.height, cam.fx, cam.fy, cam.cx,
-                                           cam.cy, stamp=stamp, frame_id=frames.CAMERA_OPTICAL))
+                                           cam.cy, stamp=stamp, frame_id=frames.CAMERA_OPTICAL,
+                                           distortion=cam.distortion))
         self.camera_latencies_ns.append((received_ns, time.monotonic_ns()))
         self.camera_stamps.append((frame.t, stamp.sec * 10 ** 9 + stamp.nanosec, bound,
                                    received_ns))

@@ -33,6 +33,9 @@ SCHEMA = NodeSchema(
                       'config/hexa.yaml)'),
         ParameterSpec('camera_file', 'str', '', "camera intrinsics of the robot's frames ('': "
                       'config/camera.yaml)'),
+        ParameterSpec('camera_info_file', 'str', '', 'ROS camera_info YAML of the robot\'s '
+                      'camera (calibrate --intrinsics, camera_calibration): its K and D are '
+                      "published on camera_info ('': the intrinsics and lens of camera_file)"),
         _positive('watchdog_timeout_s', 0.1, 'no joint command for this long: hold', 's'),
         ParameterSpec('robot_hold_timeout_s', 'float', 0.25, 'the skill holds by itself when '
                       'the bridge sends nothing for this long', 's', range=(0.02, 9.999)),
