@@ -49,3 +49,25 @@ def test_the_last_markers_draw_every_footfall(recording):
     assert rows >= 12  # two steps of six feet, and the tripod that lands after them
     drawn = {m.ns: len(m.points) for m in final.markers}
     assert drawn['footfalls_safe'] + drawn['footfalls_in_hole'] == rows
+
+
+def test_the_fake_robots_servos_are_identified_from_the_recording(recording, capsys):
+    """identify_servo recovers the fake robot's configured servo model from the recorded
+    commands and read-back, or says that the read-back only echoes the commands."""
+    import yaml
+
+    from hexfft_bringup.tools.identify_servo import main
+    from hexfft_interfaces.config import config_path
+
+    robot = yaml.safe_load(config_path('fake_robot.yaml').read_text())
+    robot = robot['fake_robot']['ros__parameters']
+    readback = yaml.safe_load(config_path('world.yaml').read_text())['noise']['joint_readback']
+    code = main([str(recording)])
+    out = capsys.readouterr().out
+    if not readback:
+        assert code == 1 and 'echoes them' in out
+        return
+    assert code == 0, out
+    tau = float(out.split('time constant ')[1].split(' ms')[0]) * 1e-3
+    # Each servo's time constant is spread by servo_time_constant_spread (10 %) around it.
+    assert tau == pytest.approx(robot['servo_time_constant_s'], rel=0.3), out
