@@ -70,3 +70,7 @@ cpg_node:
     # use_sim_time: longest /clock jump whose deadlines are all ticked, one by one (a longer
     # jump ticks once and skips the rest) [s]; > 0
     max_catch_up_s: 1.0
+    # system time: missed tick deadlines up to this old are ticked one by one at once, each
+    # command stamped with its own deadline, so a stall loses no command (0: skipped, as by an
+    # rcl timer) [s]; 0 .. 1
+    tick_catch_up_s: 0.1

@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 
 from hexfft_bringup.hexa import protocol as proto
 from hexfft_bringup.hexa.bridge import (
-    Backoff,
     BridgeConfig,
     HexaBridge,
     JointMapper,
@@ -18,6 +17,7 @@ from hexfft_bringup.hexa.bridge import (
     Secret,
     load_token,
 )
+from hexfft_bringup.hexa.link import Backoff
 from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces.joints import HEXA_LEG_INDEX
 
@@ -274,6 +274,29 @@ def test_every_command_becomes_one_frame_even_in_bursts():
     assert bridge.counters['commands_over_rate'] > 0
     with pytest.raises(ValueError):
         bridge.on_command(np.full((6, 3), np.nan), now)
+
+
+def test_caught_up_commands_are_frames_of_one_period_by_their_stamps():
+    """A CPG that caught up missed deadlines sends their commands at once, each stamped one
+    period after the one before: each is its own frame, its duration the stamps' period (the
+    arrival times alone would say the commands come every 0.1 ms)."""
+    bridge = _bridge()
+    now = _started(bridge)
+    frames, stamp = [], 100.0
+    for burst in (1, 1, 6, 1, 1, 8, 1):  # stalls of 60 and 80 ms, then caught up
+        now += 0.01 * burst
+        for k in range(burst):
+            stamp += 0.01
+            frames += _joints(bridge.on_command(READY, now + 1e-4 * k, stamp_s=stamp))
+    assert len(frames) == 19 == bridge.counters['commands_received']
+    assert [f['duration_ms'] for f in frames[1:]] == [10] * 18
+    assert bridge.command_period_s == pytest.approx(0.01)
+    # without stamps the arrival times say 0.1 ms: moves cut to the shortest allowed
+    unstamped = _bridge()
+    now = _started(unstamped)
+    for k in range(40):
+        unstamped.on_command(READY, now + 1e-4 * k)
+    assert unstamped.command_period_s < 0.005
 
 
 def test_no_frame_asks_for_more_than_the_slew_limit_over_its_duration():

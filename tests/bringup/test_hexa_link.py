@@ -8,9 +8,9 @@ import pytest
 from ros_helpers import wait_until
 
 from hexfft_bringup.hexa import protocol as proto
-from hexfft_bringup.hexa.bridge import Backoff, Secret
+from hexfft_bringup.hexa.bridge import Secret
 from hexfft_bringup.hexa.fake_peer import PeerConfig
-from hexfft_bringup.hexa.link import HexaLink, LinkHandlers, validate_url
+from hexfft_bringup.hexa.link import Backoff, HexaLink, LinkHandlers, validate_url
 from hexfft_bringup.sim.fake_robot import FakeRobotConfig
 from hexfft_bringup.tools.fake_hexa_peer import simulated_peer
 

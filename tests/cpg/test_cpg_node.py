@@ -190,9 +190,16 @@ def test_parameters_from_yaml_and_bad_configuration_fails_loudly(ros_context):
 def test_system_time_ticks_from_the_deadline_thread_and_stops_with_the_node(harness_factory):
     h = harness_factory()
     assert h.node.tick_source == 'thread'
-    assert h.spin_until(lambda: len(h.joints) >= 5)
+    assert h.spin_until(lambda: len(h.joints) >= 30)
     status = h.node.status()
     assert status['tick_source'] == 'thread' and status['tick_error'] is None
+    # Each command is stamped with the deadline it serves, on the 10 ms grid, a late (caught
+    # up) one too: the stamps do not say when the thread got to run.
+    stamps = np.array([stamp_to_seconds(m.header.stamp) for m in h.joints.messages])
+    periods = np.diff(stamps) / 0.01
+    assert np.all(periods > 0.5)
+    assert np.abs(periods - np.round(periods)).max() < 0.05, periods
+    assert status['late_ticks'] >= 0 and h.node._ticker.max_catch_up_s == pytest.approx(0.1)
     assert status['tick_priority'] in (0, 10)  # 10 where SCHED_FIFO is allowed
     ticker = h.node._ticker
     h.close()

@@ -6,7 +6,13 @@ import threading
 import numpy as np
 import pytest
 
-from hexfft_cpg.ticker import ClockDeadlines, DeadlineTicker, next_deadline, set_fifo_priority
+from hexfft_cpg.ticker import (
+    ClockDeadlines,
+    DeadlineTicker,
+    catch_up_deadline,
+    next_deadline,
+    set_fifo_priority,
+)
 
 MS = 1_000_000  # ns
 
@@ -30,6 +36,7 @@ class FakeTime:
         self.tick_cost = {}   # tick index -> seconds the tick takes
         self.wake_late = {}   # tick index -> seconds the wake-up comes late
         self.ticks = []
+        self.deadlines = []
         self.ticker = None
 
     def clock(self):
@@ -41,13 +48,15 @@ class FakeTime:
 
     def tick(self):
         self.ticks.append(self.now)
+        self.deadlines.append(self.ticker.deadline)
         self.now += self.tick_cost.get(len(self.ticks) - 1, 0.0005)
         if len(self.ticks) >= 12:
             self.ticker.stop()
 
 
-def run_fake(fake, period=0.01):
-    fake.ticker = DeadlineTicker(period, fake.tick, clock=fake.clock, wait=fake.wait)
+def run_fake(fake, period=0.01, max_catch_up_s=0.0):
+    fake.ticker = DeadlineTicker(period, fake.tick, clock=fake.clock, wait=fake.wait,
+                                 max_catch_up_s=max_catch_up_s)
     fake.ticker.run()  # in this thread: deterministic
     return fake.ticker
 
@@ -75,6 +84,56 @@ def test_a_stall_longer_than_a_period_skips_missed_deadlines_and_no_burst_follow
     assert times[5] == pytest.approx(0.0855)
     assert times[6:] == pytest.approx([0.09, 0.10, 0.11, 0.12, 0.13, 0.14])
     assert ticker.skipped == 2
+
+
+def test_catch_up_deadline_serves_missed_deadlines_up_to_the_bound():
+    # on time: the next grid point
+    assert catch_up_deadline(1.0, 1.004, 0.01, 0.1) == (pytest.approx(1.01), 0)
+    # 25 ms late: 1.01 and 1.02 were missed; both are served, the oldest first
+    assert catch_up_deadline(1.0, 1.035, 0.01, 0.1) == (pytest.approx(1.01), 0)
+    # 1.01 is 0.125 s old: the deadlines older than 0.1 s (1.01, 1.02) are skipped
+    nxt, skipped = catch_up_deadline(1.0, 1.135, 0.01, 0.1)
+    assert skipped == 3 and nxt == pytest.approx(1.04)
+    assert 1.135 - nxt <= 0.1 < 1.135 - (nxt - 0.01)
+    # 0: rcl's rule
+    assert catch_up_deadline(1.0, 1.025, 0.01, 0.0) == next_deadline(1.0, 1.025, 0.01)
+    with pytest.raises(ValueError, match='max_catch_up'):
+        catch_up_deadline(1.0, 1.0, 0.01, -0.1)
+    with pytest.raises(ValueError, match='period'):
+        catch_up_deadline(1.0, 1.0, 0.0, 0.1)
+
+
+def test_with_catch_up_a_stall_ticks_every_missed_deadline_at_once_then_the_grid():
+    fake = FakeTime()
+    fake.tick_cost = {4: 0.0355}  # tick 4 (at 0.05) stalls 35.5 ms, ends at 0.0855
+    ticker = run_fake(fake, max_catch_up_s=0.1)
+    times = [round(t - 100.0, 6) for t in fake.ticks]
+    deadlines = [round(d - 100.0, 6) for d in fake.deadlines]
+    # every deadline of the grid served once, in order: none skipped, none merged
+    assert deadlines == pytest.approx([0.01 * (k + 1) for k in range(12)])
+    # 0.06, 0.07, 0.08 back to back right after the stall, then on the grid again
+    assert times[5:8] == pytest.approx([0.0855, 0.086, 0.0865])
+    assert times[8:] == pytest.approx([0.09, 0.10, 0.11, 0.12])
+    assert ticker.skipped == 0 and ticker.late == 2  # 0.06 and 0.07 a period or more late
+
+
+def test_catch_up_is_bounded_and_the_rest_is_skipped_and_counted():
+    fake = FakeTime()
+    fake.tick_cost = {1: 0.2005}  # tick 1 (at 0.02) stalls 200.5 ms, ends at 0.2205
+    ticker = run_fake(fake, max_catch_up_s=0.05)
+    deadlines = [round(d - 100.0, 6) for d in fake.deadlines]
+    # 0.03 (fixed when tick 1 started) runs late; 0.04-0.16 are older than 50 ms: skipped
+    assert deadlines[:3] == pytest.approx([0.01, 0.02, 0.03])
+    assert deadlines[3] == pytest.approx(0.18)
+    assert deadlines[3:] == pytest.approx([0.18 + 0.01 * k for k in range(9)])
+    assert ticker.skipped == 14
+    assert ticker.ticks == 12
+
+
+def test_catch_up_must_not_be_negative():
+    for bad in (-0.01, float('nan'), True):
+        with pytest.raises(ValueError, match='max_catch_up_s'):
+            DeadlineTicker(0.01, lambda: None, max_catch_up_s=bad)
 
 
 def test_a_raising_tick_stops_the_ticker_and_keeps_the_error():

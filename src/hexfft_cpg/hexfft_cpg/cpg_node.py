@@ -33,11 +33,15 @@ the tick depends on the node's clock:
   rest, which lost 10 % of the ticks of a 5-step run. The choice is made at start: changing
   ``use_sim_time`` later is refused (restart the node).
 
-Under system time the thread follows rcl's timer rule: deadlines lie on a fixed grid of one
-period; a tick that comes late runs at once, and when a whole period or more was missed the
-missed deadlines are skipped (counted in ``skipped_ticks``), never run in a burst. Each tick
-integrates exactly one nominal period ``1 / rate_hz``; a tick that starts more than one period
-late on the wall clock (interval above two periods) counts as an overrun. The tick thread
+Under system time the thread keeps a fixed grid of deadlines one period apart; a tick that
+comes late runs at once, and when a whole period or more was missed (a stall: another thread
+held the interpreter) each missed deadline is ticked, one after the other at once, each
+command stamped with its own deadline (``late_ticks``): so the robot gets ``rate_hz`` commands
+a second through stalls up to ``tick_catch_up_s``, and the CPG integrates the time that passed.
+Deadlines older than that when the thread wakes are skipped (``skipped_ticks``); 0 skips every
+missed deadline, as an rcl timer does. Each tick integrates exactly one nominal period
+``1 / rate_hz``; a tick that starts more than one period late on the wall clock (interval above
+two periods) counts as an overrun. The tick thread
 asks for SCHED_FIFO (``tick_thread_priority``, default 10): measured beside a perception node
 on a loaded 2-core machine it was the change that mattered (see docs/cpg.md, Timing).
 
@@ -64,6 +68,7 @@ import time
 import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import String, UInt32
 
@@ -197,7 +202,7 @@ class CpgNode(Node):
             self._ticker = DeadlineTicker(
                 self._period, self._on_tick_thread, priority=self._requested_priority,
                 on_priority_refused=self._on_priority_refused, name='cpg_tick',
-                spin_s=self._tick_spin_s).start()
+                spin_s=self._tick_spin_s, max_catch_up_s=self._tick_catch_up_s).start()
 
     def _on_clock(self, msg):
         """One tick per deadline the ``/clock`` reading crossed, stamped with its deadline."""
@@ -213,8 +218,14 @@ class CpgNode(Node):
                                    nanosec=deadline_ns % 1_000_000_000))
 
     def _on_tick_thread(self):
+        # Stamped with the deadline served (a caught-up tick's is in the past), in ROS time;
+        # the monotonic reads bracket the ROS one, so a preemption between them halves.
+        before = time.monotonic()
+        now = self.get_clock().now()
+        age_ns = int((0.5 * (before + time.monotonic()) - self._ticker.deadline) * 1e9)
+        stamp = now - Duration(nanoseconds=max(age_ns, 0))
         try:
-            self._on_timer()
+            self._on_timer(stamp.to_msg())
         except Exception as exc:
             if self._ticker.stopped or not self.context.ok():
                 self._ticker.stop()  # shutting down: the publisher may already be gone
@@ -260,6 +271,7 @@ class CpgNode(Node):
         self._requested_priority = values['tick_thread_priority']
         self._tick_spin_s = values['tick_spin_s']
         self._max_catch_up_s = values['max_catch_up_s']
+        self._tick_catch_up_s = values['tick_catch_up_s']
         try:
             config = ControllerConfig(**fields)
         except ValueError as exc:
@@ -358,7 +370,8 @@ class CpgNode(Node):
             'ticks': self._ticks,
             'overruns': self._overruns,
             'skipped_ticks': skipped,
-            'late_ticks': deadlines.late if deadlines is not None else 0,
+            'late_ticks': (ticker.late if ticker is not None else
+                           deadlines.late if deadlines is not None else 0),
             'clock_restarts': deadlines.restarts if deadlines is not None else 0,
             'tick_error': repr(ticker.error) if ticker is not None and ticker.error else None,
             'slow_ticks': self._slow_ticks,

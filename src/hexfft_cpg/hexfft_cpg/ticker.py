@@ -9,10 +9,16 @@ those stretches can lose the GIL to a CPU-bound thread of the same process (a pe
 node) for up to ``sys.getswitchinterval()``. This thread sleeps on a monotonic-clock semaphore
 (GIL released), wakes, takes the GIL once and runs the tick.
 
-The schedule is rcl's timer rule (``rcl_timer_call``), so both tick sources behave alike:
-deadlines lie on a grid of one period from the start; a late tick runs at once; when the next
-deadline has already passed, every missed deadline is skipped (and counted), never run in a
-burst of catch-up ticks.
+Deadlines lie on a grid of one period from the start and a late tick runs at once. What
+happens to deadlines missed altogether (a stall of a period or more) is ``max_catch_up_s``:
+
+- 0: rcl's timer rule (``rcl_timer_call``): every missed deadline is skipped (and counted),
+  so a process that holds the thread back publishes fewer than ``1 / period`` ticks a second;
+- above 0 (what cpg_node uses): as :class:`ClockDeadlines` under simulated time, each missed
+  deadline is ticked, one after the other at once (counted in ``late``), so the ticks per
+  second stay ``1 / period`` through short stalls; only deadlines more than
+  ``max_catch_up_s`` old when the thread wakes are skipped (a long stall must not release a
+  long burst). The tick reads the deadline it serves from :attr:`DeadlineTicker.deadline`.
 
 Optionally the thread asks for SCHED_FIFO (:func:`set_fifo_priority`): on a loaded machine a
 woken thread can otherwise wait several milliseconds for a core before it even queues for the
@@ -42,7 +48,8 @@ import os
 import threading
 import time
 
-__all__ = ['ClockDeadlines', 'DeadlineTicker', 'next_deadline', 'set_fifo_priority']
+__all__ = ['ClockDeadlines', 'DeadlineTicker', 'catch_up_deadline', 'next_deadline',
+           'set_fifo_priority']
 
 
 def next_deadline(deadline, now, period):
@@ -75,6 +82,47 @@ def next_deadline(deadline, now, period):
     if now <= following:
         return following, 0
     skipped = math.ceil((now - following) / period)
+    return following + skipped * period, skipped
+
+
+def catch_up_deadline(deadline, now, period, max_catch_up):
+    """The deadline to serve after ``deadline`` when missed deadlines are caught up.
+
+    Parameters
+    ----------
+    deadline : float
+        The deadline just served (s, any monotonic clock).
+    now : float
+        The time the tick starts (s, same clock).
+    period : float
+        Grid period (s), > 0.
+    max_catch_up : float
+        Oldest a missed deadline may be at ``now`` and still be served (s, >= 0); 0 gives
+        :func:`next_deadline` (rcl's rule: none is served).
+
+    Returns
+    -------
+    (float, int)
+        The next deadline to serve (on the grid ``deadline + k * period``; in the past when it
+        is a missed one still to catch up) and the number of grid points skipped: those older
+        than ``max_catch_up`` at ``now``.
+
+    Raises
+    ------
+    ValueError
+        If ``period`` is not a positive finite number or ``max_catch_up`` is negative.
+    """
+    if not (math.isfinite(max_catch_up) and max_catch_up >= 0):
+        raise ValueError(f'max_catch_up must be >= 0 s, got {max_catch_up!r}')
+    if max_catch_up == 0:
+        return next_deadline(deadline, now, period)
+    if not (math.isfinite(period) and period > 0):
+        raise ValueError(f'period must be a positive number of seconds, got {period!r}')
+    following = deadline + period
+    age = now - following
+    if age <= max_catch_up:
+        return following, 0
+    skipped = math.floor((age - max_catch_up) / period) + 1
     return following + skipped * period, skipped
 
 
@@ -137,13 +185,21 @@ class DeadlineTicker:
     wait : callable, optional
         ``wait(seconds) -> bool`` sleeps and returns True when the ticker was stopped
         meanwhile (default: the stop event's ``wait``; tests pass a fake one).
+    max_catch_up_s : float
+        Missed deadlines up to this old when the thread wakes are ticked one by one (s,
+        >= 0; 0: skipped, rcl's rule; see the module docstring).
 
     Attributes
     ----------
     ticks : int
         Calls of ``tick`` so far.
+    deadline : float or None
+        The deadline the running (or last) tick serves (``clock`` s).
+    late : int
+        Ticks that ran a whole period or more after their deadline (caught up).
     skipped : int
-        Deadlines skipped because the tick came a whole period or more late.
+        Deadlines never ticked: missed by a whole period or more under rcl's rule, or older
+        than ``max_catch_up_s``.
     priority : int
         The SCHED_FIFO priority in force (0 until the thread applied one, or when refused).
     error : BaseException or None
@@ -151,7 +207,7 @@ class DeadlineTicker:
     """
 
     def __init__(self, period_s, tick, priority=0, on_priority_refused=None, name='ticker',
-                 clock=time.monotonic, wait=None, spin_s=0.0):
+                 clock=time.monotonic, wait=None, spin_s=0.0, max_catch_up_s=0.0):
         if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and
                 period_s > 0):
             raise ValueError(f'period_s must be a positive number of seconds, got {period_s!r}')
@@ -162,8 +218,12 @@ class DeadlineTicker:
                 not math.isfinite(spin_s) or not 0.0 <= spin_s < period_s:
             raise ValueError(f'spin_s must be >= 0 s and below the period {period_s} s, got '
                              f'{spin_s!r}')
+        if isinstance(max_catch_up_s, bool) or not isinstance(max_catch_up_s, (int, float)) or \
+                not math.isfinite(max_catch_up_s) or max_catch_up_s < 0:
+            raise ValueError(f'max_catch_up_s must be >= 0 s, got {max_catch_up_s!r}')
         self.period_s = float(period_s)
         self.spin_s = float(spin_s)
+        self.max_catch_up_s = float(max_catch_up_s)
         self._tick = tick
         self._requested_priority = priority
         self._on_priority_refused = on_priority_refused
@@ -172,6 +232,8 @@ class DeadlineTicker:
         self._wait = wait if wait is not None else self._stop.wait
         self._thread = threading.Thread(target=self.run, name=name, daemon=True)
         self.ticks = 0
+        self.deadline = None
+        self.late = 0
         self.skipped = 0
         self.priority = 0
         self.error = None
@@ -210,7 +272,7 @@ class DeadlineTicker:
         self.priority = applied
         if reason and self._on_priority_refused is not None:
             self._on_priority_refused(reason)
-        period, spin = self.period_s, self.spin_s
+        period, spin, catch_up = self.period_s, self.spin_s, self.max_catch_up_s
         clock = self._clock
         deadline = clock() + period
         while not self._stop.is_set():
@@ -224,7 +286,10 @@ class DeadlineTicker:
                     pass
             # As rcl_timer_call: the next deadline is fixed when the tick starts, so a tick that
             # overran it is followed at once by the next one, not by a skip.
-            deadline, skipped = next_deadline(deadline, self._clock(), period)
+            now = self._clock()
+            self.deadline = deadline
+            self.late += now - deadline >= period
+            deadline, skipped = catch_up_deadline(deadline, now, period, catch_up)
             self.skipped += skipped
             try:
                 self._tick()

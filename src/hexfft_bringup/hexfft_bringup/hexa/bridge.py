@@ -26,8 +26,8 @@ messages (:mod:`hexfft_bringup.hexa.protocol`) go to the robot. It owns every sa
   ``stand`` or ``photograph`` on ``gait_command``); :attr:`HexaBridge.awaiting_resume` says so.
 
 Time is passed in explicitly (seconds of a monotonic clock), so the core is tested without
-waiting. :class:`Backoff` is the reconnect policy and :class:`Secret` keeps the token out of
-logs.
+waiting. :class:`Secret` keeps the token out of logs (the reconnect policy is
+:class:`hexfft_bringup.hexa.link.Backoff`).
 """
 
 import dataclasses
@@ -266,6 +266,7 @@ class HexaBridge:
         self._target = None              # latest command (HEXA deg, clamped)
         self.last_clamp = None  # (asked, sent) HEXA deg (6, 3), canonical leg order, or None
         self._last_command_t = None
+        self._last_command_stamp = None  # s, the stamp of the last command (when it had one)
         self._last_frame_t = None
         self._last_sent_t = None         # any message
         self._engage_start = None
@@ -368,7 +369,7 @@ class HexaBridge:
         self._run_first_seq = None
         self.position_deg, _ = self.mapper.clamp(robot_deg)
         self._last_frame_t = None
-        self._last_command_t = None
+        self._last_command_t = self._last_command_stamp = None
         if self._had_session:
             self.resume_required = True
             return self._hold(now, 'reconnected')
@@ -391,8 +392,12 @@ class HexaBridge:
         return []
 
     # ------------------------------------------------------------------ ROS events
-    def on_command(self, q, now):
+    def on_command(self, q, now, stamp_s=None):
         """A joint command (6, 3) rad arrived.
+
+        ``stamp_s`` (s), the command's own stamp, measures the command period when given: a
+        publisher that caught up missed deadlines sends several commands at once, each one
+        period after the one before by its stamp, and each becomes a frame of one period.
 
         Returns
         -------
@@ -414,11 +419,14 @@ class HexaBridge:
                 self.mode is Mode.HELD and self.resume_required):
             self.counters['commands_ignored'] += 1
             return []
-        if self._last_command_t is not None:
-            interval = now - self._last_command_t
+        stamped = stamp_s is not None and stamp_s > 0
+        last = self._last_command_stamp if stamped else self._last_command_t
+        if last is not None:
+            interval = (stamp_s if stamped else now) - last
             if 0.0 < interval < self.config.watchdog_timeout_s:
                 self.command_period_s += 0.1 * (interval - self.command_period_s)
         self._last_command_t = now
+        self._last_command_stamp = stamp_s if stamped else None
         asked = self.mapper.to_hexa(q)
         self._target, moved = self.mapper.clamp(asked)
         self.counters['clamped_values'] += moved
@@ -583,49 +591,6 @@ class HexaBridge:
         return {'mode': self.mode.value, 'hold_reason': self.hold_reason,
                 'resume_required': self.resume_required,
                 'command_period_s': self.command_period_s, **self.counters}
-
-
-# ---------------------------------------------------------------------------- reconnects
-class Backoff:
-    """Exponential reconnect backoff with bounded random jitter.
-
-    Parameters
-    ----------
-    initial_s : float
-        First delay (s, > 0).
-    max_s : float
-        Largest delay (s, >= initial_s).
-    factor : float
-        Growth per failed attempt (>= 1).
-    jitter : float
-        Relative jitter in [0, 1): each delay is multiplied by a uniform factor in
-        ``[1 - jitter, 1 + jitter]`` (so many bridges do not retry in lock-step), then capped.
-    rng : numpy.random.Generator, optional
-        Source of the jitter (seed it for reproducible delays).
-    """
-
-    def __init__(self, initial_s=0.2, max_s=5.0, factor=2.0, jitter=0.1, rng=None):
-        for name, value in (('initial_s', initial_s), ('max_s', max_s), ('factor', factor)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f'backoff {name} must be finite and > 0, got {value!r}')
-        if max_s < initial_s or factor < 1.0:
-            raise ValueError('backoff needs max_s >= initial_s and factor >= 1')
-        if not 0.0 <= jitter < 1.0:
-            raise ValueError(f'backoff jitter must lie in [0, 1), got {jitter!r}')
-        self.initial_s, self.max_s, self.factor, self.jitter = initial_s, max_s, factor, jitter
-        self._rng = rng if rng is not None else np.random.default_rng()
-        self.attempts = 0
-
-    def next_delay(self):
-        """Delay (s) before the next attempt; grows with every call until :meth:`reset`."""
-        base = min(self.initial_s * self.factor ** self.attempts, self.max_s)
-        self.attempts += 1
-        spread = 1.0 + self.jitter * (2.0 * float(self._rng.random()) - 1.0)
-        return min(base * spread, self.max_s)
-
-    def reset(self):
-        """A session came up: start again from ``initial_s``."""
-        self.attempts = 0
 
 
 # ---------------------------------------------------------------------------- the token

@@ -36,7 +36,6 @@ from rclpy.node import Node
 
 import hexfft_bringup.hexa.protocol as proto
 from hexfft_bringup.hexa.bridge import (
-    Backoff,
     BridgeConfig,
     HexaBridge,
     JointMapper,
@@ -44,7 +43,7 @@ from hexfft_bringup.hexa.bridge import (
 )
 from hexfft_bringup.hexa.bridge_parameters import SCHEMA
 from hexfft_bringup.hexa.clock_sync import ClockSync
-from hexfft_bringup.hexa.link import HexaLink, LinkHandlers
+from hexfft_bringup.hexa.link import Backoff, HexaLink, LinkHandlers
 from hexfft_bringup.hexa.log_limit import KindLimiter, problem_kind
 from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces import GaitCommand, frames, topics
@@ -315,7 +314,7 @@ class HexaBridgeNode(Node, LinkHandlers):
                 self.counters['commands_out_of_order'] += 1
                 return
             self._last_command_stamp_ns = max(stamp_ns, self._last_command_stamp_ns)
-            out = self.bridge.on_command(q, received_ns * 1e-9)
+            out = self.bridge.on_command(q, received_ns * 1e-9, stamp_ns * 1e-9)
             if out:
                 self.command_receipts.append((self.bridge.seq, received_ns))
             self._send(out)

@@ -5,7 +5,7 @@
 :meth:`HexaLink.send` from any thread and passes every validated robot message to its handlers.
 Bad frames from the robot (corrupt, oversized, out of schema) are dropped and counted; the link
 stays up. A link that fails, or a robot that stays silent for ``link_timeout_s``, is closed and
-reopened after a :class:`~hexfft_bringup.hexa.bridge.Backoff` delay. A refused token or protocol
+reopened after a :class:`Backoff` delay. A refused token or protocol
 version is final: retrying cannot help, so the link stops and says so; ``busy`` (another bridge,
 or a half-open session the skill has not freed yet) and ``expected_hello`` are retried.
 
@@ -20,16 +20,18 @@ The token is never logged; errors name the variable or file it came from instead
 import asyncio
 import collections
 import contextlib
+import math
 import threading
 import time
 
+import numpy as np
 import websockets
 from websockets.asyncio.client import connect as _ws_connect
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidURI
 from websockets.uri import parse_uri
 
 import hexfft_bringup.hexa.protocol as proto
-from hexfft_bringup.hexa.bridge import Backoff, Secret
+from hexfft_bringup.hexa.bridge import Secret
 
 UP = 'up'
 DOWN = 'down'
@@ -83,6 +85,49 @@ def validate_url(url):
     if not parsed.host:
         raise ValueError(f'hexa url {url!r} has no host')
     return url
+
+
+class Backoff:
+    """Exponential reconnect backoff with bounded random jitter.
+
+    Parameters
+    ----------
+    initial_s : float
+        First delay (s, > 0).
+    max_s : float
+        Largest delay (s, >= initial_s).
+    factor : float
+        Growth per failed attempt (>= 1).
+    jitter : float
+        Relative jitter in [0, 1): each delay is multiplied by a uniform factor in
+        ``[1 - jitter, 1 + jitter]`` (so many bridges do not retry in lock-step), then capped.
+    rng : numpy.random.Generator, optional
+        Source of the jitter (seed it for reproducible delays).
+    """
+
+    def __init__(self, initial_s=0.2, max_s=5.0, factor=2.0, jitter=0.1, rng=None):
+        for name, value in (('initial_s', initial_s), ('max_s', max_s), ('factor', factor)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'backoff {name} must be finite and > 0, got {value!r}')
+        if max_s < initial_s or factor < 1.0:
+            raise ValueError('backoff needs max_s >= initial_s and factor >= 1')
+        if not 0.0 <= jitter < 1.0:
+            raise ValueError(f'backoff jitter must lie in [0, 1), got {jitter!r}')
+        self.initial_s, self.max_s, self.factor, self.jitter = initial_s, max_s, factor, jitter
+        self._rng = rng if rng is not None else np.random.default_rng()
+        self.attempts = 0
+
+    def next_delay(self):
+        """Delay (s) before the next attempt; grows with every call until :meth:`reset`."""
+        base = min(self.initial_s * self.factor ** self.attempts, self.max_s)
+        self.attempts += 1
+        spread = 1.0 + self.jitter * (2.0 * float(self._rng.random()) - 1.0)
+        return min(base * spread, self.max_s)
+
+    def reset(self):
+        """A session came up: start again from ``initial_s``."""
+        self.attempts = 0
+
 
 
 class LinkHandlers:
