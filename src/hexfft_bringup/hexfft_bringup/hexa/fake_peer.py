@@ -10,8 +10,11 @@ and the clock-sync replies of protocol revision 1.1, all on the skill's own mono
 (:meth:`FakeHexaPeer.robot_clock`, the peer's ``time.monotonic()`` plus
 :attr:`PeerConfig.clock_offset_s`, so a test can give the robot a clock of its own).
 
-The peer drives whatever robot it is given through :class:`PeerPlant` (a model, a robot and
-a camera); it never builds one itself. :mod:`hexfft_bringup.tools.fake_hexa_peer` gives it the
+The peer drives whatever robot it is given through
+:class:`~hexfft_bringup.hexa.peer_plant.PeerPlant` (a model, a robot and a camera); it never
+builds one itself, and advances it and renders its camera in threads apart from its receive
+loop (:class:`~hexfft_bringup.hexa.peer_plant.PlantThreads`), so a frame is stamped when it
+arrives. :mod:`hexfft_bringup.tools.fake_hexa_peer` gives it the
 fake robot on the hole world, so the joints it is sent drive the same kinematics, contact and
 footfall judging as the fake robot node, and the camera frames are rendered from the simulated
 body pose by the perception package's renderer.
@@ -33,10 +36,8 @@ import json
 import math
 import threading
 import time
-import typing
 import uuid
 
-import cv2
 import numpy as np
 import websockets
 from websockets.asyncio.server import serve
@@ -44,66 +45,7 @@ from websockets.exceptions import ConnectionClosed
 
 import hexfft_bringup.hexa.protocol as proto
 from hexfft_bringup.hexa.bridge import JointMapper, Secret
-
-
-class PeerRobot(typing.Protocol):
-    """The robot the peer drives (what :class:`hexfft_bringup.sim.fake_robot.FakeRobot` offers).
-
-    Attributes
-    ----------
-    joint_positions : numpy.ndarray
-        (6, 3) rad, where the joints are.
-    time_s : float
-        The robot's simulated time (s).
-    body_transform : numpy.ndarray
-        (4, 4) pose of the body in the world, what the camera sees from.
-    footfalls, body_path : array-like
-        Rows judged so far (returned to the caller as lists).
-    """
-
-    joint_positions: typing.Any
-    time_s: float
-    body_transform: typing.Any
-    footfalls: typing.Any
-    body_path: typing.Any
-
-    def set_command(self, q):
-        """Drive the joints towards ``q`` (6, 3) rad."""
-
-    def advance(self, dt_s):
-        """Advance the robot by ``dt_s`` seconds."""
-
-    def measured_joint_positions(self):
-        """Joint angles (6, 3) rad as the servos report them."""
-
-    def summary(self):
-        """Plain-type summary of the run so far (for logs)."""
-
-
-class PeerCamera(typing.Protocol):
-    """The robot's camera: its intrinsics and a picture from a body pose."""
-
-    intrinsics: typing.Any
-
-    def render(self, body_transform):
-        """BGR image (height, width, 3) uint8 seen from the (4, 4) body pose."""
-
-
-class PeerPlant(typing.Protocol):
-    """What :class:`FakeHexaPeer` needs of the robot side (a
-    :class:`hexfft_bringup.sim.simulation.Simulation` is one).
-
-    Attributes
-    ----------
-    model : hexfft_cpg.kinematics.HexaModel
-        Gives the joint offsets and signs of the wire's degrees.
-    robot : PeerRobot
-    camera : PeerCamera
-    """
-
-    model: typing.Any
-    robot: PeerRobot
-    camera: PeerCamera
+from hexfft_bringup.hexa.peer_plant import PlantThreads, encode_jpeg
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,14 +154,14 @@ class FakeHexaPeer:
     ----------
     token : Secret
         The shared secret clients must present.
-    simulation : PeerPlant
+    simulation : hexfft_bringup.hexa.peer_plant.PeerPlant
         Model, robot and camera the peer drives
         (:func:`hexfft_bringup.tools.fake_hexa_peer.simulated_peer` builds the fake robot's).
     config : PeerConfig, optional
 
     Attributes
     ----------
-    simulation : PeerPlant
+    simulation : hexfft_bringup.hexa.peer_plant.PeerPlant
     mapper : hexfft_bringup.hexa.bridge.JointMapper
         Conversions with the model's offsets and signs (the skill's view is degrees only).
     counters : collections.Counter
@@ -271,6 +213,39 @@ class FakeHexaPeer:
         self._ready = threading.Event()
         self.port = None
 
+    # ------------------------------------------------------------------ for PlantThreads
+    @property
+    def lock(self):
+        """Guards the robot and the move being driven (held one physics step at a time)."""
+        return self._lock
+
+    @property
+    def session(self):
+        """The controlling client's session, or None."""
+        return self._session
+
+    def command_at(self, now):
+        """The interpolated command at ``now`` (call with :attr:`lock` held)."""
+        return self._command_at(now)
+
+    def hold_locked(self, reason):
+        """Hold the robot and tell the bridge (call with :attr:`lock` held)."""
+        self._hold_locked(reason)
+
+    def send_camera_frame(self, session, t, jpeg):
+        """Queue a camera frame (captured at robot time ``t``) from any thread."""
+        loop = self._loop
+        if loop is None:
+            return
+        session.camera_seq += 1
+        self.counters['camera_frames'] += 1
+        self.capture_log.append((session.camera_seq, t))
+        frame = proto.encode_camera_frame(session.camera_seq % 2 ** 32, t, jpeg)
+        try:
+            loop.call_soon_threadsafe(self._send_soon, session, frame)
+        except RuntimeError:  # the loop closed under us
+            pass
+
     # ------------------------------------------------------------------ life cycle
     def robot_clock(self):
         """The skill's monotonic clock (s): every robot time it sends is read from here."""
@@ -318,11 +293,12 @@ class FakeHexaPeer:
         self._server = server
         self.port = server.sockets[0].getsockname()[1]
         self._ready.set()
-        tasks = [asyncio.create_task(self._physics()), asyncio.create_task(self._camera()),
-                 asyncio.create_task(self._feedback()), asyncio.create_task(self._keepalive())]
+        plant = PlantThreads(self).start()
+        tasks = [asyncio.create_task(self._feedback()), asyncio.create_task(self._keepalive())]
         try:
             await self._stop.wait()
         finally:
+            plant.stop()
             for task in tasks:
                 task.cancel()
             server.close()
@@ -358,7 +334,7 @@ class FakeHexaPeer:
     def send_corrupt(self):
         """Fault: a text frame that is not JSON and a camera frame whose JPEG is truncated."""
         self.send_raw('{"type": "joint_state", "seq": 1, "deg": [[90, 90')
-        jpeg = self._encode_jpeg(np.zeros((48, 64, 3), np.uint8))
+        jpeg = encode_jpeg(np.zeros((48, 64, 3), np.uint8), self.config.camera_quality)
         frame = proto.encode_camera_frame(1, 0.0, jpeg)
         self.send_raw(frame[:len(frame) // 2])
         self.send_raw(b'NOPE' + frame[4:])
@@ -643,36 +619,6 @@ class FakeHexaPeer:
             self._loop.call_soon_threadsafe(self._send_soon, session, msg)
 
     # ------------------------------------------------------------------ periodic tasks
-    async def _physics(self):
-        period = 1.0 / self.config.physics_rate_hz
-        last = time.monotonic()
-        while True:
-            await asyncio.sleep(period)
-            now = time.monotonic()
-            with self._lock:
-                session = self._session
-                # The watchdog runs whether the robot moves or stands: a bridge silent for the
-                # hold timeout is told so (once per silence) either way.
-                if session is not None and not session.watchdog_fired and \
-                        now - session.last_heard > session.hold_timeout_s:
-                    session.watchdog_fired = True
-                    self._hold_locked('watchdog')
-                robot = self.simulation.robot
-                # A late wake-up (a loaded machine) is simulated in physics periods, each with
-                # the command of its own time: MoveLegs ramps on the robot whatever this
-                # process's scheduling, and one long step would jump the servos instead.
-                span = min(now - last, 0.1)
-                pieces = max(1, math.ceil(span / period - 0.5))
-                for k in range(1, pieces + 1):
-                    robot.set_command(self._command_at(now - span + span * k / pieces))
-                    robot.advance(span / pieces)
-                gap_ms = int((now - last) * 1e3)
-                if gap_ms > 5 * period * 1e3:
-                    self.counters['physics_gaps_over_5_periods'] += 1
-                self.counters['physics_max_gap_ms'] = max(self.counters['physics_max_gap_ms'],
-                                                          gap_ms)
-            last = now
-
     async def _feedback(self):
         while True:
             session = self._session
@@ -700,32 +646,3 @@ class FakeHexaPeer:
                 session.out_seq += 1
                 self._send_soon(session, proto.heartbeat(session.out_seq))
                 session.last_sent = time.monotonic()
-
-    def _encode_jpeg(self, image, quality=None):
-        ok, jpeg = cv2.imencode('.jpg', image, [cv2.IMWRITE_JPEG_QUALITY,
-                                                int(quality or self.config.camera_quality)])
-        if not ok:
-            raise RuntimeError('JPEG encoding failed')
-        return jpeg.tobytes()
-
-    async def _camera(self):
-        while True:
-            session = self._session
-            rate = session.camera_rate_hz if session is not None else 0.0
-            if rate <= 0 or not self.config.camera_enabled:
-                await asyncio.sleep(0.05)
-                continue
-            start = time.monotonic()
-            with self._lock:
-                pose = self.simulation.robot.body_transform
-                t = self.robot_clock()  # the capture: the pose the picture shows
-            image = await asyncio.to_thread(self.simulation.camera.render, pose)
-            jpeg = await asyncio.to_thread(self._encode_jpeg, image, session.quality)
-            if self._session is session:
-                session.camera_seq += 1
-                self.counters['camera_frames'] += 1
-                self.capture_log.append((session.camera_seq, t))
-                self._send_soon(session, proto.encode_camera_frame(
-                    session.camera_seq % 2 ** 32, t, jpeg))
-            await asyncio.sleep(max(0.0, 1.0 / rate - (time.monotonic() - start)))
-
