@@ -14,13 +14,12 @@ import struct
 import threading
 import time
 
-import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
 from hexfft_bringup.hexa import protocol as proto
 from hexfft_bringup.hexa.bridge import JointMapper, Mode
-from hexfft_bringup.hexa.log_limit import KindLimiter, problem_kind
+from hexfft_bringup.hexa.bridge_node import problem_kind
 from hexfft_bringup.hexa.scripted_peer import ScriptedPeer
 from hexfft_bringup.tools.fake_hexa_peer import ready_posture
 from hexfft_cpg.kinematics import load_hexa_model
@@ -279,18 +278,11 @@ def test_one_line_per_kind_however_many_frames(bridge, peer):
     assert bridge.status()['warnings_held_back'] >= 49
 
 
-def test_problem_kinds_ignore_values_and_the_limiter_holds_back_per_kind():
+def test_problem_kinds_ignore_values():
+    """The bridge's warnings are throttled per kind of problem (hexfft_interfaces.logs.
+    ReasonThrottle, tested in tests/interfaces/test_logs.py): the values do not make a kind."""
     a = problem_kind('schema', 'joint_state.deg[2][1] must be a finite number, got nan')
     b = problem_kind('schema', 'joint_state.deg[4][0] must be a finite number, got inf')
     c = problem_kind('schema', 'joint_state.seq must be an integer, got 7.5')
     assert a == b != c
-    limiter = KindLimiter(1.0, max_kinds=2)
-    assert limiter.allow('x', 0.0) == 0
-    assert limiter.allow('x', 0.5) is None
-    assert limiter.allow('y', 0.5) == 0
-    assert limiter.allow('x', 1.2) == 1
-    limiter.allow('z', 1.3)  # forgets 'y', the least recent
-    assert limiter.allow('y', 1.4) == 0
-    with pytest.raises(ValueError):
-        KindLimiter(0.0)
-    assert np.isfinite(limiter.period_s)
+    assert problem_kind('corrupt', 'x' * 10_000) != problem_kind('schema', 'x' * 10_000)

@@ -226,7 +226,7 @@ def test_sim_time_ticks_once_per_period_of_clock_and_stop_when_it_stops(harness_
     assert h.spin_until(lambda: publish(0) or deadlines.last_ns is not None)
     start = len(h.joints)
     # 0.6 s of simulated time in 30 ms steps, each handled before the next is sent (a burst of
-    # more than the command QoS depth, 10, may lose commands on their way to this test).
+    # more than the joint command QoS depth, 25, may lose commands on their way to this test).
     for k in range(3, 61, 3):
         reading_ns = 100 * 10 ** 9 + k * 10_000_000
         assert h.spin_until(lambda k=k, t=reading_ns: publish(k) or deadlines.last_ns >= t)

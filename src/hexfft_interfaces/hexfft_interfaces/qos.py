@@ -5,7 +5,8 @@
   A subscriber must ask for transient-local too to receive the stored value.
 - Images are sensor data: best effort, volatile, depth 1, so a slow consumer always gets the
   newest frame instead of a queue of stale ones.
-- Commands and joint streams are reliable and volatile.
+- Commands and joint streams are reliable and volatile; the joint commands keep a quarter
+  second of them.
 - Footfalls are events nobody may lose: reliable with a deep queue.
 """
 
@@ -39,6 +40,16 @@ COMMAND = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 """Commands and 100 Hz joint streams."""
+
+JOINT_COMMAND_STREAM = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=25,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""The CPG's 100 Hz joint commands: a quarter second of them, so a subscriber whose executor
+stalls for up to two and a half watchdog periods (the HEXA bridge's 100 ms), or that gets the
+commands a CPG caught up after a stall all at once, loses none (10 lost some)."""
 
 EVENTS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

@@ -102,7 +102,7 @@ CPG_STATUS = TopicSpec(
     'each time one is applied, and the gait manager sends `walk` only once it reports the '
     'planned one), feasible range, overruns, clamp counts.')
 JOINT_COMMANDS = TopicSpec(
-    'joint_commands', JointState, qos.COMMAND, 'rad, 18 joints, 100 Hz',
+    'joint_commands', JointState, qos.JOINT_COMMAND_STREAM, 'rad, 18 joints, 100 Hz',
     'Commanded joint angles from the CPG node.')
 JOINT_STATES = TopicSpec(
     'joint_states', JointState, qos.COMMAND, 'rad, 18 joints',

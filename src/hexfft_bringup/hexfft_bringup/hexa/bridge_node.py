@@ -44,19 +44,25 @@ from hexfft_bringup.hexa.bridge import (
 from hexfft_bringup.hexa.bridge_parameters import SCHEMA
 from hexfft_bringup.hexa.clock_sync import ClockSync
 from hexfft_bringup.hexa.link import Backoff, HexaLink, LinkHandlers
-from hexfft_bringup.hexa.log_limit import KindLimiter, problem_kind
 from hexfft_cpg.kinematics import load_hexa_model, standing_posture
 from hexfft_interfaces import GaitCommand, frames, topics
 from hexfft_interfaces.command_sources import create_owned_subscription
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import JOINT_NAMES, array_from_joint_state, joint_state_from_array
-from hexfft_interfaces.logs import ReasonLogger, describe_clamps
+from hexfft_interfaces.logs import ReasonLogger, ReasonThrottle, describe_clamps, reason_of
 from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_perception.camera import load_camera_config
 
 _PARAMETERS = SCHEMA.defaults()
 """name -> default (the schema's, as shipped in config/hexa_bridge.yaml)."""
+
+
+def problem_kind(code, detail):
+    """The kind of a protocol problem, one reason of the warning throttle: its code and its
+    description up to the value it got, numbers masked ("deg[2][1] must be a finite number,
+    got nan" and "deg[4][0] ..., got inf" are one kind, "seq must be an integer" another)."""
+    return f'{code}: {reason_of(detail.split(", got ", 1)[0])}'
 
 
 class _CameraWorker:
@@ -150,7 +156,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         """``(level, line)`` of the latest warnings and errors about the link and the robot's
         messages, as logged (diagnostics)."""
         self._warn_lock = threading.Lock()
-        self._warn_limiter = KindLimiter(self._warn_period_s)
+        self._warn_throttle = ReasonThrottle(self._warn_period_s)
         self._clock_lock = threading.Lock()
         self._time_sync = False
         self._warned_no_time_sync = False
@@ -288,8 +294,8 @@ class HexaBridgeNode(Node, LinkHandlers):
         """Log ``line`` unless a line of the same ``kind`` went out within ``warn_period_s``
         (each kind of problem is named, none hides another); says how many were held back."""
         with self._warn_lock:
-            held_back = self._warn_limiter.allow(kind, time.monotonic())
-            if held_back is None:
+            allowed, held_back = self._warn_throttle.allow(kind)
+            if not allowed:
                 self.counters['warnings_held_back'] += 1
                 return
             if held_back:
@@ -380,7 +386,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         """
         with self._lock:
             age = self.bridge.command_age_s(now)
-        # From half the watchdog timeout on: the reader's queue (10 commands, 100 ms at 100 Hz)
+        # From half the watchdog timeout on: the reader's queue (25 commands, 250 ms at 100 Hz)
         # has not overflowed yet, so none is lost.
         if age is not None and age >= 0.5 * self.bridge.config.watchdog_timeout_s and \
                 self._take_pending_commands():
