@@ -46,6 +46,7 @@ from websockets.exceptions import ConnectionClosed
 import hexfft_bringup.hexa.protocol as proto
 from hexfft_bringup.hexa.bridge import JointMapper, Secret
 from hexfft_bringup.hexa.peer_plant import PlantThreads, encode_jpeg
+from hexfft_cpg.ticker import set_fifo_priority
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,6 +85,13 @@ class PeerConfig:
     time_sync : bool
         Offer the ``time_sync`` feature (revision 1.1). False: a revision 1.0 skill, which
         lists no features and answers a ``time_sync`` message as an unknown type (``schema``).
+    priority : int
+        SCHED_FIFO priority (1-99; 0: normal scheduling; 5: below cpg_node's tick thread) of
+        the receive loop, the physics and the camera thread, where allowed
+        (:func:`hexfft_cpg.ticker.set_fifo_priority`; refused: normal scheduling, counted in
+        ``priority_refused``). The skill has the robot's computer to itself; a fake peer
+        sharing a loaded machine with the graph is otherwise scheduled so late that its own
+        stamps show gaps the bridge never left, and its camera falls silent.
     """
 
     host: str = '127.0.0.1'
@@ -100,6 +108,7 @@ class PeerConfig:
     max_feedback_rate_hz: float = 100.0
     clock_offset_s: float = 0.0
     time_sync: bool = True
+    priority: int = 5
 
     def __post_init__(self):
         if not math.isfinite(float(self.clock_offset_s)):
@@ -113,6 +122,8 @@ class PeerConfig:
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be finite and > 0, got {value!r}')
+        if not 0 <= int(self.priority) <= 99:
+            raise ValueError(f'priority must be 0..99, got {self.priority!r}')
         if int(self.rate_burst) < 1 or not 1 <= int(self.camera_quality) <= 100:
             raise ValueError('rate_burst must be >= 1 and camera_quality 1..100')
 
@@ -232,6 +243,12 @@ class FakeHexaPeer:
         """Hold the robot and tell the bridge (call with :attr:`lock` held)."""
         self._hold_locked(reason)
 
+    def apply_priority(self):
+        """Put the calling thread at :attr:`PeerConfig.priority` (SCHED_FIFO), if allowed."""
+        _applied, refused = set_fifo_priority(int(self.config.priority))
+        if refused:
+            self.counters['priority_refused'] += 1
+
     def send_camera_frame(self, session, t, jpeg):
         """Queue a camera frame (captured at robot time ``t``) from any thread."""
         loop = self._loop
@@ -278,6 +295,7 @@ class FakeHexaPeer:
 
     async def serve(self):
         """Run the server until :meth:`stop` (or cancellation)."""
+        self.apply_priority()
         self._loop = asyncio.get_running_loop()
         self._stop = asyncio.Event()
         try:

@@ -91,6 +91,10 @@ MAX_PHYSICS_SPAN_S = 0.1
 """Longest stretch one late physics wake-up simulates (s); beyond it the robot's time lags."""
 
 
+MIN_CAMERA_PAUSE_S = 0.02
+"""Shortest pause of the camera thread between two renders (s)."""
+
+
 class PlantThreads:
     """The physics and camera threads of a :class:`FakeHexaPeer`.
 
@@ -125,10 +129,13 @@ class PlantThreads:
 
     def _physics(self):
         peer = self._peer
+        peer.apply_priority()
         period = 1.0 / peer.config.physics_rate_hz
         last = time.monotonic()
         due = last + period
-        while not self._stop.wait(max(0.0, due - time.monotonic())):
+        # At least half a period of sleep between steps: behind time (a starved process), at a
+        # real-time priority, the thread must not keep a core to itself.
+        while not self._stop.wait(max(0.5 * period, due - time.monotonic())):
             now = time.monotonic()
             due = max(due + period, now)  # the grid, no burst of steps after a late wake-up
             with peer.lock:
@@ -160,6 +167,7 @@ class PlantThreads:
 
     def _camera(self):
         peer = self._peer
+        peer.apply_priority()
         while not self._stop.is_set():
             session = peer.session
             rate = session.camera_rate_hz if session is not None else 0.0
@@ -173,4 +181,5 @@ class PlantThreads:
             jpeg = encode_jpeg(peer.simulation.camera.render(pose), session.quality)
             if peer.session is session:
                 peer.send_camera_frame(session, t, jpeg)
-            self._stop.wait(max(0.0, 1.0 / rate - (time.monotonic() - start)))
+            # A pause even when the render took longer than the frame period (see _physics).
+            self._stop.wait(max(MIN_CAMERA_PAUSE_S, 1.0 / rate - (time.monotonic() - start)))

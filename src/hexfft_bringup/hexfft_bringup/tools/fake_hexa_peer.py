@@ -227,6 +227,9 @@ def main(argv=None):
     parser.add_argument('--no-time-sync', action='store_true',
                         help='behave as a protocol revision 1.0 skill (no time_sync: the '
                              'bridge stamps camera frames on arrival)')
+    parser.add_argument('--priority', type=int, default=PeerConfig.priority,
+                        help='SCHED_FIFO priority of the peer\'s receive, physics and camera '
+                             'threads where allowed (0: normal scheduling)')
     args = parser.parse_args(argv)
     try:
         token, warning = load_token(args.token_file)
@@ -242,7 +245,8 @@ def main(argv=None):
     peer = simulated_peer(token, PeerConfig(host=args.host, port=args.port,
                                             camera_enabled=not args.no_camera,
                                             clock_offset_s=args.clock_offset_s,
-                                            time_sync=not args.no_time_sync),
+                                            time_sync=not args.no_time_sync,
+                                            priority=args.priority),
                           world_file=args.world_file, camera_file=args.camera_file,
                           noise=not args.no_noise, initial_q=initial_q)
     peer.delay_s = args.delay_ms * 1e-3
