@@ -182,7 +182,7 @@ class HexaBridgeNode(Node, LinkHandlers):
             self._url, self._token, self._hello, self, backoff=self._backoff,
             connect_timeout_s=self._connect_timeout_s, link_timeout_s=self._link_timeout_s,
             max_text_bytes=self._max_text_bytes, max_jpeg_bytes=self._max_jpeg_bytes,
-            tick_period_s=1.0 / self._tick_rate_hz)
+            tick_period_s=1.0 / self._tick_rate_hz, priority=self._link_priority)
         self.get_logger().info(
             f'HEXA bridge for {self._url}: watchdog {self.bridge.config.watchdog_timeout_s:g} s, '
             f'slew {list(self.bridge.config.max_speed_deg_s)} deg/s, ready move '
@@ -218,6 +218,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         self._token_source = f'file {token_file}' if token_file else f'${env_var}'
         model = load_hexa_model(p['hexa_model_file'] or None)
         self._tick_rate_hz = positive('tick_rate_hz')
+        self._link_priority = int(p['link_thread_priority'])
         speeds = [float(v) for v in p['max_speed_deg_s']]
         config = BridgeConfig(
             watchdog_timeout_s=positive('watchdog_timeout_s'), max_speed_deg_s=tuple(speeds),
@@ -464,6 +465,13 @@ class HexaBridgeNode(Node, LinkHandlers):
         if self.link.refused:
             self.get_logger().error(f'HEXA link refused: {self.link.refused}; not retrying '
                                     f'(token from {self._token_source})')
+
+    def on_priority_refused(self, priority, reason):
+        self.get_logger().warning(
+            f'link_thread_priority {priority}: {reason}; the link thread runs with normal '
+            f'scheduling, so on a loaded machine its frames and heartbeats come late. Allow it '
+            f'with CAP_SYS_NICE or an rtprio limit (ulimit -r {priority}), or set '
+            f'link_thread_priority 0.')
 
     def on_welcome(self, msg, now):
         with self._clock_lock:

@@ -32,6 +32,7 @@ from websockets.uri import parse_uri
 
 import hexfft_bringup.hexa.protocol as proto
 from hexfft_bringup.hexa.bridge import Secret
+from hexfft_cpg.ticker import set_fifo_priority
 
 UP = 'up'
 DOWN = 'down'
@@ -154,6 +155,9 @@ class LinkHandlers:
     def on_tick(self, now):
         """Periodic call while a session is up (monotonic time, s)."""
 
+    def on_priority_refused(self, priority, reason):
+        """The link thread could not get SCHED_FIFO ``priority``; ``reason`` says why."""
+
 
 class HexaLink:
     """WebSocket client thread of the bridge.
@@ -183,12 +187,17 @@ class HexaLink:
         For ``wss://`` URLs.
     tick_period_s : float, optional
         Period of :meth:`LinkHandlers.on_tick` while a session is up (None: no ticks).
+    priority : int
+        SCHED_FIFO priority of the link thread (0: normal scheduling; see
+        :func:`hexfft_cpg.ticker.set_fifo_priority`). On a loaded machine a thread at normal
+        scheduling that wakes for a tick or a frame waits for a core long enough for the
+        robot's watchdog to hold (writes 150-230 ms apart beside a busy core).
     """
 
     def __init__(self, url, token, hello, handlers, backoff=None, connect_timeout_s=2.0,
                  link_timeout_s=1.0, max_text_bytes=proto.DEFAULT_MAX_TEXT_BYTES,
                  max_jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES, max_outbox=32,
-                 ping_interval_s=1.0, ssl=None, tick_period_s=None):
+                 ping_interval_s=1.0, ssl=None, tick_period_s=None, priority=0):
         self.url = validate_url(url)
         if not isinstance(token, Secret):
             raise ValueError('token must be a hexa_bridge.Secret')
@@ -214,6 +223,11 @@ class HexaLink:
         if tick_period_s is not None and not tick_period_s > 0:
             raise ValueError(f'tick_period_s must be > 0, got {tick_period_s!r}')
         self.tick_period_s = tick_period_s
+        if isinstance(priority, bool) or not isinstance(priority, int) or \
+                not 0 <= priority <= 99:
+            raise ValueError(f'priority must be an integer 0-99, got {priority!r}')
+        self.priority = priority
+        self.priority_applied = 0
         self.state = DOWN
         self.refused = None
         """Set to the skill's message when it refused us for good (wrong token, version)."""
@@ -307,6 +321,9 @@ class HexaLink:
             self._call('on_link_state', state, detail)
 
     def _run(self):
+        self.priority_applied, reason = set_fifo_priority(self.priority)
+        if reason:
+            self._call('on_priority_refused', self.priority, reason)
         asyncio.run(self._main())
 
     async def _main(self):
