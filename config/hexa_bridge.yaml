@@ -45,7 +45,8 @@ hexa_bridge:
     # rate of the bridge's own tick [Hz]; > 0
     tick_rate_hz: 50.0
     # SCHED_FIFO priority of the link thread (heartbeats, the start-up move, every frame
-    # written; 0: normal scheduling; needs CAP_SYS_NICE or an rtprio limit); 0 .. 99
+    # written) and of the thread that delivers joint commands (0: normal scheduling; needs
+    # CAP_SYS_NICE or an rtprio limit); 0 .. 99
     link_thread_priority: 10
     # connect limit [s]; > 0
     connect_timeout_s: 2.0

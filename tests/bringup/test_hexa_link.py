@@ -2,6 +2,7 @@
 
 import contextlib
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -97,6 +98,22 @@ def test_handshake_welcome_and_feedback(linked):
                                 for m in rec.messages))
     link.send(proto.encode(proto.heartbeat(2)))  # seq 2 again: stale
     assert wait_until(lambda: peer.counters['violation_stale'] == 1)
+
+
+def test_frames_handed_over_while_the_loop_stalls_are_all_sent(linked):
+    """A stall of the link's loop (here: a sleep in it) queues every frame handed over
+    meanwhile before the sender runs again; none of those 45 is dropped."""
+    peer, link, rec = linked
+    deg = rec.welcomes[0]['deg']
+    asleep = threading.Event()
+    link._loop.call_soon_threadsafe(lambda: asleep.set() or time.sleep(0.2))
+    assert asleep.wait(5.0)
+    for seq in range(1, 46):
+        assert link.send(proto.encode(proto.joints(seq, deg, 10)))
+    assert wait_until(lambda: peer.counters['joint_frames'] == 45), peer.counters
+    assert link.counters['frames_dropped_backpressure'] == 0
+    assert [seq for seq, _ in list(peer.receive_log)[-45:]] == list(range(1, 46))
+    assert peer.violations == 0, peer.counters
 
 
 def test_corrupt_oversized_and_out_of_schema_frames_are_dropped_and_counted(linked):

@@ -31,6 +31,7 @@ import time
 
 import cv2
 import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.duration import Duration
 from rclpy.node import Node
 
@@ -45,6 +46,7 @@ from hexfft_bringup.hexa.bridge_parameters import SCHEMA
 from hexfft_bringup.hexa.clock_sync import ClockSync
 from hexfft_bringup.hexa.link import Backoff, HexaLink, LinkHandlers
 from hexfft_cpg.kinematics import load_hexa_model, standing_posture
+from hexfft_cpg.ticker import set_fifo_priority
 from hexfft_interfaces import GaitCommand, frames, topics
 from hexfft_interfaces.command_sources import create_owned_subscription
 from hexfft_interfaces.image import camera_info, numpy_to_image
@@ -172,8 +174,12 @@ class HexaBridgeNode(Node, LinkHandlers):
         # resume after a hold, which is a person's decision (a second publisher by nature) and
         # only lets the CPG's joint commands through again.
         self._last_command_stamp_ns = 0
+        # In a callback group of its own: hexfft_bringup.run gives it an executor thread of its
+        # own, which the first command puts at link_thread_priority (_on_joint_commands).
+        self._prioritised_threads = set()
         self._command_sub, self.command_source = create_owned_subscription(
-            self, topics.JOINT_COMMANDS, self._on_joint_commands)
+            self, topics.JOINT_COMMANDS, self._on_joint_commands,
+            callback_group=MutuallyExclusiveCallbackGroup())
         create_subscription(self, topics.GAIT_COMMAND, self._on_gait_command)
         self._publish_link_state('down', 'starting')
         self.add_on_set_parameters_callback(SCHEMA.on_set_callback(apply=self._apply_parameter))
@@ -307,6 +313,8 @@ class HexaBridgeNode(Node, LinkHandlers):
     # ------------------------------------------------------------------ ROS callbacks
     def _on_joint_commands(self, msg):
         received_ns = time.monotonic_ns()
+        if threading.get_ident() not in self._prioritised_threads:
+            self._prioritise_this_thread()
         try:
             q = array_from_joint_state(msg)
         except ValueError as exc:
@@ -329,6 +337,16 @@ class HexaBridgeNode(Node, LinkHandlers):
         if clamp is not None:
             self._log.warning('joint_commands beyond HEXA\'s ranges were clamped: '
                               + describe_clamps(JOINT_NAMES, *clamp, unit='deg'), key='clamp')
+
+    def _prioritise_this_thread(self):
+        """Put the thread that delivers joint commands at ``link_thread_priority`` (once per
+        thread): at normal scheduling on a loaded machine the commands waited in the reader
+        until the link's loop took them itself at half the watchdog timeout (950 of 2160 in a
+        walk beside a busy core), each such batch a gap at the robot."""
+        self._prioritised_threads.add(threading.get_ident())
+        _applied, reason = set_fifo_priority(self._link_priority)
+        if reason:
+            self.counters['command_thread_priority_refused'] += 1
 
     def _on_gait_command(self, msg):
         try:

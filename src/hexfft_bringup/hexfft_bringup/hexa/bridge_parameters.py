@@ -57,8 +57,9 @@ SCHEMA = NodeSchema(
                       range=(0, None)),
         _positive('tick_rate_hz', 50.0, "rate of the bridge's own tick", 'Hz'),
         ParameterSpec('link_thread_priority', 'int', 10, 'SCHED_FIFO priority of the link '
-                      'thread (heartbeats, the start-up move, every frame written; 0: normal '
-                      'scheduling; needs CAP_SYS_NICE or an rtprio limit)', range=(0, 99)),
+                      'thread (heartbeats, the start-up move, every frame written) and of the '
+                      'thread that delivers joint commands (0: normal scheduling; needs '
+                      'CAP_SYS_NICE or an rtprio limit)', range=(0, 99)),
         _positive('connect_timeout_s', 2.0, 'connect limit', 's'),
         _positive('link_timeout_s', 1.0, 'robot silence that counts as a lost link', 's'),
         _positive('reconnect_initial_s', 0.2, 'first reconnect delay', 's'),

@@ -180,7 +180,10 @@ class HexaLink:
         Larger robot frames are dropped and counted.
     max_outbox : int
         Frames waiting for the socket; beyond it the oldest joint frames are dropped
-        (newest wins; holds and heartbeats are never dropped).
+        (newest wins; holds and heartbeats are never dropped, and counted in
+        ``frames_dropped_backpressure``). The default holds more than a second of commands:
+        after a stall of this thread every command handed over meanwhile is queued before the
+        sender runs again, and each must reach the robot (32 dropped ten in one walk).
     ping_interval_s : float
         WebSocket keepalive pings.
     ssl : ssl.SSLContext, optional
@@ -196,7 +199,7 @@ class HexaLink:
 
     def __init__(self, url, token, hello, handlers, backoff=None, connect_timeout_s=2.0,
                  link_timeout_s=1.0, max_text_bytes=proto.DEFAULT_MAX_TEXT_BYTES,
-                 max_jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES, max_outbox=32,
+                 max_jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES, max_outbox=128,
                  ping_interval_s=1.0, ssl=None, tick_period_s=None, priority=0):
         self.url = validate_url(url)
         if not isinstance(token, Secret):
