@@ -17,6 +17,7 @@ from hexfft_bringup import run
     (['--real-time-factor', '0'], '--real-time-factor'),
     (['--robot', 'hexa'], '--hexa-url'),
     (['--record-camera-every', '0'], '--record-camera-every'),
+    (['--switch-interval', '-0.001'], '--switch-interval'),
 ])
 def test_bad_options_exit_with_a_message(argv, match, capsys):
     with pytest.raises(SystemExit) as exited:
@@ -31,6 +32,14 @@ def test_record_never_overwrites_a_directory(tmp_path, capsys):
     assert 'never overwritten' in capsys.readouterr().err
     args = run.parse_args(['--record', str(tmp_path / 'new'), '--record-camera-every', '3'])
     assert (args.record, args.record_camera_every) == (str(tmp_path / 'new'), 3)
+
+
+def test_the_switch_interval_is_1_ms_through_the_hexa_bridge_only():
+    hexa = ['--robot', 'hexa', '--hexa-url', 'ws://127.0.0.1:7590/hexfft']
+    assert run.parse_args(hexa).switch_interval == pytest.approx(0.001)
+    assert run.parse_args(hexa + ['--switch-interval', '0']).switch_interval == 0.0
+    assert run.parse_args([]).switch_interval == 0.0
+    assert run.parse_args(['--switch-interval', '0.002']).switch_interval == 0.002
 
 
 def test_world_overrides_give_a_longer_uniform_field():

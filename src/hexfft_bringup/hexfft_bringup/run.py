@@ -104,6 +104,10 @@ def parse_args(argv=None):
     parser.add_argument('--record-camera-every', type=int, default=1, metavar='N',
                         help='with --record: keep every N-th camera frame (default 1: all)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
+    parser.add_argument('--switch-interval', type=float, default=None, metavar='S',
+                        help='sys.setswitchinterval while the graph spins (default 0.001 with '
+                             '--robot hexa: it halved the gaps at the robot beside a CPU-bound '
+                             'thread, docs/design_decisions.md; 0: the interpreter\'s 0.005)')
     parser.add_argument('--offline', action='store_true',
                         help='run the pieces in plain Python without a ROS graph')
     args = parser.parse_args(argv)
@@ -125,6 +129,10 @@ def parse_args(argv=None):
         parser.error('--robot hexa needs --hexa-url ws://HOST:PORT/PATH')
     if not (math.isfinite(args.hexa_link_timeout) and args.hexa_link_timeout > 0):
         parser.error('--hexa-link-timeout must be positive')
+    if args.switch_interval is None:
+        args.switch_interval = 0.001 if args.robot == 'hexa' else 0.0
+    if not (math.isfinite(args.switch_interval) and args.switch_interval >= 0):
+        parser.error('--switch-interval must be >= 0 s')
     args.nodes = tuple(args.nodes) if args.nodes else tuple(
         k for k in NODE_KEYS
         if k not in ROBOT_NODES.values() or k == ROBOT_NODES[args.robot])
@@ -504,7 +512,8 @@ class Graph:
                                   quiet=args.quiet)
         # Every callback group of every node gets its own executor and thread, so a CPG tick
         # never waits behind a camera render, a perception frame or a step-length solve.
-        self._spinners = ExecutorSet(context=self.context)
+        self._spinners = ExecutorSet(context=self.context,
+                                     switch_interval_s=args.switch_interval or None)
         for node in list(self.nodes.values()) + [self.monitor] + self._extra_nodes():
             self._spinners.add_node(node)
         freeze_startup_heap()  # full collections of the start-up heap stalled CPG ticks

@@ -199,10 +199,12 @@ class CpgNode(Node):
             f'{rng.minimum:.3f}-{rng.maximum:.3f} m), period '
             f'{2 * math.pi / controller.config.omega:.3f} s')
         if tick_thread:
+            # Kept before it starts: the first tick reads it.
             self._ticker = DeadlineTicker(
                 self._period, self._on_tick_thread, priority=self._requested_priority,
                 on_priority_refused=self._on_priority_refused, name='cpg_tick',
-                spin_s=self._tick_spin_s, max_catch_up_s=self._tick_catch_up_s).start()
+                spin_s=self._tick_spin_s, max_catch_up_s=self._tick_catch_up_s)
+            self._ticker.start()
 
     def _on_clock(self, msg):
         """One tick per deadline the ``/clock`` reading crossed, stamped with its deadline."""
