@@ -72,5 +72,5 @@ cpg_node:
     max_catch_up_s: 1.0
     # system time: missed tick deadlines up to this old are ticked one by one at once, each
     # command stamped with its own deadline, so a stall loses no command (0: skipped, as by an
-    # rcl timer) [s]; 0 .. 1
-    tick_catch_up_s: 0.1
+    # rcl timer; see docs/cpg.md before turning it on for a real robot) [s]; 0 .. 1
+    tick_catch_up_s: 0.0

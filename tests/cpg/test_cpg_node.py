@@ -199,7 +199,7 @@ def test_system_time_ticks_from_the_deadline_thread_and_stops_with_the_node(harn
     periods = np.diff(stamps) / 0.01
     assert np.all(periods > 0.5)
     assert np.abs(periods - np.round(periods)).max() < 0.05, periods
-    assert status['late_ticks'] >= 0 and h.node._ticker.max_catch_up_s == pytest.approx(0.1)
+    assert status['late_ticks'] >= 0 and h.node._ticker.max_catch_up_s == 0.0  # the default
     assert status['tick_priority'] in (0, 10)  # 10 where SCHED_FIFO is allowed
     ticker = h.node._ticker
     h.close()

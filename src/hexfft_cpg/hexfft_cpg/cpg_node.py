@@ -34,12 +34,12 @@ the tick depends on the node's clock:
   ``use_sim_time`` later is refused (restart the node).
 
 Under system time the thread keeps a fixed grid of deadlines one period apart; a tick that
-comes late runs at once, and when a whole period or more was missed (a stall: another thread
-held the interpreter) each missed deadline is ticked, one after the other at once, each
-command stamped with its own deadline (``late_ticks``): so the robot gets ``rate_hz`` commands
-a second through stalls up to ``tick_catch_up_s``, and the CPG integrates the time that passed.
-Deadlines older than that when the thread wakes are skipped (``skipped_ticks``); 0 skips every
-missed deadline, as an rcl timer does. Each tick integrates exactly one nominal period
+comes late runs at once. When a whole period or more was missed (a stall: another thread held
+the interpreter), ``tick_catch_up_s`` 0 (the default) skips the missed deadlines as an rcl timer
+does (``skipped_ticks``); above 0, each missed deadline up to that old is ticked, one after the
+other at once, each command stamped with its own deadline (``late_ticks``), so the robot gets
+``rate_hz`` commands a second through stalls, compressed in time (docs/cpg.md says why it is
+off). Each tick integrates exactly one nominal period
 ``1 / rate_hz``; a tick that starts more than one period late on the wall clock (interval above
 two periods) counts as an overrun. The tick thread
 asks for SCHED_FIFO (``tick_thread_priority``, default 10): measured beside a perception node

@@ -87,9 +87,10 @@ SCHEMA = NodeSchema(
         _spec('max_catch_up_s', 'float', 1.0, 'use_sim_time: longest /clock jump whose '
               'deadlines are all ticked, one by one (a longer jump ticks once and skips the '
               'rest)', 's', positive=True),
-        _spec('tick_catch_up_s', 'float', 0.1, 'system time: missed tick deadlines up to this '
+        _spec('tick_catch_up_s', 'float', 0.0, 'system time: missed tick deadlines up to this '
               'old are ticked one by one at once, each command stamped with its own deadline, '
-              'so a stall loses no command (0: skipped, as by an rcl timer)', 's',
+              'so a stall loses no command (0: skipped, as by an rcl timer; see docs/cpg.md '
+              'before turning it on for a real robot)', 's',
               range=(0.0, 1.0)),
     ),
 )

@@ -14,9 +14,9 @@ happens to deadlines missed altogether (a stall of a period or more) is ``max_ca
 
 - 0: rcl's timer rule (``rcl_timer_call``): every missed deadline is skipped (and counted),
   so a process that holds the thread back publishes fewer than ``1 / period`` ticks a second;
-- above 0 (what cpg_node uses): as :class:`ClockDeadlines` under simulated time, each missed
-  deadline is ticked, one after the other at once (counted in ``late``), so the ticks per
-  second stay ``1 / period`` through short stalls; only deadlines more than
+- above 0 (cpg_node's ``tick_catch_up_s``): as :class:`ClockDeadlines` under simulated
+  time, each missed deadline is ticked, one after the other at once (counted in ``late``),
+  so the ticks per second stay ``1 / period`` through short stalls; only deadlines more than
   ``max_catch_up_s`` old when the thread wakes are skipped (a long stall must not release a
   long burst). The tick reads the deadline it serves from :attr:`DeadlineTicker.deadline`.
 
