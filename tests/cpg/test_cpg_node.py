@@ -190,9 +190,16 @@ def test_parameters_from_yaml_and_bad_configuration_fails_loudly(ros_context):
 def test_system_time_ticks_from_the_deadline_thread_and_stops_with_the_node(harness_factory):
     h = harness_factory()
     assert h.node.tick_source == 'thread'
-    assert h.spin_until(lambda: len(h.joints) >= 5)
+    assert h.spin_until(lambda: len(h.joints) >= 30)
     status = h.node.status()
     assert status['tick_source'] == 'thread' and status['tick_error'] is None
+    # Each command is stamped with the deadline it serves, on the 10 ms grid, a late (caught
+    # up) one too: the stamps do not say when the thread got to run.
+    stamps = np.array([stamp_to_seconds(m.header.stamp) for m in h.joints.messages])
+    periods = np.diff(stamps) / 0.01
+    assert np.all(periods > 0.5)
+    assert np.abs(periods - np.round(periods)).max() < 0.05, periods
+    assert status['late_ticks'] >= 0 and h.node._ticker.max_catch_up_s == 0.0  # the default
     assert status['tick_priority'] in (0, 10)  # 10 where SCHED_FIFO is allowed
     ticker = h.node._ticker
     h.close()
@@ -219,7 +226,7 @@ def test_sim_time_ticks_once_per_period_of_clock_and_stop_when_it_stops(harness_
     assert h.spin_until(lambda: publish(0) or deadlines.last_ns is not None)
     start = len(h.joints)
     # 0.6 s of simulated time in 30 ms steps, each handled before the next is sent (a burst of
-    # more than the command QoS depth, 10, may lose commands on their way to this test).
+    # more than the joint command QoS depth, 25, may lose commands on their way to this test).
     for k in range(3, 61, 3):
         reading_ns = 100 * 10 ** 9 + k * 10_000_000
         assert h.spin_until(lambda k=k, t=reading_ns: publish(k) or deadlines.last_ns >= t)

@@ -31,12 +31,12 @@ import time
 
 import cv2
 import numpy as np
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.duration import Duration
 from rclpy.node import Node
 
 import hexfft_bringup.hexa.protocol as proto
 from hexfft_bringup.hexa.bridge import (
-    Backoff,
     BridgeConfig,
     HexaBridge,
     JointMapper,
@@ -44,14 +44,14 @@ from hexfft_bringup.hexa.bridge import (
 )
 from hexfft_bringup.hexa.bridge_parameters import SCHEMA
 from hexfft_bringup.hexa.clock_sync import ClockSync
-from hexfft_bringup.hexa.link import HexaLink, LinkHandlers
-from hexfft_bringup.hexa.log_limit import KindLimiter, problem_kind
+from hexfft_bringup.hexa.link import Backoff, HexaLink, LinkHandlers
 from hexfft_cpg.kinematics import load_hexa_model, standing_posture
+from hexfft_cpg.ticker import set_fifo_priority
 from hexfft_interfaces import GaitCommand, frames, topics
 from hexfft_interfaces.command_sources import create_owned_subscription
 from hexfft_interfaces.image import camera_info, numpy_to_image
 from hexfft_interfaces.joints import JOINT_NAMES, array_from_joint_state, joint_state_from_array
-from hexfft_interfaces.logs import ReasonLogger, describe_clamps
+from hexfft_interfaces.logs import ReasonLogger, ReasonThrottle, describe_clamps, reason_of
 from hexfft_interfaces.parameters import ParameterError
 from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
 from hexfft_perception.camera import load_camera_config
@@ -78,6 +78,13 @@ def _camera_intrinsics(camera_file, camera_info_file):
         return info.intrinsics()
     except CameraInfoError as exc:
         raise CameraInfoError(f'{camera_info_file}: {exc}') from None
+
+
+def problem_kind(code, detail):
+    """The kind of a protocol problem, one reason of the warning throttle: its code and its
+    description up to the value it got, numbers masked ("deg[2][1] must be a finite number,
+    got nan" and "deg[4][0] ..., got inf" are one kind, "seq must be an integer" another)."""
+    return f'{code}: {reason_of(detail.split(", got ", 1)[0])}'
 
 
 class _CameraWorker:
@@ -171,7 +178,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         """``(level, line)`` of the latest warnings and errors about the link and the robot's
         messages, as logged (diagnostics)."""
         self._warn_lock = threading.Lock()
-        self._warn_limiter = KindLimiter(self._warn_period_s)
+        self._warn_throttle = ReasonThrottle(self._warn_period_s)
         self._clock_lock = threading.Lock()
         self._time_sync = False
         self._warned_no_time_sync = False
@@ -187,8 +194,12 @@ class HexaBridgeNode(Node, LinkHandlers):
         # resume after a hold, which is a person's decision (a second publisher by nature) and
         # only lets the CPG's joint commands through again.
         self._last_command_stamp_ns = 0
+        # In a callback group of its own: hexfft_bringup.run gives it an executor thread of its
+        # own, which the first command puts at link_thread_priority (_on_joint_commands).
+        self._prioritised_threads = set()
         self._command_sub, self.command_source = create_owned_subscription(
-            self, topics.JOINT_COMMANDS, self._on_joint_commands)
+            self, topics.JOINT_COMMANDS, self._on_joint_commands,
+            callback_group=MutuallyExclusiveCallbackGroup())
         create_subscription(self, topics.GAIT_COMMAND, self._on_gait_command)
         self._publish_link_state('down', 'starting')
         self.add_on_set_parameters_callback(SCHEMA.on_set_callback(apply=self._apply_parameter))
@@ -197,7 +208,7 @@ class HexaBridgeNode(Node, LinkHandlers):
             self._url, self._token, self._hello, self, backoff=self._backoff,
             connect_timeout_s=self._connect_timeout_s, link_timeout_s=self._link_timeout_s,
             max_text_bytes=self._max_text_bytes, max_jpeg_bytes=self._max_jpeg_bytes,
-            tick_period_s=1.0 / self._tick_rate_hz)
+            tick_period_s=1.0 / self._tick_rate_hz, priority=self._link_priority)
         self.get_logger().info(
             f'HEXA bridge for {self._url}: watchdog {self.bridge.config.watchdog_timeout_s:g} s, '
             f'slew {list(self.bridge.config.max_speed_deg_s)} deg/s, ready move '
@@ -233,6 +244,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         self._token_source = f'file {token_file}' if token_file else f'${env_var}'
         model = load_hexa_model(p['hexa_model_file'] or None)
         self._tick_rate_hz = positive('tick_rate_hz')
+        self._link_priority = int(p['link_thread_priority'])
         speeds = [float(v) for v in p['max_speed_deg_s']]
         config = BridgeConfig(
             watchdog_timeout_s=positive('watchdog_timeout_s'), max_speed_deg_s=tuple(speeds),
@@ -309,8 +321,8 @@ class HexaBridgeNode(Node, LinkHandlers):
         """Log ``line`` unless a line of the same ``kind`` went out within ``warn_period_s``
         (each kind of problem is named, none hides another); says how many were held back."""
         with self._warn_lock:
-            held_back = self._warn_limiter.allow(kind, time.monotonic())
-            if held_back is None:
+            allowed, held_back = self._warn_throttle.allow(kind)
+            if not allowed:
                 self.counters['warnings_held_back'] += 1
                 return
             if held_back:
@@ -321,6 +333,8 @@ class HexaBridgeNode(Node, LinkHandlers):
     # ------------------------------------------------------------------ ROS callbacks
     def _on_joint_commands(self, msg):
         received_ns = time.monotonic_ns()
+        if threading.get_ident() not in self._prioritised_threads:
+            self._prioritise_this_thread()
         try:
             q = array_from_joint_state(msg)
         except ValueError as exc:
@@ -335,7 +349,7 @@ class HexaBridgeNode(Node, LinkHandlers):
                 self.counters['commands_out_of_order'] += 1
                 return
             self._last_command_stamp_ns = max(stamp_ns, self._last_command_stamp_ns)
-            out = self.bridge.on_command(q, received_ns * 1e-9)
+            out = self.bridge.on_command(q, received_ns * 1e-9, stamp_ns * 1e-9)
             if out:
                 self.command_receipts.append((self.bridge.seq, received_ns))
             self._send(out)
@@ -343,6 +357,16 @@ class HexaBridgeNode(Node, LinkHandlers):
         if clamp is not None:
             self._log.warning('joint_commands beyond HEXA\'s ranges were clamped: '
                               + describe_clamps(JOINT_NAMES, *clamp, unit='deg'), key='clamp')
+
+    def _prioritise_this_thread(self):
+        """Put the thread that delivers joint commands at ``link_thread_priority`` (once per
+        thread): at normal scheduling on a loaded machine the commands waited in the reader
+        until the link's loop took them itself at half the watchdog timeout (950 of 2160 in a
+        walk beside a busy core), each such batch a gap at the robot."""
+        self._prioritised_threads.add(threading.get_ident())
+        _applied, reason = set_fifo_priority(self._link_priority)
+        if reason:
+            self.counters['command_thread_priority_refused'] += 1
 
     def _on_gait_command(self, msg):
         try:
@@ -401,7 +425,7 @@ class HexaBridgeNode(Node, LinkHandlers):
         """
         with self._lock:
             age = self.bridge.command_age_s(now)
-        # From half the watchdog timeout on: the reader's queue (10 commands, 100 ms at 100 Hz)
+        # From half the watchdog timeout on: the reader's queue (25 commands, 250 ms at 100 Hz)
         # has not overflowed yet, so none is lost.
         if age is not None and age >= 0.5 * self.bridge.config.watchdog_timeout_s and \
                 self._take_pending_commands():
@@ -479,6 +503,13 @@ class HexaBridgeNode(Node, LinkHandlers):
         if self.link.refused:
             self.get_logger().error(f'HEXA link refused: {self.link.refused}; not retrying '
                                     f'(token from {self._token_source})')
+
+    def on_priority_refused(self, priority, reason):
+        self.get_logger().warning(
+            f'link_thread_priority {priority}: {reason}; the link thread runs with normal '
+            f'scheduling, so on a loaded machine its frames and heartbeats come late. Allow it '
+            f'with CAP_SYS_NICE or an rtprio limit (ulimit -r {priority}), or set '
+            f'link_thread_priority 0.')
 
     def on_welcome(self, msg, now):
         with self._clock_lock:

@@ -5,7 +5,7 @@
 :meth:`HexaLink.send` from any thread and passes every validated robot message to its handlers.
 Bad frames from the robot (corrupt, oversized, out of schema) are dropped and counted; the link
 stays up. A link that fails, or a robot that stays silent for ``link_timeout_s``, is closed and
-reopened after a :class:`~hexfft_bringup.hexa.bridge.Backoff` delay. A refused token or protocol
+reopened after a :class:`Backoff` delay. A refused token or protocol
 version is final: retrying cannot help, so the link stops and says so; ``busy`` (another bridge,
 or a half-open session the skill has not freed yet) and ``expected_hello`` are retried.
 
@@ -20,16 +20,19 @@ The token is never logged; errors name the variable or file it came from instead
 import asyncio
 import collections
 import contextlib
+import math
 import threading
 import time
 
+import numpy as np
 import websockets
 from websockets.asyncio.client import connect as _ws_connect
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidURI
 from websockets.uri import parse_uri
 
 import hexfft_bringup.hexa.protocol as proto
-from hexfft_bringup.hexa.bridge import Backoff, Secret
+from hexfft_bringup.hexa.bridge import Secret
+from hexfft_cpg.ticker import set_fifo_priority
 
 UP = 'up'
 DOWN = 'down'
@@ -85,6 +88,49 @@ def validate_url(url):
     return url
 
 
+class Backoff:
+    """Exponential reconnect backoff with bounded random jitter.
+
+    Parameters
+    ----------
+    initial_s : float
+        First delay (s, > 0).
+    max_s : float
+        Largest delay (s, >= initial_s).
+    factor : float
+        Growth per failed attempt (>= 1).
+    jitter : float
+        Relative jitter in [0, 1): each delay is multiplied by a uniform factor in
+        ``[1 - jitter, 1 + jitter]`` (so many bridges do not retry in lock-step), then capped.
+    rng : numpy.random.Generator, optional
+        Source of the jitter (seed it for reproducible delays).
+    """
+
+    def __init__(self, initial_s=0.2, max_s=5.0, factor=2.0, jitter=0.1, rng=None):
+        for name, value in (('initial_s', initial_s), ('max_s', max_s), ('factor', factor)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'backoff {name} must be finite and > 0, got {value!r}')
+        if max_s < initial_s or factor < 1.0:
+            raise ValueError('backoff needs max_s >= initial_s and factor >= 1')
+        if not 0.0 <= jitter < 1.0:
+            raise ValueError(f'backoff jitter must lie in [0, 1), got {jitter!r}')
+        self.initial_s, self.max_s, self.factor, self.jitter = initial_s, max_s, factor, jitter
+        self._rng = rng if rng is not None else np.random.default_rng()
+        self.attempts = 0
+
+    def next_delay(self):
+        """Delay (s) before the next attempt; grows with every call until :meth:`reset`."""
+        base = min(self.initial_s * self.factor ** self.attempts, self.max_s)
+        self.attempts += 1
+        spread = 1.0 + self.jitter * (2.0 * float(self._rng.random()) - 1.0)
+        return min(base * spread, self.max_s)
+
+    def reset(self):
+        """A session came up: start again from ``initial_s``."""
+        self.attempts = 0
+
+
+
 class LinkHandlers:
     """Callbacks of :class:`HexaLink` (all run in the link thread; override what you need)."""
 
@@ -109,6 +155,9 @@ class LinkHandlers:
     def on_tick(self, now):
         """Periodic call while a session is up (monotonic time, s)."""
 
+    def on_priority_refused(self, priority, reason):
+        """The link thread could not get SCHED_FIFO ``priority``; ``reason`` says why."""
+
 
 class HexaLink:
     """WebSocket client thread of the bridge.
@@ -131,19 +180,27 @@ class HexaLink:
         Larger robot frames are dropped and counted.
     max_outbox : int
         Frames waiting for the socket; beyond it the oldest joint frames are dropped
-        (newest wins; holds and heartbeats are never dropped).
+        (newest wins; holds and heartbeats are never dropped, and counted in
+        ``frames_dropped_backpressure``). The default holds more than a second of commands:
+        after a stall of this thread every command handed over meanwhile is queued before the
+        sender runs again, and each must reach the robot (32 dropped ten in one walk).
     ping_interval_s : float
         WebSocket keepalive pings.
     ssl : ssl.SSLContext, optional
         For ``wss://`` URLs.
     tick_period_s : float, optional
         Period of :meth:`LinkHandlers.on_tick` while a session is up (None: no ticks).
+    priority : int
+        SCHED_FIFO priority of the link thread (0: normal scheduling; see
+        :func:`hexfft_cpg.ticker.set_fifo_priority`). On a loaded machine a thread at normal
+        scheduling that wakes for a tick or a frame waits for a core long enough for the
+        robot's watchdog to hold (writes 150-230 ms apart beside a busy core).
     """
 
     def __init__(self, url, token, hello, handlers, backoff=None, connect_timeout_s=2.0,
                  link_timeout_s=1.0, max_text_bytes=proto.DEFAULT_MAX_TEXT_BYTES,
-                 max_jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES, max_outbox=32,
-                 ping_interval_s=1.0, ssl=None, tick_period_s=None):
+                 max_jpeg_bytes=proto.DEFAULT_MAX_JPEG_BYTES, max_outbox=128,
+                 ping_interval_s=1.0, ssl=None, tick_period_s=None, priority=0):
         self.url = validate_url(url)
         if not isinstance(token, Secret):
             raise ValueError('token must be a hexa_bridge.Secret')
@@ -169,6 +226,11 @@ class HexaLink:
         if tick_period_s is not None and not tick_period_s > 0:
             raise ValueError(f'tick_period_s must be > 0, got {tick_period_s!r}')
         self.tick_period_s = tick_period_s
+        if isinstance(priority, bool) or not isinstance(priority, int) or \
+                not 0 <= priority <= 99:
+            raise ValueError(f'priority must be an integer 0-99, got {priority!r}')
+        self.priority = priority
+        self.priority_applied = 0
         self.state = DOWN
         self.refused = None
         """Set to the skill's message when it refused us for good (wrong token, version)."""
@@ -262,6 +324,9 @@ class HexaLink:
             self._call('on_link_state', state, detail)
 
     def _run(self):
+        self.priority_applied, reason = set_fifo_priority(self.priority)
+        if reason:
+            self._call('on_priority_refused', self.priority, reason)
         asyncio.run(self._main())
 
     async def _main(self):
