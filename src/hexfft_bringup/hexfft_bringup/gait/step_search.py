@@ -6,14 +6,46 @@ A step ``period + s`` moves each leg's next touchdown by ``k_i s`` and every lat
 tables of the ground each leg can land on, searches a few steps ahead for the way to a phase
 that keeps every foot clear, and checks the best-scored step lengths exactly (see the
 footfall planner's module text). It is that part of :class:`~.footfall_planner.FootfallPlanner`.
+
+Where the hole map holds a change of spacing (runs of two periods, :func:`field_changes`), the
+field is not periodic and a phase says nothing: the search then works on the landing positions
+themselves (:meth:`StepSearch._path_values_along`), over the holes the map carries and, past
+them, the far run continued at its own period.
 """
 
 import math
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d
 
+from hexfft_bringup.gait.hole_map import hole_margins
 from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M
 from hexfft_interfaces.joints import NUM_LEGS
+from hexfft_perception.fields import split_runs
+
+FIELD_CHANGE_M = 0.004
+"""Least difference between the periods of two runs of the hole map for a change of spacing (m):
+a carried map scatters by a millimetre or two, a change is centimetres."""
+
+
+def field_changes(centres_x):
+    """The runs of a hole map when it holds a change of spacing, else None.
+
+    Parameters
+    ----------
+    centres_x : array_like, shape (N,)
+        Hole centres (m).
+
+    Returns
+    -------
+    list of hexfft_perception.fields.HoleRun or None
+        Nearest first; None when the holes are one field (or too few to tell).
+    """
+    runs = [run for run in split_runs(centres_x) if run.n_holes >= 2]
+    periods = [run.period_m for run in runs]
+    if len(periods) < 2 or max(periods) - min(periods) < FIELD_CHANGE_M:
+        return None
+    return runs
 
 
 def _lookup(table, x, reference, res, size):
@@ -110,10 +142,13 @@ class StepSearch:
         first = not self._planned_once
         limit = max(cfg.max_step_correction_m, period / 2) if first and \
             cfg.max_step_correction_m > 0 else cfg.max_step_correction_m
+        centres = 0.5 * (self._map_lo + self._map_hi)
+        runs = field_changes(centres) if not first and centres.size else None
         count = int(round(limit / cfg.step_resolution_m))
         shifts = np.arange(-count, count + 1) * cfg.step_resolution_m
+        if runs is not None:
+            shifts = self._transition_shifts(period, runs)
         penalty = cfg.step_change_cost * np.abs(shifts)
-        centres = 0.5 * (self._map_lo + self._map_hi)
         if centres.size == 0:
             return shifts, -penalty
         res = max(cfg.resolution_m, 0.0005)
@@ -132,6 +167,11 @@ class StepSearch:
         base, _, _ = self._held_near(period)
         landing = feet_x + np.asarray(base, dtype=float)
         k = self._shares_at(period, base)
+        if runs is not None:
+            now, values = self._path_values_along(period, landing, k, runs, lower, upper,
+                                                  centred, res, shifts)
+            score = np.minimum(now(shifts), values(shifts))
+            return shifts, score - penalty
         if not first:
             now, values = self._path_values(landing, k, table, reference, res, size)
             score = np.minimum(now(shifts), values(shifts))
@@ -230,4 +270,125 @@ class StepSearch:
 
         def onward_from(shifts):
             return values[np.round(np.asarray(shifts) / res).astype(int) % size]
+        return now, onward_from
+
+    def _transition_shifts(self, period, runs):
+        """Step changes (m) to try where the map holds a change of spacing: from the shortest
+        run's period to the longest's, ``max_step_correction_m`` beyond either, within the
+        steps the CPG walks (a step between the two periods keeps both fields' legs near
+        their gaps)."""
+        cfg = self.config
+        periods = [run.period_m for run in runs]
+        low = min(periods) - cfg.max_step_correction_m - period
+        high = max(periods) + cfg.max_step_correction_m - period
+        steps = self._predictor.step_range()
+        if steps is not None:
+            low, high = max(low, steps[0] - period), min(high, steps[1] - period)
+        res = cfg.step_resolution_m
+        return np.arange(math.ceil(low / res - 1e-9), math.floor(high / res + 1e-9) + 1) * res
+
+    def _ground_along(self, x_lo, x_hi, far_period, lower, upper, centred, res):
+        """(6, M) per leg, the most ground (up to ``centred``) it can land on with an offset
+        within its limits (``lower``, ``upper`` (6,)) and a change within
+        ``max_offset_change_m``, from a touchdown at ``x_lo + j res`` (m): over the map's
+        holes as the exact checks see them (grown), continued past the farthest one at
+        ``far_period``."""
+        lo, hi = self._holes()
+        last = int(np.argmax(hi))
+        more = np.arange(1, max(0, math.ceil((x_hi + 0.1 - hi[last]) / far_period)) + 1) * \
+            far_period
+        lo, hi = np.concatenate([lo, lo[last] + more]), np.concatenate([hi, hi[last] + more])
+        # An offset moves at most max_offset_change_m a step (the offset choice's own reach).
+        reach = int(math.ceil(min(2 * self.config.max_offset_m,
+                                  self.config.max_offset_change_m) / res))
+        cells = int(math.ceil((x_hi - x_lo) / res)) + 1
+        x = x_lo + np.arange(-reach, cells + reach) * res
+        ground = np.minimum(hole_margins(x, lo, hi, self.config.foot_radius_m), centred)
+        table = np.empty((NUM_LEGS, cells))
+        for leg in range(NUM_LEGS):
+            first = int(math.floor((lower[leg] - self._offsets[leg]) / res + 1e-9))
+            last_cell = int(math.ceil((upper[leg] - self._offsets[leg]) / res - 1e-9))
+            first = max(min(first, 0), -reach)
+            last_cell = min(max(last_cell, 0), reach)
+            width = last_cell - first + 1
+            # best[j] = max(ground[j - width // 2 ... j + (width - 1) // 2])
+            best = maximum_filter1d(ground, size=width, mode='nearest')
+            start = reach + first + width // 2
+            table[leg] = best[start:start + cells]
+        return table
+
+    def _band_limits(self, step, lower, upper):
+        """The search's offset limits at ``step`` (m): the predictor's photograph limits there
+        (else ``lower``, ``upper``), narrowed as :meth:`_step_scores` narrows them."""
+        limits = self._predictor.photograph_limits(step)
+        if limits is None:
+            return lower, upper
+        low, high = self._limits(limits, step)
+        if self.config.search_offset_m > 0:
+            low = np.maximum(low, -self.config.search_offset_m)
+            high = np.minimum(high, self.config.search_offset_m)
+        return low, high
+
+    def _path_values_along(self, period, landing, k, runs, lower, upper, centred, res,
+                           shifts):
+        """As :meth:`_path_values`, on a field that changes its spacing: the legs' touchdowns
+        ``n`` steps on lie at ``landing + n period`` plus the steps' changes so far (and
+        ``k_i`` times this step's own), and the ground is looked up where they land, over
+        ``horizon_steps`` steps; the last must keep every foot ``phase_margin_m`` clear
+        under a drift of ``+-drift_m``, holding the step. Each step changes by one of
+        ``shifts`` (m, from ``period``).
+
+        Returns ``now(s)`` and ``values(s)`` (callables of shifts in m), as
+        :meth:`_path_values`.
+        """
+        cfg = self.config
+        horizon = max(1, cfg.horizon_steps)
+        step = max(1, int(round(cfg.step_resolution_m / res)))
+        moves = np.unique(np.round(np.asarray(shifts) / res / step).astype(int)) * step
+        reach = int(np.abs(moves).max()) if moves.size else 0  # in cells
+        span = (horizon + 1) * reach + int(round(cfg.drift_m / res)) + 1
+        x_lo = float(landing.min()) - span * res
+        x_hi = float(landing.max()) + (horizon + 1) * period + span * res
+        # The offset limits change with the step length (2 cm of step moves a front leg's by
+        # 5-7 mm): one table per 5 mm of step, each with the limits there.
+        band_m = 0.005
+        bands = np.round((period + moves * res) / band_m).astype(int)
+        known, band_of_move = np.unique(bands, return_inverse=True)
+        tables = np.stack([self._ground_along(
+            x_lo, x_hi, runs[-1].period_m, *self._band_limits(band * band_m, lower, upper),
+            centred, res) for band in known])
+        hold_band = int(np.argmin(np.abs(known * band_m - period)))
+        cells = tables.shape[2]
+        legs = np.arange(NUM_LEGS)[:, None, None]
+        sigma = np.arange(-span, span + 1)  # cumulative change of the steps so far, in cells
+
+        def ground(n, shift_cells, move_cells, band):
+            """(S, C): least over the legs at step ``n`` from changes so far ``shift_cells``
+            (S,) with this step's ``move_cells`` (C,), on the tables ``band`` (C,)."""
+            x = landing[:, None, None] + n * period + \
+                (shift_cells[None, :, None] + k[:, None, None] * move_cells[None, None, :]) * res
+            index = np.clip(np.round((x - x_lo) / res).astype(int), 0, cells - 1)
+            return tables[band[None, None, :], legs, index].min(axis=0)
+
+        hold = ground(horizon, sigma, np.zeros(1), np.array([hold_band]))[:, 0]
+        drift = int(round(cfg.drift_m / res))
+        goal = np.min([np.roll(hold, -d) for d in range(-drift, drift + 1)], axis=0)
+        values = np.minimum(goal, cfg.phase_margin_m)
+        values[:drift], values[sigma.size - drift:] = -np.inf, -np.inf
+        for n in range(horizon - 1, 0, -1):
+            onward_index = np.arange(sigma.size)[:, None] + moves[None, :]
+            valid = (onward_index >= 0) & (onward_index < sigma.size)
+            onward = np.where(valid, values[np.clip(onward_index, 0, sigma.size - 1)],
+                              -np.inf)
+            values = np.minimum(ground(n, sigma, moves, band_of_move), onward).max(axis=1)
+
+        def now(shifts):
+            shifts = np.asarray(shifts, dtype=float)
+            band = np.searchsorted(known, np.round((period + shifts) / band_m).astype(int))
+            return ground(0, np.zeros(1), shifts / res,
+                          np.clip(band, 0, known.size - 1))[0]
+
+        def onward_from(shifts):
+            index = np.round(np.asarray(shifts) / res).astype(int) + span
+            return values[np.clip(index, 0, sigma.size - 1)]
         return now, onward_from

@@ -45,6 +45,7 @@ from hexfft_cpg.stroke import StrokeRequest
 from hexfft_interfaces.config import config_path
 from hexfft_interfaces.gait import GaitCommand
 from hexfft_interfaces.transforms import homogeneous, rotation_from_rpy
+from hexfft_perception.fields import split_runs
 
 DT_S = 0.01             # CPG tick (s)
 CAMERA_RATE_HZ = 15.0   # the fake robot's camera rate
@@ -66,13 +67,13 @@ def gait_manager_parameters(path=None, overrides=None):
 
 
 def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
-         log=None, perception='truth', holes=None, planning_process=False):
+         log=None, perception='truth', holes=None, planning_process=False, world_file=None):
     """Walk ``steps`` on a uniform field of period ``spacing_m``; returns a summary dict.
 
     Parameters
     ----------
-    spacing_m : float
-        Hole period (m).
+    spacing_m : float or None
+        Hole period (m); None: the world file's segments as they are.
     steps : int
     seed : int
         Noise seed of the world and of the perception stand-in.
@@ -91,6 +92,8 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
     planning_process : bool
         Plan in a child process (:class:`~.planning_process.PlanningProcess`), as the node does
         by default; the plans are the same.
+    world_file : str or os.PathLike, optional
+        The world (default ``config/world.yaml``).
     """
     if perception not in ('truth', 'camera'):
         raise ValueError(f"perception must be 'truth' or 'camera', got {perception!r}")
@@ -101,14 +104,14 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         build_planner(params, twin)
     try:
         return _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes,
-                     twin, planning)
+                     twin, planning, world_file)
     finally:
         if planning_process:
             planning.close()
 
 
 def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes, twin,
-          planning):
+          planning, world_file):
     def plan_ahead(period, spacing):
         plan = planning.plan_ahead(period, spacing)
         # As the node's planning process does between requests, but all of them (repeatable).
@@ -119,7 +122,7 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
                           on_standing=planning.record_feet,
                           plan_ahead=plan_ahead if params['plan_ahead'] else None)
     cpg = build_twin(params)  # the CPG node's controller, ticked
-    sim = build_simulation(period_override_m=spacing_m, noise=True, seed=seed,
+    sim = build_simulation(world_file, period_override_m=spacing_m, noise=True, seed=seed,
                            initial_q=cpg.ready_q, holes_override=holes)
     robot, world = sim.robot, sim.world
     camera = _CameraPerception(sim) if perception == 'camera' else None
@@ -211,7 +214,9 @@ def _observe(manager, world, footprint, view_x, t, rng):
     manager.on_holes(HolesObservation(centres_x=centres, stamp_s=t,
                                       centres_y=np.zeros(centres.size),
                                       line_yaw_rad=math.pi / 2 - yaw + rng.normal(0, 0.001)))
-    period = world.period_at(x0 + 0.4)
+    # As the pipeline: where the view holds a change of spacing, the run the feet meet next.
+    runs = split_runs(seen)
+    period = runs[0].period_m if len(runs) > 1 else world.period_at(x0 + 0.4)
     manager.on_estimate(Estimate(period_m=period + rng.normal(0, 0.0001),
                                  spacing_m=period - world.hole_width_m + rng.normal(0, 0.0001),
                                  confidence=0.9, stamp_s=t))
@@ -289,6 +294,8 @@ def _apply(cpg, action, pending):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--spacing', type=float, nargs='+', default=[0.095], metavar='M')
+    parser.add_argument('--world', metavar='FILE', help="world YAML (default config/world.yaml); "
+                        "without --spacing its segments as they are")
     parser.add_argument('--steps', type=int, default=50)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--params', metavar='FILE', help='gait_manager YAML (default: config/)')
@@ -312,11 +319,12 @@ def main(argv=None):
         overrides['phase_correction'] = False
     params = gait_manager_parameters(args.params, overrides)
     failed = False
-    for spacing in args.spacing:
+    spacings = args.spacing if args.world is None or '--spacing' in (argv or sys.argv) else [None]
+    for spacing in spacings:
         result = walk(spacing, args.steps, seed=args.seed, params=params,
                       plan_time_s=args.plan_time,
                       log=print if args.verbose else None, perception=args.perception,
-                      holes=args.holes)
+                      holes=args.holes, world_file=args.world)
         print(json.dumps(result), flush=True)
         failed |= result['footfalls_in_holes'] > 0
     return 1 if failed else 0
