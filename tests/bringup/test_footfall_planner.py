@@ -721,3 +721,77 @@ def test_blind_steps_carry_the_map_with_the_slip_the_photographs_showed():
     planner.plan(PERIOD, PERIOD - WIDTH,
                  HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 20.0), feet - body)
     assert planner.slip_bias_m == pytest.approx(slip, abs=2e-4)
+
+
+def _change_world(first, second):
+    """Hole centres (m): 5 holes at ``first``, then 25 at ``second``, one of its own periods
+    after the last (as the fake robot's world segments)."""
+    near = 0.2215 + first * np.arange(5)
+    return np.concatenate([near, near[-1] + second * np.arange(1, 26)])
+
+
+def walk_change(planner, holes, steps):
+    """Walk a world with a change of spacing, the period reported as perception reports it:
+    the run of holes the feet meet next. Returns the true margins and the step lengths."""
+    from hexfft_perception.fields import split_runs
+
+    body, feet_world, true_margins, step_lengths = 0.0, FEET.copy(), [], []
+    for k in range(steps):
+        rel = holes - body
+        seen = rel[(rel >= 0.2) & (rel <= 0.57)]
+        period = split_runs(seen)[0].period_m
+        plan = planner.plan(period, period - WIDTH, HolesObservation(seen, float(k)),
+                            feet_world - body)
+        feet_world = body + plan.touchdowns_x_m
+        true_margins.append(hole_margins(feet_world, holes - WIDTH / 2, holes + WIDTH / 2,
+                                         0.01))
+        body += plan.body_advance_m
+        step_lengths.append(plan.step_length_m)
+    return np.array(true_margins), np.array(step_lengths)
+
+
+def test_a_change_of_spacing_in_the_map_is_found_run_by_run():
+    from hexfft_bringup.gait.hole_map import field_changes
+
+    holes = _change_world(0.095, 0.12)
+    assert field_changes(holes[:5]) is None
+    assert field_changes(holes[5:] + np.array([0.0, 0.001, -0.001, 0.0, 0.001] * 5)) is None
+    assert [round(run.period_m, 4) for run in field_changes(holes[2:9])] == [0.095, 0.12]
+
+
+@pytest.mark.parametrize('first, second', [(0.095, 0.12), (0.12, 0.095)])
+def test_a_change_of_spacing_is_crossed_on_a_search_along_the_landings(first, second):
+    holes = _change_world(first, second)
+    # Offsets of +-30 mm, +-20 mm where the pause can photograph.
+    walk_kwargs = dict(photograph_window=0.02, offset_limits=(np.full(6, -0.03),
+                                                              np.full(6, 0.03)),
+                       step_range=(0.06, 0.153))
+    config = PlannerConfig(max_offset_m=0.03)
+    planner = FootfallPlanner(config, IdealWalk(**walk_kwargs))
+    margins, steps = walk_change(planner, holes, 12)
+    # The search along the landings keeps 8 mm across the change (the search over one
+    # period's phase kept 6 mm).
+    assert margins.min() >= 0.0075
+    # Steps between the two periods, beyond period +- max_step_correction_m of either.
+    assert np.any(np.abs(steps - first) > config.max_step_correction_m + 1e-9) or \
+        np.any(np.abs(steps - second) > config.max_step_correction_m + 1e-9)
+    # The whole robot is on the second field at the end, walking its period.
+    npt.assert_allclose(steps[-3:], second, atol=0.0025)
+
+
+def test_across_a_change_the_expected_view_goes_on_at_the_far_period_and_is_searched_again():
+    holes = _change_world(0.095, 0.12)
+    planner = FootfallPlanner(PlannerConfig(), IdealWalk())
+    seen = holes[(holes >= 0.2) & (holes <= 0.85)]
+    plan = planner.plan(0.095, 0.055, HolesObservation(seen, 0.0), FEET)
+    expected = planner.expected_view(0.095)
+    centres = np.sort(expected.centres_x)
+    # Beyond the last hole the map carries, the next photograph shows the 12 cm field.
+    assert np.diff(centres)[-1] == pytest.approx(0.12, abs=1e-6)
+    # A plan made ahead is not taken as it is across the change: the step is searched.
+    feet = plan.touchdowns_x_m - plan.body_advance_m
+    ahead = planner.snapshot()
+    hint = planner.plan(0.095, 0.055, expected, feet)
+    planner.restore(ahead)
+    again = planner.plan(0.095, 0.055, expected, feet, hint=hint)
+    assert again.from_hint is None

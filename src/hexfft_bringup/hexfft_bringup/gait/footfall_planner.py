@@ -67,7 +67,7 @@ import numpy as np
 
 from hexfft_bringup.gait.error_estimate import OdometryError
 from hexfft_bringup.gait.heading_hold import HeadingHold
-from hexfft_bringup.gait.hole_map import HoleMap, hole_margins
+from hexfft_bringup.gait.hole_map import HoleMap, field_changes, hole_margins
 from hexfft_bringup.gait.offset_choice import OffsetChoice
 from hexfft_bringup.gait.step_search import StepSearch
 from hexfft_bringup.gait.touchdown_predictor import Forecasts, earlier_x, missing_methods
@@ -277,7 +277,10 @@ class FootfallPlanner(HoleMap, HeadingHold, StepSearch, OffsetChoice, Forecasts)
             self._update_map(holes, width, period_m, reach_x=float(feet_x.min()), feet_x=feet_x)
             self._steps_since_photo = 0
             self._slip_carried = 0.0
-        if fresh and hints:
+        # A plan made ahead holds for its own step; across a change of spacing the steps after
+        # it matter as much (a stroke that lands now can lead where no later one can), so the
+        # step is searched on the fresh map.
+        if fresh and hints and field_changes(0.5 * (self._map_lo + self._map_hi)) is None:
             checked = self._check_hints(hints, feet_x)
             if checked is not None:
                 return self._adopt(dataclasses.replace(

@@ -16,6 +16,32 @@ import math
 
 import numpy as np
 
+from hexfft_perception.fields import split_runs
+
+FIELD_CHANGE_M = 0.004
+"""Least difference between the periods of two runs of the hole map for a change of spacing (m):
+a carried map scatters by a millimetre or two, a change is centimetres."""
+
+
+def field_changes(centres_x):
+    """The runs of a hole map when it holds a change of spacing, else None.
+
+    Parameters
+    ----------
+    centres_x : array_like, shape (N,)
+        Hole centres (m).
+
+    Returns
+    -------
+    list of hexfft_perception.fields.HoleRun or None
+        Nearest first; None when the holes are one field (or too few to tell).
+    """
+    runs = [run for run in split_runs(centres_x) if run.n_holes >= 2]
+    periods = [run.period_m for run in runs]
+    if len(periods) < 2 or max(periods) - min(periods) < FIELD_CHANGE_M:
+        return None
+    return runs
+
 
 @dataclasses.dataclass(frozen=True)
 class HolesObservation:
@@ -157,7 +183,8 @@ class HoleMap:
         last photograph's view once the planned step is walked, as far on as the foot slip of
         the last photographs makes the map drift per step, and the field continued at
         ``period_m`` to the far end of the view (where the last photograph saw beyond what
-        the map carries).
+        the map carries; at the far run's own period where the map holds a change of
+        spacing).
 
         Parameters
         ----------
@@ -179,8 +206,12 @@ class HoleMap:
                                (centres <= farthest + period_m / 4)])
         if seen.size == 0:
             return None
-        more = np.arange(1, int((farthest - seen[-1]) / period_m + 0.25) + 1)
-        return HolesObservation(centres_x=np.concatenate([seen, seen[-1] + period_m * more]),
+        # Where the map holds a change of spacing, the field beyond it goes on at the far
+        # run's period, not at the period the feet walk now.
+        runs = field_changes(centres)
+        onward = runs[-1].period_m if runs is not None else period_m
+        more = np.arange(1, int((farthest - seen[-1]) / onward + 0.25) + 1)
+        return HolesObservation(centres_x=np.concatenate([seen, seen[-1] + onward * more]),
                                 stamp_s=math.nan)
 
     def advance_map(self, body_advance_m, slip_m=0.0):

@@ -7,45 +7,20 @@ tables of the ground each leg can land on, searches a few steps ahead for the wa
 that keeps every foot clear, and checks the best-scored step lengths exactly (see the
 footfall planner's module text). It is that part of :class:`~.footfall_planner.FootfallPlanner`.
 
-Where the hole map holds a change of spacing (runs of two periods, :func:`field_changes`), the
-field is not periodic and a phase says nothing: the search then works on the landing positions
-themselves (:meth:`StepSearch._path_values_along`), over the holes the map carries and, past
-them, the far run continued at its own period.
+Where the hole map holds a change of spacing (runs of two periods,
+:func:`~.hole_map.field_changes`), the field is not periodic and a phase says nothing: the
+search then works on the landing positions themselves (:meth:`StepSearch._path_values_along`),
+over the holes the map carries and, past them, the far run continued at its own period.
 """
 
 import math
 
 import numpy as np
-from scipy.ndimage import maximum_filter1d
+from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
-from hexfft_bringup.gait.hole_map import hole_margins
+from hexfft_bringup.gait.hole_map import field_changes, hole_margins
 from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M
 from hexfft_interfaces.joints import NUM_LEGS
-from hexfft_perception.fields import split_runs
-
-FIELD_CHANGE_M = 0.004
-"""Least difference between the periods of two runs of the hole map for a change of spacing (m):
-a carried map scatters by a millimetre or two, a change is centimetres."""
-
-
-def field_changes(centres_x):
-    """The runs of a hole map when it holds a change of spacing, else None.
-
-    Parameters
-    ----------
-    centres_x : array_like, shape (N,)
-        Hole centres (m).
-
-    Returns
-    -------
-    list of hexfft_perception.fields.HoleRun or None
-        Nearest first; None when the holes are one field (or too few to tell).
-    """
-    runs = [run for run in split_runs(centres_x) if run.n_holes >= 2]
-    periods = [run.period_m for run in runs]
-    if len(periods) < 2 or max(periods) - min(periods) < FIELD_CHANGE_M:
-        return None
-    return runs
 
 
 def _lookup(table, x, reference, res, size):
@@ -358,6 +333,10 @@ class StepSearch:
             x_lo, x_hi, runs[-1].period_m, *self._band_limits(band * band_m, lower, upper),
             centred, res) for band in known])
         hold_band = int(np.argmin(np.abs(known * band_m - period)))
+        # The steps after this one land where the next photographs find the holes: the map
+        # moves by the foot slip they show (+-drift_m), so their ground is the least within it.
+        drift = int(round(cfg.drift_m / res))
+        later = minimum_filter1d(tables, size=2 * drift + 1, axis=2, mode='nearest')
         cells = tables.shape[2]
         legs = np.arange(NUM_LEGS)[:, None, None]
         sigma = np.arange(-span, span + 1)  # cumulative change of the steps so far, in cells
@@ -368,13 +347,11 @@ class StepSearch:
             x = landing[:, None, None] + n * period + \
                 (shift_cells[None, :, None] + k[:, None, None] * move_cells[None, None, :]) * res
             index = np.clip(np.round((x - x_lo) / res).astype(int), 0, cells - 1)
-            return tables[band[None, None, :], legs, index].min(axis=0)
+            source = tables if n == 0 else later
+            return source[band[None, None, :], legs, index].min(axis=0)
 
         hold = ground(horizon, sigma, np.zeros(1), np.array([hold_band]))[:, 0]
-        drift = int(round(cfg.drift_m / res))
-        goal = np.min([np.roll(hold, -d) for d in range(-drift, drift + 1)], axis=0)
-        values = np.minimum(goal, cfg.phase_margin_m)
-        values[:drift], values[sigma.size - drift:] = -np.inf, -np.inf
+        values = np.minimum(hold, cfg.phase_margin_m)
         for n in range(horizon - 1, 0, -1):
             onward_index = np.arange(sigma.size)[:, None] + moves[None, :]
             valid = (onward_index >= 0) & (onward_index < sigma.size)
