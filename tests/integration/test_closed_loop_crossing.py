@@ -55,19 +55,21 @@ def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path, 
     # the suite short: a run takes about 50 s of wall time.)
     summary, footfalls = _run('--world', str(world_file), '--steps', '9')
     crossed = summary['outcome'] == 'done'
+    measured = any(abs(p - second) <= 1e-3 for p in summary['estimated_periods_m'])
     print(f'{first * 100:g} -> {second * 100:g} cm: '
           + ('crossed' if crossed else f'stopped: {summary["reason"]}')
-          + f', periods {[round(p, 4) for p in summary["estimated_periods_m"]]}, min margin '
+          + f', far field {"measured" if measured else "not measured"}, periods '
+          f'{[round(p, 4) for p in summary["estimated_periods_m"]]}, min margin '
           f'{summary["min_margin_m"]}')
     assert summary['footfalls_in_holes'] == 0, _unsafe(footfalls, summary)
     if not crossed:
         assert summary['outcome'] == 'stopped' and summary['reason']
-    # A stop is allowed only where the far field could not be measured. The footfall planner
-    # still stops at the change in some runs although perception measured, or could have
-    # measured, the second field: that part of crossing is open, and said so (not hidden).
-    measured = any(abs(p - second) <= 1e-3 for p in summary['estimated_periods_m'])
-    if not crossed:
-        field = 'far field measured' if measured else 'far field not measured yet'
-        pytest.xfail(f'stopped at the change ({field}): crossing a change of spacing is '
-                     f'unfinished; {summary["reason"][:200]}')
+        # A stop is allowed only where the far field could not be measured: said so, not
+        # counted as a crossing. Once it was measured, the walk must cross.
+        assert not measured, (f'stopped at the change although the far field '
+                              f'({second:.3f} m) was measured: {summary["reason"]}',
+                              summary.get('step_lengths_m'))
+        pytest.xfail(f'stopped before the far field ({second:.3f} m) could be measured: '
+                     f'{summary["reason"][:200]}')
     assert measured, summary
+    assert summary['steps'] >= 9

@@ -22,6 +22,9 @@ from hexfft_bringup.gait.hole_map import field_changes, hole_margins
 from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M
 from hexfft_interfaces.joints import NUM_LEGS
 
+_TRANSITION_TRIALS = 4
+"""How many times ``max_step_trials`` a search across a change of spacing tries."""
+
 
 def _lookup(table, x, reference, res, size):
     """Values of the per-leg periodic tables (6, size) at landings ``x`` (6, ...) (m)."""
@@ -66,7 +69,13 @@ class StepSearch:
             return (plan.photograph_next,
                     min(float(plan.margins_m.min()), cfg.preferred_margin_m), score)
 
-        for index in order[:cfg.max_step_trials]:
+        trials = cfg.max_step_trials
+        if self._planned_once and field_changes(0.5 * (self._map_lo + self._map_hi)) is not None:
+            # Across a change of spacing the legs on either field rank the steps differently
+            # from the exact checks more often (each field's own limits and shares): more of
+            # them are tried (a trial the model does not make best costs no forecast).
+            trials *= _TRANSITION_TRIALS
+        for index in order[:trials]:
             trial = period + float(shifts[index]) + bias
             try:
                 if modelled:
@@ -294,15 +303,12 @@ class StepSearch:
 
     def _band_limits(self, step, lower, upper):
         """The search's offset limits at ``step`` (m): the predictor's photograph limits there
-        (else ``lower``, ``upper``), narrowed as :meth:`_step_scores` narrows them."""
+        (else ``lower``, ``upper``), whole: across a change of spacing the legs on the field
+        left behind need their whole range (``search_offset_m`` does not narrow them)."""
         limits = self._predictor.photograph_limits(step)
         if limits is None:
             return lower, upper
-        low, high = self._limits(limits, step)
-        if self.config.search_offset_m > 0:
-            low = np.maximum(low, -self.config.search_offset_m)
-            high = np.minimum(high, self.config.search_offset_m)
-        return low, high
+        return self._limits(limits, step)
 
     def _path_values_along(self, period, landing, k, runs, lower, upper, centred, res,
                            shifts):
