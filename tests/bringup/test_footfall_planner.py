@@ -769,9 +769,7 @@ def test_a_change_of_spacing_is_crossed_on_a_search_along_the_landings(first, se
     config = PlannerConfig(max_offset_m=0.03)
     planner = FootfallPlanner(config, IdealWalk(**walk_kwargs))
     margins, steps = walk_change(planner, holes, 12)
-    # The search along the landings keeps 8 mm across the change (the search over one
-    # period's phase kept 6 mm).
-    assert margins.min() >= 0.0075
+    assert margins.min() >= config.preferred_margin_m - 1e-9
     # Steps between the two periods, beyond period +- max_step_correction_m of either.
     assert np.any(np.abs(steps - first) > config.max_step_correction_m + 1e-9) or \
         np.any(np.abs(steps - second) > config.max_step_correction_m + 1e-9)

@@ -22,6 +22,12 @@ from hexfft_bringup.gait.hole_map import field_changes, hole_margins
 from hexfft_bringup.gait.touchdown_predictor import ENTRY_GRID_M
 from hexfft_interfaces.joints import NUM_LEGS
 
+TRANSITION_OVERSTEP_M = 0.01
+"""Longest step across a change of spacing beyond the longer period (m): from a pause after a
+step much longer than the field's, a leg with a forward offset is put down again before it
+walks (14.1 cm after 12 cm holes, lf 10 mm forward: 9 mm back, into a hole's edge), a touchdown
+the step search does not see ahead."""
+
 _TRANSITION_TRIALS = 4
 """How many times ``max_step_trials`` a search across a change of spacing tries."""
 
@@ -258,13 +264,13 @@ class StepSearch:
 
     def _transition_shifts(self, period, runs):
         """Step changes (m) to try where the map holds a change of spacing: from the shortest
-        run's period to the longest's, ``max_step_correction_m`` beyond either, within the
-        steps the CPG walks (a step between the two periods keeps both fields' legs near
-        their gaps)."""
+        run's period less ``max_step_correction_m`` to the longest's plus
+        :data:`TRANSITION_OVERSTEP_M`, within the steps the CPG walks (a step between the two
+        periods keeps both fields' legs near their gaps)."""
         cfg = self.config
         periods = [run.period_m for run in runs]
         low = min(periods) - cfg.max_step_correction_m - period
-        high = max(periods) + cfg.max_step_correction_m - period
+        high = max(periods) + TRANSITION_OVERSTEP_M - period
         steps = self._predictor.step_range()
         if steps is not None:
             low, high = max(low, steps[0] - period), min(high, steps[1] - period)
