@@ -336,9 +336,12 @@ def main(argv=None):
             p50, p95 = entry[name]
             print(f'  {name[:-3]:16s} p50 {p50:6.3f} ms   p95 {p95:6.3f} ms')
         paired = entry['time_ratio_remap_to_warp_perspective_paired_median']
-        print(f"  time undistorting remap / warpPerspective (p50): "
-              f"{entry['time_ratio_remap_to_warp_perspective_p50']:.2f}; median of the "
-              f'per-frame ratios {paired:.2f}')
+        ratio = entry['time_ratio_remap_to_warp_perspective_p50']
+        verdict = ('no more than' if max(ratio, paired) <= 1.0 else
+                   'more than' if min(ratio, paired) > 1.0 else 'about as much as')
+        print(f'  undistorting remap / warpPerspective, same run: {ratio:.2f}x (p50), '
+              f'{paired:.2f}x (median of the per-frame ratios): the remap costs {verdict} '
+              f"today's warp (target <= 1.00x)")
         new, old = (entry['frame_total_ms'][k][0] for k in ('undistorting',
                                                              'pinhole_calibration'))
         print(f'  whole frame p50: {new:.3f} ms undistorting, {old:.3f} ms with a pinhole '
