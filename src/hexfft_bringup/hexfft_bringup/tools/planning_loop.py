@@ -293,7 +293,9 @@ def _apply(cpg, action, pending):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--spacing', type=float, nargs='+', default=[0.095], metavar='M')
+    parser.add_argument('--spacing', type=float, nargs='+', metavar='M',
+                        help='hole periods, one walk each (default 0.095, or with --world its '
+                             'segments as they are)')
     parser.add_argument('--world', metavar='FILE', help="world YAML (default config/world.yaml); "
                         "without --spacing its segments as they are")
     parser.add_argument('--steps', type=int, default=50)
@@ -319,7 +321,7 @@ def main(argv=None):
         overrides['phase_correction'] = False
     params = gait_manager_parameters(args.params, overrides)
     failed = False
-    spacings = args.spacing if args.world is None or '--spacing' in (argv or sys.argv) else [None]
+    spacings = args.spacing or ([None] if args.world else [0.095])
     for spacing in spacings:
         result = walk(spacing, args.steps, seed=args.seed, params=params,
                       plan_time_s=args.plan_time,
