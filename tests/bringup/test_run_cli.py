@@ -6,7 +6,7 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from hexfft_bringup import run
+from hexfft_bringup import footfall_map, run
 
 
 @pytest.mark.parametrize('argv, match', [
@@ -75,11 +75,11 @@ def test_footfall_map_wraps_a_long_walk_into_rows(tmp_path):
     heights = {}
     for length in (1.5, 10.5):
         path = tmp_path / f'map_{length}.png'
-        run.plot_footfalls(str(path), world, *_walk_record(length), title='test')
+        footfall_map.plot_footfalls(str(path), world, *_walk_record(length), title='test')
         image = cv2.imread(str(path))
         assert image is not None and image.shape[1] > 1000
         heights[length] = image.shape[0]
-    rows = math.ceil((10.5 - 0.05 + 0.4) / run.PLOT_ROW_M)
+    rows = math.ceil((10.5 - 0.05 + 0.4) / footfall_map.PLOT_ROW_M)
     assert heights[10.5] > 0.8 * rows * heights[1.5] / 1.5  # one row each PLOT_ROW_M of field
 
 
