@@ -33,8 +33,8 @@ fake_robot:
     real_time_factor: 1.0
     # foot radius for footfall judging [m]; > 0
     foot_radius_m: 0.01
-    # servo lag [s]; > 0
-    servo_time_constant_s: 0.02
+    # servo lag (config/plant_ideal.yaml: 0.02) [s]; > 0
+    servo_time_constant_s: 0.04
     # servo slew limit [rad/s]; > 0
     servo_slew_rate_rad_s: 6.0
     # a foot this close to the ground touches it [m]; > 0

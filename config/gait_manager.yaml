@@ -113,10 +113,11 @@ gait_manager:
     cpg_params_file: ""
     # HEXA model of the prediction ('': config/hexa.yaml)
     hexa_model_file: ""
-    # the robot's servo lag the touchdown prediction models (0: the joints are the commands)
-    # [s]; >= 0
-    twin_servo_time_constant_s: 0.0
-    # the robot's servo slew limit the touchdown prediction models (0: none) [rad/s]; >= 0
-    twin_servo_slew_rate_rad_s: 0.0
+    # the robot's servo lag the touchdown prediction models, configured as the servo's rating
+    # (0: the joints are the commands) [s]; >= 0
+    twin_servo_time_constant_s: 0.04
+    # the robot's servo slew limit the touchdown prediction models, configured (0: none)
+    # [rad/s]; >= 0
+    twin_servo_slew_rate_rad_s: 6.0
     # precomputed offset limits, used while their key matches ('': config/offset_limits.yaml)
     offset_limits_file: ""

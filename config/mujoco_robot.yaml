@@ -47,7 +47,7 @@ mujoco_robot:
     initial_joint_positions: [0.0]
     # report the true joint angles (true) or echo the commands (false, as a HEXA skill without
     # read-back)
-    joint_readback: true
+    joint_readback: false
     # time to come to rest on the ground before time 0 [s]; >= 0
     settle_s: 0.5
     # rise above the last contact that arms the next touchdown [m]; > 0

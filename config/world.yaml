@@ -1,4 +1,6 @@
-# The fake robot's hole world (read by hexfft_bringup.sim.world.load_world_config).
+# The fake robot's hole world (read by hexfft_bringup.sim.world.load_world_config): the
+# realistic profile, a plant that is not the planner's model (`make demo` and the tests use it).
+# config/world_ideal.yaml with config/plant_ideal.yaml is the ideal one (run --plant ideal).
 # Frame `world`: x along the walking direction, y left, z up, ground at z = 0 (metres, radians).
 # Hole k is the rectangle |x - c_k| <= width/2, |y| <= lateral_extent_m/2; the centres c_k start
 # at first_hole_centre_x_m and advance by the period of the segment the hole belongs to.
@@ -47,17 +49,21 @@ noise:
   # docs/known_issues.md).
   calibration_board_position_error_m: 0.003
   calibration_board_yaw_error_rad: 0.0
-  # The fake robot's servo imperfections (full widths, rad) and its joint read-back: true
-  # reports measured angles, false echoes the commands as a HEXA skill must (the MIND SDK has
-  # no joint getter). The MuJoCo plant's servo is in config/mujoco_robot.yaml.
-  servo_deadband_rad: 0.0
-  servo_backlash_rad: 0.0
-  joint_readback: true
-  # Plant kinematics against the HEXA model the planner uses (m): longer links, hips further
-  # out, and a body standing higher for the same joint angles. Used by the fake robot and the
-  # MuJoCo plant; the planner, CPG and calibration only know config/hexa.yaml.
-  plant_coxa_length_error_m: 0.0
-  plant_femur_length_error_m: 0.0
-  plant_tibia_length_error_m: 0.0
-  plant_hip_radius_error_m: 0.0
-  plant_standing_height_error_m: 0.0
+  # The fake robot's servo imperfections (full widths, rad: about 0.3 degree each, a hobby
+  # servo's) and its joint read-back: true reports measured angles, false echoes the commands
+  # as a HEXA skill must (the MIND SDK has no joint getter). The servo's time constant (40 ms)
+  # and slew limit (6 rad/s) are in config/fake_robot.yaml, the MuJoCo plant's servo in
+  # config/mujoco_robot.yaml, and the servo model the gait manager is configured with in
+  # config/gait_manager.yaml (twin_servo_*).
+  servo_deadband_rad: 0.005
+  servo_backlash_rad: 0.005
+  joint_readback: false
+  # Plant kinematics against the HEXA model the planner uses (m): links, hip radius and the
+  # height the body stands at for the same joint angles, each off by a millimetre or two, as
+  # the estimates of config/hexa.yaml would be. Used by the fake robot and the MuJoCo plant;
+  # the planner, CPG and calibration only know config/hexa.yaml.
+  plant_coxa_length_error_m: 0.001
+  plant_femur_length_error_m: 0.002
+  plant_tibia_length_error_m: -0.001
+  plant_hip_radius_error_m: 0.002
+  plant_standing_height_error_m: 0.001

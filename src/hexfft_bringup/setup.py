@@ -15,9 +15,11 @@ CONFIG_FILES = [
     '../../config/markers.yaml',
     '../../config/mujoco_robot.yaml',
     '../../config/offset_limits.yaml',
+    '../../config/plant_ideal.yaml',
     '../../config/recorder.yaml',
     '../../config/robot_generic_hexapod.yaml',
     '../../config/world.yaml',
+    '../../config/world_ideal.yaml',
 ]
 
 setup(

@@ -118,10 +118,14 @@ def test_world_file_errors_reach_the_simulation(tmp_path):
 
     from hexfft_interfaces.config import config_path
 
-    data = yaml.safe_load(config_path('world.yaml').read_text())
-    defaults = NoiseConfig.from_dict(data['noise'])
-    assert defaults.joint_readback and defaults.servo_backlash_rad == 0.0
-    assert defaults.plant_model(MODEL) is MODEL  # the shipped world is the ideal plant
+    shipped = NoiseConfig.from_dict(yaml.safe_load(config_path('world.yaml').read_text())[
+        'noise'])
+    assert not shipped.joint_readback and shipped.servo_backlash_rad > 0.0
+    assert shipped.plant_model(MODEL) != MODEL  # the shipped, realistic plant is not the model
+    data = yaml.safe_load(config_path('world_ideal.yaml').read_text())
+    ideal = NoiseConfig.from_dict(data['noise'])
+    assert ideal.joint_readback and ideal.servo_backlash_rad == 0.0
+    assert ideal.plant_model(MODEL) is MODEL  # the ideal profile's plant is the model
     data['noise'].update(plant_hip_radius_error_m=0.003, joint_readback=False,
                          servo_backlash_rad=0.01)
     path = tmp_path / 'world.yaml'

@@ -1,4 +1,4 @@
-"""The walking fake robot keeps its heading with the default servo lag (20 ms, 6 rad/s).
+"""The walking fake robot keeps its heading with the ideal profile's servo lag (20 ms, 6 rad/s).
 
 Without double support at the tripod handover the lagging servos lifted the old tripod before
 the new one had landed: the body tipped onto the wrong feet, the swinging legs dragged them, and
@@ -17,6 +17,7 @@ from hexfft_cpg.controller_config import ControllerConfig
 from hexfft_cpg.kinematics import load_hexa_model
 
 PERIOD = 0.095
+IDEAL_SERVO = FakeRobotConfig(servo_time_constant_s=0.02)  # config/plant_ideal.yaml's
 
 
 @pytest.fixture(scope='module')
@@ -39,7 +40,7 @@ def walk(model, controller, robot, steps):
 def test_ten_steps_with_default_servo_lag_keep_heading_and_line(model):
     controller = GaitController(model, ControllerConfig(step_length=PERIOD))
     sim = build_simulation(noise=False, initial_q=controller.ready_q,
-                           robot_config=FakeRobotConfig())  # default 20 ms lag, 6 rad/s
+                           robot_config=IDEAL_SERVO)  # 20 ms lag, 6 rad/s
     robot = sim.robot
     start = robot.body_position.copy()
     walk(model, controller, robot, 10)
@@ -62,7 +63,7 @@ def test_ten_steps_with_default_servo_lag_keep_heading_and_line(model):
 def test_prediction_matches_touchdowns_with_default_servo_lag(model):
     controller = GaitController(model, ControllerConfig(step_length=PERIOD))
     sim = build_simulation(noise=False, initial_q=controller.ready_q,
-                           robot_config=FakeRobotConfig())
+                           robot_config=IDEAL_SERVO)
     robot = sim.robot
     walk(model, controller, robot, 1)
     offsets = np.array([0.012, -0.01, 0.0, 0.02, -0.005, 0.0])

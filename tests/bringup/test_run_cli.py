@@ -47,6 +47,45 @@ def test_without_overrides_the_world_file_holds():
     assert world.segments[0].period_m == pytest.approx(0.095)
 
 
+def test_the_realistic_plant_ships_and_the_ideal_one_is_an_option(tmp_path):
+    import yaml
+
+    from hexfft_bringup.sim.world import load_world_config
+    from hexfft_interfaces.config import config_path
+    from hexfft_interfaces.parameter_files import check_parameter_file
+
+    shipped = run.parse_args([])
+    assert (shipped.plant, shipped.world, shipped.params) == ('realistic', None, [])
+    realistic = load_world_config(config_path('world.yaml')).noise
+    # The shipped plant is not the planner's model: no read-back, servo play, kinematics off.
+    assert realistic.joint_readback is False
+    assert realistic.servo_deadband_rad > 0 and realistic.servo_backlash_rad > 0
+    assert 0 < abs(realistic.plant_femur_length_error_m) <= 0.003
+    assert 0 < realistic.plant_hip_radius_error_m <= 0.003
+    defaults = {name: yaml.safe_load(config_path(f'{name}.yaml').read_text())[name][
+        'ros__parameters'] for name in ('fake_robot', 'gait_manager')}
+    assert 0.02 < defaults['fake_robot']['servo_time_constant_s'] < 0.1
+    # The twin is configured with the servo the realistic plant is rated at.
+    assert defaults['gait_manager']['twin_servo_time_constant_s'] == \
+        defaults['fake_robot']['servo_time_constant_s']
+    assert defaults['gait_manager']['twin_servo_slew_rate_rad_s'] == \
+        defaults['fake_robot']['servo_slew_rate_rad_s']
+
+    mine = tmp_path / 'mine.yaml'
+    mine.write_text('cpg:\n  ros__parameters: {}\n')
+    ideal = run.parse_args(['--plant', 'ideal', '--params', str(mine)])
+    assert ideal.world == str(config_path('world_ideal.yaml'))
+    # The ideal profile's parameters come before the user's files, which win.
+    assert ideal.params == [str(config_path('plant_ideal.yaml')), str(mine)]
+    check_parameter_file(ideal.params[0])
+    noise = load_world_config(ideal.world).noise
+    assert noise.joint_readback is True
+    assert noise.servo_deadband_rad == noise.servo_backlash_rad == 0.0
+    assert noise.plant_femur_length_error_m == noise.plant_hip_radius_error_m == 0.0
+    own = run.parse_args(['--plant', 'ideal', '--world', str(config_path('world.yaml'))])
+    assert own.world == str(config_path('world.yaml'))
+
+
 def _walk_record(length_m):
     """Footfalls (t, leg, x, y, z, in_hole, margin) every 5 cm, one in a hole, and a body path."""
     x = np.arange(0.1, length_m, 0.05)

@@ -14,6 +14,7 @@ Examples::
 
     python -m hexfft_bringup.run --steps 30 --summary out.json --plot out.png
     python -m hexfft_bringup.run --open-loop --steps 10        # the paper's fixed 10 cm step
+    python -m hexfft_bringup.run --plant ideal                  # the planner's own model
     python -m hexfft_bringup.run --robot mujoco --steps 30      # HEXA in MuJoCo physics
     python -m hexfft_bringup.run --spacing 0.11 --hole-width 0.035
     python -m hexfft_bringup.run --nodes perception             # one part, over DDS
@@ -80,6 +81,11 @@ def parse_args(argv=None):
     parser.add_argument('--steps', type=int, default=30, help='steps to walk (default 30)')
     parser.add_argument('--duration', type=float, default=0.0,
                         help='stop after this many seconds of robot time (0: no limit)')
+    parser.add_argument('--plant', choices=('realistic', 'ideal'), default='realistic',
+                        help='simulated robot: realistic (config/world.yaml, the servo models '
+                             'of config/) or ideal, the planner\'s own model '
+                             '(config/world_ideal.yaml and config/plant_ideal.yaml before '
+                             '--params)')
     parser.add_argument('--world', metavar='FILE', help='world YAML of the fake robot (default '
                                                          'config/world.yaml)')
     parser.add_argument('--spacing', type=float, help='hole period of the fake world (m)')
@@ -125,6 +131,11 @@ def parse_args(argv=None):
         parser.error('--robot hexa needs --hexa-url ws://HOST:PORT/PATH')
     if not (math.isfinite(args.hexa_link_timeout) and args.hexa_link_timeout > 0):
         parser.error('--hexa-link-timeout must be positive')
+    if args.plant == 'ideal':
+        from hexfft_interfaces.config import config_path
+
+        args.world = args.world or str(config_path('world_ideal.yaml'))
+        args.params = [str(config_path('plant_ideal.yaml'))] + list(args.params)
     args.nodes = tuple(args.nodes) if args.nodes else tuple(
         k for k in NODE_KEYS
         if k not in ROBOT_NODES.values() or k == ROBOT_NODES[args.robot])
@@ -332,6 +343,7 @@ def summarise(args, nodes, monitor, world, interrupted='', wall_time_s=None):
         'robot_time_s': monitor.robot_time_s(),
         'wall_time_s': None if wall_time_s is None else round(float(wall_time_s), 3),
         'robot': args.robot,
+        'plant': getattr(args, 'plant', 'realistic') if args.robot in SIMULATED else None,
         'open_loop': bool(args.open_loop),
         'phase_correction': not args.no_phase_correction,
     }

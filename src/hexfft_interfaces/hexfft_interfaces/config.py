@@ -30,6 +30,8 @@ CONFIG_OWNERS = {
     'hexa_bridge.yaml': 'hexfft_bringup',
     'mujoco_robot.yaml': 'hexfft_bringup',
     'world.yaml': 'hexfft_bringup',
+    'world_ideal.yaml': 'hexfft_bringup',
+    'plant_ideal.yaml': 'hexfft_bringup',
     'offset_limits.yaml': 'hexfft_bringup',
     'robot_generic_hexapod.yaml': 'hexfft_bringup',
     'recorder.yaml': 'hexfft_bringup',

@@ -118,10 +118,11 @@ SCHEMA = NodeSchema(
                       "prediction, as the CPG node's ('': config/cpg.yaml)"),
         ParameterSpec('hexa_model_file', 'str', '', "HEXA model of the prediction ('': "
                       'config/hexa.yaml)'),
-        _float('twin_servo_time_constant_s', 0.0, "the robot's servo lag the touchdown "
-               'prediction models (0: the joints are the commands)', 's'),
-        _float('twin_servo_slew_rate_rad_s', 0.0, "the robot's servo slew limit the touchdown "
-               'prediction models (0: none)', 'rad/s'),
+        _float('twin_servo_time_constant_s', 0.04, "the robot's servo lag the touchdown "
+               'prediction models, configured as the servo\'s rating (0: the joints are the '
+               'commands)', 's'),
+        _float('twin_servo_slew_rate_rad_s', 6.0, "the robot's servo slew limit the touchdown "
+               'prediction models, configured (0: none)', 'rad/s'),
         ParameterSpec('offset_limits_file', 'str', '', 'precomputed offset limits, used while '
                       "their key matches ('': config/offset_limits.yaml)"),
     ),

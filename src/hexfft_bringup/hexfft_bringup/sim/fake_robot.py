@@ -77,7 +77,7 @@ class FakeRobotConfig:
 
     physics_dt_s: float = 0.002
     foot_radius_m: float = 0.010
-    servo_time_constant_s: float = 0.020
+    servo_time_constant_s: float = 0.040
     servo_slew_rate_rad_s: float = 6.0
     touch_tolerance_m: float = 0.0001
     release_height_m: float = 0.0005

@@ -42,7 +42,8 @@ SCHEMA = NodeSchema(
                       'with publish_clock', **_POSITIVE),
         ParameterSpec('foot_radius_m', 'float', 0.01, 'foot radius for footfall judging', 'm',
                       **_POSITIVE),
-        ParameterSpec('servo_time_constant_s', 'float', 0.02, 'servo lag', 's', **_POSITIVE),
+        ParameterSpec('servo_time_constant_s', 'float', 0.04, 'servo lag (config/'
+                      'plant_ideal.yaml: 0.02)', 's', **_POSITIVE),
         ParameterSpec('servo_slew_rate_rad_s', 'float', 6.0, 'servo slew limit', 'rad/s',
                       **_POSITIVE),
         ParameterSpec('touch_tolerance_m', 'float', 0.0001, 'a foot this close to the ground '

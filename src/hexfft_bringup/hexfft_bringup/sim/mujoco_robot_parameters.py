@@ -35,7 +35,7 @@ SCHEMA = NodeSchema(
             'are in config/world.yaml; masses, torques and servo stiffness are estimates.',
     specs=tuple(dataclasses.replace(_shared[name], default=_DEFAULTS[name])
                 if name in _DEFAULTS else _shared[name] for name in _SHARED) + (
-        ParameterSpec('joint_readback', 'bool', True, 'report the true joint angles (true) or '
+        ParameterSpec('joint_readback', 'bool', False, 'report the true joint angles (true) or '
                       'echo the commands (false, as a HEXA skill without read-back)'),
         ParameterSpec('settle_s', 'float', 0.5, 'time to come to rest on the ground before '
                       'time 0', 's', **_ZERO_OR_MORE),
