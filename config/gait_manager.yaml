@@ -9,8 +9,8 @@ gait_manager:
     steps_per_photograph: 1
     # steps before done (0: no limit); >= 0
     total_steps: 0
-    # frames stamped less than this after the photograph posture is reached are ignored [s]; >
-    # 0
+    # frames stamped less than this (plus 3 time constants of the twin servo model) after the
+    # photograph posture is reached are ignored [s]; > 0
     settle_time_s: 0.07
     # frames count only once every measured joint is this close to its command (0: the settle
     # time alone) [rad]; >= 0

@@ -79,3 +79,15 @@ def test_a_pause_photograph_check_is_made_once_per_stroke(monkeypatch):
     twin.set_turn(0.01)  # another turn is another stroke
     planner.can_photograph(0.1, offsets)
     assert len(checks) == 2
+
+
+def test_the_settle_time_waits_for_the_configured_servo_model():
+    from hexfft_bringup.gait.step_planning import SERVO_SETTLE_TIME_CONSTANTS, manager_config
+
+    params = gait_manager_parameters(overrides={'twin_servo_time_constant_s': 0.0})
+    assert manager_config(params, build_twin(params)).settle_time_s == params['settle_time_s']
+    params = gait_manager_parameters(overrides={'twin_servo_time_constant_s': 0.1,
+                                                'twin_servo_slew_rate_rad_s': 4.0})
+    config = manager_config(params, build_twin(params))
+    npt.assert_allclose(config.settle_time_s,
+                        params['settle_time_s'] + SERVO_SETTLE_TIME_CONSTANTS * 0.1)

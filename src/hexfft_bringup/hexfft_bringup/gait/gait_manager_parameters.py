@@ -29,8 +29,9 @@ SCHEMA = NodeSchema(
     specs=(
         _int('steps_per_photograph', 1, 'gait cycles between photographs (the paper: 1)', 1),
         _int('total_steps', 0, 'steps before done (0: no limit)', 0),
-        _float('settle_time_s', 0.07, 'frames stamped less than this after the photograph '
-               'posture is reached are ignored', 's', _POSITIVE),
+        _float('settle_time_s', 0.07, 'frames stamped less than this (plus 3 time constants of '
+               'the twin servo model) after the photograph posture is reached are ignored', 's',
+               _POSITIVE),
         _float('posture_tolerance_rad', 0.01, 'frames count only once every measured joint is '
                'this close to its command (0: the settle time alone)', 'rad'),
         _float('estimate_timeout_s', 1.5, 'longest wait for the estimates of one photograph',

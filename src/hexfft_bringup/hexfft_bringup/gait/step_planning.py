@@ -60,16 +60,25 @@ def build_twin(p):
     return twin
 
 
+SERVO_SETTLE_TIME_CONSTANTS = 3.0
+"""Time constants of the twin's servo model added to ``settle_time_s``: a first-order servo
+has closed all but 5 % of its lag by then. Without joint read-back (the commands echoed) the
+posture check passes at once, and frames taken while a 40 ms servo was still moving read the
+holes up to 4 mm off."""
+
+
 def manager_config(p, twin):
     """:class:`ManagerConfig` from the parameters (a dict like
-    :data:`GAIT_MANAGER_PARAMETERS`); feasible periods 0 take the twin's step range."""
+    :data:`GAIT_MANAGER_PARAMETERS`); feasible periods 0 take the twin's step range, and the
+    settle time grows by :data:`SERVO_SETTLE_TIME_CONSTANTS` of the twin's servo model."""
     steps = twin.step_range
     feasible = (float(p['feasible_period_min_m']) or steps.minimum,
                 float(p['feasible_period_max_m']) or steps.maximum)
     return ManagerConfig(
         steps_per_photograph=int(p['steps_per_photograph']),
         total_steps=int(p['total_steps']),
-        settle_time_s=float(p['settle_time_s']),
+        settle_time_s=float(p['settle_time_s']) +
+        SERVO_SETTLE_TIME_CONSTANTS * float(twin.servo_time_constant_s),
         posture_tolerance_rad=float(p['posture_tolerance_rad']),
         estimate_timeout_s=float(p['estimate_timeout_s']),
         min_estimates=int(p['min_estimates']),

@@ -1,0 +1,2 @@
+# robustness row 0: shipped world (noise on)
+{}
