@@ -36,10 +36,7 @@ def test_the_real_pipeline_on_rendered_frames_measures_the_holes_within_a_millim
     assert result['footfalls_in_holes'] == 0
     errors = result['hole_errors_m']
     assert errors['mean'] is not None, 'no settled frame was measured'
-    # Within 1.5 mm on average: the shipped plant's kinematics are off the calibrated model by
-    # 1-2 mm (config/world.yaml), which moves the camera the calibration assumed (measured
-    # -1.0 mm at seed 3).
-    assert abs(errors['mean']) < 0.0015 and errors['max_abs'] < 0.0025, errors
+    assert abs(errors['mean']) < 0.001 and errors['max_abs'] < 0.002, errors
 
 
 def test_perception_choice_is_checked():
