@@ -1,5 +1,7 @@
 """The results tool's robustness page: the rows' files and the table (pure; no run)."""
 
+import pathlib
+
 import yaml
 
 from hexfft_bringup.tools import results
@@ -39,3 +41,36 @@ def test_the_table_has_the_columns_and_the_stop_reason():
     assert '| ideal | 0.095 | 30 | 0 of 183 | +4.4 | 0.37 | done |' in lines
     assert '| harsh | 0.095 | 1 | 0 of 12 | +5.4 | 0.83 | stopped: no safe step: a / b |' in lines
     assert lines[-1] == '| broken | 0.12 | - | - | - | - | no summary |'
+
+
+def test_the_mujoco_page_walks_closed_and_open_loop_and_shows_the_real_time_factor(tmp_path):
+    import json
+
+    from hexfft_bringup.tools.results import Run
+    from hexfft_bringup.tools.robustness import MUJOCO_WALKS, mujoco
+
+    calls = []
+
+    def fake_run(argv, env=None, timeout_s=None):
+        calls.append(list(argv))
+        if '--summary' in argv:
+            in_holes = 7 if '--open-loop' in argv else 0
+            pathlib.Path(argv[argv.index('--summary') + 1]).write_text(json.dumps(
+                {'steps': 30, 'footfalls': 180, 'footfalls_in_holes': in_holes,
+                 'min_margin_m': -0.01 if in_holes else 0.005, 'outcome': 'done',
+                 'mean_photograph_pause_s': None if in_holes else 0.5}))
+        out = 'walking (tripod)          :   1.80 x real time\n' if '--summary' not in argv \
+            else ''
+        return Run(tuple(argv), 'now', 1.0, (0, 0, 0), (0, 0, 0), 0, out)
+
+    runs, body = mujoco('full', tmp_path, {}, fake_run)
+    assert len(runs) == len(MUJOCO_WALKS['full']) + 1
+    walks = [c for c in calls if 'hexfft_bringup.run' in c]
+    assert all(c[c.index('--robot') + 1] == 'mujoco' and '0.095' in c for c in walks)
+    assert ['--open-loop' in c for c in walks] == [False, True]
+    assert calls[-1][:2] == ['-m', 'hexfft_bringup.tools.bench_mujoco']
+    assert any(line.startswith('| closed loop | 0.095 | 30 | 0 of 180 |') for line in body)
+    assert any(line.startswith("| the paper's open loop (fixed 10 cm step) | 0.095 | 30 | 7 of")
+               for line in body)
+    assert any('1.80 x real time' in line for line in body)
+    assert 'mujoco' in results.ITEMS and 'mujoco' not in results.OPTIONAL_ITEMS

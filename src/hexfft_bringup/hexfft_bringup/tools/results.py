@@ -323,6 +323,12 @@ def robustness(setting, out, env):
     return rows(setting, out, env, run_command)
 
 
+def mujoco(setting, out, env):
+    from hexfft_bringup.tools.robustness import mujoco as walks
+
+    return walks(setting, out, env, run_command)
+
+
 SOAK = {'full': ['--minutes', '60', '--interval', '300'],
         'quick': ['--minutes', '2', '--interval', '30']}
 
@@ -359,6 +365,10 @@ ITEMS = {
                    'The fake robot off the planner\'s model (servo lag and slew, no read-back, '
                    'camera error after calibration, biased slip, a turned start, plant '
                    'kinematics off the model), one setting per row and all at once.'),
+    'mujoco': ('MuJoCo', mujoco,
+               'The MuJoCo plant (`--robot mujoco`, realistic servos, no read-back) on the '
+               "paper's 9.5 cm holes, closed loop and the paper's open loop, and its real-time "
+               'factor.'),
     'benchmarks': ('Benchmarks', benchmarks,
                    'Speed of the image conversion, the perception pipeline, the CPG tick, the '
                    'fake robot and the HEXA bridge.'),

@@ -158,3 +158,43 @@ def robustness(setting, out, env, run_command):
     body += ['', f'Each row\'s world and parameter files are in `{directory.name}/` '
              '(`row<N>_world.yaml`, `row<N>_params.yaml`), its summaries beside them.', '']
     return runs, body
+
+
+MUJOCO_WALKS = {
+    'full': (('closed loop', ('--steps', '30')),
+             ("the paper's open loop (fixed 10 cm step)", ('--open-loop', '--steps', '30'))),
+    'quick': (('closed loop', ('--steps', '2')),
+              ("the paper's open loop (fixed 10 cm step)", ('--open-loop', '--steps', '2')))}
+"""setting -> the MuJoCo walks (name, ``run`` arguments), at :data:`MUJOCO_SPACING`."""
+
+MUJOCO_SPACING = '0.095'
+"""The paper's spacing (m), for the MuJoCo walks."""
+
+MUJOCO_BENCH_SECONDS = {'full': '10', 'quick': '1'}
+"""Simulated seconds per measurement of ``bench_mujoco``."""
+
+
+def mujoco(setting, out, env, run_command):
+    """The MuJoCo page: the plant (``--robot mujoco``, shipped configuration) walking the
+    paper's holes closed loop and open loop, and its real-time factor
+    (:mod:`hexfft_bringup.tools.bench_mujoco`); returns (runs, body lines)."""
+    directory = out / 'mujoco'
+    directory.mkdir(parents=True, exist_ok=True)
+    runs, results = [], []
+    for index, (name, argv) in enumerate(MUJOCO_WALKS[setting]):
+        summary_path = directory / f'walk{index}_summary.json'
+        summary_path.unlink(missing_ok=True)
+        run = run_command(['-m', 'hexfft_bringup.run', '--robot', 'mujoco', *argv, '--spacing',
+                           MUJOCO_SPACING, '--quiet', '--summary', str(summary_path)],
+                          env=env, timeout_s=3600)
+        runs.append(run)
+        summary = json.loads(summary_path.read_text()) if summary_path.exists() else None
+        results.append((name, MUJOCO_SPACING, summary))
+    bench = run_command(['-m', 'hexfft_bringup.tools.bench_mujoco', '--seconds',
+                         MUJOCO_BENCH_SECONDS[setting]], env=env, timeout_s=1800)
+    runs.append(bench)
+    body = robustness_table(results)
+    body += ['', f'The walks\' summaries are in `{directory.name}/`. Simulated seconds per wall '
+             'second (at least real time where walking is >= 1):', '', '```text',
+             *bench.stdout.strip().splitlines(), '```', '']
+    return runs, body
