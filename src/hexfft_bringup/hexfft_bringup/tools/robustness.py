@@ -1,7 +1,8 @@
 """The robustness page of the results tool: the fake robot off the planner's model.
 
-Each row walks the whole ROS graph (``python -m hexfft_bringup.run``) with the fake robot made
-worse than the planner's model in one way (or all at once): servo lag and slew, no joint
+Each row walks the whole ROS graph (``python -m hexfft_bringup.run``) with the fake robot of the
+shipped, realistic profile (``config/world.yaml``: servo play, no read-back, kinematics 1-2 mm
+off; the first row) made worse in one way (or all at once): servo lag and slew, no joint
 read-back, the camera pitched and raised after calibration, foot slip with a bias, a start
 turned and offset, plant kinematics off the model. The row's world and parameter files are
 written next to the page from ``config/world.yaml`` with the row's changes, so the page says
