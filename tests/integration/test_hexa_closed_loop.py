@@ -6,7 +6,9 @@ robot is the fake HEXA peer on 127.0.0.1 in a child process (as on a robot, its 
 renderer do not share this interpreter), the fake robot's simulation and renderer behind the
 WebSocket protocol. The calibration is the fake robot's own
 (:func:`calibrate_fake_robot_camera`): the peer's camera is the fake robot's camera, started in
-the same posture with the same noise. Footfalls are judged by the peer's simulation.
+the same posture with the same noise. Footfalls are judged by the peer's simulation. The peer
+and the graph run the ideal profile (``--plant ideal``): this is a test of the link; the
+realistic plant's walk is tested in ``test_closed_loop_crossing``.
 """
 
 import json
@@ -23,6 +25,7 @@ from hexfft_bringup.hexa.bridge import TOKEN_ENV, Secret
 from hexfft_bringup.hexa.fake_peer import PeerConfig
 from hexfft_bringup.run import Graph, parse_args
 from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
+from hexfft_bringup.sim.fake_robot import FakeRobotConfig
 from hexfft_bringup.sim.world import load_world_config
 from hexfft_bringup.tools.fake_hexa_peer import FakeHexaPeerProcess
 from hexfft_interfaces import GaitCommand, topics
@@ -36,6 +39,7 @@ STEPS = 8
 """About 0.77 m: eight holes of the paper's 9.5 cm field, a photograph before each step (the
 README's 30-step command walks the whole field; the suite's time goes to the ROS-time runs)."""
 TRUE_PERIOD_M = 0.095
+IDEAL_WORLD = 'world_ideal.yaml'  # with config/plant_ideal.yaml's 20 ms servo
 
 
 ROBOT_CLOCK_OFFSET_S = -3600.5
@@ -46,8 +50,9 @@ to stamp camera frames with their capture time, so the default settle time holds
 def _peer(token):
     """The fake HEXA on a free loopback port, standing in the model's standing posture (its
     default), away from the CPG's ready posture: the bridge's start-up move takes it there."""
-    return FakeHexaPeerProcess(Secret(token),
-                               PeerConfig(clock_offset_s=ROBOT_CLOCK_OFFSET_S)).start()
+    return FakeHexaPeerProcess(Secret(token), PeerConfig(clock_offset_s=ROBOT_CLOCK_OFFSET_S),
+                               world_file=str(config_path(IDEAL_WORLD)),
+                               robot_config=FakeRobotConfig(servo_time_constant_s=0.02)).start()
 
 
 @pytest.fixture(scope='module')
@@ -58,9 +63,10 @@ def closed_loop_run():
     os.environ[TOKEN_ENV] = token
     peer = _peer(token)
     try:
-        calibration = calibrate_fake_robot_camera()
+        calibration = calibrate_fake_robot_camera(world_file=config_path(IDEAL_WORLD))
         start = peer.snapshot()['summary']
-        graph = Graph(parse_args(['--quiet', '--robot', 'hexa', '--hexa-url', peer.url,
+        graph = Graph(parse_args(['--quiet', '--robot', 'hexa', '--plant', 'ideal',
+                                  '--hexa-url', peer.url,
                                   '--calibration', str(calibration),
                                   '--steps', str(STEPS)])).start()
         try:
@@ -103,7 +109,7 @@ def closed_loop_run():
 
 def test_the_closed_loop_runs_through_the_bridge(closed_loop_run):
     run = closed_loop_run
-    world = load_world_config(config_path('world.yaml')).world  # what the peer walks on
+    world = load_world_config(config_path(IDEAL_WORLD)).world  # what the peer walks on
     assert world.segments[0].period_m == pytest.approx(TRUE_PERIOD_M)
     assert run['finished'], 'the gait manager did not finish within 240 s'
     assert run['phase'] is Phase.DONE, run['reason']
