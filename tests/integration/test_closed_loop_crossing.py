@@ -35,7 +35,7 @@ def test_paper_experiment_thirty_steps_no_footfall_in_a_hole():
     if summary['outcome'] != 'done':
         # On the shipped (realistic) plant the period reads up to 1.6 mm short, the steps
         # follow it, the stroke offsets absorb the phase until a leg has none left, and the
-        # robot stops safely (2 of 5 measured runs, after 16 and 27 steps): unfinished.
+        # robot stops safely (2 of 6 measured runs, after 16 and 27 steps): unfinished.
         assert summary['outcome'] == 'stopped' and summary['reason'], summary
         pytest.xfail(f'stopped safely after {summary["steps"]} steps: the offsets drifted to '
                      f'their limits on the realistic plant; {summary["reason"][:200]}')
