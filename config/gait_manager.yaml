@@ -9,8 +9,8 @@ gait_manager:
     steps_per_photograph: 1
     # steps before done (0: no limit); >= 0
     total_steps: 0
-    # frames stamped less than this after the photograph posture is reached are ignored [s]; >
-    # 0
+    # frames stamped less than this (plus 3 time constants of the twin servo model) after the
+    # photograph posture is reached are ignored [s]; > 0
     settle_time_s: 0.07
     # frames count only once every measured joint is this close to its command (0: the settle
     # time alone) [rad]; >= 0
@@ -113,10 +113,11 @@ gait_manager:
     cpg_params_file: ""
     # HEXA model of the prediction ('': config/hexa.yaml)
     hexa_model_file: ""
-    # the robot's servo lag the touchdown prediction models (0: the joints are the commands)
-    # [s]; >= 0
-    twin_servo_time_constant_s: 0.0
-    # the robot's servo slew limit the touchdown prediction models (0: none) [rad/s]; >= 0
-    twin_servo_slew_rate_rad_s: 0.0
+    # the robot's servo lag the touchdown prediction models, configured as the servo's rating
+    # (0: the joints are the commands) [s]; >= 0
+    twin_servo_time_constant_s: 0.04
+    # the robot's servo slew limit the touchdown prediction models, configured (0: none)
+    # [rad/s]; >= 0
+    twin_servo_slew_rate_rad_s: 6.0
     # precomputed offset limits, used while their key matches ('': config/offset_limits.yaml)
     offset_limits_file: ""

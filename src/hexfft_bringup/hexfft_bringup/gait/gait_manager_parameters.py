@@ -29,8 +29,9 @@ SCHEMA = NodeSchema(
     specs=(
         _int('steps_per_photograph', 1, 'gait cycles between photographs (the paper: 1)', 1),
         _int('total_steps', 0, 'steps before done (0: no limit)', 0),
-        _float('settle_time_s', 0.07, 'frames stamped less than this after the photograph '
-               'posture is reached are ignored', 's', _POSITIVE),
+        _float('settle_time_s', 0.07, 'frames stamped less than this (plus 3 time constants of '
+               'the twin servo model) after the photograph posture is reached are ignored', 's',
+               _POSITIVE),
         _float('posture_tolerance_rad', 0.01, 'frames count only once every measured joint is '
                'this close to its command (0: the settle time alone)', 'rad'),
         _float('estimate_timeout_s', 1.5, 'longest wait for the estimates of one photograph',
@@ -118,10 +119,11 @@ SCHEMA = NodeSchema(
                       "prediction, as the CPG node's ('': config/cpg.yaml)"),
         ParameterSpec('hexa_model_file', 'str', '', "HEXA model of the prediction ('': "
                       'config/hexa.yaml)'),
-        _float('twin_servo_time_constant_s', 0.0, "the robot's servo lag the touchdown "
-               'prediction models (0: the joints are the commands)', 's'),
-        _float('twin_servo_slew_rate_rad_s', 0.0, "the robot's servo slew limit the touchdown "
-               'prediction models (0: none)', 'rad/s'),
+        _float('twin_servo_time_constant_s', 0.04, "the robot's servo lag the touchdown "
+               'prediction models, configured as the servo\'s rating (0: the joints are the '
+               'commands)', 's'),
+        _float('twin_servo_slew_rate_rad_s', 6.0, "the robot's servo slew limit the touchdown "
+               'prediction models, configured (0: none)', 'rad/s'),
         ParameterSpec('offset_limits_file', 'str', '', 'precomputed offset limits, used while '
                       "their key matches ('': config/offset_limits.yaml)"),
     ),

@@ -1,7 +1,8 @@
 """The robustness page of the results tool: the fake robot off the planner's model.
 
-Each row walks the whole ROS graph (``python -m hexfft_bringup.run``) with the fake robot made
-worse than the planner's model in one way (or all at once): servo lag and slew, no joint
+Each row walks the whole ROS graph (``python -m hexfft_bringup.run``) with the fake robot of the
+shipped, realistic profile (``config/world.yaml``: servo play, no read-back, kinematics 1-2 mm
+off; the first row) made worse in one way (or all at once): servo lag and slew, no joint
 read-back, the camera pitched and raised after calibration, foot slip with a bias, a start
 turned and offset, plant kinematics off the model. The row's world and parameter files are
 written next to the page from ``config/world.yaml`` with the row's changes, so the page says
@@ -157,4 +158,44 @@ def robustness(setting, out, env, run_command):
     body = robustness_table(results)
     body += ['', f'Each row\'s world and parameter files are in `{directory.name}/` '
              '(`row<N>_world.yaml`, `row<N>_params.yaml`), its summaries beside them.', '']
+    return runs, body
+
+
+MUJOCO_WALKS = {
+    'full': (('closed loop', ('--steps', '30')),
+             ("the paper's open loop (fixed 10 cm step)", ('--open-loop', '--steps', '30'))),
+    'quick': (('closed loop', ('--steps', '2')),
+              ("the paper's open loop (fixed 10 cm step)", ('--open-loop', '--steps', '2')))}
+"""setting -> the MuJoCo walks (name, ``run`` arguments), at :data:`MUJOCO_SPACING`."""
+
+MUJOCO_SPACING = '0.095'
+"""The paper's spacing (m), for the MuJoCo walks."""
+
+MUJOCO_BENCH_SECONDS = {'full': '10', 'quick': '1'}
+"""Simulated seconds per measurement of ``bench_mujoco``."""
+
+
+def mujoco(setting, out, env, run_command):
+    """The MuJoCo page: the plant (``--robot mujoco``, shipped configuration) walking the
+    paper's holes closed loop and open loop, and its real-time factor
+    (:mod:`hexfft_bringup.tools.bench_mujoco`); returns (runs, body lines)."""
+    directory = out / 'mujoco'
+    directory.mkdir(parents=True, exist_ok=True)
+    runs, results = [], []
+    for index, (name, argv) in enumerate(MUJOCO_WALKS[setting]):
+        summary_path = directory / f'walk{index}_summary.json'
+        summary_path.unlink(missing_ok=True)
+        run = run_command(['-m', 'hexfft_bringup.run', '--robot', 'mujoco', *argv, '--spacing',
+                           MUJOCO_SPACING, '--quiet', '--summary', str(summary_path)],
+                          env=env, timeout_s=3600)
+        runs.append(run)
+        summary = json.loads(summary_path.read_text()) if summary_path.exists() else None
+        results.append((name, MUJOCO_SPACING, summary))
+    bench = run_command(['-m', 'hexfft_bringup.tools.bench_mujoco', '--seconds',
+                         MUJOCO_BENCH_SECONDS[setting]], env=env, timeout_s=1800)
+    runs.append(bench)
+    body = robustness_table(results)
+    body += ['', f'The walks\' summaries are in `{directory.name}/`. Simulated seconds per wall '
+             'second (at least real time where walking is >= 1):', '', '```text',
+             *bench.stdout.strip().splitlines(), '```', '']
     return runs, body
