@@ -22,6 +22,7 @@
   <exec_depend>hexfft_perception</exec_depend>
   <exec_depend>hexfft_cpg</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -76,3 +76,14 @@ def test_a_missing_table_says_so(shipped, tmp_path):
     params, twin, _ = shipped
     planner = build_planner(dict(params, offset_limits_file=str(tmp_path / 'none.yaml')), twin)
     assert planner.limits_loaded.startswith('no table at')
+
+
+def test_entry_forecasts_of_another_servo_model_are_not_used(shipped, tmp_path):
+    params, twin, _ = shipped
+    table = yaml.safe_load(limits_file(params).read_text())
+    table['entry_servo_model'] = [0.0, 0.0]  # made by a twin without a servo model
+    path = tmp_path / 'offset_limits.yaml'
+    path.write_text(yaml.safe_dump(table))
+    planner = build_planner(dict(params, offset_limits_file=str(path)), twin)
+    assert planner.limits_loaded.startswith('offset limits from')  # the limits still hold
+    assert not planner._entry_cache

@@ -60,6 +60,10 @@ def test_an_echo_of_the_commands_identifies_nothing():
     t, q = _gait_like_commands()
     fit = identify_servo(t, q, t + 0.001, q.copy())
     assert fit.echo and math.isnan(fit.time_constant_s)
+    # Echoed as the plant takes each command, 23 ms after its stamp (the delay is known to
+    # within the 10 ms between two commands).
+    late = identify_servo(t, q, t + 0.023, q.copy())
+    assert late.echo and 0.013 <= late.delay_s <= 0.023
     assert 'echoes them' in fit.describe()
 
 
@@ -90,7 +94,7 @@ def test_a_delay_between_the_stamp_and_the_servo_is_found_and_kept_out_of_the_la
     fit = identify_servo(t - 0.02, q, mt, mq)
     assert fit.delay_s == pytest.approx(0.02, abs=0.003)
     assert fit.time_constant_s == pytest.approx(0.03, rel=0.15)
-    assert ' ms, delay ' in fit.describe()
+    assert f'delay {fit.delay_s * 1e3:.1f} ms' in fit.describe()
 
 
 def test_bad_input_is_refused_with_a_reason():

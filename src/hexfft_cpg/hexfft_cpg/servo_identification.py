@@ -53,8 +53,8 @@ class ServoFit:
     samples : int
         Measured samples compared (per joint).
     echo : bool
-        The read-back equals the commands (within :data:`ECHO_RMS_RAD`): it is no
-        measurement, and the fit is nan.
+        The read-back equals the commands (within :data:`ECHO_RMS_RAD`, at some delay up to
+        :data:`MAX_DELAY_S`): it is no measurement, and the fit is nan.
     delay_s : float
         Time from a command's stamp to its taking effect (s: transport, the plant's update
         period). The twin needs no delay term: a delay of the whole robot moves its
@@ -170,10 +170,16 @@ def identify_servo(command_t, command_q, measured_t, measured_q):
                          'between the first and the last command)')
     mt, mq = mt[inside], mq[inside]
     # The command in force at each measurement (zero-order hold) and the start state.
-    held = cq[np.searchsorted(ct, mt, side='right') - 1]
-    rms_ideal = float(np.sqrt(np.mean((mq - held) ** 2)))
-    if rms_ideal <= ECHO_RMS_RAD:
-        return ServoFit(math.nan, math.nan, math.nan, rms_ideal, int(mt.size), True, math.nan)
+    def held_rms(delay):
+        held = cq[np.clip(np.searchsorted(ct, mt - delay, side='right') - 1, 0, None)]
+        return float(np.sqrt(np.mean((mq - held) ** 2)))
+
+    rms_ideal = held_rms(0.0)
+    # An echo may come back late (the plant echoes a command when it takes it).
+    echo_delay = min(np.arange(0.0, MAX_DELAY_S + 1e-9, 0.001), key=held_rms)
+    if held_rms(echo_delay) <= ECHO_RMS_RAD:
+        return ServoFit(math.nan, math.nan, math.nan, rms_ideal, int(mt.size), True,
+                        float(echo_delay))
     q0 = np.array([np.interp(ct[0], mt, mq[:, j]) for j in range(mq.shape[1])])
 
     def rms_at(sim, delay):

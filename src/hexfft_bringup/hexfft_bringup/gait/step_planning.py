@@ -334,9 +334,16 @@ class TwinPlanner:
                                    self._limits_cache[(name, index)]]
                                   for index in self._limits_indices()]
                            for name in ('_check_stroke', '_check_photograph')},
-                'entry_grid_m': ENTRY_GRID_M,
+                'entry_grid_m': ENTRY_GRID_M, 'entry_servo_model': self._servo_model(),
                 'entry_touchdowns': {float(length): [round(float(v), 9) for v in moved]
                                      for length, moved in sorted(self._entry_cache.items())}}
+
+    def _servo_model(self):
+        """The twin's servo model as the table records it: [time constant (s), slew limit
+        (rad/s), 0 for none]."""
+        tau = float(getattr(self._twin, 'servo_time_constant_s', 0.0) or 0.0)
+        slew = float(getattr(self._twin, 'servo_slew_rate_rad_s', math.inf) or math.inf)
+        return [round(tau, 6), 0.0 if math.isinf(slew) else round(slew, 6)]
 
     def load_limits(self, path):
         """Take the offset limits of a table written by :meth:`fill_limits` when it was made
@@ -356,7 +363,9 @@ class TwinPlanner:
                     for index, (lower, upper) in enumerate(rows):
                         self._limits_cache[(name, index)] = (np.asarray(lower, dtype=float),
                                                              np.asarray(upper, dtype=float))
-                if table.get('entry_grid_m') == ENTRY_GRID_M:
+                # The limits do not depend on the twin's servo model; the entry forecasts do.
+                if table.get('entry_grid_m') == ENTRY_GRID_M and \
+                        table.get('entry_servo_model') == self._servo_model():
                     for length, moved in (table.get('entry_touchdowns') or {}).items():
                         self._entry_cache[round(float(length), 6)] = np.asarray(moved,
                                                                                 dtype=float)
