@@ -47,8 +47,13 @@ go-test:
 		     "(apt-get install golang-go golang-github-gorilla-websocket-dev)"; \
 	fi
 
+# Two phases on the 2 cores: everything but the wall-clock rate tests on two workers (the ROS
+# graph tests in one of them, one graph at a time; tests/conftest.py marks them), then the
+# rate tests (marked serial) alone. A failure in either fails the target; both always run.
 test: lint go-test
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadgroup -m "not serial"; first=$$?; \
+	$(PY) -m pytest -m serial; second=$$?; \
+	[ $$first -eq 0 ] && [ $$second -eq 0 ]
 
 # The paper's experiment (9.5 cm holes) in closed loop with the fake robot.
 # It also records every topic into the rosbag2 directory out/demo_bag (replaced on each run).

@@ -46,3 +46,30 @@ def executor(ros_context):
         yield ex
     finally:
         ex.shutdown(timeout_sec=5.0)
+
+
+# Tests that measure rates, gaps or deadlines on the wall clock: `make test` runs them alone,
+# after the rest (which runs on two workers), so no other test shares the cores with them.
+SERIAL_FILES = frozenset({
+    'tests/integration/test_hexa_closed_loop.py',
+    'tests/interfaces/test_interfaces_spin.py',
+    'tests/interfaces/test_interfaces_dds.py',
+    'tests/bringup/test_bench_cpg.py',
+    'tests/bringup/test_hexa_delivery.py',
+    'tests/bringup/test_hexa_link.py',
+    'tests/bringup/test_hexa_bridge_node.py',
+    'tests/cpg/test_cpg_node.py',
+})
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the wall-clock rate tests ``serial``; put every other ROS test in one xdist group,
+    so that under ``-n 2 --dist loadgroup`` one ROS graph runs at a time, beside the pure
+    tests on the other worker."""
+    root = config.rootpath
+    for item in items:
+        path = item.path.relative_to(root).as_posix()
+        if path in SERIAL_FILES:
+            item.add_marker(pytest.mark.serial)
+        elif item.get_closest_marker('ros') is not None:
+            item.add_marker(pytest.mark.xdist_group('ros_graph'))

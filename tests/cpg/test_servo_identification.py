@@ -60,10 +60,17 @@ def test_an_echo_of_the_commands_identifies_nothing():
     t, q = _gait_like_commands()
     fit = identify_servo(t, q, t + 0.001, q.copy())
     assert fit.echo and math.isnan(fit.time_constant_s)
-    # Echoed as the plant takes each command, 23 ms after its stamp (the delay is known to
-    # within the 10 ms between two commands).
+    # Echoed as the plant takes each command, 23 ms after its stamp.
     late = identify_servo(t, q, t + 0.023, q.copy())
-    assert late.echo and 0.013 <= late.delay_s <= 0.023
+    assert late.echo and late.delay_s == pytest.approx(0.023, abs=1e-9)
+    # Reported every 10 ms, each the last command the plant took: a transport delay of 2-25
+    # ms that varies from message to message.
+    rng = np.random.default_rng(4)
+    taken = t + rng.uniform(0.002, 0.025, t.size)
+    report_t = t[5:] + 0.005
+    last_taken = [int(np.flatnonzero(taken <= r).max()) for r in report_t]
+    jittered = identify_servo(t, q, report_t, q[last_taken])
+    assert jittered.echo and 0.005 < jittered.delay_s < 0.03
     assert 'echoes them' in fit.describe()
 
 

@@ -136,6 +136,30 @@ def _check(t, q, what):
     return t, q
 
 
+def _echo_delay(ct, cq, mt, mq):
+    """The median delay (s) at which the reports repeat commands, or None when they do not.
+
+    A report echoes when it equals (within :data:`ECHO_RMS_RAD` on every joint) one of the
+    commands stamped up to :data:`MAX_DELAY_S` before it: the plant echoes each command when
+    it takes it, after a transport delay that varies from message to message. Nine reports in
+    ten must echo.
+    """
+    first = np.searchsorted(ct, mt - MAX_DELAY_S - 0.01, side='left')
+    last = np.searchsorted(ct, mt + 1e-3, side='right')
+    delays = []
+    for i in range(mt.size):
+        window = cq[first[i]:last[i]]
+        if window.size == 0:
+            continue
+        error = np.abs(window - mq[i]).max(axis=1)
+        k = int(np.argmin(error))
+        if error[k] <= ECHO_RMS_RAD:
+            delays.append(mt[i] - ct[first[i] + k])
+    if len(delays) < 0.9 * mt.size:
+        return None
+    return float(np.median(delays))
+
+
 def identify_servo(command_t, command_q, measured_t, measured_q):
     """Fit the twin's servo model to commands and the angles the robot reported.
 
@@ -175,11 +199,10 @@ def identify_servo(command_t, command_q, measured_t, measured_q):
         return float(np.sqrt(np.mean((mq - held) ** 2)))
 
     rms_ideal = held_rms(0.0)
-    # An echo may come back late (the plant echoes a command when it takes it).
-    echo_delay = min(np.arange(0.0, MAX_DELAY_S + 1e-9, 0.001), key=held_rms)
-    if held_rms(echo_delay) <= ECHO_RMS_RAD:
+    echo_delay = _echo_delay(ct, cq, mt, mq)
+    if echo_delay is not None:
         return ServoFit(math.nan, math.nan, math.nan, rms_ideal, int(mt.size), True,
-                        float(echo_delay))
+                        echo_delay)
     q0 = np.array([np.interp(ct[0], mt, mq[:, j]) for j in range(mq.shape[1])])
 
     def rms_at(sim, delay):
