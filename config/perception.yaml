@@ -35,8 +35,9 @@ perception_node:
     # the calibrated camera pose; false measures every frame
     require_photograph_posture: true
     # frames stamped less than this after the photograph posture was reported are not measured
-    # [s]; 0 .. 10
-    settle_time_s: 0.07
+    # (as the gait manager's settle time with its twin's servo lag: 0.07 s and 3 time constants
+    # of a 40 ms servo, which without read-back no joint_states can show) [s]; 0 .. 10
+    settle_time_s: 0.19
     # with joint feedback, frames count from the first joint_states within this of the
     # joint_commands in the posture; 0: the settle time alone [rad]; 0 .. 1
     posture_tolerance_rad: 0.01

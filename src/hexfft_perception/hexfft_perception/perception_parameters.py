@@ -50,9 +50,11 @@ SCHEMA = NodeSchema(
         ParameterSpec('require_photograph_posture', 'bool', True, 'measure only frames taken '
                       'in the settled photograph posture (gait_state, joint_states): the '
                       'calibrated camera pose; false measures every frame'),
-        ParameterSpec('settle_time_s', 'float', 0.07, 'frames stamped less than this after '
-                      'the photograph posture was reported are not measured', 's',
-                      range=(0.0, 10.0)),
+        ParameterSpec('settle_time_s', 'float', 0.19, 'frames stamped less than this after '
+                      'the photograph posture was reported are not measured (as the gait '
+                      "manager's settle time with its twin's servo lag: 0.07 s and 3 time "
+                      'constants of a 40 ms servo, which without read-back no joint_states '
+                      'can show)', 's', range=(0.0, 10.0)),
         ParameterSpec('posture_tolerance_rad', 'float', 0.01, 'with joint feedback, frames '
                       'count from the first joint_states within this of the joint_commands in '
                       'the posture; 0: the settle time alone', 'rad', range=(0.0, 1.0)),

@@ -39,7 +39,7 @@ class GateConfig:
         Posture intervals remembered (a frame may be processed after the robot moved on).
     """
 
-    settle_time_s: float = 0.07
+    settle_time_s: float = 0.19
     posture_tolerance_rad: float = 0.01
     history: int = 8
 
