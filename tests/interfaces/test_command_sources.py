@@ -90,6 +90,10 @@ def test_a_subscription_refuses_a_second_publisher_from_another_participant(
         assert spin_until(executor, lambda: subscription.get_publisher_count() == 2,
                           timeout_s=10.0)
         assert spin_until(executor, lambda: intruder_pub.get_subscription_count() == 1)
+        # The refusal names the intruder once discovery has named its node (it does not wait
+        # for that): wait for the name, so the check below is about the naming, not the race.
+        assert spin_until(executor, lambda: 'command_sources_intruder' in node.get_node_names(),
+                          timeout_s=10.0)
         intruder_pub.publish(String(data='walk'))
         owner_pub.publish(String(data='photograph'))
         intruder_pub.publish(String(data='stop'))
