@@ -70,9 +70,10 @@ def test_a_subscription_refuses_a_second_publisher_from_another_participant(
 
     node = Node('command_sources_subject', context=ros_context)
     owner = Node('command_sources_owner', context=ros_context)
-    received = []
+    received, refused = [], []
     subscription, source = create_owned_subscription(
-        node, topics.GAIT_COMMAND, lambda msg: received.append(msg.data), always=is_stop)
+        node, topics.GAIT_COMMAND, lambda msg: received.append(msg.data), always=is_stop,
+        on_refused=lambda msg: refused.append(msg.data))
     owner_pub = create_publisher(owner, topics.GAIT_COMMAND)
     executor.add_node(node)
     executor.add_node(owner)
@@ -100,6 +101,7 @@ def test_a_subscription_refuses_a_second_publisher_from_another_participant(
         assert spin_until(executor, lambda: 'stop' in received, timeout_s=10.0)
         assert received == ['walk 1', 'stop']
         assert source.refused == 2
+        assert sorted(refused) == ['photograph', 'walk']  # the subscriber's safe reaction ran
         assert 'command_sources_intruder' in source.foreign
 
         intruder.destroy_publisher(intruder_pub)

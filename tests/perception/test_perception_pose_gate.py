@@ -42,6 +42,23 @@ def test_gate_accepts_only_the_settled_posture_and_remembers_past_ones():
     assert gate.check(2.9) == ''
 
 
+def test_a_refused_gait_state_ends_the_known_posture_until_the_owner_speaks_again():
+    gate = PoseGate(GateConfig(settle_time_s=0.1))
+    gate.on_gait_state('photograph', 1.0)
+    assert gate.check(1.5) == ''
+    # A gait_state came while a second publisher shared the topic: the posture is unknown
+    # from then on, also for later frames of the interval that was open.
+    gate.on_gait_state_refused(2.0)
+    assert gate.check(1.5) == ''  # taken before: its pose was known
+    assert gate.check(2.5) == 'gait_state_refused'
+    gate.on_gait_state_refused(3.0)
+    assert gate.check(2.5) == 'gait_state_refused'
+    gate.on_gait_state('photograph', 4.0)  # the owner alone again: a new interval
+    assert gate.check(2.5) == 'not_in_posture'
+    assert gate.check(4.05) == 'settling'
+    assert gate.check(4.2) == ''
+
+
 @pytest.mark.parametrize('bad', [dict(settle_time_s=-1), dict(posture_tolerance_rad=np.nan),
                                  dict(history=0)])
 def test_bad_gate_config_raises(bad):
@@ -144,6 +161,17 @@ def test_node_publishes_only_frames_from_the_settled_posture(ros_context, execut
         assert payload['frames']['published'] == count
         assert payload['not_published']['not_in_pose']['not_in_posture'] >= 2
         assert payload['require_photograph_posture'] is True
+        # A second publisher on gait_state: the posture reported next is refused, and so is
+        # every frame from then on, however settled it claims to be.
+        intruder = Node('gate_test_intruder', context=ros_context)
+        executor.add_node(intruder)
+        intruder_pub = create_publisher(intruder, topics.GAIT_STATE)
+        assert wait_for_subscribers(executor, intruder_pub, 1, timeout_s=5.0)
+        intruder_pub.publish(String(data='photograph'))
+        assert send(now_s() + 1.0, refused('gait_state_refused'))
+        assert len(periods) == count
+        executor.remove_node(intruder)
+        intruder.destroy_node()
     finally:
         executor.remove_node(node)
         executor.remove_node(client)

@@ -167,7 +167,7 @@ def publisher_names(node, topic):
     return found
 
 
-def create_owned_subscription(node, spec, callback, always=None, **kwargs):
+def create_owned_subscription(node, spec, callback, always=None, on_refused=None, **kwargs):
     """``node.create_subscription`` for a command topic: ``callback(msg)`` runs only for the
     messages :class:`CommandSource` admits, and the node logs its announcements.
 
@@ -179,6 +179,9 @@ def create_owned_subscription(node, spec, callback, always=None, **kwargs):
         ``callback(msg)``.
     always : callable, optional
         ``always(msg) -> bool``: messages obeyed from anyone (a ``stop``).
+    on_refused : callable, optional
+        ``on_refused(msg)``: runs for each refused message, for a subscriber whose last
+        accepted message must not keep counting while it refuses (the safe reaction).
     **kwargs
         For ``create_subscription`` (``callback_group``).
 
@@ -207,6 +210,8 @@ def create_owned_subscription(node, spec, callback, always=None, **kwargs):
                 logger.info(verdict.announce)
         if verdict.accepted:
             callback(msg)
+        elif on_refused is not None:
+            on_refused(msg)
 
     subscription = node.create_subscription(spec.msg_type, spec.name, on_message, spec.qos,
                                             **kwargs)

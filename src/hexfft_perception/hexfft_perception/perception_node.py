@@ -14,7 +14,10 @@ Only frames whose camera pose is the calibrated one are measured and published: 
 photograph posture (``GAIT_STATE``), at least ``settle_time_s`` after it was reported and, once
 ``JOINT_STATES`` and ``JOINT_COMMANDS`` are seen, after the first joint measurement within
 ``posture_tolerance_rad`` of the command (:mod:`.pose_gate`). Every other frame is counted,
-not processed, and ``PERCEPTION_STATUS`` (JSON) says how many and why.
+not processed, and ``PERCEPTION_STATUS`` (JSON) says how many and why. ``GAIT_STATE`` and
+``JOINT_COMMANDS`` count only while the CPG is their one publisher
+(:mod:`hexfft_interfaces.command_sources`): a ``gait_state`` that comes while another node
+publishes there too ends the known posture (``gait_state_refused``) until the owner's next.
 
 Threading: the subscription callback only stores the message (microseconds) in its own callback
 group; a worker thread owned by the node takes the newest stored frame, at most
@@ -63,6 +66,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64, String
 
 from hexfft_interfaces import topics
+from hexfft_interfaces.command_sources import create_owned_subscription
 from hexfft_interfaces.holes import holes_to_pose_array
 from hexfft_interfaces.image import image_to_numpy, numpy_to_image
 from hexfft_interfaces.joints import array_from_joint_state
@@ -180,10 +184,16 @@ class PerceptionNode(Node):
         self._joints_seen = False
         self._pose_group = MutuallyExclusiveCallbackGroup()
         if self._require_pose:
-            for spec, callback in ((topics.GAIT_STATE, self._on_gait_state),
-                                   (topics.JOINT_COMMANDS, self._on_joint_commands),
-                                   (topics.JOINT_STATES, self._on_joint_states)):
-                create_subscription(self, spec, callback, callback_group=self._pose_group)
+            # The pose is known from the CPG's own topics only: while a second publisher
+            # shares one, its messages are refused and the posture counts as unknown.
+            create_owned_subscription(self, topics.GAIT_STATE, self._on_gait_state,
+                                      on_refused=self._on_gait_state_refused,
+                                      callback_group=self._pose_group)
+            create_owned_subscription(self, topics.JOINT_COMMANDS, self._on_joint_commands,
+                                      on_refused=self._on_joint_commands_refused,
+                                      callback_group=self._pose_group)
+            create_subscription(self, topics.JOINT_STATES, self._on_joint_states,
+                                callback_group=self._pose_group)
         self._pool = None
         if self._use_process:
             self._pool, self._child['pid'] = self._start_pool()
@@ -323,8 +333,15 @@ class PerceptionNode(Node):
         with self._condition:
             self._gate.on_gait_state(msg.data, self._now_s())
 
+    def _on_gait_state_refused(self, _msg):
+        with self._condition:
+            self._gate.on_gait_state_refused(self._now_s())
+
     def _on_joint_commands(self, msg):
         self._joint_command = msg  # converted only when a measurement is compared with it
+
+    def _on_joint_commands_refused(self, _msg):
+        self._joint_command = None  # no posture settles against a command of unknown origin
 
     def _on_joint_states(self, msg):
         command = self._joint_command

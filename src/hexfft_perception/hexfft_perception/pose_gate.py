@@ -20,7 +20,8 @@ __all__ = ['PHOTOGRAPH_STATE', 'GateConfig', 'PoseGate', 'REASONS']
 PHOTOGRAPH_STATE = 'photograph'
 """The ``gait_state`` of the CPG node while it holds the photograph posture."""
 
-REASONS = ('no_gait_state', 'not_in_posture', 'settling', 'joints_not_settled')
+REASONS = ('no_gait_state', 'not_in_posture', 'settling', 'joints_not_settled',
+           'gait_state_refused')
 """Why :meth:`PoseGate.check` refuses a frame (``''`` when it accepts it)."""
 
 
@@ -68,6 +69,7 @@ class PoseGate:
         # Each interval: [start_s, end_s or None, joints settled at (s) or None].
         self._intervals = collections.deque(maxlen=self.config.history)
         self._state = None
+        self._refused_since = None
 
     @property
     def state(self):
@@ -83,6 +85,17 @@ class PoseGate:
         elif state != PHOTOGRAPH_STATE and in_posture:
             self._intervals[-1][1] = float(now_s)
         self._state = state
+        self._refused_since = None
+
+    def on_gait_state_refused(self, now_s):
+        """A ``gait_state`` was refused at ``now_s`` (s): it came while another publisher
+        shared the topic (:mod:`hexfft_interfaces.command_sources`), so from then on the
+        posture is not known. An open posture interval ends there; frames stamped later are
+        refused (``gait_state_refused``) until the owner's next accepted ``gait_state``."""
+        if self._intervals and self._intervals[-1][1] is None:
+            self._intervals[-1][1] = float(now_s)
+        if self._refused_since is None:
+            self._refused_since = float(now_s)
 
     def on_posture_error(self, error_rad, stamp_s):
         """Largest |measured - commanded| joint angle (rad) of a measurement stamped
@@ -111,6 +124,8 @@ class PoseGate:
         str
             ``''`` when the pose is known, else one of :data:`REASONS`.
         """
+        if self._refused_since is not None and stamp_s >= self._refused_since:
+            return 'gait_state_refused'
         if self._state is None:
             return 'no_gait_state'
         need_joints = joints_expected and self.config.posture_tolerance_rad > 0
