@@ -125,6 +125,16 @@ def test_relay_feeds_a_stand_in_controller(ros_context, executor):
     npt.assert_allclose(got, expected, atol=0)
     # Units are radians as sent: the first controller joint follows rf_coxa, turned.
     npt.assert_allclose(got[:, 0], -np.array(sent)[:, JOINT_NAMES.index('rf_coxa')])
+    # A second publisher on joint_commands: nothing reaches the controller, from either.
+    intruder = Node('joint_commands_intruder', context=ros_context)
+    executor.add_node(intruder)
+    intruder_pub = create_publisher(intruder, topics.JOINT_COMMANDS)
+    assert spin_until(executor, lambda: intruder_pub.get_subscription_count() >= 1, 10.0)
+    intruder_pub.publish(joint_state_from_array(np.full(18, 0.3)))
+    pub.publish(joint_state_from_array(np.zeros(18)))
+    assert spin_until(executor, lambda: relay.command_source.refused == 2, 5.0)
+    assert len(commands) == 100
+    intruder.destroy_node()
     relay.destroy_node()
 
 

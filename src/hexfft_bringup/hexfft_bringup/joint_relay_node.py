@@ -12,6 +12,10 @@ relay runs at the CPG's rate (100 Hz):
   point's ``time_from_start`` is ``time_from_start_s`` (one CPG tick, or more to look ahead),
   the header stamp is zero (the controller starts it on receipt, replacing the last one).
 
+Joint commands are relayed only while one node publishes them (the CPG): with a second
+publisher on ``joint_commands`` nothing is relayed, so the controller holds its last command,
+until one is left (:mod:`hexfft_interfaces.command_sources`, logged once each way).
+
 Remap the output for another controller name
 (``-r forward_position_controller/commands:=/my_controller/commands``).
 
@@ -32,11 +36,12 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from hexfft_interfaces import topics
+from hexfft_interfaces.command_sources import create_owned_subscription
 from hexfft_interfaces.config import config_path
 from hexfft_interfaces.joints import array_from_joint_state
 from hexfft_interfaces.logs import ReasonLogger
 from hexfft_interfaces.parameters import ParameterError
-from hexfft_interfaces.ros import create_publisher, create_subscription, run_node
+from hexfft_interfaces.ros import create_publisher, run_node
 
 from .controller_map import ControllerJointMap, load_robot_file
 from .joint_relay_parameters import SCHEMA
@@ -85,7 +90,10 @@ class JointRelayNode(Node):
             self._pub = create_publisher(self, topics.POSITION_COMMANDS)
         else:
             self._pub = create_publisher(self, topics.JOINT_TRAJECTORY)
-        create_subscription(self, topics.JOINT_COMMANDS, self._on_command)
+        # Relayed only while the CPG is the one publisher (hexfft_interfaces.command_sources):
+        # otherwise nothing is relayed and the controller holds its last command.
+        _, self.command_source = create_owned_subscription(self, topics.JOINT_COMMANDS,
+                                                           self._on_command)
         self.get_logger().info(f'relaying joint_commands to {self._pub.topic_name} '
                                f'({self.output}) for {len(self.map.joints)} joints: '
                                f'{", ".join(self.map.joints)}')
