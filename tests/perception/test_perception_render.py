@@ -123,3 +123,61 @@ def test_camera_config_file_matches_builtin_defaults():
     intrinsics, mount = camera.load_camera_config(camera.default_camera_config_path())
     assert intrinsics == camera.DEFAULT_CAMERA
     assert mount == camera.DEFAULT_MOUNT
+
+
+FAST_TOLERANCE = 0.02
+"""Largest difference (grey levels of 0..255) allowed between the fast path's optical image and
+the reference path's: it keeps its footprints in float32 about the camera (measured: 0.006)."""
+
+
+def _fast_and_reference(intrinsics, pose, scene, effects=None):
+    fast = render.render_optical(intrinsics, pose, scene, effects)
+    reference = render.render_optical(intrinsics, pose, scene, effects, reference=True)
+    return fast, reference
+
+
+@pytest.mark.parametrize('lens', [(0.0, 0.0), (-0.2, 0.05)], ids=['pinhole', 'barrel'])
+@pytest.mark.parametrize('where', ['photograph mount', 'turned and rolled', 'horizon in view',
+                                   '5 m down the field'])
+def test_fast_path_gives_the_reference_image(lens, where):
+    intr = INTR.with_distortion(*lens)
+    pose = {'photograph mount': POSE,
+            'turned and rolled': camera.camera_pose((0.02, 0.01, 0.15), pitch=0.5, yaw=0.2,
+                                                    roll=0.05),
+            'horizon in view': camera.camera_pose((0.0, 0.0, 0.15), pitch=0.09, roll=0.02),
+            '5 m down the field': camera.camera_pose((5.0, 0.03, 0.14), pitch=0.6)}[where]
+    scene = render.Scene(objects=(
+        render.HoleField(period=0.095, width=0.04, first_centre=0.3, count=60,
+                         lateral_extent=0.3),
+        render.HoleField(period=0.12, width=0.04, first_centre=6.0, count=None),
+        render.Chessboard(centre_x=0.4, centre_y=0.05, square=0.02),
+        render.Disc(0.3, -0.06, 0.02, colour_bgr=(200, 30, 30)),
+        render.GroundBox(5.3, 0.0, 0.1, 0.03, yaw=0.4, colour_bgr=(30, 200, 30)),
+    ))
+    effects = render.Effects(blur_sigma=0.7, noise_sigma=3.0, jpeg_quality=85)
+    fast, reference = _fast_and_reference(intr, pose, scene, effects)
+    assert fast.dtype == reference.dtype == np.float32
+    # The scene is there (the comparison is not of two empty images).
+    assert np.ptp(reference[..., 0]) > 100
+    npt.assert_allclose(fast, reference, rtol=0, atol=FAST_TOLERANCE)
+    # Exposed with the same noise (before JPEG, which spreads a difference over its block), a
+    # value differs, by one level, only where the two land on either side of a rounding edge.
+    sensor = render.Effects(noise_sigma=3.0)
+    a = render.expose(fast, sensor, rng=5).astype(int)
+    b = render.expose(reference, sensor, rng=5).astype(int)
+    assert np.abs(a - b).max() <= 1 and np.mean(a != b) < 1e-3
+
+
+def test_fast_path_paints_a_hand_held_board_and_an_object_without_its_own_fast_paint():
+    class Stripe:
+        """A scene object with only paint(): the fast path gives it world coordinates."""
+
+        def paint(self, canvas, x0, x1, y0, y1):
+            render.HoleField(0.05, 0.02, 0.0, count=3).paint(canvas, x0, x1, y0, y1)
+
+    T_board_camera = camera.camera_pose((-0.05, 0.02, 0.35), pitch=1.2, yaw=0.1, roll=-0.15)
+    scene = render.Scene(objects=(render.Chessboard(centre_x=0.0, centre_y=0.0), Stripe()))
+    fast, reference = _fast_and_reference(INTR.with_distortion(-0.2, 0.05), T_board_camera,
+                                          scene)
+    assert np.ptp(reference[..., 0]) > 100
+    npt.assert_allclose(fast, reference, rtol=0, atol=FAST_TOLERANCE)

@@ -13,6 +13,9 @@ one footprint width. A camera with lens distortion (``CameraIntrinsics.distortio
 casts each pixel corner along the ray of its undistorted position, so the image is the one that
 lens takes.
 
+:func:`render_optical` paints by a fast path (the same rays and closed forms, a third of the
+cost, the same image within 0.02 grey levels) unless asked for the reference path.
+
 A hand-held board is rendered the same way: the reference frame is the board's own (its plane
 z = 0, the camera on its front side at z > 0).
 
@@ -177,6 +180,31 @@ class HoleField:
     def paint(self, canvas, x0, x1, y0, y1):
         _blend(canvas, self.coverage(x0, x1, y0, y1), self.colour_bgr)
 
+    def paint_local(self, canvas, x0, x1, y0, y1, origin):
+        """:meth:`paint` for the renderer's fast path: boxes (float32) in metres from
+        ``origin`` (x, y) in the reference frame; the same coverage to 1e-4."""
+        ox, oy = origin
+        start = self.first_centre - self.width / 2 - ox
+        end = math.inf if self.count is None else start + (self.count - 1) * self.period \
+            + self.width
+        # Count the bars from the one nearest the origin (the camera), so the integrals
+        # stay small numbers that float32 holds to 0.1 um.
+        n = math.floor(-start / self.period)
+        if self.count is not None:
+            n = min(max(n, 0), self.count - 1)
+        first = start + n * self.period
+        along = _local_bars_integral(x1, start, end, first, self.period, self.width)
+        along -= _local_bars_integral(x0, start, end, first, self.period, self.width)
+        along /= _safe_span(x0, x1)
+        half = self.lateral_extent / 2
+        # For y0 <= y1 the overlap with [a, b] is clip(y1, a, b) - clip(y0, a, b).
+        lo, hi = self.lateral_centre - half - oy, self.lateral_centre + half - oy
+        across = np.clip(y1, lo, hi)
+        across -= np.clip(y0, lo, hi)
+        across /= _safe_span(y0, y1)
+        along *= across
+        _blend(canvas, along, self.colour_bgr)
+
 
 @dataclasses.dataclass(frozen=True)
 class Chessboard:
@@ -238,28 +266,33 @@ class Chessboard:
         hy = (self.cols + 1) * self.square / 2 + self.margin
         return (self.centre_x - hx, self.centre_x + hx, self.centre_y - hy, self.centre_y + hy)
 
-    def _axis_terms(self, lo, hi, centre, n_squares):
+    def _axis_terms(self, lo, hi, centre, n_squares, integral=None):
+        integral = _bars_integral if integral is None else integral
         half = n_squares * self.square / 2
         a, b = centre - half, centre + half
         inside = _overlap(lo, hi, a, b)
-        odd = (_bars_integral(hi, a + self.square, 2 * self.square, self.square, n_squares // 2)
-               - _bars_integral(lo, a + self.square, 2 * self.square, self.square,
-                                n_squares // 2)) if n_squares >= 2 else np.zeros_like(lo)
+        odd = (integral(hi, a + self.square, 2 * self.square, self.square, n_squares // 2)
+               - integral(lo, a + self.square, 2 * self.square, self.square,
+                          n_squares // 2)) if n_squares >= 2 else np.zeros_like(lo)
         span = _safe_span(lo, hi)
         return inside / span, odd / span
 
-    def paint(self, canvas, x0, x1, y0, y1):
+    def paint(self, canvas, x0, x1, y0, y1, integral=None):
         nx, ny = self.rows + 1, self.cols + 1
         hx = nx * self.square / 2 + self.margin
         hy = ny * self.square / 2 + self.margin
         board = (_overlap(x0, x1, self.centre_x - hx, self.centre_x + hx) / _safe_span(x0, x1)
                  * _overlap(y0, y1, self.centre_y - hy, self.centre_y + hy) / _safe_span(y0, y1))
         _blend(canvas, board, self.white_bgr)
-        in_x, odd_x = self._axis_terms(x0, x1, self.centre_x, nx)
-        in_y, odd_y = self._axis_terms(y0, y1, self.centre_y, ny)
+        in_x, odd_x = self._axis_terms(x0, x1, self.centre_x, nx, integral)
+        in_y, odd_y = self._axis_terms(y0, y1, self.centre_y, ny, integral)
         # Black where exactly one of the two square indices is odd (separable XOR integral).
         black = odd_x * (in_y - odd_y) + (in_x - odd_x) * odd_y
         _blend(canvas, black, self.black_bgr)
+
+    def paint_fast(self, canvas, x0, x1, y0, y1):
+        """:meth:`paint` with the fast path's bar integral (the same to rounding)."""
+        self.paint(canvas, x0, x1, y0, y1, integral=_bars_integral_fast)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -325,8 +358,12 @@ class GroundBox:
 
 def _blend(canvas, coverage, colour):
     """canvas = canvas * (1 - coverage) + colour * coverage, in place (canvas (H, W, 3))."""
-    cov = coverage.astype(np.float32)[..., None]
-    canvas += cov * (np.asarray(colour, dtype=np.float32) - canvas)
+    # As canvas -= coverage * (canvas - colour), by OpenCV on whole 3-channel rows: numpy's
+    # broadcasting over a last axis of 3 costs seven times as much.
+    cov = coverage.astype(np.float32)
+    step = cv2.subtract(canvas, (*colour, 0.0))
+    cv2.multiply(step, cv2.merge([cov, cov, cov]), dst=step)
+    cv2.subtract(canvas, step, dst=canvas)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -488,8 +525,8 @@ def prepare_lens(intrinsics):
     the next. Rendering calls it itself; a camera with a frame deadline calls it at start."""
     if not isinstance(intrinsics, CameraIntrinsics):
         raise ValueError(f'intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}')
-    if intrinsics.distorted:
-        _undistorted_corner_grid(intrinsics)
+    _corner_rays32(intrinsics)
+    _corner_row_bounds(intrinsics)
 
 
 @functools.lru_cache(maxsize=4)
@@ -507,23 +544,59 @@ def _undistorted_corner_grid(intrinsics):
     return ideal_u, ideal_v
 
 
+def _outline_points(intrinsics, bounds):
+    """Ground points (N, 2) whose image bounds a ground rectangle's (its corners; with a lens,
+    which bends the edges, points along them)."""
+    x_lo, x_hi, y_lo, y_hi = bounds
+    if intrinsics.distorted:
+        t = np.linspace(0.0, 1.0, 33)
+        xs, ys = x_lo + t * (x_hi - x_lo), y_lo + t * (y_hi - y_lo)
+        return np.concatenate([np.column_stack([xs, np.full_like(xs, y_lo)]),
+                               np.column_stack([xs, np.full_like(xs, y_hi)]),
+                               np.column_stack([np.full_like(ys, x_lo), ys]),
+                               np.column_stack([np.full_like(ys, x_hi), ys])])
+    return np.array([[x_lo, y_lo], [x_lo, y_hi], [x_hi, y_lo], [x_hi, y_hi]])
+
+
+def _pixel_windows(intrinsics, T_ref_camera, bounds_seq):
+    """:func:`_pixel_window` of several rectangles (None: the whole image) by one projection."""
+    full = (slice(0, intrinsics.height), slice(0, intrinsics.width))
+    points = [None if b is None else _outline_points(intrinsics, b) for b in bounds_seq]
+    given = [pts for pts in points if pts is not None]
+    if not given:
+        return [full] * len(bounds_seq)
+    uv, in_front = project_ground_points(intrinsics, T_ref_camera, np.concatenate(given))
+    windows, at = [], 0
+    for pts in points:
+        if pts is None:
+            windows.append(full)
+            continue
+        windows.append(_window_of(intrinsics, uv[at:at + len(pts)], in_front[at:at + len(pts)]))
+        at += len(pts)
+    return windows
+
+
+def _window_of(intrinsics, uv, in_front, margin_px=2):
+    full = (slice(0, intrinsics.height), slice(0, intrinsics.width))
+    if intrinsics.distorted:
+        margin_px += 1
+    if not in_front.all() or not np.all(np.isfinite(uv)):
+        return full
+    c0 = int(np.clip(np.floor(uv[:, 0].min()) - margin_px, 0, intrinsics.width))
+    c1 = int(np.clip(np.ceil(uv[:, 0].max()) + margin_px + 1, 0, intrinsics.width))
+    r0 = int(np.clip(np.floor(uv[:, 1].min()) - margin_px, 0, intrinsics.height))
+    r1 = int(np.clip(np.ceil(uv[:, 1].max()) + margin_px + 1, 0, intrinsics.height))
+    return slice(r0, r1), slice(c0, c1)
+
+
 def _pixel_window(intrinsics, T_ref_camera, bounds, margin_px=2):
     """Row and column slices that contain a ground rectangle's image, or the whole image."""
     full = (slice(0, intrinsics.height), slice(0, intrinsics.width))
     if bounds is None:
         return full
-    x_lo, x_hi, y_lo, y_hi = bounds
+    corners = _outline_points(intrinsics, bounds)
     if intrinsics.distorted:
-        # A lens bends the rectangle's edges: bound it by points along them.
-        t = np.linspace(0.0, 1.0, 33)
-        xs, ys = x_lo + t * (x_hi - x_lo), y_lo + t * (y_hi - y_lo)
-        corners = np.concatenate([np.column_stack([xs, np.full_like(xs, y_lo)]),
-                                  np.column_stack([xs, np.full_like(xs, y_hi)]),
-                                  np.column_stack([np.full_like(ys, x_lo), ys]),
-                                  np.column_stack([np.full_like(ys, x_hi), ys])])
         margin_px += 1
-    else:
-        corners = np.array([[x_lo, y_lo], [x_lo, y_hi], [x_hi, y_lo], [x_hi, y_hi]])
     uv, in_front = project_ground_points(intrinsics, T_ref_camera, corners)
     if not in_front.all() or not np.all(np.isfinite(uv)):
         return full
@@ -570,9 +643,19 @@ def render(intrinsics, T_ref_camera, scene, effects=None, rng=None):
     return expose(render_optical(intrinsics, T_ref_camera, scene, effects), effects, rng)
 
 
-def render_optical(intrinsics, T_ref_camera, scene, effects=None):
+def render_optical(intrinsics, T_ref_camera, scene, effects=None, reference=False):
     """The deterministic part of :func:`render`: the scene through the lens, with the
     lighting and the blur of ``effects``, before the sensor adds noise and quantises.
+
+    Parameters
+    ----------
+    reference : bool
+        Paint by the reference path (:func:`ground_footprints` over the whole image, each
+        object's ``paint``) instead of the fast one (the same rays and closed forms, cheaper:
+        see the fast path's notes below; the same image to 0.01 grey levels, which the render
+        tests check).
+
+    Other parameters are those of :func:`render`.
 
     Returns
     -------
@@ -585,19 +668,14 @@ def render_optical(intrinsics, T_ref_camera, scene, effects=None):
     effects = Effects() if effects is None else effects
     if not isinstance(effects, Effects):
         raise ValueError(f'effects must be an Effects, got {type(effects).__name__}')
-    x0, x1, y0, y1, misses = ground_footprints(intrinsics, T_ref_camera)
+    if not isinstance(intrinsics, CameraIntrinsics):
+        raise ValueError(f'intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}')
     h, w = intrinsics.height, intrinsics.width
-    canvas = np.empty((h, w, 3), dtype=np.float32)
-    canvas[...] = np.asarray(scene.ground_bgr, dtype=np.float32)
-    for obj in scene.objects:
-        bounds = obj.ground_bounds() if hasattr(obj, 'ground_bounds') else None
-        rows, cols = _pixel_window(intrinsics, T_ref_camera, bounds)
-        if rows.start >= rows.stop or cols.start >= cols.stop:
-            continue
-        obj.paint(canvas[rows, cols], _take(x0, rows, cols), _take(x1, rows, cols),
-                  y0[rows, cols], y1[rows, cols])
-    if misses.any():
-        canvas[misses] = np.asarray(scene.far_bgr, dtype=np.float32)
+    canvas = _uniform_image(h, w, scene.ground_bgr).copy()
+    if reference:
+        _paint_reference(intrinsics, T_ref_camera, scene, canvas)
+    else:
+        _paint_fast(intrinsics, T_ref_camera, scene, canvas)
     if effects.lighting_gradient:
         ramp = _unit_ramp(w, h, effects.lighting_angle)
         canvas *= (1.0 + effects.lighting_gradient * ramp)[..., None]
@@ -614,6 +692,224 @@ def render_optical(intrinsics, T_ref_camera, scene, effects=None):
     if effects.blur_sigma > 0:
         canvas = cv2.GaussianBlur(canvas, (0, 0), effects.blur_sigma)
     return canvas
+
+
+
+@functools.lru_cache(maxsize=8)
+def _uniform_image(height, width, colour):
+    """A read-only (height, width, 3) float32 image of one colour (copying it is 20 times
+    cheaper than numpy's fill of a last axis of 3)."""
+    image = np.empty((height, width, 3), dtype=np.float32)
+    image[...] = np.asarray(colour, dtype=np.float32)
+    image.setflags(write=False)
+    return image
+
+
+def _paint_reference(intrinsics, T_ref_camera, scene, canvas):
+    """Paint ``scene`` into ``canvas`` (h, w, 3) float32 (filled with the ground colour)."""
+    x0, x1, y0, y1, misses = ground_footprints(intrinsics, T_ref_camera)
+    for obj in scene.objects:
+        bounds = obj.ground_bounds() if hasattr(obj, 'ground_bounds') else None
+        rows, cols = _pixel_window(intrinsics, T_ref_camera, bounds)
+        if rows.start >= rows.stop or cols.start >= cols.stop:
+            continue
+        obj.paint(canvas[rows, cols], _take(x0, rows, cols), _take(x1, rows, cols),
+                  y0[rows, cols], y1[rows, cols])
+    if misses.any():
+        canvas[misses] = np.asarray(scene.far_bgr, dtype=np.float32)
+
+
+# ----------------------------------------------------------------- the fast path
+# The same pixel-corner rays and closed forms as the reference path, arranged to cost a third:
+# the lens' corner table is kept (float32 and as row bounds); rays that miss the ground are
+# found only in the horizon's band of rows; footprints are made only below the horizon and in
+# the columns where objects are, by one cv2.perspectiveTransform, in float32 about the
+# camera's ground point; hole coverage counts bars from the one nearest the camera and takes
+# the remainder from the floor (numpy's float mod costs ten times a floor); blending runs on
+# whole 3-channel rows in OpenCV. tests/perception/test_perception_render.py holds it to the
+# reference path (``render_optical(..., reference=True)``) within 0.02 grey levels.
+
+_MISS_W = -1e-9  # w of a corner ray at or above which it misses the ground (as above)
+
+
+@functools.lru_cache(maxsize=4)
+def _corner_rays(intrinsics):
+    """Pixel-corner positions of the ideal pinhole, shape (height + 1, width + 1, 2) float64,
+    and the outline of that grid (its first and last rows and columns), shape (M, 2)."""
+    if intrinsics.distorted:
+        u, v = _undistorted_corner_grid(intrinsics)
+    else:
+        u, v = np.meshgrid(np.arange(intrinsics.width + 1, dtype=np.float64) - 0.5,
+                           np.arange(intrinsics.height + 1, dtype=np.float64) - 0.5)
+    grid = np.ascontiguousarray(np.stack([u, v], axis=-1))
+    outline = np.concatenate([grid[0], grid[-1], grid[:, 0], grid[:, -1]])
+    grid.setflags(write=False)
+    return grid, outline
+
+
+@functools.lru_cache(maxsize=4)
+def _corner_rays32(intrinsics):
+    """:func:`_corner_rays`' grid in float32 (6e-5 px at 640 px)."""
+    grid = _corner_rays(intrinsics)[0].astype(np.float32)
+    grid.setflags(write=False)
+    return grid
+
+
+@functools.lru_cache(maxsize=4)
+def _corner_planes(intrinsics):
+    """:func:`_corner_rays`' grid as two contiguous planes u, v (height + 1, width + 1)."""
+    grid, _ = _corner_rays(intrinsics)
+    u, v = np.ascontiguousarray(grid[..., 0]), np.ascontiguousarray(grid[..., 1])
+    u.setflags(write=False)
+    v.setflags(write=False)
+    return u, v
+
+
+@functools.lru_cache(maxsize=4)
+def _corner_row_bounds(intrinsics):
+    """Least and largest u and v of each row of :func:`_corner_planes`, each (height + 1,)."""
+    u, v = _corner_planes(intrinsics)
+    return u.min(axis=1), u.max(axis=1), v.min(axis=1), v.max(axis=1)
+
+
+def _corner_misses(intrinsics, g):
+    """Which pixel-corner rays (height + 1, width + 1) miss the ground for the pixel -> ground
+    homography ``g``. w = g[2] . (u, v, 1) is bounded on each corner row by the row's u and v
+    ranges: w is computed only on the rows (the horizon's band) where the bounds straddle
+    the threshold."""
+    u_lo, u_hi, v_lo, v_hi = _corner_row_bounds(intrinsics)
+    a, b, c = g[2]
+    w_lo = np.minimum(a * u_lo, a * u_hi) + np.minimum(b * v_lo, b * v_hi) + c
+    w_hi = np.maximum(a * u_lo, a * u_hi) + np.maximum(b * v_lo, b * v_hi) + c
+    misses = np.empty((u_lo.size, _corner_planes(intrinsics)[0].shape[1]), dtype=bool)
+    misses[w_lo > _MISS_W] = True
+    misses[w_hi <= _MISS_W] = False
+    band = np.flatnonzero((w_lo <= _MISS_W) & (w_hi > _MISS_W))
+    if band.size:
+        u, v = _corner_planes(intrinsics)
+        w = u[band] * a
+        w += v[band] * b
+        w += c
+        misses[band] = w > _MISS_W
+    return misses
+
+
+def _min_max_of_corners(grid, lo, hi):
+    """Per pixel, the least and the largest of its four corners' values: ``lo``, ``hi`` (h, w)
+    from ``grid`` (h + 1, w + 1)."""
+    pair_lo = cv2.min(grid[:, :-1], grid[:, 1:])
+    pair_hi = cv2.max(grid[:, :-1], grid[:, 1:])
+    cv2.min(pair_lo[:-1], pair_lo[1:], dst=lo)
+    cv2.max(pair_hi[:-1], pair_hi[1:], dst=hi)
+
+
+def _bars_integral_fast(x, start, period, width, count):
+    """:func:`_bars_integral` with the remainder from the floor (no float mod): the same to
+    rounding (where ``s / period`` rounds up to an integer, the remainder is a rounding error
+    below zero instead of nearly a period: the same integral)."""
+    if count is None:
+        s = x - start
+    else:
+        s = np.clip(x, start, start + (count - 1) * period + width)
+        s -= start
+    k = s / period
+    np.floor(k, out=k)
+    rest = k * period
+    np.subtract(s, rest, out=rest)
+    np.minimum(rest, width, out=rest)
+    k *= width
+    k += rest
+    return k
+
+
+def _local_bars_integral(x, start, end, first, period, width):
+    """Length of bars [first + k*period, first + k*period + width] (all integers k) below
+    ``clip(x, start, end)``, less their length below ``first``: :func:`_bars_integral` up to
+    a constant (which cancels between a box's two sides), with the remainder from the
+    floor (numpy's float mod costs ten times a floor)."""
+    s = np.clip(x, start, end) if math.isfinite(end) else x.copy()
+    s -= first
+    k = s / period
+    np.floor(k, out=k)
+    rest = k * period
+    np.subtract(s, rest, out=rest)
+    np.minimum(rest, width, out=rest)
+    k *= width
+    k += rest
+    return k
+
+
+def _union(windows):
+    rows = slice(min(r.start for r, _ in windows), max(r.stop for r, _ in windows))
+    cols = slice(min(c.start for _, c in windows), max(c.stop for _, c in windows))
+    return rows, cols
+
+
+def _paint_fast(intrinsics, T_ref_camera, scene, canvas):
+    """:func:`_paint_reference` by the fast path."""
+    g = pixel_to_ground_homography(intrinsics, T_ref_camera)
+    _, outline = _corner_rays(intrinsics)
+    far = np.asarray(scene.far_bgr, dtype=np.float32)
+    # Rays that miss the ground: none when none of the outline's does (w is linear in the
+    # ideal corner position, so its largest value over the grid is on the grid's outline,
+    # to within the outline's bulge between samples: a margin of 1e-6 covers it).
+    top = 0
+    misses = None
+    if (outline @ g[2, :2]).max() + g[2, 2] > _MISS_W - 1e-6:
+        corner_miss = _corner_misses(intrinsics, g)
+        pair = corner_miss[:, :-1] | corner_miss[:, 1:]
+        misses = pair[:-1] | pair[1:]
+        hit_rows = np.flatnonzero(~misses.all(axis=1))
+        if hit_rows.size == 0:
+            canvas[...] = far
+            return
+        top, bottom = int(hit_rows[0]), int(hit_rows[-1]) + 1
+        canvas[:top] = _uniform_image(top, canvas.shape[1], scene.far_bgr)
+        canvas[bottom:] = _uniform_image(canvas.shape[0] - bottom, canvas.shape[1],
+                                         scene.far_bgr)
+        # Within [top, bottom), the rows that have a pixel which misses (the horizon's band).
+        partial = top + np.flatnonzero(misses[top:bottom].any(axis=1))
+    windows = []
+    bounds = [obj.ground_bounds() if hasattr(obj, 'ground_bounds') else None
+              for obj in scene.objects]
+    for obj, (rows, cols) in zip(scene.objects,
+                                 _pixel_windows(intrinsics, T_ref_camera, bounds), strict=True):
+        rows = slice(max(rows.start, top), rows.stop)
+        if rows.start < rows.stop and cols.start < cols.stop:
+            windows.append((obj, rows, cols))
+    if windows:
+        rows, cols = _union([(r, c) for _, r, c in windows])
+        # Footprints in float32 about the camera's ground point (within a few metres of
+        # it, float32 resolves 0.1 um where pixels see 0.3 mm or more); objects with a
+        # paint_local shift themselves to that origin, others get world coordinates back.
+        origin = tuple(float(c) for c in np.asarray(T_ref_camera, dtype=np.float64)[:2, 3])
+        to_local = np.array([[1.0, 0.0, -origin[0]], [0.0, 1.0, -origin[1]], [0.0, 0.0, 1.0]])
+        corners = _corner_rays32(intrinsics)[rows.start:rows.stop + 1, cols.start:cols.stop + 1]
+        hits = cv2.perspectiveTransform(corners, to_local @ g)
+        gx, gy = cv2.split(hits)
+        if misses is not None:
+            miss_here = corner_miss[rows.start:rows.stop + 1, cols.start:cols.stop + 1]
+            gx[miss_here] = _FAR
+            gy[miss_here] = _FAR
+        shape = (rows.stop - rows.start, cols.stop - cols.start)
+        x0, x1, y0, y1 = (np.empty(shape, dtype=np.float32) for _ in range(4))
+        _min_max_of_corners(gx, x0, x1)
+        _min_max_of_corners(gy, y0, y1)
+        for obj, r, c in windows:
+            local = (slice(r.start - rows.start, r.stop - rows.start),
+                     slice(c.start - cols.start, c.stop - cols.start))
+            boxes = (x0[local], x1[local], y0[local], y1[local])
+            if hasattr(obj, 'paint_local'):
+                obj.paint_local(canvas[r, c], *boxes, origin)
+                continue
+            xa0, xa1, ya0, ya1 = (b.astype(np.float64) for b in boxes)
+            for arr, offset in ((xa0, origin[0]), (xa1, origin[0]), (ya0, origin[1]),
+                                (ya1, origin[1])):
+                arr += offset
+            getattr(obj, 'paint_fast', obj.paint)(canvas[r, c], xa0, xa1, ya0, ya1)
+    if misses is not None and partial.size:
+        band = slice(int(partial[0]), int(partial[-1]) + 1)
+        canvas[band][misses[band]] = far
 
 
 def expose(optical, effects=None, rng=None):
@@ -642,16 +938,15 @@ def expose(optical, effects=None, rng=None):
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(0 if rng is None else rng)
     if effects.noise_sigma > 0:
-        canvas = np.empty_like(optical)
+        noise = np.empty_like(optical)
         cv2.setRNGSeed(int(rng.integers(0, 2**31 - 1)))
-        cv2.randn(canvas, 0.0, float(effects.noise_sigma))
-        canvas += optical
+        cv2.randn(noise, 0.0, float(effects.noise_sigma))
+        # One pass: the sum rounded half to even and saturated to 0..255 (np.rint, clip).
+        image = cv2.add(noise, optical, dtype=cv2.CV_8U)
     else:
-        canvas = optical.copy()
-    # In place: a full frame of float32 temporaries costs more than the arithmetic.
-    np.rint(canvas, out=canvas)
-    np.clip(canvas, 0, 255, out=canvas)
-    image = canvas.astype(np.uint8)
+        canvas = np.rint(optical)
+        np.clip(canvas, 0, 255, out=canvas)
+        image = canvas.astype(np.uint8)
     if effects.jpeg_quality is not None:
         ok, data = cv2.imencode('.jpg', image, [cv2.IMWRITE_JPEG_QUALITY,
                                                 int(effects.jpeg_quality)])

@@ -109,10 +109,13 @@ class FakeCamera:
         Seed of the image noise.
     chessboard : hexfft_perception.render.Chessboard, optional
         Put a calibration board in the world (``world`` frame coordinates).
+    reference : bool
+        Render by the renderer's reference path (``render_optical(..., reference=True)``)
+        instead of its fast one: the same image, for the benchmark's comparison.
     """
 
     def __init__(self, intrinsics, T_base_camera, world, effects=None, pitch_error_rad=0.0,
-                 height_error_m=0.0, seed=0, chessboard=None):
+                 height_error_m=0.0, seed=0, chessboard=None, reference=False):
         if not isinstance(intrinsics, CameraIntrinsics):
             raise ValueError(f'intrinsics must be a CameraIntrinsics, got '
                              f'{type(intrinsics).__name__}')
@@ -122,6 +125,7 @@ class FakeCamera:
         self.effects = render.Effects() if effects is None else effects
         self.scene = scene_from_world(world, chessboard)
         self._rng = np.random.default_rng(seed)
+        self.reference = bool(reference)
         self.frames = 0
         self.optical_reused = 0
         """Frames exposed from the previous frame's optical image (the camera stood still)."""
@@ -159,6 +163,7 @@ class FakeCamera:
         if self._optical is not None and np.abs(pose - self._optical_pose).max() <= STILL_POSE:
             self.optical_reused += 1
         else:
-            self._optical = render.render_optical(self.intrinsics, pose, self.scene, self.effects)
+            self._optical = render.render_optical(self.intrinsics, pose, self.scene, self.effects,
+                                                  reference=self.reference)
             self._optical_pose = pose
         return render.expose(self._optical, self.effects, rng=self._rng)

@@ -150,6 +150,9 @@ class MujocoPlant(PlantRecords):
         self._feet = np.array([m.geom(FOOT_GEOM.format(leg=leg)).id for leg in LEGS])
         self._ground = np.zeros(m.ngeom, dtype=bool)
         self._ground[m.geom_contype == 1] = True
+        # Leg of each geom (-1: not a foot): a contact's foot by one look-up per physics step.
+        self._leg_of_geom = np.full(m.ngeom, -1, dtype=np.intp)
+        self._leg_of_geom[self._feet] = np.arange(NUM_LEGS)
 
         seeds = np.random.SeedSequence(int(self.noise.seed)).spawn(3)
         self._measure_rng = np.random.default_rng(seeds[1])
@@ -262,8 +265,9 @@ class MujocoPlant(PlantRecords):
         pairs = d.contact.geom[:n]
         ground_1 = self._ground[pairs[:, 0]]
         ground_2 = self._ground[pairs[:, 1]]
-        others = np.concatenate([pairs[ground_1, 1], pairs[ground_2, 0]])
-        return np.isin(self._feet, others)
+        legs = self._leg_of_geom[np.concatenate([pairs[ground_1, 1], pairs[ground_2, 0]])]
+        touching[legs[legs >= 0]] = True
+        return touching
 
     def _foot_low_z(self):
         return self.mj_data.geom_xpos[self._feet, 2] - self.config.foot_radius_m

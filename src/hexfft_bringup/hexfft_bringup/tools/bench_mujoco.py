@@ -1,30 +1,36 @@
-"""Benchmark of the MuJoCo plant: real-time factor walking, beside the fake robot core's.
+"""Benchmark of the MuJoCo plant: real-time factor walking, with its camera, beside the fake
+robot core's.
 
 Prints simulated seconds per wall second of :class:`hexfft_bringup.sim.mujoco_plant.MujocoPlant`
 standing and walking a tripod gait (the joint trajectory of
 :mod:`hexfft_bringup.tools.bench_fake_robot`, solved beforehand, so the timing is the plant's
-alone), the fake robot core's on the same load in the same run, and the plant walking with the
-camera rendering at the node's default rate:
+alone), the fake robot core's on the same load in the same run, and the plant walking the same
+gait on the hole field (front feet over the first gap, as a run starts) without its camera,
+with the camera rendering at the node's rate by the renderer's fast path, and by its reference
+path; then the renderer alone on the poses of that walk, reference against fast path:
 
     python -m hexfft_bringup.tools.bench_mujoco [--seconds 10]
 
-The plant runs at least at real time when the walking factor is >= 1. Figures depend on the
-machine and its load; compare the ratio.
+The plant with its camera runs at least at real time when the camera line is >= 1. Figures
+depend on the machine and its load; compare the ratios, measured in the same run.
 """
 
 import argparse
 import time
 
+import numpy as np
+
 from hexfft_bringup.sim.mujoco_plant import build_mujoco_simulation
 from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_bringup.sim.world import StartPose
 from hexfft_bringup.tools.bench_fake_robot import TICK_S, tripod_trajectory
+from hexfft_perception import render
 
 CAMERA_RATE_HZ = 15.0
 """Frame rate of the robot nodes' camera (config/mujoco_robot.yaml, simulated time)."""
 
 
-def _real_time_factor(sim, seconds, trajectory=None, camera_rate_hz=0.0):
+def _real_time_factor(sim, seconds, trajectory=None, camera_rate_hz=0.0, poses=None):
     robot = sim.robot
     ticks = round(seconds / TICK_S)
     frame_every = round(1.0 / (camera_rate_hz * TICK_S)) if camera_rate_hz else 0
@@ -35,16 +41,40 @@ def _real_time_factor(sim, seconds, trajectory=None, camera_rate_hz=0.0):
         robot.advance(TICK_S)
         if frame_every and k % frame_every == 0:
             sim.image()
+            if poses is not None:
+                poses.append(robot.body_transform)
     return seconds / (time.perf_counter() - start)
 
 
-def _walking(build):
-    # 2 m short of the holes: the figure is the simulation's speed on a clean walk.
-    sim = build(start=StartPose(gap_offset_m=-2.0))
+def _walking(build, gap_offset_m=-2.0, reference=False):
+    # 2 m short of the holes by default: the figure is the simulation's speed on a clean walk.
+    sim = build(start=StartPose(gap_offset_m=gap_offset_m))
+    sim.camera.reference = reference
     trajectory = tripod_trajectory(sim.model)
     sim.robot.set_command(trajectory[0])
     sim.robot.advance(0.5)
     return sim, trajectory
+
+
+def _renderer_alone(camera, poses):
+    """Wall ms per frame (optical image and exposure) of the reference and the fast path on
+    the same poses, interleaved; and the largest difference of their optical images."""
+    spent = {True: 0.0, False: 0.0}
+    worst = 0.0
+    rng = np.random.default_rng(0)
+    for T in poses:
+        pose = camera.pose_in_world(T)
+        images = {}
+        for reference in (True, False):
+            start = time.perf_counter()
+            optical = render.render_optical(camera.intrinsics, pose, camera.scene,
+                                            camera.effects, reference=reference)
+            render.expose(optical, camera.effects, rng=rng)
+            spent[reference] += time.perf_counter() - start
+            images[reference] = optical
+        worst = max(worst, float(np.abs(images[True] - images[False]).max()))
+    n = max(len(poses), 1)
+    return spent[True] / n * 1e3, spent[False] / n * 1e3, worst
 
 
 def main(argv=None):
@@ -65,17 +95,37 @@ def main(argv=None):
     fake_x0 = fake_sim.robot.body_position[0]
     rtf_fake = _real_time_factor(fake_sim, args.seconds, fake_trajectory)
     fake_advance = fake_sim.robot.body_position[0] - fake_x0
-    rtf_camera = _real_time_factor(mujoco_sim, args.seconds, trajectory, CAMERA_RATE_HZ)
+    # On the holes (the camera sees the field, as in a run), the same walk three times.
+    bare, trajectory = _walking(build_mujoco_simulation, gap_offset_m=0.0)
+    rtf_bare = _real_time_factor(bare, args.seconds, trajectory)
+    fast, _ = _walking(build_mujoco_simulation, gap_offset_m=0.0)
+    poses = []
+    rtf_camera = _real_time_factor(fast, args.seconds, trajectory, CAMERA_RATE_HZ, poses)
+    slow, _ = _walking(build_mujoco_simulation, gap_offset_m=0.0, reference=True)
+    rtf_reference = _real_time_factor(slow, args.seconds, trajectory, CAMERA_RATE_HZ)
+    ms_reference, ms_fast, worst = _renderer_alone(fast.camera, poses)
 
     plant = mujoco_sim.robot
     summary = plant.summary()
+    intr = fast.camera.intrinsics
     print(f'MuJoCo plant, physics step {plant.config.physics_dt_s * 1e3:g} ms, '
           f'{args.seconds:g} s simulated each ({plant.mj_model.ngeom} geoms)')
     print(f'  standing still            : {rtf_stand:6.2f} x real time')
     print(f'  walking (tripod)          : {rtf_mujoco:6.2f} x real time (body advanced '
           f'{advance:.3f} m for {args.seconds * 0.095:.3f} m commanded, '
           f'{summary["footfalls"]} footfalls)')
-    print(f'  walking, camera {CAMERA_RATE_HZ:g} Hz     : {rtf_camera:6.2f} x real time')
+    print(f'on the hole field, the same walk, camera {intr.width}x{intr.height} '
+          f'{"with lens distortion " if intr.distorted else ""}at {CAMERA_RATE_HZ:g} Hz:')
+    print(f'  walking, no camera        : {rtf_bare:6.2f} x real time')
+    print(f'  walking, camera 15 Hz     : {rtf_camera:6.2f} x real time '
+          f'({rtf_camera / rtf_bare:.2f} of the walk without camera; fast renderer)')
+    print(f'  camera, reference renderer: {rtf_reference:6.2f} x real time '
+          f'({rtf_reference / rtf_bare:.2f} of the walk without camera)')
+    print(f'renderer alone, {len(poses)} frames of that walk (optical image and exposure):')
+    print(f'  reference path            : {ms_reference:6.1f} ms per frame')
+    print(f'  fast path                 : {ms_fast:6.1f} ms per frame '
+          f'(ratio fast / reference {ms_fast / ms_reference:.2f}; optical images differ by '
+          f'at most {worst:.2g} grey levels)')
     print(f'fake robot core, same walk  : {rtf_fake:6.2f} x real time (body advanced '
           f'{fake_advance:.3f} m)')
     print(f'ratio MuJoCo / fake robot   : {rtf_mujoco / rtf_fake:6.3f}')
