@@ -74,3 +74,38 @@ def test_the_mujoco_page_walks_closed_and_open_loop_and_shows_the_real_time_fact
                for line in body)
     assert any('1.80 x real time' in line for line in body)
     assert 'mujoco' in results.ITEMS and 'mujoco' not in results.OPTIONAL_ITEMS
+
+
+def test_the_mujoco_rows_run_the_mujoco_plant_with_its_own_parameters(tmp_path):
+    import json
+
+    from hexfft_bringup.tools.results import Run
+    from hexfft_bringup.tools.robustness import MUJOCO_ROWS, robustness
+
+    servo_row = next(row for row in MUJOCO_ROWS if row.servo is not None)
+    _, params_path = row_files(servo_row, tmp_path, 0)
+    params = yaml.safe_load(params_path.read_text())
+    assert params['mujoco_robot']['ros__parameters']['servo_time_constant_s'] == 0.1
+    assert 'fake_robot' not in params
+    assert params['gait_manager']['ros__parameters']['twin_servo_time_constant_s'] == 0.1
+
+    calls = []
+
+    def fake_run(argv, env=None, timeout_s=None):
+        calls.append(list(argv))
+        pathlib.Path(argv[argv.index('--summary') + 1]).write_text(json.dumps(
+            {'steps': 30, 'footfalls': 180, 'footfalls_in_holes': 0, 'min_margin_m': 0.006,
+             'mean_photograph_pause_s': 0.6, 'outcome': 'done'}))
+        return Run(tuple(argv), 'now', 1.0, (0, 0, 0), (0, 0, 0), 0, '')
+
+    _, body = robustness('full', tmp_path, {}, fake_run)
+    rows, spacings, _ = SETTINGS['full']
+    fake_rows = [row for row in rows if row.robot == 'fake']
+    mujoco_calls = [c for c in calls if '--robot' in c]
+    assert all(c[c.index('--robot') + 1] == 'mujoco' for c in mujoco_calls)
+    assert len(calls) - len(mujoco_calls) == len(fake_rows) * len(spacings)
+    # The shipped MuJoCo plant walks both spacings, every change the paper's 9.5 cm.
+    mujoco_spacings = [c[c.index('--spacing') + 1] for c in mujoco_calls]
+    assert sorted(set(mujoco_spacings)) == ['0.095', '0.12']
+    assert mujoco_spacings.count('0.095') == len(MUJOCO_ROWS)
+    assert sum(line.startswith('| MuJoCo: ') for line in body) == len(mujoco_calls)

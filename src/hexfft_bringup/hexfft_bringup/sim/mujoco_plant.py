@@ -290,7 +290,7 @@ class MujocoPlant(PlantRecords):
         self.min_body_height_m = min(self.min_body_height_m, float(z))
 
     def _log_path(self):
-        roll, pitch, yaw = self.body_rpy
+        roll, pitch, yaw = self._logged_rpy()
         self.max_tilt_rad = max(self.max_tilt_rad, abs(roll), abs(pitch))
         stance = np.flatnonzero(self._contact)
         feet = self.mj_data.geom_xpos[self._feet[stance], :2]
@@ -299,6 +299,14 @@ class MujocoPlant(PlantRecords):
         self._path.append((self.time_s, *t, roll, pitch, yaw, float(stance.size), margin))
         self._next_log_step = self._steps + max(
             1, round(self.config.path_log_period_s / self.config.physics_dt_s))
+
+    def _logged_rpy(self):
+        """:attr:`body_rpy` in closed form (scipy's route costs 0.2 ms, at 50 Hz a tenth of the
+        physics); the same angles to rounding, and scipy's own near gimbal lock."""
+        R = self.mj_data.xmat[self._body]
+        if abs(R[6]) > 1.0 - 1e-9:
+            return self.body_rpy
+        return math.atan2(R[7], R[8]), math.asin(-R[6]), math.atan2(R[3], R[0])
 
     # ----------------------------------------------------------------- state
     @property

@@ -364,7 +364,8 @@ ITEMS = {
     'robustness': ('Robustness', robustness,
                    'The fake robot off the planner\'s model (servo lag and slew, no read-back, '
                    'camera error after calibration, biased slip, a turned start, plant '
-                   'kinematics off the model), one setting per row and all at once.'),
+                   'kinematics off the model), one setting per row and all at once; and the '
+                   'MuJoCo plant, shipped and with the settings it has.'),
     'mujoco': ('MuJoCo', mujoco,
                'The MuJoCo plant (`--robot mujoco`, realistic servos, no read-back) on the '
                "paper's 9.5 cm holes, closed loop and the paper's open loop, and its real-time "
@@ -386,7 +387,8 @@ def index_page(out):
     """``index.md``: the result pages present in ``out`` with their titles."""
     lines = ['# Results', '',
              'Regenerate with `make results` (20-40 minutes on 2 cores, with the load, and '
-             'about an hour more for the robustness page: 18 walks of 30 steps) or '
+             'about 80 minutes more for the robustness page: 23 walks of 30 steps, 5 of them in '
+             'MuJoCo) or '
              'one page with `python -m hexfft_bringup.tools.results --only NAME`. Each page '
              'holds its '
              'commands, the date, the machine and its load.', '']

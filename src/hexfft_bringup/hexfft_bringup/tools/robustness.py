@@ -1,14 +1,20 @@
-"""The robustness page of the results tool: the fake robot off the planner's model.
+"""The robustness page of the results tool: the fake robot and the MuJoCo plant off the
+planner's model.
 
 Each row walks the whole ROS graph (``python -m hexfft_bringup.run``) with the fake robot of the
 shipped, realistic profile (``config/world.yaml``: servo play, no read-back, kinematics 1-2 mm
 off; the first row) made worse in one way (or all at once): servo lag and slew, no joint
 read-back, the camera pitched and raised after calibration, foot slip with a bias, a start
-turned and offset, plant kinematics off the model. The row's world and parameter files are
-written next to the page from ``config/world.yaml`` with the row's changes, so the page says
-exactly what ran. Where the servos lag, the gait manager's twin is told the servo model it
-would be configured with on such a robot (``twin_servo_*``). Columns: footfalls in holes, least
-margin, mean photograph pause, outcome (with the stop reason).
+turned and offset, plant kinematics off the model. The MuJoCo rows (``--robot mujoco``, its
+shipped ``config/mujoco_robot.yaml``: 30 ms servos with play and deadband, no read-back) take
+the settings that plant has: its servos slower, the camera error, the turned start, the
+kinematics off the model (its slip is its contacts' own, its read-back is off already); they
+walk fewer spacings than the fake robot's rows, as each takes about five minutes. The row's
+world and parameter files are written next to the page from ``config/world.yaml`` with the
+row's changes, so the page says exactly what ran. Where the servos lag, the gait manager's twin
+is told the servo model it would be configured with on such a robot (``twin_servo_*``).
+Columns: footfalls in holes, least margin, mean photograph pause, outcome (with the stop
+reason).
 """
 
 import dataclasses
@@ -32,14 +38,25 @@ class Row:
     start : dict
         ``start`` entries changed.
     servo : (float, float) or None
-        The fake robot's servo time constant (s) and slew limit (rad/s), also configured as
+        The robot's servo time constant (s) and slew limit (rad/s), also configured as
         the twin's servo model; None: the shipped ones, unmodelled.
+    robot : str
+        ``run --robot``: ``fake`` or ``mujoco``.
+    spacings : tuple of str or None
+        Hole spacings (m) this row walks; None: those of its setting.
     """
 
     name: str
     noise: dict = dataclasses.field(default_factory=dict)
     start: dict = dataclasses.field(default_factory=dict)
     servo: tuple | None = None
+    robot: str = 'fake'
+    spacings: tuple | None = None
+
+    @property
+    def node(self):
+        """The robot node's parameter key."""
+        return {'fake': 'fake_robot', 'mujoco': 'mujoco_robot'}[self.robot]
 
 
 _SERVO = (0.1, 4.0)
@@ -61,9 +78,19 @@ ROWS = (
     Row('all of the above', noise={'joint_readback': False, **_CAMERA, **_SLIP, **_MODEL},
         start=_START, servo=_SERVO),
 )
-"""The rows of the full table."""
+"""The fake robot's rows of the full table."""
 
-SETTINGS = {'full': (ROWS, ('0.095', '0.12'), '30'),
+MUJOCO_ROWS = (
+    Row('MuJoCo: shipped plant (noise on)', robot='mujoco'),
+    Row('MuJoCo: servo 100 ms, 4 rad/s', servo=_SERVO, robot='mujoco', spacings=('0.095',)),
+    Row('MuJoCo: camera pitch +0.5 deg, height +3 mm after calibration', noise=_CAMERA,
+        robot='mujoco', spacings=('0.095',)),
+    Row('MuJoCo: start yaw 3 deg, 1 cm into the gap, plant links +2 mm, hips +3 mm',
+        noise=_MODEL, start=_START, robot='mujoco', spacings=('0.095',)),
+)
+"""The MuJoCo plant's rows: the shipped plant at both spacings, each change at 9.5 cm."""
+
+SETTINGS = {'full': (ROWS + MUJOCO_ROWS, ('0.095', '0.12'), '30'),
             'quick': ((ROWS[0], ROWS[-1]), ('0.095',), '2')}
 """setting -> (rows, spacings in m, steps)."""
 
@@ -91,7 +118,7 @@ def row_files(row, directory, index):
     params = {}
     if row.servo is not None:
         tau, slew = row.servo
-        params = {'fake_robot': {'ros__parameters': {
+        params = {row.node: {'ros__parameters': {
                       'servo_time_constant_s': tau, 'servo_slew_rate_rad_s': slew}},
                   'gait_manager': {'ros__parameters': {
                       'twin_servo_time_constant_s': tau, 'twin_servo_slew_rate_rad_s': slew}}}
@@ -102,6 +129,11 @@ def row_files(row, directory, index):
     params_path.write_text(f'# robustness row {index}: {row.name}\n' +
                            (yaml.safe_dump(params, sort_keys=False) if params else '{}\n'))
     return world_path, params_path
+
+
+def row_robot_arguments(row):
+    """``run`` arguments that choose the row's robot (none for the fake robot, the default)."""
+    return () if row.robot == 'fake' else ('--robot', row.robot)
 
 
 def _mm(value):
@@ -145,12 +177,13 @@ def robustness(setting, out, env, run_command):
     runs, results = [], []
     for index, row in enumerate(rows):
         world, params = row_files(row, directory, index)
-        for spacing in spacings:
+        for spacing in spacings if row.spacings is None else row.spacings:
             summary_path = directory / f'row{index}_{spacing}_summary.json'
             summary_path.unlink(missing_ok=True)
-            run = run_command(['-m', 'hexfft_bringup.run', '--steps', steps, '--spacing',
-                               spacing, '--world', str(world), '--params', str(params),
-                               '--quiet', '--summary', str(summary_path)],
+            run = run_command(['-m', 'hexfft_bringup.run', *row_robot_arguments(row),
+                               '--steps', steps, '--spacing', spacing, '--world', str(world),
+                               '--params', str(params), '--quiet', '--summary',
+                               str(summary_path)],
                               env=env, timeout_s=1800)
             runs.append(run)
             summary = json.loads(summary_path.read_text()) if summary_path.exists() else None
