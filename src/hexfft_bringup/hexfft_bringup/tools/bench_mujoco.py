@@ -12,7 +12,9 @@ path; then the renderer alone on the poses of that walk, reference against fast 
     python -m hexfft_bringup.tools.bench_mujoco [--seconds 10]
 
 The plant with its camera runs at least at real time when the camera line is >= 1. Figures
-depend on the machine and its load; compare the ratios, measured in the same run.
+depend on the machine and its load; compare the ratios, measured in the same run. The walks on
+the holes also print simulated seconds per CPU second of this process (its threads included):
+the factor with a core to itself, which a loaded machine's wall clock does not show.
 """
 
 import argparse
@@ -30,11 +32,14 @@ CAMERA_RATE_HZ = 15.0
 """Frame rate of the robot nodes' camera (config/mujoco_robot.yaml, simulated time)."""
 
 
-def _real_time_factor(sim, seconds, trajectory=None, camera_rate_hz=0.0, poses=None):
+def _real_time_factor(sim, seconds, trajectory=None, camera_rate_hz=0.0, poses=None,
+                      cpu=None):
+    """Simulated seconds per wall second; with ``cpu`` (a list), also appends simulated
+    seconds per CPU second of this process (what it would run at with a core to itself)."""
     robot = sim.robot
     ticks = round(seconds / TICK_S)
     frame_every = round(1.0 / (camera_rate_hz * TICK_S)) if camera_rate_hz else 0
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     for k in range(ticks):
         if trajectory is not None:
             robot.set_command(trajectory[k % len(trajectory)])
@@ -43,6 +48,8 @@ def _real_time_factor(sim, seconds, trajectory=None, camera_rate_hz=0.0, poses=N
             sim.image()
             if poses is not None:
                 poses.append(robot.body_transform)
+    if cpu is not None:
+        cpu.append(seconds / max(time.process_time() - start_cpu, 1e-9))
     return seconds / (time.perf_counter() - start)
 
 
@@ -96,13 +103,14 @@ def main(argv=None):
     rtf_fake = _real_time_factor(fake_sim, args.seconds, fake_trajectory)
     fake_advance = fake_sim.robot.body_position[0] - fake_x0
     # On the holes (the camera sees the field, as in a run), the same walk three times.
+    cpu = []
     bare, trajectory = _walking(build_mujoco_simulation, gap_offset_m=0.0)
-    rtf_bare = _real_time_factor(bare, args.seconds, trajectory)
+    rtf_bare = _real_time_factor(bare, args.seconds, trajectory, cpu=cpu)
     fast, _ = _walking(build_mujoco_simulation, gap_offset_m=0.0)
     poses = []
-    rtf_camera = _real_time_factor(fast, args.seconds, trajectory, CAMERA_RATE_HZ, poses)
+    rtf_camera = _real_time_factor(fast, args.seconds, trajectory, CAMERA_RATE_HZ, poses, cpu)
     slow, _ = _walking(build_mujoco_simulation, gap_offset_m=0.0, reference=True)
-    rtf_reference = _real_time_factor(slow, args.seconds, trajectory, CAMERA_RATE_HZ)
+    rtf_reference = _real_time_factor(slow, args.seconds, trajectory, CAMERA_RATE_HZ, cpu=cpu)
     ms_reference, ms_fast, worst = _renderer_alone(fast.camera, poses)
 
     plant = mujoco_sim.robot
@@ -116,11 +124,14 @@ def main(argv=None):
           f'{summary["footfalls"]} footfalls)')
     print(f'on the hole field, the same walk, camera {intr.width}x{intr.height} '
           f'{"with lens distortion " if intr.distorted else ""}at {CAMERA_RATE_HZ:g} Hz:')
-    print(f'  walking, no camera        : {rtf_bare:6.2f} x real time')
+    print(f'  walking, no camera        : {rtf_bare:6.2f} x real time '
+          f'({cpu[0]:.2f} x per CPU second)')
     print(f'  walking, camera 15 Hz     : {rtf_camera:6.2f} x real time '
-          f'({rtf_camera / rtf_bare:.2f} of the walk without camera; fast renderer)')
+          f'({cpu[1]:.2f} x per CPU second; {rtf_camera / rtf_bare:.2f} of the walk without '
+          'camera; fast renderer)')
     print(f'  camera, reference renderer: {rtf_reference:6.2f} x real time '
-          f'({rtf_reference / rtf_bare:.2f} of the walk without camera)')
+          f'({cpu[2]:.2f} x per CPU second; {rtf_reference / rtf_bare:.2f} of the walk '
+          'without camera)')
     print(f'renderer alone, {len(poses)} frames of that walk (optical image and exposure):')
     print(f'  reference path            : {ms_reference:6.1f} ms per frame')
     print(f'  fast path                 : {ms_fast:6.1f} ms per frame '
