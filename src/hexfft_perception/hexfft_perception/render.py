@@ -864,9 +864,9 @@ def _paint_fast(intrinsics, T_ref_camera, scene, canvas):
             canvas[...] = far
             return
         top, bottom = int(hit_rows[0]), int(hit_rows[-1]) + 1
-        canvas[:top] = _uniform_image(top, canvas.shape[1], scene.far_bgr)
-        canvas[bottom:] = _uniform_image(canvas.shape[0] - bottom, canvas.shape[1],
-                                         scene.far_bgr)
+        far_image = _uniform_image(*canvas.shape[:2], scene.far_bgr)
+        canvas[:top] = far_image[:top]
+        canvas[bottom:] = far_image[bottom:]
         # Within [top, bottom), the rows that have a pixel which misses (the horizon's band).
         partial = top + np.flatnonzero(misses[top:bottom].any(axis=1))
     windows = []
