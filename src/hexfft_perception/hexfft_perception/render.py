@@ -652,8 +652,8 @@ def render_optical(intrinsics, T_ref_camera, scene, effects=None, reference=Fals
     reference : bool
         Paint by the reference path (:func:`ground_footprints` over the whole image, each
         object's ``paint``) instead of the fast one (the same rays and closed forms, cheaper:
-        see the fast path's notes below; the same image to 0.01 grey levels, which the render
-        tests check).
+        see the fast path's notes below; the same image within 0.02 grey levels, which the
+        render tests check).
 
     Other parameters are those of :func:`render`.
 
@@ -692,7 +692,6 @@ def render_optical(intrinsics, T_ref_camera, scene, effects=None, reference=Fals
     if effects.blur_sigma > 0:
         canvas = cv2.GaussianBlur(canvas, (0, 0), effects.blur_sigma)
     return canvas
-
 
 
 @functools.lru_cache(maxsize=8)
