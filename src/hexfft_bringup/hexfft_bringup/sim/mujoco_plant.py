@@ -150,6 +150,9 @@ class MujocoPlant(PlantRecords):
         self._feet = np.array([m.geom(FOOT_GEOM.format(leg=leg)).id for leg in LEGS])
         self._ground = np.zeros(m.ngeom, dtype=bool)
         self._ground[m.geom_contype == 1] = True
+        # Leg of each geom (-1: not a foot): a contact's foot by one look-up per physics step.
+        self._leg_of_geom = np.full(m.ngeom, -1, dtype=np.intp)
+        self._leg_of_geom[self._feet] = np.arange(NUM_LEGS)
 
         seeds = np.random.SeedSequence(int(self.noise.seed)).spawn(3)
         self._measure_rng = np.random.default_rng(seeds[1])
@@ -262,8 +265,9 @@ class MujocoPlant(PlantRecords):
         pairs = d.contact.geom[:n]
         ground_1 = self._ground[pairs[:, 0]]
         ground_2 = self._ground[pairs[:, 1]]
-        others = np.concatenate([pairs[ground_1, 1], pairs[ground_2, 0]])
-        return np.isin(self._feet, others)
+        legs = self._leg_of_geom[np.concatenate([pairs[ground_1, 1], pairs[ground_2, 0]])]
+        touching[legs[legs >= 0]] = True
+        return touching
 
     def _foot_low_z(self):
         return self.mj_data.geom_xpos[self._feet, 2] - self.config.foot_radius_m
@@ -286,7 +290,7 @@ class MujocoPlant(PlantRecords):
         self.min_body_height_m = min(self.min_body_height_m, float(z))
 
     def _log_path(self):
-        roll, pitch, yaw = self.body_rpy
+        roll, pitch, yaw = self._logged_rpy()
         self.max_tilt_rad = max(self.max_tilt_rad, abs(roll), abs(pitch))
         stance = np.flatnonzero(self._contact)
         feet = self.mj_data.geom_xpos[self._feet[stance], :2]
@@ -295,6 +299,14 @@ class MujocoPlant(PlantRecords):
         self._path.append((self.time_s, *t, roll, pitch, yaw, float(stance.size), margin))
         self._next_log_step = self._steps + max(
             1, round(self.config.path_log_period_s / self.config.physics_dt_s))
+
+    def _logged_rpy(self):
+        """:attr:`body_rpy` in closed form (scipy's route costs 0.2 ms, at 50 Hz a tenth of the
+        physics); the same angles to rounding, and scipy's own near gimbal lock."""
+        R = self.mj_data.xmat[self._body]
+        if abs(R[6]) > 1.0 - 1e-9:
+            return self.body_rpy
+        return math.atan2(R[7], R[8]), math.asin(-R[6]), math.atan2(R[3], R[0])
 
     # ----------------------------------------------------------------- state
     @property
