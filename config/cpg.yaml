@@ -55,6 +55,18 @@ cpg_node:
     photograph_roll_rad: 0.0
     # body yaw in the photograph posture [rad]
     photograph_yaw_rad: 0.0
+    # the unidirectional approach to the photograph posture starts this much higher (feet
+    # fixed), so every femur and tibia reaches its target from one side (backlash, deadband)
+    # [m]; -0.02 .. 0.02
+    photograph_approach_dz_m: 0.002
+    # and turned this much beyond the posture, so every coxa does too [rad]; -0.2 .. 0.2
+    photograph_approach_yaw_rad: -0.02
+    # duration of the approach's last move back to the photograph posture (0: no approach,
+    # straight to it) [s]; 0 .. 2
+    photograph_approach_time_s: 0.12
+    # least travel of every joint in the approach's last move: the servos' backlash plus
+    # deadband, with a margin (a posture that moves a joint less is refused) [rad]; 0 .. 0.2
+    photograph_approach_min_travel_rad: 0.015
     # HEXA model YAML ('': config/hexa.yaml)
     hexa_model_file: ""
     # period of cpg/status [s]; > 0; live

@@ -197,13 +197,24 @@ def test_photograph_keeps_feet_fixed_and_returns_to_ready(controller_factory):
     controller.command('photograph')
     q = run(controller, 110)
     assert controller.state_name == 'photograph'
-    # Slippage of every foot at every tick of the transition, judged at the body pose the
-    # controller meant for that tick.
+    # Slippage of every foot at every tick of the transition and of the approach, judged at
+    # the body pose the controller meant for that tick.
     from hexfft_cpg.posture import min_jerk
-    fractions = min_jerk(np.arange(1, 101) * 0.01 / controller.config.photograph_time)
-    slip = np.array([posture.slippage(qk, s) for qk, s in zip(q[:100], fractions, strict=True)])
+    cfg = controller.config
+    entry = round(cfg.photograph_time / controller.dt)
+    approach = round(cfg.photograph_approach_time / controller.dt)
+    ticks = np.arange(1, entry + approach + 1) * controller.dt
+    poses = [posture.entry_pose_at(min_jerk(t / cfg.photograph_time)) if k < entry else
+             posture.approach_pose_at(min_jerk((t - cfg.photograph_time) /
+                                               cfg.photograph_approach_time))
+             for k, t in enumerate(ticks)]
+    slip = np.array([posture.slippage(qk, pose=pose) for qk, pose in
+                     zip(q[:entry + approach], poses, strict=True)])
     assert slip.max() <= 1e-3
-    assert np.abs(np.diff(q, axis=0)).max() < 0.05  # smooth: no jumps
+    assert np.array_equal(q[entry + approach - 1], posture.joints_at(1.0))
+    # Smooth: no jumps (the approach's start lies beyond the posture: 5.3 rad/s at most, the
+    # servos follow 6.3).
+    assert np.abs(np.diff(q, axis=0)).max() < 0.055
     controller.command('stand')
     back = run(controller, 110)
     assert controller.state_name == 'standing'

@@ -153,10 +153,10 @@ def test_photograph_from_the_pause_keeps_feet_and_returns_exactly(model):
     walk_until_paused(controller, 1)
     paused = controller.q.copy()
     controller.command('photograph')
-    q = np.array([controller.tick() for _ in range(110)])
+    q = np.array([controller.tick() for _ in range(125)])  # 1 s, and the 0.12 s approach
     assert controller.state_name == 'photograph'
     posture = controller.photograph
-    slip = max(posture.slippage(qk, s).max() for qk, s in
+    slip = max(posture.slippage(qk, pose=posture.entry_pose_at(s)).max() for qk, s in
                zip(q[:100], [posture.fraction((k + 1) * controller.dt, 1.0) for k in range(100)],
                    strict=True))
     assert slip <= 1e-3
@@ -266,10 +266,12 @@ def test_walk_from_the_photograph_posture_returns_first_where_the_blend_leaves_t
 
 def test_photograph_fallback_steps_to_ready_when_the_pause_cannot_pitch(model):
     # 25 degrees nose-down, body 15 mm back: in reach from the ready posture, out of reach of a
-    # rear leg at the back of its stroke.
+    # rear leg at the back of its stroke. (So steep, the approach moves a middle femur too
+    # little to take up the play: without one here, it is the fallback under test.)
     controller = GaitController(model, ControllerConfig(step_length=PERIOD,
                                                         photograph_pitch=math.radians(25.0),
-                                                        photograph_dz=0.0, photograph_dx=-0.015))
+                                                        photograph_dz=0.0, photograph_dx=-0.015,
+                                                        photograph_approach_time=0.0))
     walk_until_paused(controller, 1)
     controller.command('photograph')
     for _ in range(200):

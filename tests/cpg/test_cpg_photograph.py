@@ -32,7 +32,7 @@ def test_shipped_photograph_is_feasible_from_the_pause(shipped, step_length, off
     twin._reset_to_pause(step_length, offsets)
     paused = twin.q.copy()
     twin.command('photograph')
-    ticks = int(math.ceil(twin.config.photograph_time / twin.dt)) + 2
+    ticks = int(math.ceil(twin._entry_time() / twin.dt)) + 2  # with the approach
     q = np.array([twin.tick() for _ in range(ticks)])
     assert twin.state_name == 'photograph'
     assert twin.photograph_fallbacks == 0

@@ -104,7 +104,7 @@ from .gait_states import (
     WALKING,
 )
 from .photograph_control import PhotographControl
-from .posture import PhotographPosture, min_jerk, photograph_body_pose
+from .posture import BodyPose, PhotographPosture, min_jerk, photograph_body_pose
 from .servo_speed import max_stance_phase_rate, servo_bounded_step_range
 from .stroke import StrokeControl
 from .touchdown_prediction import TouchdownPrediction
@@ -148,7 +148,7 @@ class GaitController(StrokeControl, PhotographControl, TouchdownPrediction):
         self._photograph_target = photograph_body_pose(
             model, cfg.photograph_pitch, cfg.photograph_dz, cfg.photograph_dx, cfg.photograph_dy,
             cfg.photograph_roll, cfg.photograph_yaw)
-        self.ready_photograph = PhotographPosture(model, self.ready_q, self._photograph_target)
+        self.ready_photograph = self._photograph_posture(self.ready_q)
         self.photograph = self.ready_photograph
         self.step_length = self.step_range.clamp(cfg.step_length)
         if self.step_length != cfg.step_length:
@@ -221,6 +221,8 @@ class GaitController(StrokeControl, PhotographControl, TouchdownPrediction):
         self._previous_phase = None
         self._photo_elapsed = 0.0
         self._photo_direction = 1.0
+        self._photo_via_approach = False  # a return that reverses an unfinished entry
+        self._leave_when_reached = None   # (then,) of a leave asked for during the approach
         self._prediction_cache = {}
         self._stroke_checks = {}
         # Predictions tick copies of this controller; the network is autonomous, so every walk
@@ -231,6 +233,18 @@ class GaitController(StrokeControl, PhotographControl, TouchdownPrediction):
         self._twin_network_memo = {}
 
     # ------------------------------------------------------------------ set-up helpers
+    def _photograph_posture(self, q, explain=True):
+        """The photograph posture from joints ``q`` (6, 3) rad, with the configured approach
+        (ValueError: infeasible, or an approach that does not take up the play)."""
+        cfg = self.config
+        approach = None
+        if cfg.photograph_approach_time > 0:
+            approach = BodyPose(pitch=0.0, height=cfg.photograph_approach_dz,
+                                yaw=cfg.photograph_approach_yaw)
+        return PhotographPosture(self.model, q, self._photograph_target, explain=explain,
+                                 approach=approach,
+                                 min_travel=cfg.photograph_approach_min_travel)
+
     def _locked_handover_state(self, start=None, cycles=LOCK_CYCLES):
         """The locked CPG state at the handover, and the cycle time (s).
 

@@ -52,6 +52,17 @@ class ControllerConfig:
         Body roll and yaw in the photograph posture (rad).
     photograph_time : float
         Duration of each photograph transition (s).
+    photograph_approach_dz, photograph_approach_yaw : float
+        Where the unidirectional approach to the photograph posture starts: this much higher
+        (m) and turned this much (rad) beyond the posture, feet fixed; the last move comes
+        back from there, so every joint reaches its target from one side and the settled
+        camera pose does not depend on the gait before (backlash and deadband;
+        :mod:`hexfft_cpg.posture`).
+    photograph_approach_time : float
+        Duration of that last move (s); 0: no approach, straight to the posture.
+    photograph_approach_min_travel : float
+        Least travel of every joint in the last move (rad): the servos' backlash plus
+        deadband, with a margin. A posture whose approach moves a joint less is refused.
     walk_from_photograph : bool
         ``walk`` in the photograph posture taken from a pause starts the step at once and
         brings the body back to level over its first ``photograph_time`` (the feet follow the
@@ -84,6 +95,10 @@ class ControllerConfig:
     photograph_dy: float = 0.0
     photograph_roll: float = 0.0
     photograph_yaw: float = 0.0
+    photograph_approach_dz: float = 0.002
+    photograph_approach_yaw: float = -0.02
+    photograph_approach_time: float = 0.12
+    photograph_approach_min_travel: float = 0.015
     walk_from_photograph: bool = True
     max_turn_per_step: float = math.radians(3.0)
 
@@ -95,13 +110,18 @@ class ControllerConfig:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number, got {value!r}')
         for name in ('photograph_pitch', 'photograph_dz', 'photograph_dx', 'photograph_dy',
-                     'photograph_roll', 'photograph_yaw', 'gamma',
+                     'photograph_roll', 'photograph_yaw', 'photograph_approach_dz',
+                     'photograph_approach_yaw', 'gamma',
                      'coupling_strength', 'd', 'max_stroke_offset', 'max_turn_per_step'):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
                 raise ValueError(f'{name} must be a finite number, got {value!r}')
         if self.max_stroke_offset < 0:
             raise ValueError(f'max_stroke_offset must be >= 0 m, got {self.max_stroke_offset}')
+        for name in ('photograph_approach_time', 'photograph_approach_min_travel'):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f'{name} must be a number >= 0, got {value!r}')
         if self.max_turn_per_step < 0:
             raise ValueError(f'max_turn_per_step must be >= 0 rad, got {self.max_turn_per_step}')
         coupling_matrix(self.gait)  # raises on an unknown gait

@@ -73,6 +73,19 @@ SCHEMA = NodeSchema(
               'rad'),
         _spec('photograph_yaw_rad', 'float', 0.0, 'body yaw in the photograph posture',
               'rad'),
+        _spec('photograph_approach_dz_m', 'float', 0.002, 'the unidirectional approach to '
+              'the photograph posture starts this much higher (feet fixed), so every femur '
+              'and tibia reaches its target from one side (backlash, deadband)', 'm',
+              range=(-0.02, 0.02)),
+        _spec('photograph_approach_yaw_rad', 'float', -0.02, 'and turned this much beyond the '
+              'posture, so every coxa does too', 'rad', range=(-0.2, 0.2)),
+        _spec('photograph_approach_time_s', 'float', 0.12, "duration of the approach's last "
+              'move back to the photograph posture (0: no approach, straight to it)', 's',
+              range=(0.0, 2.0)),
+        _spec('photograph_approach_min_travel_rad', 'float', 0.015, 'least travel of every '
+              "joint in the approach's last move: the servos' backlash plus deadband, with a "
+              'margin (a posture that moves a joint less is refused)', 'rad',
+              range=(0.0, 0.2)),
         _spec('hexa_model_file', 'str', '', "HEXA model YAML ('': config/hexa.yaml)"),
         _spec('status_period_s', 'float', 1.0, 'period of cpg/status', 's', positive=True,
               read_only=False),
@@ -107,5 +120,9 @@ CONTROLLER_FIELDS = {
     'photograph_dy_m': 'photograph_dy', 'photograph_roll_rad': 'photograph_roll',
     'photograph_yaw_rad': 'photograph_yaw', 'photograph_time_s': 'photograph_time',
     'walk_from_photograph': 'walk_from_photograph',
+    'photograph_approach_dz_m': 'photograph_approach_dz',
+    'photograph_approach_yaw_rad': 'photograph_approach_yaw',
+    'photograph_approach_time_s': 'photograph_approach_time',
+    'photograph_approach_min_travel_rad': 'photograph_approach_min_travel',
 }
 """cpg_node parameter -> :class:`~hexfft_cpg.controller.ControllerConfig` field."""

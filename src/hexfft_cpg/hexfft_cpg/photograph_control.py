@@ -21,7 +21,7 @@ from .gait_states import (
     TO_PHOTOGRAPH,
     WALKING,
 )
-from .posture import PhotographPosture, min_jerk
+from .posture import min_jerk
 
 
 class PhotographControl:
@@ -43,14 +43,14 @@ class PhotographControl:
         """
         twin = self._clone()
         twin._reset_to_pause(float(step_length), tuple(np.asarray(offsets, dtype=float)))
-        PhotographPosture(self.model, twin.q, self._photograph_target, explain=explain)
+        self._photograph_posture(twin.q, explain=explain)
 
     def _enter_photograph(self):
         if self.pose == READY:
             posture = self.ready_photograph
         else:
             try:
-                posture = PhotographPosture(self.model, self.q, self._photograph_target)
+                posture = self._photograph_posture(self.q)
             except ValueError as exc:
                 # Feet at the ends of their strokes reach less far than mid-stroke feet: step
                 # to the ready posture (body still, no foot slides) and photograph from there.
@@ -64,6 +64,8 @@ class PhotographControl:
         self.state_name = TO_PHOTOGRAPH
         self._photo_elapsed = 0.0
         self._photo_direction = 1.0
+        self._photo_via_approach = False
+        self._leave_when_reached = None
         self._after_photograph = None
 
     def _can_walk_from_photograph(self):
@@ -159,28 +161,56 @@ class PhotographControl:
             return q
         return solution.q
 
+    def _entry_time(self):
+        """Duration (s) of the transition into the posture: ``photograph_time``, plus the
+        approach's last move when the posture has one."""
+        extra = self.config.photograph_approach_time if self.photograph.has_approach else 0.0
+        return self.config.photograph_time + extra
+
     def _leave_photograph(self, then):
+        duration = self.config.photograph_time
         if self.state_name == PHOTOGRAPH:
             self._photo_elapsed = 0.0
-        else:  # reverse mid-way: continue from the same fraction
-            self._photo_elapsed = self.config.photograph_time - self._photo_elapsed
+            self._photo_via_approach = False
+        elif self._photo_elapsed > duration:
+            # In the approach's last move: finish it (a fraction of a second), then leave, so
+            # the return starts from the posture itself.
+            self._leave_when_reached = (then,)
+            return
+        else:  # reverse mid-way: continue from the same fraction, on the path it came
+            self._photo_elapsed = duration - self._photo_elapsed
+            self._photo_via_approach = self.photograph.has_approach
         self.state_name = FROM_PHOTOGRAPH
         self._photo_direction = -1.0
         self._after_photograph = then
 
     def _tick_photograph(self):
         duration = self.config.photograph_time
-        self._photo_elapsed = min(self._photo_elapsed + self.dt, duration)
-        s = float(min_jerk(self._photo_elapsed / duration))
-        fraction = s if self._photo_direction > 0 else 1.0 - s
-        q = self.photograph.joints_at(fraction)
-        if self._photo_elapsed >= duration:
+        total = self._entry_time() if self._photo_direction > 0 else duration
+        self._photo_elapsed = min(self._photo_elapsed + self.dt, total)
+        if self._photo_direction > 0:
+            if self._photo_elapsed <= duration:
+                s = float(min_jerk(self._photo_elapsed / duration))
+                q = self.photograph.entry_joints_at(s)
+            else:  # the approach's last move: every joint to its target from one side
+                a = float(min_jerk((self._photo_elapsed - duration) /
+                                   self.config.photograph_approach_time))
+                q = self.photograph.approach_joints_at(a)
+        else:
+            s = 1.0 - float(min_jerk(self._photo_elapsed / duration))
+            q = (self.photograph.entry_joints_at(s) if self._photo_via_approach
+                 else self.photograph.joints_at(s))
+        if self._photo_elapsed >= total:
             if self._photo_direction > 0:
                 self.state_name = PHOTOGRAPH
                 self._photograph_serial += 1
+                leave, self._leave_when_reached = self._leave_when_reached, None
+                if leave is not None:
+                    self._leave_photograph(leave[0])
             else:
                 then, self._after_photograph = self._after_photograph, None
                 self.state_name = STANDING
+                self._photo_via_approach = False
                 q = self.photograph.ready_q
                 out = self._finish(q)
                 if then == WALKING:
@@ -191,3 +221,4 @@ class PhotographControl:
                     self._enter_photograph()
                 return out
         return self._finish(q)
+

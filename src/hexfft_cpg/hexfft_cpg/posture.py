@@ -11,6 +11,17 @@ solved by full 3-joint inverse kinematics; the slippage of a foot is the distanc
 the commanded joints put it (forward kinematics at that body pose) and where it stood.
 The transition follows a minimum-jerk profile in time, and the return ends exactly in the
 ready posture it started from.
+
+Unidirectional approach. A hobby servo settles up to half its deadband short of its command, and
+its gear play leaves the output up to half the backlash behind the motor, on the side it came
+from: the settled joint angle depends on the direction each joint last moved, and so does the
+camera pose. With an ``approach`` (a :class:`BodyPose` offset) the transition goes to the pose
+beyond the target by that offset, and its last move (:meth:`PhotographPosture.approach_joints_at`)
+comes back to the target, every foot still fixed; every joint then arrives from one side that
+the posture fixes, by at least ``min_travel`` (more than backlash plus deadband takes up both),
+so the settled pose repeats whatever the gait did before. A body offset is the only way to
+move the joints with the feet fixed (six body coordinates decide all 18 joints): raising the
+body moves every femur and tibia, and a yaw every coxa, with the same sign from every pause.
 """
 
 import dataclasses
@@ -141,15 +152,23 @@ class PhotographPosture:
     explain : bool
         On failure, find the largest feasible pitch for the message (a bisection: about 20
         times the check itself); False for callers that only need to know.
+    approach : BodyPose, optional
+        Offset of the approach's start from ``target`` (each field added; ``pitch`` and
+        ``height`` included): the transition ends at ``target + approach`` and the last move
+        comes back to ``target`` (module docstring). None: straight to the target.
+    min_travel : float
+        Least travel (rad) every joint must make, in one direction, in the last move (the
+        servos' backlash plus deadband, and a margin); only with ``approach``.
 
     Raises
     ------
     ValueError
         If the photograph posture, or any pose on the way, cannot keep every foot in place
-        within the joint limits; the message gives the largest feasible pitch.
+        within the joint limits (the message gives the largest feasible pitch), or a joint
+        travels less than ``min_travel`` or not in one direction in the approach.
     """
 
-    def __init__(self, model, ready_q, target, explain=True):
+    def __init__(self, model, ready_q, target, explain=True, approach=None, min_travel=0.0):
         self.model = model
         self.ready_q = np.array(ready_q, dtype=np.float64)
         if self.ready_q.shape != (6, 3):
@@ -157,8 +176,14 @@ class PhotographPosture:
         self.ready_pose = BodyPose(pitch=0.0, height=model.standing_height)
         self.target = target
         self.feet_world = self.ready_pose.to_footprint(model.forward_kinematics(self.ready_q))
+        self.approach_start = None if approach is None else BodyPose(**{
+            field.name: getattr(target, field.name) + getattr(approach, field.name)
+            for field in dataclasses.fields(BodyPose)})
+        """BodyPose where the approach starts (None: no approach)."""
         fractions = np.linspace(0.0, 1.0, 41)
         solution = self._solve(fractions)
+        if solution.ok and approach is not None:
+            solution = self._solve(fractions, self.approach_start)
         if not solution.ok:
             if not explain:
                 raise ValueError(f'photograph posture with pitch '
@@ -169,15 +194,79 @@ class PhotographPosture:
                 f'photograph posture with pitch {math.degrees(target.pitch):.1f} deg infeasible '
                 f'({"; ".join(solution.describe()[:3])}); the largest feasible pitch at this '
                 f'height is {math.degrees(best):.1f} deg')
+        self.approach_travel = None
+        """Joint travel (6, 3) rad of the approach's last move (None: no approach)."""
+        if approach is not None:
+            self._check_approach(float(min_travel))
+
+    def _check_approach(self, min_travel):
+        """Every joint moves one way, by at least ``min_travel``, in the approach's last move."""
+        solution = self._approach_solve(np.linspace(0.0, 1.0, 21))
+        if not solution.ok:
+            raise ValueError('photograph approach infeasible: '
+                             f'{"; ".join(solution.describe()[:3])}')
+        path = solution.q
+        self.approach_travel = path[-1] - path[0]
+        steps = np.diff(path, axis=0)
+        one_way = np.all(steps * np.sign(self.approach_travel) >= -1e-9, axis=0)
+        short = np.abs(self.approach_travel) < min_travel
+        if short.any() or not one_way.all():
+            leg, joint = np.argwhere(short | ~one_way)[0]
+            raise ValueError(
+                f'photograph approach moves joint {joint} of leg {leg} by '
+                f'{abs(self.approach_travel[leg, joint]):.4f} rad'
+                f'{"" if one_way[leg, joint] else " and not in one direction"}; it must move '
+                f'every joint one way by at least {min_travel:.4f} rad (backlash + deadband): '
+                f'raise the approach offsets')
+
+    @property
+    def has_approach(self):
+        """bool: the transition ends with the unidirectional approach."""
+        return self.approach_start is not None
 
     def pose_at(self, s):
         """BodyPose a fraction ``s`` (0 ready .. 1 photograph) of the way."""
         return self.ready_pose.blend(self.target, float(s))
 
-    def _solve(self, fractions):
-        poses = [self.pose_at(s) for s in np.atleast_1d(fractions)]
+    def _solve(self, fractions, end=None):
+        end = self.target if end is None else end
+        poses = [self.ready_pose.blend(end, float(s)) for s in np.atleast_1d(fractions)]
         feet = np.stack([pose.to_body(self.feet_world) for pose in poses])
         return self.model.inverse_kinematics(feet)
+
+    def _approach_solve(self, fractions):
+        poses = [self.approach_pose_at(a) for a in np.atleast_1d(fractions)]
+        feet = np.stack([pose.to_body(self.feet_world) for pose in poses])
+        return self.model.inverse_kinematics(feet)
+
+    def entry_joints_at(self, s):
+        """Joint angles (6, 3) rad a fraction ``s`` in [0, 1] of the way from the ready
+        posture to where the transition in ends: the approach's start, or the target
+        without an approach (:meth:`joints_at`)."""
+        if not self.has_approach:
+            return self.joints_at(s)
+        s = float(s)
+        if not 0.0 <= s <= 1.0:
+            raise ValueError(f's must be in [0, 1], got {s}')
+        if s == 0.0:
+            return self.ready_q.copy()
+        solution = self._solve([s], self.approach_start)
+        solution.raise_if_invalid()
+        return solution.q[0]
+
+    def approach_joints_at(self, a):
+        """Joint angles (6, 3) rad a fraction ``a`` in [0, 1] of the approach's last move
+        (0: its start, 1: the photograph posture, exactly :meth:`joints_at` ``(1)``)."""
+        if not self.has_approach:
+            raise ValueError('this photograph posture has no approach')
+        a = float(a)
+        if not 0.0 <= a <= 1.0:
+            raise ValueError(f'a must be in [0, 1], got {a}')
+        if a == 1.0:
+            return self.joints_at(1.0)
+        solution = self._approach_solve([a])
+        solution.raise_if_invalid()
+        return solution.q[0]
 
     def joints_at(self, s):
         """Joint angles (6, 3) rad that hold the feet at body-pose fraction ``s`` in [0, 1].
@@ -193,21 +282,37 @@ class PhotographPosture:
         solution.raise_if_invalid()
         return solution.q[0]
 
-    def slippage(self, q, s):
+    def entry_pose_at(self, s):
+        """BodyPose a fraction ``s`` of the way in, to where :meth:`entry_joints_at` ends."""
+        end = self.target if self.approach_start is None else self.approach_start
+        return self.ready_pose.blend(end, float(s))
+
+    def approach_pose_at(self, a):
+        """BodyPose a fraction ``a`` of the approach's last move (:meth:`approach_joints_at`)."""
+        if not self.has_approach:
+            raise ValueError('this photograph posture has no approach')
+        return self.approach_start.blend(self.target, float(a))
+
+    def slippage(self, q, s=None, pose=None):
         """Distance of each foot from its ready position (m) for joints ``q`` at fraction ``s``.
 
         Parameters
         ----------
         q : array_like, shape (6, 3)
             Joint angles (rad) as commanded.
-        s : float
-            Body-pose fraction the joints are meant for.
+        s : float, optional
+            Body-pose fraction (:meth:`pose_at`) the joints are meant for.
+        pose : BodyPose, optional
+            Or the body pose itself (:meth:`entry_pose_at`, :meth:`approach_pose_at`).
 
         Returns
         -------
         numpy.ndarray, shape (6,)
         """
-        feet = self.pose_at(s).to_footprint(self.model.forward_kinematics(q))
+        if (s is None) == (pose is None):
+            raise ValueError('give one of s and pose')
+        pose = self.pose_at(s) if pose is None else pose
+        feet = pose.to_footprint(self.model.forward_kinematics(q))
         return np.linalg.norm(feet - self.feet_world, axis=-1)
 
     def fraction(self, elapsed, duration):
