@@ -33,9 +33,10 @@ def model():
     return load_hexa_model()
 
 
-def _camera_after(model, config, offsets):
-    """Camera height (m) and downward pitch (rad) over the ground, settled in the photograph
-    posture taken after ``offsets`` (see HISTORIES)."""
+def _camera_after(model, config, offsets, after_s=0.5):
+    """Camera height (m) and downward pitch (rad) over the ground in the photograph posture
+    taken after ``offsets`` (see HISTORIES), ``after_s`` after the controller reports it
+    (state ``photograph``)."""
     controller = GaitController(model, config)
     # Ground only where the robot stands: the holes start far ahead.
     world = HoleWorld(segments=(HoleSegment(period_m=0.095, count=3),), hole_width_m=0.04,
@@ -53,10 +54,17 @@ def _camera_after(model, config, offsets):
     if offsets is not None:
         controller.set_stroke_request(0.095, offsets, 0.0)
         controller.command('walk', 1)
-        run(int(3.0 / dt))
+        run(1)
+        for _ in range(int(3.0 / dt)):
+            if (controller.state_name, controller.pose) == ('standing', 'paused'):
+                break
+            run(1)
         assert (controller.state_name, controller.pose) == ('standing', 'paused')
+        run(round(0.2 / dt))  # the servos catch up with the pause
     controller.command('photograph')
-    run(int(1.0 / dt))
+    while controller.state_name != 'photograph':
+        run(1)
+    run(round(after_s / dt))
     assert controller.state_name == 'photograph' and controller.photograph_fallbacks == 0
     camera = robot.body_transform @ mount
     axis = camera[:3, 2]  # optical axis in world
@@ -78,3 +86,18 @@ def test_without_the_approach_it_does_not(model):
     config = dataclasses.replace(controller_config_from_file(), photograph_approach_time=0.0)
     height, pitch = _spread(model, config)
     assert height > 2 * HEIGHT_TOLERANCE_M or pitch > 2 * PITCH_TOLERANCE_RAD
+
+
+def test_frames_perception_admits_see_the_settled_pose(model):
+    # The state `photograph` comes once the approach has ended, so the settle rules need no
+    # extra time for it: perception's settle_time_s (the gait manager's plus 3 twin servo time
+    # constants) after it, the camera is where it settles.
+    from hexfft_perception.perception_parameters import SCHEMA
+
+    settle_s = SCHEMA['settle_time_s'].default
+    config = controller_config_from_file()
+    offsets = HISTORIES[2]
+    early = _camera_after(model, config, offsets, after_s=settle_s)
+    settled = _camera_after(model, config, offsets)
+    assert abs(early[0] - settled[0]) <= HEIGHT_TOLERANCE_M
+    assert abs(early[1] - settled[1]) <= PITCH_TOLERANCE_RAD
