@@ -31,12 +31,22 @@ def test_a_short_walk_at_the_papers_spacing_keeps_every_foot_on_ground(short_wal
 
 
 def test_the_real_pipeline_on_rendered_frames_measures_the_holes_within_a_millimetre():
-    result = planning_loop.walk(0.11, 2, seed=3, perception='camera')
+    result = planning_loop.walk(0.11, 2, seed=3, perception='camera', pose_diagnostics=True)
     assert result['outcome'] == 'done', result['reason']
     assert result['footfalls_in_holes'] == 0
     errors = result['hole_errors_m']
     assert errors['mean'] is not None, 'no settled frame was measured'
     assert abs(errors['mean']) < 0.001 and errors['max_abs'] < 0.002, errors
+    # The pose diagnostics: the first photograph (from the ready posture, as the calibration's)
+    # is taken from about the calibration's camera pose (this walk's seed draws other servo
+    # time constants than the calibration's: the feet strain differently on the way in, 0.2 mm
+    # sideways, 0.02 deg), and a frame rendered there reads the period.
+    first, *later = result['photographs']
+    assert later, 'one photograph only'
+    assert max(abs(v) for v in first['camera_offset_mm']) < 0.3, first
+    assert max(abs(v) for v in first['camera_rotation_deg']) < 0.05, first
+    for photograph in result['photographs']:
+        assert abs(photograph['period_at_calibration_pose_m'] - 0.11) < 0.0005, photograph
 
 
 def test_perception_choice_is_checked():

@@ -13,7 +13,11 @@ With ``--perception camera`` the fake camera renders each frame of the photograp
 the real pipeline (``hexfft_perception.pipeline.HolePipeline``, calibrated in the loop as the
 demo is) measures it, as the perception node would; the summary then says how far the
 measured hole centres lay from the true ones (``hole_errors_m``: mean, spread and the largest,
-per hole seen), which the stand-in leaves out.
+per hole seen), which the stand-in leaves out. ``--pose-diagnostics`` (with ``--perception
+camera``) adds, per photograph, the plant's true camera pose against the calibration's (the
+pose the in-loop calibration photographed from, carried to this pause's footprint) and the
+period measured from a frame rendered at that calibration pose over the same holes: a diagnostic
+that reads the plant's truth (nothing in the loop uses it).
 
 It runs about 5 times faster than the ROS graph (a 50-step walk in about 45 s on one core), so
 a sweep of planner settings takes minutes. What it does not test: DDS, timing, and perception
@@ -44,7 +48,7 @@ from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_cpg.stroke import StrokeRequest
 from hexfft_interfaces.config import config_path
 from hexfft_interfaces.gait import GaitCommand
-from hexfft_interfaces.transforms import homogeneous, rotation_from_rpy
+from hexfft_interfaces.transforms import homogeneous, rotation_from_rpy, rpy_from_rotation
 from hexfft_perception.fields import split_runs
 
 DT_S = 0.01             # CPG tick (s)
@@ -67,7 +71,8 @@ def gait_manager_parameters(path=None, overrides=None):
 
 
 def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
-         log=None, perception='truth', holes=None, planning_process=False, world_file=None):
+         log=None, perception='truth', holes=None, planning_process=False, world_file=None,
+         pose_diagnostics=False):
     """Walk ``steps`` on a uniform field of period ``spacing_m``; returns a summary dict.
 
     Parameters
@@ -94,9 +99,14 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         by default; the plans are the same.
     world_file : str or os.PathLike, optional
         The world (default ``config/world.yaml``).
+    pose_diagnostics : bool
+        With ``perception='camera'``: the camera pose of each photograph against the
+        calibration's (module docstring), in the summary's ``photographs``.
     """
     if perception not in ('truth', 'camera'):
         raise ValueError(f"perception must be 'truth' or 'camera', got {perception!r}")
+    if pose_diagnostics and perception != 'camera':
+        raise ValueError("pose_diagnostics needs perception='camera'")
     params = dict(gait_manager_parameters() if params is None else params)
     params['total_steps'] = int(steps)
     twin = build_twin(params)
@@ -104,14 +114,14 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         build_planner(params, twin)
     try:
         return _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes,
-                     twin, planning, world_file)
+                     twin, planning, world_file, pose_diagnostics)
     finally:
         if planning_process:
             planning.close()
 
 
 def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes, twin,
-          planning, world_file):
+          planning, world_file, pose_diagnostics=False):
     def plan_ahead(period, spacing):
         plan = planning.plan_ahead(period, spacing)
         # As the node's planning process does between requests, but all of them (repeatable).
@@ -125,7 +135,9 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
     sim = build_simulation(world_file, period_override_m=spacing_m, noise=True, seed=seed,
                            initial_q=cpg.ready_q, holes_override=holes)
     robot, world = sim.robot, sim.world
-    camera = _CameraPerception(sim) if perception == 'camera' else None
+    camera = _CameraPerception(
+        sim, _calibration_camera_pose(world_file, params) if pose_diagnostics else None) \
+        if perception == 'camera' else None
     rng = np.random.default_rng(seed + 7)
     pending, state, footprint, settled_at = StrokeRequest(), None, None, math.inf
     view_x = None  # what the stand-in reports: found at the first photograph
@@ -154,7 +166,8 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
                         view_x = _view_x(sim, pause_pose)
                     _observe(manager, world, footprint, view_x, t, rng)
                 else:
-                    camera.observe(manager, footprint, t, settled=t >= settled_at - 1e-9)
+                    camera.observe(manager, footprint, t, settled=t >= settled_at - 1e-9,
+                                   pause_pose=pause_pose)
         if t >= busy_until and round(t / DT_S) % 2 == 0:  # the node's 50 Hz timer
             for action in manager.update(t):
                 if action.kind == 'state' and log is not None:
@@ -225,7 +238,7 @@ def _observe(manager, world, footprint, view_x, t, rng):
 class _CameraPerception:
     """The rendered camera and the real pipeline in place of the perception node."""
 
-    def __init__(self, sim):
+    def __init__(self, sim, calibration_pose=None):
         from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
         from hexfft_interfaces.config import node_parameters
         from hexfft_perception.birdseye import load_calibration
@@ -243,11 +256,18 @@ class _CameraPerception:
         self._min_confidence = float(p['min_confidence'])
         self.errors = []   # measured minus true centre (m), every hole of every settled frame
         self.rejected = 0
+        # Pose diagnostics: T_footprint_camera of the calibration (None: off), and per settled
+        # frame (time, period, period at the calibration pose, T_calibration_camera).
+        self._calibration_pose = calibration_pose
+        self._poses = []
 
-    def observe(self, manager, footprint, t, settled=True):
+    def observe(self, manager, footprint, t, settled=True, pause_pose=None):
         """Measure a frame and hand it to the manager (which drops frames taken before the
-        posture settled, by their stamp: only settled frames count in ``errors``)."""
+        posture settled, by their stamp: only settled frames count in ``errors``);
+        ``pause_pose`` (4, 4), the body before the posture, for the pose diagnostics."""
         result = self._pipeline.process(self._sim.camera.render(self._sim.robot.body_transform))
+        if settled and self._calibration_pose is not None and pause_pose is not None:
+            self._diagnose(result, t, pause_pose)
         if not result.ok or result.confidence < self._min_confidence:
             self.rejected += 1
             return
@@ -263,12 +283,83 @@ class _CameraPerception:
         manager.on_estimate(Estimate(period_m=result.period_m, spacing_m=result.spacing_m,
                                      confidence=result.confidence, stamp_s=t))
 
+    def _diagnose(self, result, t, pause_pose):
+        from hexfft_perception import render
+
+        camera = self._sim.camera
+        reference = _level_footprint(pause_pose) @ self._calibration_pose
+        image = render.render(camera.intrinsics, reference, camera.scene, camera.effects,
+                              rng=len(self._poses))
+        at_calibration = self._pipeline.process(image)
+        true = camera.pose_in_world(self._sim.robot.body_transform)
+        self._poses.append((t, result.period_m if result.ok else math.nan,
+                            at_calibration.period_m if at_calibration.ok else math.nan,
+                            np.linalg.inv(reference) @ true))
+
+    def photographs(self):
+        """Per photograph (settled frames 0.5 s apart or more start a new one): the median
+        period (m), the median period at the calibration pose (m), and the true camera's
+        offset from the calibration pose in the optical frame (x right, y down, z forward;
+        mm) with its rotation (roll, pitch, yaw of that offset, deg)."""
+        groups, last = [], None
+        for row in self._poses:
+            if last is None or row[0] - last > 0.5:
+                groups.append([])
+            groups[-1].append(row)
+            last = row[0]
+        out = []
+        for group in groups:
+            offset = group[-1][3]
+            out.append({
+                't_s': round(group[0][0], 2),
+                'period_m': round(float(np.nanmedian([g[1] for g in group])), 6),
+                'period_at_calibration_pose_m': round(
+                    float(np.nanmedian([g[2] for g in group])), 6),
+                'camera_offset_mm': [round(float(v) * 1e3, 3) for v in offset[:3, 3]],
+                'camera_rotation_deg': [round(math.degrees(v), 4)
+                                        for v in rpy_from_rotation(offset[:3, :3])]})
+        return out
+
     def summary(self):
         errors = np.asarray(self.errors)
         stats = {'mean': None, 'std': None, 'max_abs': None} if errors.size == 0 else {
             'mean': round(float(errors.mean()), 5), 'std': round(float(errors.std()), 5),
             'max_abs': round(float(np.abs(errors).max()), 5)}
-        return {'hole_errors_m': stats, 'frames_rejected': self.rejected}
+        out = {'hole_errors_m': stats, 'frames_rejected': self.rejected}
+        if self._calibration_pose is not None:
+            out['photographs'] = self.photographs()
+        return out
+
+
+def _level_footprint(body):
+    """The level footprint (4, 4) under a body pose (4, 4): its x, y and yaw."""
+    return homogeneous(rotation_from_rpy(0.0, 0.0, math.atan2(body[1, 0], body[0, 0])),
+                       (body[0, 3], body[1, 3], 0.0))
+
+
+def _calibration_camera_pose(world_file, params):
+    """``T_footprint_camera`` (4, 4) of the in-loop calibration's photograph: the plant's true
+    camera in the photograph posture the CPG takes from the ready posture, settled as
+    :func:`~hexfft_bringup.sim.calibration_loop.calibrate_fake_robot_camera` settles it, in the
+    footprint of the robot standing before it (plant truth: diagnostics only)."""
+    from hexfft_bringup.sim.calibration_loop import SETTLE_S
+
+    controller = build_twin(params)
+    sim = build_simulation(world_file, noise=True, initial_q=controller.ready_q)
+    robot = sim.robot
+    robot.set_command(controller.tick())
+    robot.advance(DT_S)
+    footprint = _level_footprint(robot.body_transform)
+    controller.command('photograph')
+    for _ in range(int(30.0 / DT_S)):
+        robot.set_command(controller.tick())
+        robot.advance(DT_S)
+        if controller.state_name == 'photograph':
+            break
+    for _ in range(int(SETTLE_S / DT_S)):
+        robot.set_command(controller.tick())
+        robot.advance(DT_S)
+    return np.linalg.inv(footprint) @ sim.camera.pose_in_world(robot.body_transform)
 
 
 _STROKE_PIECES = {'step_length': 'step_length', 'stroke_offsets': 'stroke_offsets',
@@ -307,12 +398,18 @@ def main(argv=None):
     parser.add_argument('--perception', choices=('truth', 'camera'), default='truth',
                         help='true holes with small noise (default), or the rendered camera '
                              'and the real pipeline')
+    parser.add_argument('--pose-diagnostics', action='store_true',
+                        help='with --perception camera: per photograph, the true camera pose '
+                             "against the calibration's and the period measured at the latter "
+                             '(reads the plant truth; a diagnostic)')
     parser.add_argument('--holes', type=int, help='holes in the field (default: the world '
                                                   "file's count)")
     parser.add_argument('--plan-time', type=float, default=0.3, metavar='S',
                         help='robot time each plan takes (default 0.3 s)')
     parser.add_argument('--verbose', action='store_true', help='print states and plans')
     args = parser.parse_args(argv)
+    if args.pose_diagnostics and args.perception != 'camera':
+        parser.error('--pose-diagnostics needs --perception camera')
     if not (math.isfinite(args.plan_time) and args.plan_time >= 0):
         parser.error('--plan-time must be >= 0 s')
     overrides = dict(item.split('=', 1) for item in args.set)
@@ -326,7 +423,8 @@ def main(argv=None):
         result = walk(spacing, args.steps, seed=args.seed, params=params,
                       plan_time_s=args.plan_time,
                       log=print if args.verbose else None, perception=args.perception,
-                      holes=args.holes, world_file=args.world)
+                      holes=args.holes, world_file=args.world,
+                      pose_diagnostics=args.pose_diagnostics)
         print(json.dumps(result), flush=True)
         failed |= result['footfalls_in_holes'] > 0
     return 1 if failed else 0
