@@ -793,3 +793,36 @@ def test_across_a_change_the_expected_view_goes_on_at_the_far_period_and_is_sear
     planner.restore(ahead)
     again = planner.plan(0.095, 0.055, expected, feet, hint=hint)
     assert again.from_hint is None
+
+
+class ShrinkingReach(LatchedWalk):
+    """As :class:`LatchedWalk`, with forward offset limits that shrink as the step lengthens
+    (as the CPG's: a longer stroke leaves a leg less reach), 30 mm at 9.5 cm, 18.75 mm at 12
+    cm."""
+
+    def offset_limits(self, step_length):
+        upper = np.full(6, 0.03) - 0.5 * (step_length - 0.095)
+        return np.full(6, -0.03), np.maximum(upper, 0.0)
+
+
+def test_a_step_that_lands_but_leaves_a_leg_no_ground_for_the_next_is_not_taken():
+    # 12 cm holes. From this start the step search used to take a first step (0.1025 m) on
+    # which every foot landed, but rf and rm then stood where no offset within their limits,
+    # at any step length, reached solid ground: the robot stopped after the second step.
+    # Each step now looks one step ahead, with the offset limits of that step's length.
+    period = 0.12
+    holes = 0.21 + period * np.arange(40)
+    predictor = ShrinkingReach(shares=SHARES, step_range=(0.06, 0.15))
+    config = PlannerConfig(max_offset_m=0.03)
+    planner = FootfallPlanner(config, predictor)
+    body, feet_world, lowest = 0.0, FEET.copy(), np.inf
+    for k in range(6):
+        rel = holes - body
+        seen = HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], float(k))
+        plan = planner.plan(period, period - WIDTH, seen, feet_world - body)
+        predictor.previous = plan.step_length_m
+        feet_world = body + plan.touchdowns_x_m
+        lowest = min(lowest, hole_margins(feet_world, holes - WIDTH / 2, holes + WIDTH / 2,
+                                          0.01).min())
+        body += plan.body_advance_m
+    assert lowest >= config.min_margin_m - 1e-9

@@ -281,7 +281,7 @@ class FootfallPlanner(HoleMap, HeadingHold, StepSearch, OffsetChoice, Forecasts)
         # it matter as much (a stroke that lands now can lead where no later one can), so the
         # step is searched on the fresh map.
         if fresh and hints and field_changes(0.5 * (self._map_lo + self._map_hi)) is None:
-            checked = self._check_hints(hints, feet_x)
+            checked = self._check_hints(hints, feet_x, float(period_m))
             if checked is not None:
                 return self._adopt(dataclasses.replace(
                     checked, turn_rad=turn, heading_rad=self._heading), blind=False)
@@ -360,26 +360,27 @@ class FootfallPlanner(HoleMap, HeadingHold, StepSearch, OffsetChoice, Forecasts)
         self.last_plan = plan
         return plan
 
-    def _check_hints(self, hints, feet_x):
+    def _check_hints(self, hints, feet_x, period):
         """The first hint's plan if it holds (:meth:`_check_hint`; the robot has its stroke
         already), else that of the alternative that holds with the largest least margin, among
         those with the first's turn (the twin walks that turn now); or None."""
-        checked = self._check_hint(hints[0], feet_x)
+        checked = self._check_hint(hints[0], feet_x, period)
         if checked is not None:
             return dataclasses.replace(checked, from_hint=0)
         best = None
         for index, hint in enumerate(hints[1:], start=1):
             if float(hint.turn_rad) != float(hints[0].turn_rad):
                 continue
-            checked = self._check_hint(hint, feet_x)
+            checked = self._check_hint(hint, feet_x, period)
             if checked is not None and (best is None or
                                         checked.margins_m.min() > best.margins_m.min()):
                 best = dataclasses.replace(checked, from_hint=index)
         return best
 
-    def _check_hint(self, hint, feet_x):
+    def _check_hint(self, hint, feet_x, period):
         """The hint's stroke forecast against the current map: the plan, or None when a
-        foot keeps less than ``preferred_margin_m`` or its pause cannot photograph."""
+        foot keeps less than ``preferred_margin_m``, its pause cannot photograph, or the step
+        after it would leave a leg less than ``min_margin_m`` (:meth:`_onward_ground`)."""
         step = float(hint.step_length_m)
         offsets = np.asarray(hint.offsets_m, dtype=float)
         try:
@@ -390,6 +391,8 @@ class FootfallPlanner(HoleMap, HeadingHold, StepSearch, OffsetChoice, Forecasts)
                               earlier_x=earlier_x(feet_x, earlier))
         if not plan.photograph_next or plan.margins_m.min() < self.config.preferred_margin_m:
             return None
+        if self._onward_ground(plan, period) < self.config.min_margin_m:
+            return None  # a dead end on this photograph's map: search
         return plan
 
     def _attempt(self, step, feet_x, base, advance, centred, allow_blind, earlier=None,

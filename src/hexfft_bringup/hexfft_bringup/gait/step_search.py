@@ -71,9 +71,15 @@ class StepSearch:
         if modelled:
             k = self._shares_at(period, base)
 
+        onward_k = k if modelled else None
+
         def search_key(plan, score):
-            return (plan.photograph_next,
-                    min(float(plan.margins_m.min()), cfg.preferred_margin_m), score)
+            # A step that lands now but leaves some leg no ground for the step after it is a
+            # dead end (the robot stops a step later): it ranks below every step with a way on.
+            onward = self._onward_ground(plan, period, onward_k)
+            return (onward >= cfg.min_margin_m, plan.photograph_next,
+                    min(float(plan.margins_m.min()), cfg.preferred_margin_m),
+                    min(onward, cfg.preferred_margin_m), score)
 
         trials = cfg.max_step_trials
         if self._planned_once and field_changes(0.5 * (self._map_lo + self._map_hi)) is not None:
@@ -102,11 +108,94 @@ class StepSearch:
                 continue
             if best_key is None or key > best_key:
                 best, best_key = plan, key
-            if plan.photograph_next and plan.margins_m.min() >= cfg.preferred_margin_m:
+            # Done at the first with ample ground now and after: the look-ahead is a model
+            # (a millimetre or two off the twin), so a way on with just min_margin_m is not.
+            if plan.photograph_next and \
+                    min(plan.margins_m.min(), key[3]) >= cfg.preferred_margin_m:
                 break
         if best is None:
             raise first_error
         return best
+
+    def _onward_ground(self, plan, period, k=None):
+        """The least ground (m) over the legs that the step after ``plan`` can keep at best,
+        against a drift of the map by up to ``+-drift_m`` that the next photograph may show
+        (the next plan sees it before it chooses): a look-ahead of one step, on the model.
+
+        From the pause after a step ``L1`` a step ``L2`` moves leg ``i``'s touchdown by
+        ``L1 + k_i (L2 - L1)`` plus its offset change; each leg may take any offset within the
+        CPG's limits at ``L2`` (narrowed for the heading hold) and within
+        ``max_offset_change_m`` of the plan's, and ``L2`` any step the search could take next
+        (the period, or the runs' periods across a change of spacing, +-
+        ``max_step_correction_m``). The holes are the map's, grown as for one step more, and
+        continued past the farthest at the far run's period. Legs are taken one by one (their
+        clearance is left to the plan's own check): an upper bound of what the next plan can
+        find, so a value below ``min_margin_m`` means the next step has no safe footfall.
+
+        Parameters
+        ----------
+        plan : Plan
+            The step considered (its touchdowns in the current footprint, m).
+        period : float
+            Hole period (m).
+        k : numpy.ndarray, shape (6,), optional
+            Shares of the step change (default: the predictor's at ``plan.step_length_m``).
+
+        Returns
+        -------
+        float
+            inf when no hole is known near.
+        """
+        cfg = self.config
+        if self._map_lo.size == 0:
+            return math.inf
+        step1 = float(plan.step_length_m)
+        shares = self._predictor.step_shares(step1)
+        if shares is not None:
+            k = np.asarray(shares, dtype=float)
+        if k is None:
+            return math.inf  # no model of the step after: no look-ahead
+        centres = 0.5 * (self._map_lo + self._map_hi)
+        runs = field_changes(centres)
+        periods = [period] if runs is None else [period] + [run.period_m for run in runs]
+        far = period if runs is None else runs[-1].period_m
+        res = cfg.step_resolution_m
+        low, high = min(periods) - cfg.max_step_correction_m, \
+            max(periods) + cfg.max_step_correction_m
+        steps = self._predictor.step_range()
+        if steps is not None:
+            low, high = max(low, steps[0]), min(high, steps[1])
+        if high < low:
+            return -math.inf
+        lengths = np.arange(low, high + res / 2, res) + self.slip_bias_m
+        lo, hi = self._holes()
+        grow = cfg.carry_uncertainty_m + self.error_per_step_m
+        lo, hi = lo - grow, hi + grow
+        # The field past the farthest hole known, at the far run's period.
+        last = int(np.argmax(hi))
+        reach = float(np.max(plan.touchdowns_x_m)) + high + 2 * cfg.max_offset_m
+        more = np.arange(1, max(0, math.ceil((reach - hi[last]) / far)) + 1) * far
+        lo, hi = np.concatenate([lo, lo[last] + more]), np.concatenate([hi, hi[last] + more])
+        offsets = np.asarray(plan.offsets_m, dtype=float)
+        grid = np.arange(-cfg.max_offset_m, cfg.max_offset_m + 1e-9, cfg.resolution_m * 2)
+        change = min(2 * cfg.max_offset_m, cfg.max_offset_change_m)
+        drifts = np.linspace(-cfg.drift_m, cfg.drift_m, 5) if cfg.drift_m > 0 else np.zeros(1)
+        ground = np.full((drifts.size, lengths.size), -np.inf)
+        for j, step2 in enumerate(lengths):
+            lower, upper = self._limits(None, float(step2))
+            lower = np.maximum(lower, offsets - change)
+            upper = np.minimum(upper, offsets + change)
+            allowed = (grid[None, :] >= lower[:, None] - 1e-12) & \
+                (grid[None, :] <= upper[:, None] + 1e-12)
+            # Where each leg lands with each offset (6, M), from where it stands after plan.
+            x = np.asarray(plan.touchdowns_x_m, dtype=float)[:, None] + step1 + \
+                k[:, None] * (step2 - step1) + grid[None, :] - offsets[:, None]
+            for i, drift in enumerate(drifts):
+                margins = hole_margins(x.ravel(), lo + drift, hi + drift,
+                                       cfg.foot_radius_m).reshape(x.shape)
+                margins = np.where(allowed, margins, -np.inf)
+                ground[i, j] = margins.max(axis=1).min()
+        return float(ground.max(axis=1).min())
 
     def _step_scores(self, period, feet_x, centred):
         """Step-length changes to try and how good each is, from a search over the phase of
