@@ -139,7 +139,8 @@ class StepSearch:
         period : float
             Hole period (m).
         k : numpy.ndarray, shape (6,), optional
-            Shares of the step change (default: the predictor's at ``plan.step_length_m``).
+            Shares of the step change, where the predictor has none (``step_shares``) at
+            ``period``; with neither, no look-ahead (inf).
 
         Returns
         -------
@@ -150,7 +151,9 @@ class StepSearch:
         if self._map_lo.size == 0:
             return math.inf
         step1 = float(plan.step_length_m)
-        shares = self._predictor.step_shares(step1)
+        # The shares at the period (the search's own; constant within 0.01 over the step
+        # range): those at each trial's length would cost two simulated walks per millimetre.
+        shares = self._predictor.step_shares(period)
         if shares is not None:
             k = np.asarray(shares, dtype=float)
         if k is None:
@@ -180,6 +183,13 @@ class StepSearch:
         grid = np.arange(-cfg.max_offset_m, cfg.max_offset_m + 1e-9, cfg.resolution_m * 2)
         change = min(2 * cfg.max_offset_m, cfg.max_offset_change_m)
         drifts = np.linspace(-cfg.drift_m, cfg.drift_m, 5) if cfg.drift_m > 0 else np.zeros(1)
+        touchdowns = np.asarray(plan.touchdowns_x_m, dtype=float)
+        # Only the holes the next touchdowns can reach count (fewer to measure against).
+        near = (hi >= touchdowns.min() + low - step1 - 2 * cfg.max_offset_m - 0.05) & \
+            (lo <= touchdowns.max() + high + 2 * cfg.max_offset_m + 0.05)
+        lo, hi = lo[near], hi[near]
+        if lo.size == 0:
+            return math.inf
         ground = np.full((drifts.size, lengths.size), -np.inf)
         for j, step2 in enumerate(lengths):
             lower, upper = self._limits(None, float(step2))
@@ -187,14 +197,15 @@ class StepSearch:
             upper = np.minimum(upper, offsets + change)
             allowed = (grid[None, :] >= lower[:, None] - 1e-12) & \
                 (grid[None, :] <= upper[:, None] + 1e-12)
-            # Where each leg lands with each offset (6, M), from where it stands after plan.
-            x = np.asarray(plan.touchdowns_x_m, dtype=float)[:, None] + step1 + \
-                k[:, None] * (step2 - step1) + grid[None, :] - offsets[:, None]
-            for i, drift in enumerate(drifts):
-                margins = hole_margins(x.ravel(), lo + drift, hi + drift,
-                                       cfg.foot_radius_m).reshape(x.shape)
-                margins = np.where(allowed, margins, -np.inf)
-                ground[i, j] = margins.max(axis=1).min()
+            # Where each leg lands with each offset (6, M), from where it stands after plan,
+            # against the holes moved by each drift (D, 6, M).
+            x = touchdowns[:, None] + step1 + k[:, None] * (step2 - step1) + grid[None, :] - \
+                offsets[:, None]
+            shifted = x[None, :, :] - drifts[:, None, None]
+            margins = hole_margins(shifted.ravel(), lo, hi,
+                                   cfg.foot_radius_m).reshape(shifted.shape)
+            margins = np.where(allowed[None], margins, -np.inf)
+            ground[:, j] = margins.max(axis=2).min(axis=1)
         return float(ground.max(axis=1).min())
 
     def _step_scores(self, period, feet_x, centred):
