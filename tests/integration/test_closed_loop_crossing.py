@@ -1,6 +1,6 @@
 """The product's main job, through the whole graph on loopback DDS and simulated time: the
 paper's experiment (9.5 cm holes, noise on) crossed with no foot in a hole, and a sudden change
-of spacing crossed safely or stopped before."""
+of spacing crossed safely, or stopped before it only where the far field was not measured."""
 
 import pytest
 import yaml
@@ -75,13 +75,11 @@ def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path, 
     assert summary['footfalls_in_holes'] == 0, _unsafe(footfalls, summary)
     if not crossed:
         assert summary['outcome'] == 'stopped' and summary['reason']
-        # A stop is allowed only where the far field could not be measured. Once it was, the
-        # walk should cross; the footfall planner still stops there in some runs (9.5 -> 12
-        # cm: a front leg's offset jumps a gap and the step after has no ground for it), the
-        # unfinished part of crossing a change, said so and not counted as a crossing.
-        if measured:
-            pytest.xfail(f'unfinished: stopped at the change although the far field '
-                         f'({second:.3f} m) was measured: {summary["reason"][:200]}')
+        # A stop is allowed only where the far field could not be measured (issue 23): once
+        # it was, the walk must cross, and a stop fails the test, saying why it stopped.
+        assert not measured, (f'stopped at the change although the far field '
+                              f'({second:.3f} m) was measured: {summary["reason"]}; step '
+                              f'lengths {summary.get("step_lengths_m")}')
         pytest.xfail(f'stopped before the far field ({second:.3f} m) could be measured: '
                      f'{summary["reason"][:200]}')
     assert measured, summary
