@@ -277,6 +277,16 @@ def test_images_are_stamped_with_their_capture_time(executor, ros_context, camer
         # The estimate exists and is finite; how small it is depends on this machine's load
         # (half the least round trip), what it promises is checked per frame above.
         assert 0.0 < status['clock_error_bound_s'] < math.inf
+        # Joint feedback too is stamped with the robot's time of reading it, mapped onto this
+        # machine's clock (an hour off if the offset were not applied), before it arrived.
+        states = len(g.states)
+        assert g.spin_until(lambda: len(g.states) >= states + 5)
+        now_ns = g.bridge.get_clock().now().nanoseconds
+        for state in g.states.messages[states:]:
+            stamp_ns = state.header.stamp.sec * 10 ** 9 + state.header.stamp.nanosec
+            assert 0 <= now_ns - stamp_ns < 5e9, (now_ns - stamp_ns) * 1e-9
+        assert g.bridge.status()['joint_state_stamped_capture'] >= 5
+        assert g.bridge.status().get('joint_state_stamp_implausible', 0) == 0
         assert peer.violations == 0, peer.counters
     finally:
         g.close()

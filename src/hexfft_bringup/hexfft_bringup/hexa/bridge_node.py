@@ -538,8 +538,13 @@ class HexaBridgeNode(Node, LinkHandlers):
             with self._lock:
                 self.bridge.on_robot_joints(deg, now)
                 q = self.bridge.mapper.from_hexa(deg)
-            self._joint_pub.publish(joint_state_from_array(
-                q, stamp=self.get_clock().now().to_msg()))
+            # Stamped with the time the skill read (or commanded) them, like camera frames:
+            # the feedback lags the robot by the link, and a consumer that took an arrival
+            # stamp for the measurement time would take a leg still in its swing for one
+            # that has landed (issue 25).
+            stamp, _bound = self._stamp_robot_time(msg['t'], int(round(now * 1e9)),
+                                                   'joint_state')
+            self._joint_pub.publish(joint_state_from_array(q, stamp=stamp))
             self.counters['joint_states_published'] += 1
         elif kind == proto.HELD:
             with self._lock:
@@ -602,7 +607,7 @@ class HexaBridgeNode(Node, LinkHandlers):
                                       f'frame: camera_file describes {cam.width}x{cam.height}',
                        'error')
             return
-        stamp, bound = self._stamp(frame, received_ns)
+        stamp, bound = self._stamp_robot_time(frame.t, received_ns, 'camera')
         # One buffer for every frame: publish serialises synchronously, so it is free again.
         self._image_pub.publish(numpy_to_image(image, 'bgr8', stamp=stamp,
                                                frame_id=frames.CAMERA_OPTICAL,
@@ -615,8 +620,18 @@ class HexaBridgeNode(Node, LinkHandlers):
                                    received_ns))
         self.counters['camera_published'] += 1
 
-    def _stamp(self, frame, received_ns):
-        """ROS stamp of a frame: its capture time when the clock is synced, else its arrival.
+    def _stamp_robot_time(self, robot_t, received_ns, kind):
+        """ROS stamp of a robot message: its robot time ``robot_t`` (s, the skill's clock:
+        a camera frame's capture, a ``joint_state``'s reading) when the clock is synced,
+        else its arrival ``received_ns`` (monotonic ns).
+
+        Parameters
+        ----------
+        robot_t : float
+        received_ns : int
+        kind : str
+            ``camera`` or ``joint_state``: names the counters ``<kind>_stamped_capture``,
+            ``<kind>_stamped_arrival`` and ``<kind>_stamp_implausible``.
 
         Returns
         -------
@@ -624,7 +639,7 @@ class HexaBridgeNode(Node, LinkHandlers):
             The stamp and the bound on its clock-sync error (s; None for an arrival stamp).
         """
         with self._clock_lock:
-            capture = self.clock_sync.estimator.to_local(frame.t) if self._time_sync else None
+            capture = self.clock_sync.estimator.to_local(robot_t) if self._time_sync else None
             bound = self.clock_sync.estimator.error_bound_s
         now_ns = time.monotonic_ns()
         ros_now = self.get_clock().now()
@@ -635,15 +650,15 @@ class HexaBridgeNode(Node, LinkHandlers):
             # Taken after it arrived, or a minute before: not this clock (a skill restarted
             # without a new session, or a wrong t); the arrival is the safer stamp.
             if capture_age_s < arrival_age_s - bound - 1e-3 or capture_age_s > 60.0:
-                self.counters['camera_stamp_implausible'] += 1
-                self._warn('camera stamp', f'camera frame capture time {frame.t:.6f} s maps '
-                                           f'{capture_age_s:+.3f} s before now, arrival '
-                                           f'{arrival_age_s:.3f} s: stamped on arrival')
+                self.counters[f'{kind}_stamp_implausible'] += 1
+                self._warn(f'{kind} stamp', f'{kind} time {robot_t:.6f} s maps '
+                                            f'{capture_age_s:+.3f} s before now, arrival '
+                                            f'{arrival_age_s:.3f} s: stamped on arrival')
                 capture = None
             else:
                 age_s = capture_age_s
-        self.counters['camera_stamped_capture' if capture is not None
-                      else 'camera_stamped_arrival'] += 1
+        self.counters[f'{kind}_stamped_capture' if capture is not None
+                      else f'{kind}_stamped_arrival'] += 1
         stamp = ros_now - Duration(nanoseconds=int(round(age_s * 1e9)))
         return stamp.to_msg(), (bound if capture is not None else None)
 
