@@ -103,7 +103,8 @@ def closed_loop_run():
           f'({result["peer"]["counters"].get("bridge_silences_over_100ms", 0)} over 100 ms); '
           f'joint frames at the robot {result["peer"]["joint_frame_timing"]}, the bridge got '
           f'{result["bridge"]["commands_received"]} commands and sent '
-          f'{result["bridge"]["frames_sent"]} frames')
+          f'{result["bridge"]["frames_sent"]} frames; feet recorded '
+          f'{result["summary"].get("feet_records")}')
     return result
 
 
@@ -152,7 +153,8 @@ def test_no_footfall_in_a_hole_through_the_bridge(closed_loop_run):
         'steps': run['steps'], 'phase': run['phase'].value, 'reason': run['reason'],
         'bridge': run['bridge'], 'peer_counters': run['peer']['counters'],
         'pauses': run['summary'].get('photograph_pauses_s'),
-        'posture_settled_after': run['summary'].get('posture_settled_after_s')}, default=str)
+        'posture_settled_after': run['summary'].get('posture_settled_after_s'),
+        'feet_records': run['summary'].get('feet_records')}, default=str)
 
 
 def test_link_dropped_mid_walk_stops_and_resumes_only_on_command(tmp_path):

@@ -338,6 +338,9 @@ def summarise(args, nodes, monitor, world, interrupted='', wall_time_s=None):
         # were on it, per photograph (s; frames before that do not count).
         'posture_settled_after_s': ([None if t is None else round(float(t), 3)
                                      for t in manager.posture_settled_after] if manager else []),
+        # How the feet of each pause were recorded for the planner: 'measured' on the pause,
+        # or 'command' (no measurement on it came before the plan) or 'latest'.
+        'feet_records': (dict(nodes['gait_manager'].feet_records) if manager else {}),
         'mean_blind_pause_s': (float(np.mean(manager.blind_pauses))
                                if manager and manager.blind_pauses else None),
         # Mean of each part of the pause: to the posture, estimating, planning and committing,

@@ -16,6 +16,7 @@ import collections
 import json
 import math
 import sys
+import threading
 
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -66,6 +67,15 @@ def planned_touchdowns_xy(plan, feet_y):
     return np.column_stack([x, y])
 
 
+PAUSE_STILL_RAD = 1e-3
+"""Largest joint change (rad) between two of the CPG's commands in a pause: walking, some joint
+moves more than this in every tick (10 ms)."""
+
+PAUSE_SEARCH_AFTER_S = 0.1
+"""How long after the standing report (s) the pause is looked for among the commands: the
+photograph posture starts only on the command sent at the report, and moves on within a few
+ticks."""
+
 _NAME_TRIES = 200
 """Updates that may look up the name of a second publisher discovery had not named at the stop
 (a few seconds at the default rate)."""
@@ -109,6 +119,21 @@ class GaitManagerNode(Node):
         self._joints = None           # the latest measured joints (6, 3) rad
         self._standing_feet_y = None  # where the feet stood at the last pause (6,) m
         self._standing_stamp = None
+        # The feet are recorded from a joint measurement of the pause itself (_on_standing):
+        # the CPG's command when it reported standing, until then; the lock guards it against
+        # the inputs' thread.
+        self._feet_lock = threading.Lock()
+        self._feet_pending = False     # the feet of the last standing report are not recorded
+        self._pause_command = None     # (stamp_s, q (6, 3) rad) of the pause, once found
+        self._standing_s = None        # robot time of the standing report (s)
+        self._previous_command = None  # (stamp_s, positions, JointState) of the CPG's last
+        self._moves = collections.deque(maxlen=256)      # stamps of commands that moved
+        self._still_runs = collections.deque(maxlen=16)  # (last move, start stamp, JointState)
+        self._still_run_open = False
+        self.feet_records = collections.Counter()
+        """How the feet of each pause were recorded: ``measured`` (a joint measurement on the
+        pause pose), ``command`` (none came before the plan: the pause the CPG commanded) or
+        ``latest`` (no command known to check against: the latest measurement)."""
         self._latest = {'holes': None, 'command': None, 'estimate': None}
         self._frames = FrameMeasurements()
         # Inputs run in their own callback group (their own thread under ExecutorSet) and only
@@ -165,13 +190,114 @@ class GaitManagerNode(Node):
 
     # ------------------------------------------------------------------ planning
     def _on_standing(self):
-        """The robot stands before a photograph: the planner records the feet, and so does
-        the node for the planned touchdowns' y."""
-        self._planning.record_feet()
-        if self._joints is not None:
-            self._standing_feet_y = self._twin.model.forward_kinematics(self._joints)[:, 1]
-            # The plan's base_footprint is the one the feet were recorded in.
+        """The CPG reports the robot standing before a photograph (or a blind step): the feet
+        are recorded from the first joint measurement, stamped after the CPG commanded the
+        pause, that lies within ``posture_tolerance_rad`` of that pause (:meth:`_check_standing`).
+
+        Not from the latest measurement: the CPG reports the pause as it commands it, and the
+        robot's joint feedback lags that by its servos and, through the HEXA bridge, by the
+        link both ways (and this node's inputs may be read late); under load the latest
+        measurement showed the last leg of the step still in its swing, up to 40 mm behind
+        its touchdown, the planner took that for where the foot stood and the next step put
+        it in a hole (issue 25). The pause is found by the stamps of the CPG's commands, not
+        as the latest one read. The time of the report goes with the feet: the plan's
+        base_footprint is the one the feet were recorded in.
+        """
+        with self._feet_lock:
             self._standing_stamp = self.get_clock().now().to_msg()
+            self._standing_s = stamp_to_seconds(self._standing_stamp)
+            self._feet_pending = True
+            self._pause_command = None
+
+    def _track_pause(self, msg):
+        """Follow the CPG's commands (with the lock held): the stamps of the ticks that moved
+        a joint more than :data:`PAUSE_STILL_RAD`, and where each run of still ticks began
+        (the command the next one repeats), compared in the message's own joint order."""
+        stamp_s = stamp_to_seconds(msg.header.stamp)
+        position = tuple(msg.position)
+        previous = self._previous_command
+        self._previous_command = (stamp_s, position, msg)
+        if previous is None or len(position) != len(previous[1]):
+            return
+        if max(abs(a - b) for a, b in zip(position, previous[1], strict=True)) > \
+                PAUSE_STILL_RAD:
+            self._moves.append(stamp_s)
+            self._still_run_open = False
+        elif not self._still_run_open:
+            last_move = self._moves[-1] if self._moves else -math.inf
+            self._still_runs.append((last_move, previous[0], previous[2]))
+            self._still_run_open = True
+
+    def _find_pause(self):
+        """``(stamp_s, q)`` of the pause the CPG commanded at the last standing report, or None
+        while it is not among the commands read yet (with the lock held).
+
+        The pause is the first command of the run of still commands (the next command repeats
+        it to within :data:`PAUSE_STILL_RAD`; walking, some joint moves more than that in every
+        tick) that follows the step's last move stamped up to the report, if it begins at most
+        :data:`PAUSE_SEARCH_AFTER_S` after the report. Stamps, not the order of reading: this
+        node may read the CPG's commands late, and the latest one read at the report can be
+        one of the step's.
+        """
+        if self._pause_command is not None:
+            return self._pause_command
+        last_move = max((t for t in self._moves if t <= self._standing_s), default=-math.inf)
+        for move_s, start_s, msg in self._still_runs:
+            if move_s == last_move and start_s <= self._standing_s + PAUSE_SEARCH_AFTER_S:
+                try:
+                    self._pause_command = (start_s, array_from_joint_state(msg))
+                except ValueError:
+                    return None
+                return self._pause_command
+        return None
+
+    def _check_standing(self, q, stamp_s):
+        """Record the feet from measured joints ``q`` (6, 3) rad stamped ``stamp_s`` when they
+        were measured on the commanded pause (with the lock held). With
+        ``posture_tolerance_rad`` 0, a measurement stamped ``settle_time_s`` after the pause
+        was commanded counts instead."""
+        if not self._feet_pending:
+            return
+        pause = self._find_pause()
+        if pause is None or stamp_s < pause[0]:
+            return
+        tolerance = self._config.posture_tolerance_rad
+        if tolerance > 0:
+            ok = float(np.max(np.abs(q - pause[1]))) <= tolerance
+        else:
+            ok = stamp_s >= pause[0] + self._config.settle_time_s
+        if ok:
+            self._record_feet(q, 'measured')
+
+    def _record_feet(self, q, how):
+        """The planner's feet and the touchdowns' y from joints ``q`` (with the lock held)."""
+        latest = self._joints
+        self._planning.set_joints(q)
+        self._planning.record_feet()
+        if latest is not None:
+            self._planning.set_joints(latest)
+        self._standing_feet_y = self._twin.model.forward_kinematics(q)[:, 1]
+        self._feet_pending = False
+        self.feet_records[how] += 1
+
+    def _feet_for_plan(self):
+        """Before a plan: feet still waiting for a measurement on the pause are the pause the
+        CPG commanded (the robot's joints then stand on the photograph posture the CPG commands
+        from it, or the plan is blind); without one found, the latest measurement. Said once
+        per pause."""
+        with self._feet_lock:
+            if not self._feet_pending:
+                return
+            pause = self._find_pause()
+            if pause is not None:
+                self._record_feet(pause[1], 'command')
+                line = 'no joint measurement on it came in before the plan'
+            elif self._joints is not None:
+                self._record_feet(self._joints, 'latest')
+                line = 'no pause found among the joint commands: the latest measurement'
+            else:
+                return
+        self.get_logger().info(f'feet recorded from the commanded pause: {line}')
 
     def _publish_touchdowns(self, plan):
         if self._standing_feet_y is None:
@@ -181,6 +307,7 @@ class GaitManagerNode(Node):
             xy[:, 0], xy[:, 1], line_yaw=0.0, stamp=self._standing_stamp))
 
     def _plan(self, period, spacing, holes, blind=False, hint=None):
+        self._feet_for_plan()
         plan = self._planning.plan(period, spacing, holes, blind=blind, hint=hint)
         self._publish_touchdowns(plan)
         taken = '' if plan.from_hint is None else ' (the plan made ahead holds)' \
@@ -213,6 +340,8 @@ class GaitManagerNode(Node):
 
     def _on_joint_commands(self, msg):
         self._latest['command'] = msg  # converted only while a photograph needs it
+        with self._feet_lock:
+            self._track_pause(msg)
 
     def _on_joint_states(self, msg):
         try:
@@ -223,7 +352,9 @@ class GaitManagerNode(Node):
         now = self._now()
         self._post(self.manager.on_robot_alive, now)
         self._joints = q
-        self._planning.set_joints(q)
+        with self._feet_lock:
+            self._planning.set_joints(q)
+            self._check_standing(q, stamp_to_seconds(msg.header.stamp) or now)
         command = self._latest['command']
         if command is not None and self.manager.phase in (Phase.PHOTOGRAPH, Phase.ESTIMATE):
             # How far the robot's joints are from the posture the CPG commands: frames count
