@@ -127,6 +127,30 @@ def test_slew_limit_caps_every_step():
     assert bridge.counters['slew_limited_frames'] >= 1
 
 
+def test_a_step_at_the_slew_limit_but_for_rounding_is_not_counted_as_limited():
+    # The CPG keeps its steps to the same speed; measured through the bridge, its steps at that
+    # speed came out 1e-13 deg over it, and 2-6 % of a walk's frames counted as slew-limited.
+    bridge = _bridge(max_speed_deg_s=(100.0, 100.0, 100.0))
+    now = _started(bridge)
+    for _ in range(100):
+        now += 0.01
+        bridge.on_command(READY, now, stamp_s=now)
+    assert bridge.mode is Mode.FOLLOWING
+    before = bridge.counters['slew_limited_frames']
+    # 1.0 deg (the limit over a 10 ms frame) and a hair, on every coxa.
+    step_rad = np.radians(1.0) * (1 + 1e-12)
+    q = READY.copy()
+    for _ in range(5):
+        q[:, 0] += step_rad
+        now += 0.01
+        _joints(bridge.on_command(q, now, stamp_s=now))
+    assert bridge.counters['slew_limited_frames'] == before
+    q[:, 0] += 2 * step_rad  # twice the limit: cut, counted
+    now += 0.01
+    _joints(bridge.on_command(q, now, stamp_s=now))
+    assert bridge.counters['slew_limited_frames'] == before + 1
+
+
 def test_watchdog_holds_then_heartbeats_and_re_engages_slowly_only_after_a_resume():
     bridge = _bridge(watchdog_timeout_s=0.1)
     now = _started(bridge)

@@ -203,6 +203,10 @@ _COUNTERS = ('commands_received', 'commands_ignored', 'commands_over_rate', 'fra
              'robot_holds_superseded', 'robot_holds_acknowledged', 'robot_errors',
              'time_syncs_sent')
 
+SLEW_COUNT_TOLERANCE_DEG = 1e-6
+"""A frame counts as slew-limited when it leaves some joint further than this short of the
+command (degrees)."""
+
 SEND_BURST = 25
 """Joint frames the bridge sends back to back at most (half the skill's burst of 50, so the
 skill's token bucket never refuses what this one lets through)."""
@@ -309,7 +313,10 @@ class HexaBridge:
         step = np.asarray(speed_deg_s) * (duration_ms * 1e-3)
         delta = self._target - self.position_deg
         limited = np.clip(delta, -step, step)
-        if np.any(limited != delta):
+        # Counted only when it leaves a joint short of the command: the CPG keeps its steps to
+        # the same speed, and its steps at that speed exceed it by rounding (1e-13 deg), which
+        # counted 2-6 % of the frames of a walk as slew-limited with nothing cut.
+        if np.any(np.abs(delta - limited) > SLEW_COUNT_TOLERANCE_DEG):
             self.counters['slew_limited_frames'] += 1
         deg, moved = self.mapper.clamp(self.position_deg + limited)
         self.counters['clamped_values'] += moved
