@@ -37,7 +37,7 @@ def _msg(q, node, dt_s=0.0):
     return joint_state_from_array(q, stamp=stamp.to_msg())
 
 
-def _walk_then_pause(node, pause, moving_leg=LEFT_REAR):
+def _walk_then_pause(node, pause, moving_leg=LEFT_REAR, pause_dt_s=(-0.02, -0.01)):
     """The CPG's commands of the end of a step (one leg still moving each tick) and of the
     pause (repeated), stamped 10 ms apart up to the standing report, after the still
     photograph posture the step started from."""
@@ -47,8 +47,8 @@ def _walk_then_pause(node, pause, moving_leg=LEFT_REAR):
         q = pause.copy()
         q[moving_leg, 0] += 0.02 * k
         node._on_joint_commands(_msg(q, node, -0.01 * (k + 2)))
-    node._on_joint_commands(_msg(pause, node, -0.02))
-    node._on_joint_commands(_msg(pause, node, -0.01))
+    for dt_s in pause_dt_s:
+        node._on_joint_commands(_msg(pause, node, dt_s))
 
 
 def _feet_x(node, q):
@@ -98,3 +98,26 @@ def test_without_a_measurement_on_the_pause_the_plan_takes_the_commanded_pause(n
     # Later measurements leave the recorded feet alone until the next standing report.
     node._on_joint_states(_msg(pause + 0.001, node, 0.3))
     np.testing.assert_allclose(node._planning._feet_x, _feet_x(node, pause), atol=1e-9)
+
+
+def test_the_pause_is_found_when_its_first_command_is_stamped_after_the_report(node):
+    """The CPG reports the tick it computes and publishes that command with the next tick."""
+    pause = standing_posture(node._twin.model)
+    node._on_standing()
+    _walk_then_pause(node, pause, pause_dt_s=(0.01, 0.02, 0.03))
+    node._on_joint_states(_msg(pause + 0.001, node, 0.05))
+    np.testing.assert_allclose(node._planning._feet_x, _feet_x(node, pause + 0.001), atol=1e-9)
+    assert node.feet_records == {'measured': 1}
+
+
+def test_no_pause_among_the_commands_refuses_the_plan(node):
+    pause = standing_posture(node._twin.model)
+    node._on_joint_states(_msg(pause, node, -0.05))
+    node._on_standing()
+    for k in range(8):  # still walking, by the stamps, through the search
+        q = pause.copy()
+        q[LEFT_REAR, 0] += 0.02 * k
+        node._on_joint_commands(_msg(q, node, -0.02 + 0.02 * k))
+    with pytest.raises(ValueError, match='feet of the pause are not known'):
+        node._feet_for_plan()
+    assert node.feet_records == {'none': 1}

@@ -339,7 +339,7 @@ def summarise(args, nodes, monitor, world, interrupted='', wall_time_s=None):
         'posture_settled_after_s': ([None if t is None else round(float(t), 3)
                                      for t in manager.posture_settled_after] if manager else []),
         # How the feet of each pause were recorded for the planner: 'measured' on the pause,
-        # or 'command' (no measurement on it came before the plan) or 'latest'.
+        # or 'command' (no measurement on it came before the plan); 'none': a plan refused.
         'feet_records': (dict(nodes['gait_manager'].feet_records) if manager else {}),
         'mean_blind_pause_s': (float(np.mean(manager.blind_pauses))
                                if manager and manager.blind_pauses else None),

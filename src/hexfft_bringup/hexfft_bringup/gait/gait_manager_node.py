@@ -132,8 +132,8 @@ class GaitManagerNode(Node):
         self._still_run_open = False
         self.feet_records = collections.Counter()
         """How the feet of each pause were recorded: ``measured`` (a joint measurement on the
-        pause pose), ``command`` (none came before the plan: the pause the CPG commanded) or
-        ``latest`` (no command known to check against: the latest measurement)."""
+        pause pose) or ``command`` (none came before the plan: the pause the CPG commanded);
+        ``none`` counts plans refused because neither was found."""
         self._latest = {'holes': None, 'command': None, 'estimate': None}
         self._frames = FrameMeasurements()
         # Inputs run in their own callback group (their own thread under ExecutorSet) and only
@@ -232,18 +232,19 @@ class GaitManagerNode(Node):
         """``(stamp_s, q)`` of the pause the CPG commanded at the last standing report, or None
         while it is not among the commands read yet (with the lock held).
 
-        The pause is the first command of the run of still commands (the next command repeats
-        it to within :data:`PAUSE_STILL_RAD`; walking, some joint moves more than that in every
-        tick) that follows the step's last move stamped up to the report, if it begins at most
-        :data:`PAUSE_SEARCH_AFTER_S` after the report. Stamps, not the order of reading: this
-        node may read the CPG's commands late, and the latest one read at the report can be
-        one of the step's.
+        The pause is the first command of the first run of still commands (the next command
+        repeats it to within :data:`PAUSE_STILL_RAD`; walking, some joint moves more than that
+        in every tick) that begins at or after the step's last move stamped up to the report
+        and at most :data:`PAUSE_SEARCH_AFTER_S` after the report (the pause's first command
+        can be stamped after the report: the CPG reports the tick it computes, and publishes
+        it with the next). Stamps, not the order of reading: this node may read the CPG's
+        commands late, and the latest one read at the report can be one of the step's.
         """
         if self._pause_command is not None:
             return self._pause_command
         last_move = max((t for t in self._moves if t <= self._standing_s), default=-math.inf)
-        for move_s, start_s, msg in self._still_runs:
-            if move_s == last_move and start_s <= self._standing_s + PAUSE_SEARCH_AFTER_S:
+        for _move_s, start_s, msg in self._still_runs:
+            if last_move <= start_s <= self._standing_s + PAUSE_SEARCH_AFTER_S:
                 try:
                     self._pause_command = (start_s, array_from_joint_state(msg))
                 except ValueError:
@@ -283,21 +284,26 @@ class GaitManagerNode(Node):
     def _feet_for_plan(self):
         """Before a plan: feet still waiting for a measurement on the pause are the pause the
         CPG commanded (the robot's joints then stand on the photograph posture the CPG commands
-        from it, or the plan is blind); without one found, the latest measurement. Said once
-        per pause."""
+        from it, or the plan is blind), said once per pause.
+
+        Raises
+        ------
+        ValueError
+            When no pause is found among the CPG's commands: the latest measurement may show
+            the photograph posture or the step, not the feet of the pause, and the manager
+            stops (no safe step) rather than plan from it.
+        """
         with self._feet_lock:
             if not self._feet_pending:
                 return
             pause = self._find_pause()
-            if pause is not None:
-                self._record_feet(pause[1], 'command')
-                line = 'no joint measurement on it came in before the plan'
-            elif self._joints is not None:
-                self._record_feet(self._joints, 'latest')
-                line = 'no pause found among the joint commands: the latest measurement'
-            else:
-                return
-        self.get_logger().info(f'feet recorded from the commanded pause: {line}')
+            if pause is None:
+                self.feet_records['none'] += 1
+                raise ValueError('the feet of the pause are not known: no joint measurement on '
+                                 'it and no pause among the CPG\'s joint commands')
+            self._record_feet(pause[1], 'command')
+        self.get_logger().info('feet recorded from the commanded pause: no joint measurement on '
+                               'it came in before the plan')
 
     def _publish_touchdowns(self, plan):
         if self._standing_feet_y is None:
