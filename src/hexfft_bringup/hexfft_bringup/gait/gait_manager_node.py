@@ -252,6 +252,17 @@ class GaitManagerNode(Node):
                 return self._pause_command
         return None
 
+    def _describe_pause_search(self):
+        """What the pause search saw, relative to the standing report (with the lock held)."""
+        t0 = self._standing_s
+        moves = [t for t in self._moves if t <= t0]
+        last = f'{(moves[-1] - t0) * 1e3:+.0f} ms' if moves else 'none'
+        runs = ', '.join(f'{(start - t0) * 1e3:+.0f}' for _, start, _ in self._still_runs)
+        latest = (f'{(self._previous_command[0] - t0) * 1e3:+.0f} ms'
+                  if self._previous_command else 'none')
+        return (f'last move {last}, still runs from [{runs}] ms, latest command {latest} '
+                f'from the report')
+
     def _check_standing(self, q, stamp_s):
         """Record the feet from measured joints ``q`` (6, 3) rad stamped ``stamp_s`` when they
         were measured on the commanded pause (with the lock held). With
@@ -300,7 +311,8 @@ class GaitManagerNode(Node):
             if pause is None:
                 self.feet_records['none'] += 1
                 raise ValueError('the feet of the pause are not known: no joint measurement on '
-                                 'it and no pause among the CPG\'s joint commands')
+                                 'it and no pause among the CPG\'s joint commands ('
+                                 + self._describe_pause_search() + ')')
             self._record_feet(pause[1], 'command')
         self.get_logger().info('feet recorded from the commanded pause: no joint measurement on '
                                'it came in before the plan')
