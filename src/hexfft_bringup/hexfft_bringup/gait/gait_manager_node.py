@@ -28,6 +28,7 @@ from hexfft_bringup.gait.gait_manager import GaitManager
 from hexfft_bringup.gait.gait_manager_parameters import SCHEMA
 from hexfft_bringup.gait.hole_map import HolesObservation
 from hexfft_bringup.gait.manager_types import Phase, state_line_phase
+from hexfft_bringup.gait.pause_feet import PauseFeet
 from hexfft_bringup.gait.planning_process import PlanningProcess
 from hexfft_bringup.gait.step_planning import (
     build_planner,
@@ -66,15 +67,6 @@ def planned_touchdowns_xy(plan, feet_y):
         x = x + y * math.tan(plan.heading_rad)
     return np.column_stack([x, y])
 
-
-PAUSE_STILL_RAD = 1e-3
-"""Largest joint change (rad) between two of the CPG's commands in a pause: walking, some joint
-moves more than this in every tick (10 ms)."""
-
-PAUSE_SEARCH_AFTER_S = 0.1
-"""How long after the standing report (s) the pause is looked for among the commands: the
-photograph posture starts only on the command sent at the report, and moves on within a few
-ticks."""
 
 _NAME_TRIES = 200
 """Updates that may look up the name of a second publisher discovery had not named at the stop
@@ -119,21 +111,11 @@ class GaitManagerNode(Node):
         self._joints = None           # the latest measured joints (6, 3) rad
         self._standing_feet_y = None  # where the feet stood at the last pause (6,) m
         self._standing_stamp = None
-        # The feet are recorded from a joint measurement of the pause itself (_on_standing):
-        # the CPG's command when it reported standing, until then; the lock guards it against
-        # the inputs' thread.
+        # The feet are recorded from a joint measurement of the pause itself (pause_feet); the
+        # lock guards it against the inputs' thread.
         self._feet_lock = threading.Lock()
-        self._feet_pending = False     # the feet of the last standing report are not recorded
-        self._pause_command = None     # (stamp_s, q (6, 3) rad) of the pause, once found
-        self._standing_s = None        # robot time of the standing report (s)
-        self._previous_command = None  # (stamp_s, positions, JointState) of the CPG's last
-        self._moves = collections.deque(maxlen=256)      # stamps of commands that moved
-        self._still_runs = collections.deque(maxlen=16)  # (last move, start stamp, JointState)
-        self._still_run_open = False
-        self.feet_records = collections.Counter()
-        """How the feet of each pause were recorded: ``measured`` (a joint measurement on the
-        pause pose) or ``command`` (none came before the plan: the pause the CPG commanded);
-        ``none`` counts plans refused because neither was found."""
+        self._pause_feet = PauseFeet(self._config.posture_tolerance_rad,
+                                     self._config.settle_time_s)
         self._latest = {'holes': None, 'command': None, 'estimate': None}
         self._frames = FrameMeasurements()
         # Inputs run in their own callback group (their own thread under ExecutorSet) and only
@@ -191,97 +173,21 @@ class GaitManagerNode(Node):
     # ------------------------------------------------------------------ planning
     def _on_standing(self):
         """The CPG reports the robot standing before a photograph (or a blind step): the feet
-        are recorded from the first joint measurement, stamped after the CPG commanded the
-        pause, that lies within ``posture_tolerance_rad`` of that pause (:meth:`_check_standing`).
-
-        Not from the latest measurement: the CPG reports the pause as it commands it, and the
-        robot's joint feedback lags that by its servos and, through the HEXA bridge, by the
-        link both ways (and this node's inputs may be read late); under load the latest
-        measurement showed the last leg of the step still in its swing, up to 40 mm behind
-        its touchdown, the planner took that for where the foot stood and the next step put
-        it in a hole (issue 25). The pause is found by the stamps of the CPG's commands, not
-        as the latest one read. The time of the report goes with the feet: the plan's
-        base_footprint is the one the feet were recorded in.
+        are recorded from a joint measurement on the pause (:mod:`.pause_feet`), not from the
+        latest one, which can show the step's last leg still in its swing. The time of the
+        report goes with the feet: the plan's base_footprint is the one they were recorded in.
         """
         with self._feet_lock:
             self._standing_stamp = self.get_clock().now().to_msg()
-            self._standing_s = stamp_to_seconds(self._standing_stamp)
-            self._feet_pending = True
-            self._pause_command = None
+            self._pause_feet.on_standing(stamp_to_seconds(self._standing_stamp))
 
-    def _track_pause(self, msg):
-        """Follow the CPG's commands (with the lock held): the stamps of the ticks that moved
-        a joint more than :data:`PAUSE_STILL_RAD`, and where each run of still ticks began
-        (the command the next one repeats), compared in the message's own joint order."""
-        stamp_s = stamp_to_seconds(msg.header.stamp)
-        position = tuple(msg.position)
-        previous = self._previous_command
-        self._previous_command = (stamp_s, position, msg)
-        if previous is None or len(position) != len(previous[1]):
-            return
-        if max(abs(a - b) for a, b in zip(position, previous[1], strict=True)) > \
-                PAUSE_STILL_RAD:
-            self._moves.append(stamp_s)
-            self._still_run_open = False
-        elif not self._still_run_open:
-            last_move = self._moves[-1] if self._moves else -math.inf
-            self._still_runs.append((last_move, previous[0], previous[2]))
-            self._still_run_open = True
+    @property
+    def feet_records(self):
+        """collections.Counter: how the feet of each pause were recorded
+        (:attr:`.pause_feet.PauseFeet.records`)."""
+        return self._pause_feet.records
 
-    def _find_pause(self):
-        """``(stamp_s, q)`` of the pause the CPG commanded at the last standing report, or None
-        while it is not among the commands read yet (with the lock held).
-
-        The pause is the first command of the first run of still commands (the next command
-        repeats it to within :data:`PAUSE_STILL_RAD`; walking, some joint moves more than that
-        in every tick) that begins at or after the step's last move stamped up to the report
-        and at most :data:`PAUSE_SEARCH_AFTER_S` after the report (the pause's first command
-        can be stamped after the report: the CPG reports the tick it computes, and publishes
-        it with the next). Stamps, not the order of reading: this node may read the CPG's
-        commands late, and the latest one read at the report can be one of the step's.
-        """
-        if self._pause_command is not None:
-            return self._pause_command
-        last_move = max((t for t in self._moves if t <= self._standing_s), default=-math.inf)
-        for _move_s, start_s, msg in self._still_runs:
-            if last_move <= start_s <= self._standing_s + PAUSE_SEARCH_AFTER_S:
-                try:
-                    self._pause_command = (start_s, array_from_joint_state(msg))
-                except ValueError:
-                    return None
-                return self._pause_command
-        return None
-
-    def _describe_pause_search(self):
-        """What the pause search saw, relative to the standing report (with the lock held)."""
-        t0 = self._standing_s
-        moves = [t for t in self._moves if t <= t0]
-        last = f'{(moves[-1] - t0) * 1e3:+.0f} ms' if moves else 'none'
-        runs = ', '.join(f'{(start - t0) * 1e3:+.0f}' for _, start, _ in self._still_runs)
-        latest = (f'{(self._previous_command[0] - t0) * 1e3:+.0f} ms'
-                  if self._previous_command else 'none')
-        return (f'last move {last}, still runs from [{runs}] ms, latest command {latest} '
-                f'from the report')
-
-    def _check_standing(self, q, stamp_s):
-        """Record the feet from measured joints ``q`` (6, 3) rad stamped ``stamp_s`` when they
-        were measured on the commanded pause (with the lock held). With
-        ``posture_tolerance_rad`` 0, a measurement stamped ``settle_time_s`` after the pause
-        was commanded counts instead."""
-        if not self._feet_pending:
-            return
-        pause = self._find_pause()
-        if pause is None or stamp_s < pause[0]:
-            return
-        tolerance = self._config.posture_tolerance_rad
-        if tolerance > 0:
-            ok = float(np.max(np.abs(q - pause[1]))) <= tolerance
-        else:
-            ok = stamp_s >= pause[0] + self._config.settle_time_s
-        if ok:
-            self._record_feet(q, 'measured')
-
-    def _record_feet(self, q, how):
+    def _record_feet(self, q):
         """The planner's feet and the touchdowns' y from joints ``q`` (with the lock held)."""
         latest = self._joints
         self._planning.set_joints(q)
@@ -289,31 +195,16 @@ class GaitManagerNode(Node):
         if latest is not None:
             self._planning.set_joints(latest)
         self._standing_feet_y = self._twin.model.forward_kinematics(q)[:, 1]
-        self._feet_pending = False
-        self.feet_records[how] += 1
 
     def _feet_for_plan(self):
         """Before a plan: feet still waiting for a measurement on the pause are the pause the
-        CPG commanded (the robot's joints then stand on the photograph posture the CPG commands
-        from it, or the plan is blind), said once per pause.
-
-        Raises
-        ------
-        ValueError
-            When no pause is found among the CPG's commands: the latest measurement may show
-            the photograph posture or the step, not the feet of the pause, and the manager
-            stops (no safe step) rather than plan from it.
-        """
+        CPG commanded, said once per pause; ValueError (the manager stops, no safe step) when
+        no pause is found (:meth:`.pause_feet.PauseFeet.for_plan`)."""
         with self._feet_lock:
-            if not self._feet_pending:
+            q = self._pause_feet.for_plan()
+            if q is None:
                 return
-            pause = self._find_pause()
-            if pause is None:
-                self.feet_records['none'] += 1
-                raise ValueError('the feet of the pause are not known: no joint measurement on '
-                                 'it and no pause among the CPG\'s joint commands ('
-                                 + self._describe_pause_search() + ')')
-            self._record_feet(pause[1], 'command')
+            self._record_feet(q)
         self.get_logger().info('feet recorded from the commanded pause: no joint measurement on '
                                'it came in before the plan')
 
@@ -334,6 +225,11 @@ class GaitManagerNode(Node):
         return plan
 
     def _plan_ahead(self, period, spacing):
+        with self._feet_lock:
+            if self._pause_feet.pending:
+                # Right after the standing report no measurement is on the pause yet: plan
+                # from the commanded one (ValueError, no pause seen yet: no plan ahead).
+                self._record_feet(self._pause_feet.commanded())
         plan = self._planning.plan_ahead(period, spacing)
         self.get_logger().debug('planned ahead: ' + describe_plan(plan, 0.0))
         return plan
@@ -359,7 +255,8 @@ class GaitManagerNode(Node):
     def _on_joint_commands(self, msg):
         self._latest['command'] = msg  # converted only while a photograph needs it
         with self._feet_lock:
-            self._track_pause(msg)
+            self._pause_feet.on_command(stamp_to_seconds(msg.header.stamp), msg.position,
+                                        lambda: array_from_joint_state(msg))
 
     def _on_joint_states(self, msg):
         try:
@@ -372,7 +269,10 @@ class GaitManagerNode(Node):
         self._joints = q
         with self._feet_lock:
             self._planning.set_joints(q)
-            self._check_standing(q, stamp_to_seconds(msg.header.stamp) or now)
+            measured = self._pause_feet.on_measurement(q, stamp_to_seconds(msg.header.stamp)
+                                                       or now)
+            if measured is not None:
+                self._record_feet(measured)
         command = self._latest['command']
         if command is not None and self.manager.phase in (Phase.PHOTOGRAPH, Phase.ESTIMATE):
             # How far the robot's joints are from the posture the CPG commands: frames count

@@ -32,7 +32,8 @@ What the replay cannot reproduce, because it depends on timing in the live graph
   before the recorded first photograph.
 
 Everything else a decision depends on (the estimates, the holes, the feet from the recorded
-joints, the planner's carried map) is the recording's.
+joints and commands by the node's own rule, :mod:`hexfft_bringup.gait.pause_feet`, the
+planner's carried map) is the recording's.
 """
 
 import argparse
@@ -50,6 +51,7 @@ from hexfft_bringup.gait.gait_manager import STROKE_MATCH_M, STROKE_MATCH_RAD, G
 from hexfft_bringup.gait.gait_manager_parameters import SCHEMA
 from hexfft_bringup.gait.hole_map import HolesObservation
 from hexfft_bringup.gait.manager_types import Estimate, Phase
+from hexfft_bringup.gait.pause_feet import PauseFeet
 from hexfft_bringup.gait.step_planning import build_planner, build_twin, manager_config
 from hexfft_interfaces import topics
 from hexfft_interfaces.holes import pose_array_to_holes
@@ -126,8 +128,12 @@ class GaitReplay:
         self.config = manager_config(p, twin)
         self.planning = build_planner(p, twin)
         self.ready_at_s = ready_at_s
+        # The feet of a pause as the node records them (pause_feet), from the recorded
+        # commands and joint measurements.
+        self.pause_feet = PauseFeet(self.config.posture_tolerance_rad, self.config.settle_time_s)
+        self._joints = None
         self.manager = GaitManager(
-            self.config, self.planning.plan, on_standing=self.planning.record_feet,
+            self.config, self._plan, on_standing=self._on_standing,
             plan_ahead=self._plan_ahead if p['plan_ahead'] else None,
             planner_ready=None if ready_at_s is None else self._planner_ready,
             check_reports=False)  # the recorded CPG answered the live manager's commands
@@ -147,7 +153,24 @@ class GaitReplay:
         # first.
         return self._now is not None and self._now >= self.ready_at_s - self.period_s
 
+    def _on_standing(self):
+        self.pause_feet.on_standing(self._now)
+
+    def _record_feet(self, q):
+        self.planning.set_joints(q)
+        self.planning.record_feet()
+        if self._joints is not None:
+            self.planning.set_joints(self._joints)
+
+    def _plan(self, period, spacing, holes, blind=False, hint=None):
+        q = self.pause_feet.for_plan()
+        if q is not None:
+            self._record_feet(q)
+        return self.planning.plan(period, spacing, holes, blind=blind, hint=hint)
+
     def _plan_ahead(self, period, spacing):
+        if self.pause_feet.pending:
+            self._record_feet(self.pause_feet.commanded())  # as the node does
         plan = self.planning.plan_ahead(period, spacing)
         self.planning.plan_alternates()  # all of them, as the planning process when idle
         return plan
@@ -202,6 +225,8 @@ class GaitReplay:
             manager.on_camera_frame(now)
         elif kind == 'joint_commands':
             latest['command'] = msg
+            self.pause_feet.on_command(stamp_to_seconds(msg.header.stamp), msg.position,
+                                       lambda: array_from_joint_state(msg))
         elif kind == 'joint_states':
             self._on_joint_states(msg, now)
         elif kind == 'holes':
@@ -243,7 +268,11 @@ class GaitReplay:
         except ValueError:
             return
         self.manager.on_robot_alive(now)
+        self._joints = q
         self.planning.set_joints(q)
+        measured = self.pause_feet.on_measurement(q, stamp_to_seconds(msg.header.stamp) or now)
+        if measured is not None:
+            self._record_feet(measured)
         command = self._latest['command']
         if command is not None and self.manager.phase in (Phase.PHOTOGRAPH, Phase.ESTIMATE):
             try:
