@@ -11,6 +11,7 @@ from hexfft_interfaces.command_sources import (
     CommandSource,
     create_owned_subscription,
     is_stop,
+    publisher_names,
 )
 from hexfft_interfaces.ros import create_publisher
 
@@ -92,8 +93,11 @@ def test_a_subscription_refuses_a_second_publisher_from_another_participant(
                           timeout_s=10.0)
         assert spin_until(executor, lambda: intruder_pub.get_subscription_count() == 1)
         # The refusal names the intruder once discovery has named its node (it does not wait
-        # for that): wait for the name, so the check below is about the naming, not the race.
-        assert spin_until(executor, lambda: 'command_sources_intruder' in node.get_node_names(),
+        # for that): wait until the topic's publisher list names it (the node list can know
+        # the name before the topic's endpoint does), so the check below is about the naming.
+        assert spin_until(executor, lambda: any(
+            'command_sources_intruder' in name
+            for name in publisher_names(node, subscription.topic_name)),
                           timeout_s=10.0)
         intruder_pub.publish(String(data='walk'))
         owner_pub.publish(String(data='photograph'))

@@ -802,6 +802,19 @@ def _min_max_of_corners(grid, lo, hi):
     cv2.max(pair_hi[:-1], pair_hi[1:], dst=hi)
 
 
+def _bars_below(s, period, width):
+    """Signed length of the bars [k*period, k*period + width] (integers k) from 0 to ``s``
+    (elementwise), the remainder from the floor (numpy's float mod costs ten times a floor)."""
+    k = s / period
+    np.floor(k, out=k)
+    rest = k * period
+    np.subtract(s, rest, out=rest)
+    np.minimum(rest, width, out=rest)
+    k *= width
+    k += rest
+    return k
+
+
 def _bars_integral_fast(x, start, period, width, count):
     """:func:`_bars_integral` with the remainder from the floor (no float mod): the same to
     rounding (where ``s / period`` rounds up to an integer, the remainder is a rounding error
@@ -811,14 +824,7 @@ def _bars_integral_fast(x, start, period, width, count):
     else:
         s = np.clip(x, start, start + (count - 1) * period + width)
         s -= start
-    k = s / period
-    np.floor(k, out=k)
-    rest = k * period
-    np.subtract(s, rest, out=rest)
-    np.minimum(rest, width, out=rest)
-    k *= width
-    k += rest
-    return k
+    return _bars_below(s, period, width)
 
 
 def _local_bars_integral(x, start, end, first, period, width):
@@ -828,14 +834,7 @@ def _local_bars_integral(x, start, end, first, period, width):
     floor (numpy's float mod costs ten times a floor)."""
     s = np.clip(x, start, end) if math.isfinite(end) else x.copy()
     s -= first
-    k = s / period
-    np.floor(k, out=k)
-    rest = k * period
-    np.subtract(s, rest, out=rest)
-    np.minimum(rest, width, out=rest)
-    k *= width
-    k += rest
-    return k
+    return _bars_below(s, period, width)
 
 
 def _union(windows):
