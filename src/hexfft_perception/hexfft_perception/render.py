@@ -591,22 +591,13 @@ def _window_of(intrinsics, uv, in_front, margin_px=2):
 
 def _pixel_window(intrinsics, T_ref_camera, bounds, margin_px=2):
     """Row and column slices that contain a ground rectangle's image, or the whole image."""
-    full = (slice(0, intrinsics.height), slice(0, intrinsics.width))
     if bounds is None:
-        return full
-    corners = _outline_points(intrinsics, bounds)
-    if intrinsics.distorted:
-        margin_px += 1
-    uv, in_front = project_ground_points(intrinsics, T_ref_camera, corners)
-    if not in_front.all() or not np.all(np.isfinite(uv)):
-        return full
+        return (slice(0, intrinsics.height), slice(0, intrinsics.width))
     # A ground rectangle maps to a convex quadrilateral; its corners bound it (with a lens,
     # the points along its edges do).
-    c0 = int(np.clip(np.floor(uv[:, 0].min()) - margin_px, 0, intrinsics.width))
-    c1 = int(np.clip(np.ceil(uv[:, 0].max()) + margin_px + 1, 0, intrinsics.width))
-    r0 = int(np.clip(np.floor(uv[:, 1].min()) - margin_px, 0, intrinsics.height))
-    r1 = int(np.clip(np.ceil(uv[:, 1].max()) + margin_px + 1, 0, intrinsics.height))
-    return slice(r0, r1), slice(c0, c1)
+    uv, in_front = project_ground_points(intrinsics, T_ref_camera,
+                                         _outline_points(intrinsics, bounds))
+    return _window_of(intrinsics, uv, in_front, margin_px)
 
 
 def _take(arr, rows, cols):
