@@ -52,6 +52,45 @@ INTRINSIC_VIEWS = 12
 """Hand-held board views the in-loop intrinsics calibration takes."""
 
 
+def take_photograph_posture(controller, robot, dt):
+    """Drive ``robot`` with ``controller`` from its ready posture into the photograph posture
+    as the CPG's ``photograph`` command takes it (the unidirectional approach included), then
+    :data:`SETTLE_S` more, so the servos have caught up: a still robot is photographed.
+
+    Parameters
+    ----------
+    controller : hexfft_cpg.controller.CpgController
+    robot : the fake robot (``set_command``, ``advance``, ``body_transform``)
+    dt : float
+        The controller's tick (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, 4) body pose after the first tick, before the posture (the standing robot).
+
+    Raises
+    ------
+    RuntimeError
+        When the controller does not reach the photograph posture within 30 s.
+    """
+    robot.set_command(controller.tick())
+    robot.advance(dt)
+    standing = robot.body_transform.copy()
+    controller.command('photograph')
+    for _ in range(int(30.0 / dt)):
+        robot.set_command(controller.tick())
+        robot.advance(dt)
+        if controller.state_name == 'photograph':
+            break
+    else:
+        raise RuntimeError('the CPG controller did not reach the photograph posture')
+    for _ in range(int(SETTLE_S / dt)):
+        robot.set_command(controller.tick())
+        robot.advance(dt)
+    return standing
+
+
 def _cache_key(world, controller_config, files, lens=None):
     world_noise = world.get('noise', {}) if isinstance(world, dict) else {}
     parts = {
@@ -223,21 +262,7 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     camera_info = _calibrate_intrinsics(sim.camera, log)
     info_target = cache / f'fake_robot_{key}_camera_info.yaml'
     write_camera_info(info_target, camera_info)
-    dt = 1.0 / config.rate_hz
-    robot.set_command(controller.tick())
-    robot.advance(dt)
-    footprint = robot.body_transform.copy()
-    controller.command('photograph')
-    for _ in range(int(30.0 / dt)):
-        robot.set_command(controller.tick())
-        robot.advance(dt)
-        if controller.state_name == 'photograph':
-            break
-    else:
-        raise RuntimeError('the CPG controller did not reach the photograph posture')
-    for _ in range(int(SETTLE_S / dt)):  # let the servos catch up: photograph a still robot
-        robot.set_command(controller.tick())
-        robot.advance(dt)
+    footprint = take_photograph_posture(controller, robot, 1.0 / config.rate_hz)
     image, placement = None, None
     camera_pose = sim.camera.pose_in_world(robot.body_transform)
     # The board lies about where the user is told to put it, centred ahead of base_footprint

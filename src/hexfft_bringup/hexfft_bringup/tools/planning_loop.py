@@ -342,23 +342,12 @@ def _calibration_camera_pose(world_file, params):
     camera in the photograph posture the CPG takes from the ready posture, settled as
     :func:`~hexfft_bringup.sim.calibration_loop.calibrate_fake_robot_camera` settles it, in the
     footprint of the robot standing before it (plant truth: diagnostics only)."""
-    from hexfft_bringup.sim.calibration_loop import SETTLE_S
+    from hexfft_bringup.sim.calibration_loop import take_photograph_posture
 
     controller = build_twin(params)
     sim = build_simulation(world_file, noise=True, initial_q=controller.ready_q)
     robot = sim.robot
-    robot.set_command(controller.tick())
-    robot.advance(DT_S)
-    footprint = _level_footprint(robot.body_transform)
-    controller.command('photograph')
-    for _ in range(int(30.0 / DT_S)):
-        robot.set_command(controller.tick())
-        robot.advance(DT_S)
-        if controller.state_name == 'photograph':
-            break
-    for _ in range(int(SETTLE_S / DT_S)):
-        robot.set_command(controller.tick())
-        robot.advance(DT_S)
+    footprint = _level_footprint(take_photograph_posture(controller, robot, DT_S))
     return np.linalg.inv(footprint) @ sim.camera.pose_in_world(robot.body_transform)
 
 
