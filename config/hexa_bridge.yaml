@@ -45,8 +45,9 @@ hexa_bridge:
     min_move_ms: 5
     # longest move duration of a frame [ms]; >= 0
     max_move_ms: 100
-    # rate of the bridge's own tick [Hz]; > 0
-    tick_rate_hz: 50.0
+    # rate of the bridge's own tick (the start-up move's frames, heartbeats, the watchdog): the
+    # command rate [Hz]; > 0
+    tick_rate_hz: 100.0
     # SCHED_FIFO priority of the link thread (heartbeats, the start-up move, every frame
     # written) and of the thread that delivers joint commands (0: normal scheduling; needs
     # CAP_SYS_NICE or an rtprio limit); 0 .. 99

@@ -79,16 +79,18 @@ def test_start_up_moves_slowly_to_the_ready_posture():
     far[:, 1] -= 20.0  # every femur 20 deg away
     out = bridge.on_session_up(far, 0.0)
     frames, now = _joints(out), 0.0
+    tick = bridge.config.tick_period_s
+    assert tick == 0.01  # the command rate: the robot gets 100 Hz from the first frame
     while bridge.mode is Mode.STARTUP:
-        now += 0.02
+        now += tick
         frames += _joints(bridge.tick(now))
         assert now < 2.0
     degs = np.array([f['deg'] for f in frames])
     steps = np.abs(np.diff(degs, axis=0))
-    assert steps.max() <= 30.0 * 0.02 + 1e-3
+    assert steps.max() <= 30.0 * tick + 1e-3
     npt.assert_allclose(degs[-1], bridge.ready_deg, atol=1e-3)
     assert 20.0 / 30.0 - 0.05 <= now <= 20.0 / 30.0 + 0.1
-    assert all(f['duration_ms'] == 20 for f in frames)
+    assert all(f['duration_ms'] == 10 for f in frames)
     # Commands during the start-up are ignored.
     bridge2 = _bridge()
     bridge2.on_session_up(far, 0.0)

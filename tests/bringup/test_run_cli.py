@@ -18,6 +18,7 @@ from hexfft_bringup import footfall_map, run
     (['--robot', 'hexa'], '--hexa-url'),
     (['--record-camera-every', '0'], '--record-camera-every'),
     (['--switch-interval', '-0.001'], '--switch-interval'),
+    (['--thread-priority', '100'], '--thread-priority'),
 ])
 def test_bad_options_exit_with_a_message(argv, match, capsys):
     with pytest.raises(SystemExit) as exited:
@@ -40,6 +41,13 @@ def test_the_switch_interval_is_1_ms_through_the_hexa_bridge_only():
     assert run.parse_args(hexa + ['--switch-interval', '0']).switch_interval == 0.0
     assert run.parse_args([]).switch_interval == 0.0
     assert run.parse_args(['--switch-interval', '0.002']).switch_interval == 0.002
+
+
+def test_the_other_threads_run_real_time_through_the_hexa_bridge_only():
+    hexa = ['--robot', 'hexa', '--hexa-url', 'ws://127.0.0.1:7590/hexfft']
+    assert run.parse_args(hexa).thread_priority == 1
+    assert run.parse_args(hexa + ['--thread-priority', '0']).thread_priority == 0
+    assert run.parse_args([]).thread_priority == 0
 
 
 def test_world_overrides_give_a_longer_uniform_field():

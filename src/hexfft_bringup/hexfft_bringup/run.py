@@ -51,6 +51,7 @@ import time
 from hexfft_bringup.footfall_map import plot_footfalls
 from hexfft_bringup.interrupts import Interrupted, InterruptHandlers, exit_now
 from hexfft_interfaces import ensure_local_discovery
+from hexfft_interfaces.realtime import share_fifo_priority
 from hexfft_interfaces.ros import ExecutorSet, freeze_startup_heap, thaw_heap
 
 NODE_KEYS = ('fake_robot', 'mujoco_robot', 'hexa_bridge', 'cpg', 'perception', 'gait_manager')
@@ -115,6 +116,11 @@ def parse_args(argv=None):
                         help='sys.setswitchinterval while the graph spins (default 0.001 with '
                              '--robot hexa: it halved the gaps at the robot beside a CPU-bound '
                              'thread, docs/design_decisions.md; 0: the interpreter\'s 0.005)')
+    parser.add_argument('--thread-priority', type=int, default=None, metavar='N',
+                        help='SCHED_FIFO priority for the graph\'s other Python threads, below '
+                             'the CPG tick\'s and the link\'s (default 1 with --robot hexa: a '
+                             'thread preempted while holding the interpreter lock made the '
+                             'tick miss deadlines, docs/cpg.md; 0: normal scheduling)')
     parser.add_argument('--offline', action='store_true',
                         help='run the pieces in plain Python without a ROS graph')
     args = parser.parse_args(argv)
@@ -140,6 +146,10 @@ def parse_args(argv=None):
         args.switch_interval = 0.001 if args.robot == 'hexa' else 0.0
     if not (math.isfinite(args.switch_interval) and args.switch_interval >= 0):
         parser.error('--switch-interval must be >= 0 s')
+    if args.thread_priority is None:
+        args.thread_priority = 1 if args.robot == 'hexa' else 0
+    if not 0 <= args.thread_priority <= 99:
+        parser.error('--thread-priority must be 0-99')
     if args.plant == 'ideal':
         from hexfft_interfaces.config import config_path
 
@@ -481,6 +491,12 @@ class Graph:
         freeze_startup_heap()  # full collections of the start-up heap stalled CPG ticks
         self._frozen = True
         self._spinners.start()
+        if args.thread_priority:
+            raised, refused = share_fifo_priority(args.thread_priority)
+            if refused:
+                print(f'hexfft: --thread-priority {args.thread_priority}: {refused} (needs '
+                      f'root, CAP_SYS_NICE or an rtprio limit); {raised} of the threads '
+                      f'raised, the others at normal scheduling', file=sys.stderr, flush=True)
         self._started_wall = time.monotonic()
         print(f'hexfft: running {", ".join(self.nodes)} ({args.robot} robot'
               + (', open loop' if args.open_loop else '') + ')', flush=True)

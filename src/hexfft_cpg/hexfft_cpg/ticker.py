@@ -44,9 +44,10 @@ ran (measured in a 5-step run: 968 commands for 1076 clock steps of 10 ms).
 from __future__ import annotations
 
 import math
-import os
 import threading
 import time
+
+from hexfft_interfaces.realtime import set_fifo_priority
 
 __all__ = ['ClockDeadlines', 'DeadlineTicker', 'catch_up_deadline', 'next_deadline',
            'set_fifo_priority']
@@ -124,40 +125,6 @@ def catch_up_deadline(deadline, now, period, max_catch_up):
         return following, 0
     skipped = math.floor((age - max_catch_up) / period) + 1
     return following + skipped * period, skipped
-
-
-def set_fifo_priority(priority):
-    """Put the calling thread under SCHED_FIFO ``priority`` (Linux), if allowed.
-
-    ``SCHED_RESET_ON_FORK`` keeps processes forked from the thread at normal scheduling.
-
-    Parameters
-    ----------
-    priority : int
-        1-99; 0 does nothing.
-
-    Returns
-    -------
-    (int, str)
-        The priority applied (0 when none) and, when refused, why (empty otherwise).
-
-    Raises
-    ------
-    ValueError
-        If ``priority`` is not an integer in 0-99.
-    """
-    if isinstance(priority, bool) or not isinstance(priority, int) or not 0 <= priority <= 99:
-        raise ValueError(f'priority must be an integer 0-99, got {priority!r}')
-    if priority == 0:
-        return 0, ''
-    setscheduler = getattr(os, 'sched_setscheduler', None)
-    if setscheduler is None:
-        return 0, 'this platform has no sched_setscheduler'
-    try:
-        setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
-    except OSError as exc:
-        return 0, f'SCHED_FIFO refused: {exc.strerror}'
-    return priority, ''
 
 
 class DeadlineTicker:

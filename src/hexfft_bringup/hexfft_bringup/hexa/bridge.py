@@ -146,7 +146,8 @@ class BridgeConfig:
         Bounds of the move duration of a frame (``min_move_ms`` >= 1: a frame's step is at most
         the slew limit times its duration).
     tick_period_s : float
-        Period at which :meth:`HexaBridge.tick` is called (start-up frames, heartbeats).
+        Period at which :meth:`HexaBridge.tick` is called (start-up frames, heartbeats):
+        the command period, so the robot gets frames at the command rate from the first one.
     heartbeat_period_s : float
         Longest silence towards the robot while holding; must be well under the skill's
         hold timeout.
@@ -161,7 +162,7 @@ class BridgeConfig:
     max_send_rate_hz: float = 150.0
     min_move_ms: int = 5
     max_move_ms: int = 100
-    tick_period_s: float = 0.02
+    tick_period_s: float = 0.01
     heartbeat_period_s: float = 0.05
 
     def __post_init__(self):

@@ -58,7 +58,9 @@ SCHEMA = NodeSchema(
                       range=(0, None)),
         ParameterSpec('max_move_ms', 'int', 100, 'longest move duration of a frame', 'ms',
                       range=(0, None)),
-        _positive('tick_rate_hz', 50.0, "rate of the bridge's own tick", 'Hz'),
+        _positive('tick_rate_hz', 100.0,
+                  "rate of the bridge's own tick (the start-up move's frames, heartbeats, the "
+                  'watchdog): the command rate', 'Hz'),
         ParameterSpec('link_thread_priority', 'int', 10, 'SCHED_FIFO priority of the link '
                       'thread (heartbeats, the start-up move, every frame written) and of the '
                       'thread that delivers joint commands (0: normal scheduling; needs '

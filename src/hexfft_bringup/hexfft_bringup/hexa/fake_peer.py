@@ -48,6 +48,9 @@ from hexfft_bringup.hexa.bridge import JointMapper, Secret
 from hexfft_bringup.hexa.peer_plant import PlantThreads, encode_jpeg
 from hexfft_cpg.ticker import set_fifo_priority
 
+RECEIVE_LOG_FRAMES = 1 << 17
+"""Joint frames whose arrival the peer keeps (:attr:`FakeHexaPeer.receive_log`)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class PeerConfig:
@@ -178,7 +181,7 @@ class FakeHexaPeer:
     counters : collections.Counter
         ``joint_frames``, ``holds`` ..., and one ``violation_<code>`` per rejected frame.
     receive_log : collections.deque
-        ``(seq, monotonic_ns)`` of the latest received joint frames.
+        ``(seq, monotonic_ns)`` of the latest :data:`RECEIVE_LOG_FRAMES` joint frames.
     capture_log : collections.deque
         ``(camera_seq, t)`` of the latest camera frames sent: ``t`` is the capture time on the
         robot's clock, as in the frame's header.
@@ -197,7 +200,9 @@ class FakeHexaPeer:
         model = simulation.model
         self.mapper = JointMapper(model, margin_deg=0.0)
         self.counters = collections.Counter()
-        self.receive_log = collections.deque(maxlen=4096)
+        # Long enough for a whole walk (22 minutes at 100 Hz): the rate at the robot is a
+        # figure over the walk, not over its last 41 s.
+        self.receive_log = collections.deque(maxlen=RECEIVE_LOG_FRAMES)
         self.capture_log = collections.deque(maxlen=4096)
         self.frame_gaps = collections.deque(maxlen=256)
         self.message_log = collections.deque(maxlen=8192)

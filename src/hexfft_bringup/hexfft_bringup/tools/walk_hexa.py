@@ -37,6 +37,8 @@ def main(argv=None):
                              'for the gait manager on a machine too loaded for 0.5 s)')
     parser.add_argument('--switch-interval', type=float, default=None, metavar='S',
                         help='sys.setswitchinterval for the run (default: the interpreter\'s)')
+    parser.add_argument('--thread-priority', type=int, default=None, metavar='N',
+                        help='run --thread-priority (default: run\'s, 1 with --robot hexa)')
     args = parser.parse_args(argv)
     import multiprocessing
     import sys
@@ -65,7 +67,9 @@ def main(argv=None):
         graph = Graph(parse_args(['--quiet', '--robot', 'hexa', '--hexa-url', peer.url,
                                   '--calibration', str(calibration),
                                   '--steps', str(args.steps)] +
-                                 (['--params', *args.params] if args.params else []))).start()
+                                 (['--params', *args.params] if args.params else []) +
+                                 ([] if args.thread_priority is None else
+                                  ['--thread-priority', str(args.thread_priority)]))).start()
         try:
             finished = graph.wait(wall_timeout_s=args.timeout)
             manager = graph.manager
