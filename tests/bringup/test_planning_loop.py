@@ -15,6 +15,17 @@ def test_parameters_come_from_the_yaml_and_overrides_are_checked():
         planning_loop.gait_manager_parameters(overrides={'min_margin': 0.004})
 
 
+def test_a_params_file_for_other_nodes_changes_no_gait_manager_parameter(tmp_path):
+    shipped = planning_loop.gait_manager_parameters()
+    for text in ('{}\n', 'fake_robot:\n  ros__parameters:\n    servo_slew_rad_s: 4.0\n',
+                 'gait_manager:\n  ros__parameters:\n    min_margin_m: 0.006\n'):
+        path = tmp_path / 'params.yaml'
+        path.write_text(text)
+        params = planning_loop.gait_manager_parameters(path)
+        assert params['min_margin_m'] == (0.006 if 'gait_manager' in text
+                                          else shipped['min_margin_m'])
+
+
 @pytest.fixture(scope='module')
 def short_walk():
     """Two steps at the paper's spacing, planned in this process."""

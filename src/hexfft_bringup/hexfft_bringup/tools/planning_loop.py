@@ -57,12 +57,15 @@ REGION_INSET_M = 0.02    # holes reported: centres within the bird's-eye region,
 
 
 def gait_manager_parameters(path=None, overrides=None):
-    """The node's parameters: defaults, then the YAML file's ``ros__parameters``, then
-    ``overrides`` (dict)."""
+    """The node's parameters: defaults, then the YAML file's ``ros__parameters`` for
+    gait_manager (a file without them, such as a ``run --params`` file for other nodes only,
+    changes nothing), then ``overrides`` (dict)."""
     params = dict(GAIT_MANAGER_PARAMETERS)
     path = config_path('gait_manager.yaml') if path is None else path
     with open(path, encoding='utf-8') as stream:
-        params.update(yaml.safe_load(stream)['gait_manager']['ros__parameters'])
+        data = yaml.safe_load(stream)
+    section = data.get('gait_manager') if isinstance(data, dict) else None
+    params.update((section or {}).get('ros__parameters') or {})
     for name, value in (overrides or {}).items():
         if name not in params:
             raise ValueError(f'unknown gait_manager parameter {name!r}')
