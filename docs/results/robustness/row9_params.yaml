@@ -1,0 +1,2 @@
+# robustness row 9: MuJoCo: shipped plant (noise on)
+{}
