@@ -108,6 +108,10 @@ class Decision:
     time_s: float
 
 
+REPLAY_STROKE_TIMEOUT_S = 3600.0
+"""How long the replayed manager waits for the recorded CPG to report its stroke (s)."""
+
+
 class GaitReplay:
     """The gait manager node's input handling, fed with recorded messages (no rclpy).
 
@@ -125,7 +129,12 @@ class GaitReplay:
     def __init__(self, parameters, ready_at_s=None):
         p = parameters
         twin = build_twin(p)
-        self.config = manager_config(p, twin)
+        # The recorded CPG reports the strokes of the live manager, whose plans took as long as
+        # its planning process took (seconds for a first plan on a loaded machine), while the
+        # replay plans at once: the replayed wait for a report is not the live one, so it is
+        # not timed out (a stroke the CPG never took shows as a decision that differs).
+        self.config = dataclasses.replace(manager_config(p, twin),
+                                          stroke_timeout_s=REPLAY_STROKE_TIMEOUT_S)
         self.planning = build_planner(p, twin)
         self.ready_at_s = ready_at_s
         # The feet of a pause as the node records them (pause_feet), from the recorded
