@@ -60,7 +60,7 @@ def test_threads_at_normal_scheduling_are_raised_and_real_time_ones_keep_theirs(
             pytest.skip(f'no real-time scheduling here: {deadline_ready.applied[1]}')
         raised, refused = share_fifo_priority(1)
         assert refused == ''
-        assert raised >= 2  # this thread and ``normal``
+        assert raised >= 1  # ``normal``, and this thread unless an earlier test raised it
         assert _policy(normal.native_id) == os.SCHED_FIFO
         assert os.sched_getparam(normal.native_id).sched_priority == 1
         assert os.sched_getparam(deadline.native_id).sched_priority == 5
