@@ -52,10 +52,11 @@ gait_manager:
     # least solid ground a planned foot keeps beyond its radius, else the robot stops [m]; >= 0
     min_margin_m: 0.004
     # largest step-length change per step [m]; >= 0
-    max_step_correction_m: 0.02
+    max_step_correction_m: 0.03
     # most steps in a row planned from the carried hole map without a photograph; >= 0
     max_blind_steps: 4
-    # largest change of one leg's stroke offset per step (0: any) [m]; >= 0
+    # largest change of one leg's stroke offset per step (0: the CPG's largest stroke offset,
+    # half the range) [m]; >= 0
     max_offset_change_m: 0.0
     # growth per step, on each side, of a hole carried in the map [m]; >= 0
     carry_uncertainty_m: 0.0005

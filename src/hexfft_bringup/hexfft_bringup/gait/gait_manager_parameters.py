@@ -67,11 +67,11 @@ SCHEMA = NodeSchema(
                _POSITIVE),
         _float('min_margin_m', 0.004, 'least solid ground a planned foot keeps beyond its '
                'radius, else the robot stops', 'm'),
-        _float('max_step_correction_m', 0.02, 'largest step-length change per step', 'm'),
+        _float('max_step_correction_m', 0.03, 'largest step-length change per step', 'm'),
         _int('max_blind_steps', 4, 'most steps in a row planned from the carried hole map '
              'without a photograph', 0),
         _float('max_offset_change_m', 0.0, "largest change of one leg's stroke offset per "
-               'step (0: any)', 'm'),
+               "step (0: the CPG's largest stroke offset, half the range)", 'm'),
         _float('carry_uncertainty_m', 0.0005, 'growth per step, on each side, of a hole '
                'carried in the map', 'm'),
         _float('preferred_margin_m', 0.006, 'ground every foot keeps for offsets that can '

@@ -26,7 +26,9 @@ class PlannerConfig:
         Largest difference between the step length and the period in one step (the first
         step, before the holes, may differ by up to half a period). The step length moves the
         whole footfall pattern against the holes; see :meth:`FootfallPlanner._step_scores`.
-        0 keeps every step at the period.
+        0 keeps every step at the period. At 12 cm the walk can settle at a phase where
+        ``rf`` stands at its forward offset limit, walled from the phases with more ground by
+        a band where ``rr`` has none; one step must cross it, and 20 mm did not.
     step_resolution_m : float
         Grid of the step lengths searched around the period.
     phase_margin_m : float
@@ -102,7 +104,7 @@ class PlannerConfig:
     min_margin_m: float = 0.004
     max_offset_m: float = 0.055
     max_offset_change_m: float = 0.055
-    max_step_correction_m: float = 0.02
+    max_step_correction_m: float = 0.03
     resolution_m: float = 0.0005
     max_blind_steps: int = 4
     preferred_margin_m: float = 0.006
