@@ -244,6 +244,36 @@ def test_a_step_off_the_period_re_phases_every_foot_when_offsets_cannot():
                         IdealWalk()).plan(PERIOD, PERIOD - WIDTH, holes_from(0.2215), feet)
 
 
+def test_the_default_step_correction_crosses_a_phase_more_than_20_mm_away():
+    # After a first plan, every next touchdown at the period would land 8 mm behind a hole
+    # centre and 3 mm of offset cannot help: 4 mm of ground is 26 mm back (42 mm on), a step
+    # change beyond 20 mm (at 12 cm a band where rr has no ground walls the walk in so).
+    config = PlannerConfig(max_offset_m=0.003, max_offset_change_m=0.003)
+    assert config.max_step_correction_m >= 0.025
+
+    def feet_landing(rel, past_centre):
+        """Feet whose next touchdowns at the period land ``past_centre`` past a hole centre."""
+        centres = rel[np.argmin(np.abs(rel[None, :] - (FEET + PERIOD)[:, None]), axis=1)]
+        return centres + past_centre - PERIOD
+
+    def second_plan(config):
+        planner = FootfallPlanner(config, IdealWalk())
+        rel = WORLD_HOLES
+        first = planner.plan(PERIOD, PERIOD - WIDTH,
+                             HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 0.0),
+                             feet_landing(rel, PERIOD / 2))
+        rel = WORLD_HOLES - first.body_advance_m
+        return planner.plan(PERIOD, PERIOD - WIDTH,
+                            HolesObservation(rel[(rel >= 0.2) & (rel <= 0.57)], 1.0),
+                            feet_landing(rel, -0.008))
+
+    plan = second_plan(config)
+    assert PERIOD - config.max_step_correction_m - 1e-9 <= plan.step_length_m < PERIOD - 0.02
+    assert plan.margins_m.min() >= config.min_margin_m
+    with pytest.raises(ValueError, match='solid ground'):
+        second_plan(dataclasses.replace(config, max_step_correction_m=0.02))
+
+
 def test_a_photograph_moves_the_carried_map_by_the_drift_it_shows():
     planner = FootfallPlanner(PlannerConfig(), IdealWalk())
     plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.0315, 6), FEET)
@@ -766,7 +796,9 @@ def test_a_change_of_spacing_is_crossed_on_a_search_along_the_landings(first, se
     walk_kwargs = dict(photograph_window=0.02, offset_limits=(np.full(6, -0.03),
                                                               np.full(6, 0.03)),
                        step_range=(0.06, 0.153))
-    config = PlannerConfig(max_offset_m=0.03)
+    # A step correction short of the periods' difference: the search along the landings
+    # must take the steps between them.
+    config = PlannerConfig(max_offset_m=0.03, max_step_correction_m=0.02)
     planner = FootfallPlanner(config, IdealWalk(**walk_kwargs))
     margins, steps = walk_change(planner, holes, 12)
     assert margins.min() >= config.preferred_margin_m - 1e-9
