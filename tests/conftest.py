@@ -22,6 +22,20 @@ if not os.environ.get('HEXFFT_KEEP_DOMAIN_ID'):
     os.environ['ROS_DOMAIN_ID'] = str(_domain)
 
 
+@pytest.fixture(autouse=True)
+def _test_thread_scheduling_restored():
+    """The test's thread back at the scheduling it had, should code under test have put it
+    under SCHED_FIFO (a node that prioritises the thread its callback runs in, spun in the
+    test's thread): later tests in the same worker must not run at real-time priority."""
+    if not hasattr(os, 'sched_getscheduler'):
+        yield
+        return
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    yield
+    if (os.sched_getscheduler(0), os.sched_getparam(0)) != (policy, param):
+        os.sched_setscheduler(0, policy, param)
+
+
 @pytest.fixture
 def ros_context():
     """A fresh, initialised rclpy Context, shut down after the test."""
