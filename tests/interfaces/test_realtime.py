@@ -44,6 +44,7 @@ def test_threads_at_normal_scheduling_are_raised_and_real_time_ones_keep_theirs(
         restore_scheduling):
     release = threading.Event()
     normal = threading.Thread(target=release.wait, daemon=True)
+    worker = threading.Thread(target=release.wait, name='cpu_bound_worker', daemon=True)
     deadline_ready = threading.Event()
 
     def deadline_thread():
@@ -53,23 +54,26 @@ def test_threads_at_normal_scheduling_are_raised_and_real_time_ones_keep_theirs(
 
     deadline = threading.Thread(target=deadline_thread, daemon=True)
     normal.start()
+    worker.start()
     deadline.start()
     deadline_ready.wait(5.0)
     try:
         if deadline_ready.applied[1]:
             pytest.skip(f'no real-time scheduling here: {deadline_ready.applied[1]}')
-        raised, refused = share_fifo_priority(1)
+        raised, refused = share_fifo_priority(1, exclude=('cpu_bound_worker',))
         assert refused == ''
         assert raised >= 1  # ``normal``, and this thread unless an earlier test raised it
         assert _policy(normal.native_id) == os.SCHED_FIFO
         assert os.sched_getparam(normal.native_id).sched_priority == 1
         assert os.sched_getparam(deadline.native_id).sched_priority == 5
+        assert _policy(worker.native_id) == os.SCHED_OTHER  # excluded by name
         assert _policy(threading.get_native_id()) == os.SCHED_FIFO
-        # A second call finds nothing left at normal scheduling.
-        assert share_fifo_priority(1)[0] == 0
+        # A second call finds nothing left at normal scheduling but the excluded one.
+        assert share_fifo_priority(1, exclude=('cpu_bound_worker',))[0] == 0
     finally:
         release.set()
         normal.join(5.0)
+        worker.join(5.0)
         deadline.join(5.0)
 
 

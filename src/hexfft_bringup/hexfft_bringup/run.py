@@ -492,7 +492,9 @@ class Graph:
         self._frozen = True
         self._spinners.start()
         if args.thread_priority:
-            raised, refused = share_fifo_priority(args.thread_priority)
+            # Perception's worker runs the pipeline itself when it is not in a child process.
+            raised, refused = share_fifo_priority(args.thread_priority,
+                                                  exclude=('perception_worker',))
             if refused:
                 print(f'hexfft: --thread-priority {args.thread_priority}: {refused} (needs '
                       f'root, CAP_SYS_NICE or an rtprio limit); {raised} of the threads '

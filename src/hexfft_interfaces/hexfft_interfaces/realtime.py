@@ -63,9 +63,13 @@ def set_fifo_priority(priority, thread_id=0):
     return priority, ''
 
 
-def share_fifo_priority(priority):
+def share_fifo_priority(priority, exclude=()):
     """Raise every live Python thread of this process that runs at normal scheduling to
-    SCHED_FIFO ``priority`` (threads already real-time keep theirs).
+    SCHED_FIFO ``priority`` (threads already real-time keep theirs), but CPU-bound workers.
+
+    A CPU-bound thread under SCHED_FIFO runs ahead of every normal process on its core (a
+    robot-side peer on the same machine waited up to 170 ms behind one): name such threads
+    in ``exclude``.
 
     Call it once the threads exist (after the executors started): threads started later come
     up at normal scheduling.
@@ -74,6 +78,8 @@ def share_fifo_priority(priority):
     ----------
     priority : int
         1-99, below the deadline threads' own; 0 does nothing.
+    exclude : iterable of str, optional
+        Names (``threading.Thread.name``) of threads left as they are.
 
     Returns
     -------
@@ -89,9 +95,10 @@ def share_fifo_priority(priority):
     if priority == 0 or getattr(os, 'sched_getscheduler', None) is None:
         return 0, ''
     raised = 0
+    exclude = set(exclude)
     for thread in threading.enumerate():
         native_id = thread.native_id
-        if native_id is None or not thread.is_alive():
+        if native_id is None or not thread.is_alive() or thread.name in exclude:
             continue
         try:
             policy = os.sched_getscheduler(native_id) & ~os.SCHED_RESET_ON_FORK

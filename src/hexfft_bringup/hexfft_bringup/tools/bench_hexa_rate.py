@@ -76,8 +76,11 @@ def _format(stats):
             f'p99 {stats["p99_ms"]:6.2f} ms, max {stats["max_ms"]:6.2f} ms (n={stats["n"]})')
 
 
-def run_case(case, seconds, peer_kind='scripted', settle_s=1.0, switch_interval_s=None):
-    """One walk of ``seconds``; returns the CPG's and the peer's timing over one window."""
+def run_case(case, seconds, peer_kind='scripted', settle_s=1.0, switch_interval_s=None,
+             thread_priority=0):
+    """One walk of ``seconds``; returns the CPG's and the peer's timing over one window.
+    ``thread_priority``: SCHED_FIFO for this process's other Python threads once spinning,
+    as ``run --thread-priority`` (not the CPU-bound thread of the ``gil`` case)."""
     import multiprocessing
 
     import rclpy
@@ -91,6 +94,7 @@ def run_case(case, seconds, peer_kind='scripted', settle_s=1.0, switch_interval_
     from hexfft_bringup.tools.fake_hexa_peer import FakeHexaPeerProcess, ready_posture
     from hexfft_cpg.cpg_node import CpgNode
     from hexfft_interfaces import topics
+    from hexfft_interfaces.realtime import share_fifo_priority
     from hexfft_interfaces.ros import ExecutorSet, create_publisher
 
     token = 'bench-' + os.urandom(8).hex()
@@ -120,7 +124,7 @@ def run_case(case, seconds, peer_kind='scripted', settle_s=1.0, switch_interval_
             target=_busy_loop, args=(time.monotonic() + seconds + 30.0,), daemon=True)
         busy.start()
     if case == 'gil':
-        threading.Thread(target=_gil_hog, args=(stop_hog,), daemon=True).start()
+        threading.Thread(target=_gil_hog, args=(stop_hog,), name='cpu_hog', daemon=True).start()
     ensure_local_discovery()  # also when this case is run without main()
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -151,6 +155,10 @@ def run_case(case, seconds, peer_kind='scripted', settle_s=1.0, switch_interval_
         for node in nodes:
             spinners.add_node(node)
         spinners.start()
+        # The CPU-bound thread stays at normal scheduling, as run leaves perception's worker.
+        _raised, refused = share_fifo_priority(thread_priority, exclude=('cpu_hog',))
+        if refused:
+            print(f'  (thread priority {thread_priority}: {refused})')
         deadline = time.monotonic() + 20.0
         while bridge.bridge.mode is Mode.STARTUP and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -205,6 +213,9 @@ def main(argv=None):
     parser.add_argument('--switch-interval', type=float, default=None, metavar='S',
                         help='sys.setswitchinterval while the nodes spin (as ExecutorSet '
                              'allows; default: the interpreter\'s 5 ms)')
+    parser.add_argument('--thread-priority', type=int, default=1, metavar='N',
+                        help='SCHED_FIFO priority of the other Python threads, as run '
+                             '--thread-priority with --robot hexa (default 1; 0: normal)')
     parser.add_argument('--cases', default=','.join(CASES),
                         help=f'comma-separated subset of {",".join(CASES)}')
     args = parser.parse_args(argv)
@@ -217,7 +228,8 @@ def main(argv=None):
           f'{os.cpu_count()} cores, {args.seconds:g} s of walking per case)')
     for case in cases:
         result = run_case(case, args.seconds, args.peer,
-                          switch_interval_s=args.switch_interval)
+                          switch_interval_s=args.switch_interval,
+                          thread_priority=args.thread_priority)
         missing = result['cpg']['n'] - result['peer']['n']
         print(f'  {case:5s} CPG published {_format(result["cpg"])}')
         print(f'        bridge got    {_format(result["bridge_received"])}')
