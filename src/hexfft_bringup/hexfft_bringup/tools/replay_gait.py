@@ -403,12 +403,14 @@ class Tolerances:
         latest settled frame and, in a pause planned ahead, from the alternatives the
         planning process had made: both depend on timing in the live graph.
     turn_rad : float
-        Turn per cycle (rad).
+        Turn per cycle (rad). The heading the turn holds is read from the hole lines of the
+        frames the manager has when it plans, which also depends on timing in the live graph:
+        replays of the recorded run differed from it by 0.011 deg.
     """
 
     step_m: float = 1e-5
     offset_m: float = None
-    turn_rad: float = math.radians(0.01)
+    turn_rad: float = math.radians(0.05)
     period_m: float = 5e-5
 
 
