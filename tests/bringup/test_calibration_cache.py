@@ -45,3 +45,17 @@ def test_the_cache_key_changes_with_the_lens(tmp_path):
     assert key != calibration_loop._cache_key({}, 'controller', files,
                                               lens=(*lens[:6], -0.25, *lens[7:]))
     assert key != calibration_loop._cache_key({}, 'controller', files, lens=None)
+
+
+def test_the_cache_key_changes_with_the_robots_servos_only_where_they_differ(tmp_path):
+    # The robot photographs the board with the servos it walks with (their play in the
+    # photograph posture is in the calibration); the default robot keeps its old key.
+    from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+
+    camera = tmp_path / 'camera.yaml'
+    camera.write_text('{}\n')
+    files = {'camera': camera}
+    key = calibration_loop._cache_key({}, 'controller', files)
+    assert key == calibration_loop._cache_key({}, 'controller', files, robot=FakeRobotConfig())
+    slow = FakeRobotConfig(servo_time_constant_s=0.1, servo_slew_rate_rad_s=4.0)
+    assert key != calibration_loop._cache_key({}, 'controller', files, robot=slow)

@@ -110,3 +110,17 @@ def test_the_stand_in_reports_the_region_the_in_loop_calibration_chooses():
     near, far = planning_loop._view_x(sim, pause_pose)
     assert near == pytest.approx(region.x_min + planning_loop.REGION_INSET_M, abs=0.0101)
     assert far == pytest.approx(region.x_max - planning_loop.REGION_INSET_M, abs=1e-9)
+
+
+def test_a_params_file_sets_the_fake_robots_servos_as_the_ros_graph_would(tmp_path):
+    # A robustness row's servo lag and slew are in its fake_robot section: the loop must walk
+    # them, not the shipped servo.
+    shipped = planning_loop.fake_robot_config()
+    assert shipped.servo_time_constant_s == 0.04 and shipped.servo_slew_rate_rad_s == 6.0
+    path = tmp_path / 'params.yaml'
+    path.write_text('fake_robot:\n  ros__parameters:\n    servo_time_constant_s: 0.1\n'
+                    '    servo_slew_rate_rad_s: 4.0\n'
+                    'gait_manager:\n  ros__parameters:\n    min_margin_m: 0.006\n')
+    config = planning_loop.fake_robot_config(path)
+    assert (config.servo_time_constant_s, config.servo_slew_rate_rad_s) == (0.1, 4.0)
+    assert config.physics_dt_s == shipped.physics_dt_s

@@ -47,12 +47,16 @@ ROBOT_CLOCK_OFFSET_S = -3600.5
 to stamp camera frames with their capture time, so the default settle time holds."""
 
 
+PEER_ROBOT = FakeRobotConfig(servo_time_constant_s=0.02)
+"""The peer's servos (the ideal plant's), which the calibration is also taken with."""
+
+
 def _peer(token):
     """The fake HEXA on a free loopback port, standing in the model's standing posture (its
     default), away from the CPG's ready posture: the bridge's start-up move takes it there."""
     return FakeHexaPeerProcess(Secret(token), PeerConfig(clock_offset_s=ROBOT_CLOCK_OFFSET_S),
                                world_file=str(config_path(IDEAL_WORLD)),
-                               robot_config=FakeRobotConfig(servo_time_constant_s=0.02)).start()
+                               robot_config=PEER_ROBOT).start()
 
 
 @pytest.fixture(scope='module')
@@ -63,7 +67,8 @@ def closed_loop_run():
     os.environ[TOKEN_ENV] = token
     peer = _peer(token)
     try:
-        calibration = calibrate_fake_robot_camera(world_file=config_path(IDEAL_WORLD))
+        calibration = calibrate_fake_robot_camera(world_file=config_path(IDEAL_WORLD),
+                                                  robot_config=PEER_ROBOT)
         start = peer.snapshot()['summary']
         graph = Graph(parse_args(['--quiet', '--robot', 'hexa', '--plant', 'ideal',
                                   '--hexa-url', peer.url,

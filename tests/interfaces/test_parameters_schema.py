@@ -6,7 +6,11 @@ import pathlib
 import pytest
 import yaml
 
-from hexfft_interfaces.parameter_files import check_parameter_file, write_checked_parameter_file
+from hexfft_interfaces.parameter_files import (
+    check_parameter_file,
+    node_parameters,
+    write_checked_parameter_file,
+)
 from hexfft_interfaces.parameters import (
     NodeSchema,
     ParameterError,
@@ -192,3 +196,22 @@ def test_module_cli_check_and_check_file(tmp_path, capsys):
     stale = tmp_path / 'root'
     (stale / 'config').mkdir(parents=True)
     assert main(['--check', '--root', str(stale)]) == 1
+
+
+def test_node_parameters_are_the_defaults_then_each_files_section_in_order(tmp_path):
+    first = tmp_path / 'first.yaml'
+    first.write_text('/fake_robot:\n  ros__parameters:\n    servo_time_constant_s: 0.1\n'
+                     '    servo_slew_rate_rad_s: 4\n'
+                     'cpg_node:\n  ros__parameters:\n    rate_hz: 200.0\n')
+    second = tmp_path / 'second.yaml'
+    second.write_text('/**:\n  ros__parameters:\n    warn_period_s: 3.0\n'
+                      'fake_robot:\n  ros__parameters:\n    servo_slew_rate_rad_s: 5.0\n')
+    values = node_parameters('fake_robot', [first, second], SCHEMAS)
+    defaults = SCHEMAS['fake_robot'].defaults()
+    assert set(values) == set(defaults)
+    assert values['servo_time_constant_s'] == 0.1
+    assert values['servo_slew_rate_rad_s'] == 5.0 and isinstance(
+        values['servo_slew_rate_rad_s'], float)
+    assert values['warn_period_s'] == 3.0
+    assert values['physics_dt_s'] == defaults['physics_dt_s']
+    assert 'rate_hz' not in values

@@ -266,6 +266,26 @@ def default_parameter_files():
     return found
 
 
+def simulated_robot_config(args):
+    """The simulated robot's settings (servo lag, slew, ...) the run starts its node with:
+    ``config/`` and the ``--params`` files, as the node reads them.
+
+    Returns
+    -------
+    FakeRobotConfig or MujocoPlantConfig
+    """
+    from hexfft_interfaces.parameter_files import node_parameters
+
+    files = [*default_parameter_files(), *args.params]
+    if args.robot == 'mujoco':
+        from hexfft_bringup.sim.mujoco_robot_parameters import plant_config
+
+        return plant_config(node_parameters('mujoco_robot', files))
+    from hexfft_bringup.sim.fake_robot_parameters import robot_config
+
+    return robot_config(node_parameters('fake_robot', files))
+
+
 def check_configuration(args):
     """Check the ``--params`` files and the world file before any node starts.
 
@@ -455,7 +475,8 @@ class Graph:
 
             self.calibration_file = calibrate_fake_robot_camera(
                 noise=not args.no_noise, world_file=args.world,
-                log=lambda t: print(f'hexfft: {t}'), plant=args.robot)
+                log=lambda t: print(f'hexfft: {t}'), plant=args.robot,
+                robot_config=simulated_robot_config(args))
         initial_q = None
         if 'fake_robot' in args.nodes or 'mujoco_robot' in args.nodes:
             from hexfft_cpg.controller import GaitController

@@ -87,6 +87,41 @@ def check_parameter_file(path, schemas=None):
     return checked
 
 
+def node_parameters(node, paths, schemas=None):
+    """The parameters a node starts with from these files, as ``--params-file`` would give
+    them: the schema's defaults, then each file's section for the node (and its ``/**``
+    section's names the node has), in order.
+
+    Parameters
+    ----------
+    node : str
+        Node name (a key of ``schemas``).
+    paths : iterable of str or os.PathLike
+        Parameter files, later ones overriding earlier ones.
+    schemas : dict, optional
+        ``{node name: NodeSchema}``; default :func:`all_schemas`.
+
+    Returns
+    -------
+    dict
+        ``{name: value}``, converted.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`check_parameter_file`.
+    """
+    schemas = all_schemas() if schemas is None else schemas
+    schema = schemas[node]
+    values = schema.defaults()
+    for path in paths:
+        for key, section in check_parameter_file(path, schemas).items():
+            name = _node_key(key)
+            if name == node or name in ('*', '**'):
+                values.update((k, v) for k, v in section.items() if k in schema)
+    return values
+
+
 def _check_wildcard(path, key, values, schemas):
     """A ``/**`` section: each name must belong to some node, and be valid for each that has
     it."""

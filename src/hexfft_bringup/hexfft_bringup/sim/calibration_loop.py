@@ -91,7 +91,7 @@ def take_photograph_posture(controller, robot, dt):
     return standing
 
 
-def _cache_key(world, controller_config, files, lens=None):
+def _cache_key(world, controller_config, files, lens=None, robot=None):
     world_noise = world.get('noise', {}) if isinstance(world, dict) else {}
     parts = {
         # The camera's intrinsics and lens (also in the camera file's hash; explicit because
@@ -107,6 +107,8 @@ def _cache_key(world, controller_config, files, lens=None):
         'files': {str(name): hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
                   for name, path in files.items()},
     }
+    if robot is not None and robot != type(robot)():
+        parts['robot'] = repr(robot)  # only where it differs: default runs keep their cache
     text = json.dumps(parts, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -183,7 +185,7 @@ def default_cache_dir():
 
 
 def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cache_dir=None,
-                                log=None, plant='fake'):
+                                log=None, plant='fake', robot_config=None):
     """Calibrate the fake robot's camera from a rendered chessboard, with caching.
 
     Parameters
@@ -203,6 +205,11 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
         The simulated robot that takes the picture: ``'fake'`` (kinematic) or ``'mujoco'``
         (:mod:`hexfft_bringup.sim.mujoco_plant`, with its default parameters: a body that
         sags under its weight sees the board from where it really stands).
+    robot_config : FakeRobotConfig or MujocoPlantConfig, optional
+        The simulated robot's settings (servo lag, slew, ...) as the run has them, so the
+        robot photographs the board with the servos it walks with (a real robot is calibrated
+        on its own servos: their play and lag in the photograph posture are in the
+        calibration); default: the plant's built-in settings.
 
     Returns
     -------
@@ -241,7 +248,7 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     from hexfft_perception.camera import load_camera_config
 
     camera_intrinsics, _ = load_camera_config(files['camera'])
-    key = _cache_key(world, config, files,
+    key = _cache_key(world, config, files, robot=robot_config,
                      lens=(*camera_intrinsics.size, camera_intrinsics.fx, camera_intrinsics.fy,
                            camera_intrinsics.cx, camera_intrinsics.cy,
                            *camera_intrinsics.distortion))
@@ -256,8 +263,13 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
     model = load_hexa_model()
     controller = GaitController(model, config)
     if plant == 'mujoco':
-        from hexfft_bringup.sim.mujoco_plant import build_mujoco_simulation as build_simulation
-    sim = build_simulation(world_file=world_path, noise=noise, initial_q=controller.ready_q)
+        from hexfft_bringup.sim.mujoco_plant import build_mujoco_simulation
+
+        sim = build_mujoco_simulation(world_file=world_path, noise=noise,
+                                      initial_q=controller.ready_q, plant_config=robot_config)
+    else:
+        sim = build_simulation(world_file=world_path, noise=noise, initial_q=controller.ready_q,
+                               robot_config=robot_config)
     robot = sim.robot
     camera_info = _calibrate_intrinsics(sim.camera, log)
     info_target = cache / f'fake_robot_{key}_camera_info.yaml'

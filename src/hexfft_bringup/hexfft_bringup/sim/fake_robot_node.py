@@ -27,8 +27,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hexfft_bringup.sim.fake_robot import FakeRobotConfig
-from hexfft_bringup.sim.fake_robot_parameters import SCHEMA
+from hexfft_bringup.sim.fake_robot_parameters import SCHEMA, robot_config
 from hexfft_bringup.sim.simulation import build_simulation
 from hexfft_interfaces import frames, topics
 from hexfft_interfaces.command_sources import create_owned_subscription
@@ -173,15 +172,7 @@ class FakeRobotNode(Node):
         """The simulation this node runs, from its parameters ``p``; ``positive(name)`` reads
         a parameter that must be > 0, ``files_and_world`` holds the keyword arguments of
         :func:`~hexfft_bringup.sim.simulation.build_simulation` shared by every plant."""
-        robot_config = FakeRobotConfig(
-            physics_dt_s=positive('physics_dt_s'), foot_radius_m=positive('foot_radius_m'),
-            servo_time_constant_s=positive('servo_time_constant_s'),
-            servo_slew_rate_rad_s=positive('servo_slew_rate_rad_s'),
-            touch_tolerance_m=positive('touch_tolerance_m'),
-            release_height_m=positive('release_height_m'),
-            path_log_period_s=positive('path_log_period_s'),
-            slide_threshold_m=positive('slide_threshold_m'))
-        return build_simulation(robot_config=robot_config, **files_and_world)
+        return build_simulation(robot_config=robot_config(p), **files_and_world)
 
     @staticmethod
     def _initial_q(values):

@@ -68,3 +68,29 @@ SCHEMA = NodeSchema(
                       'rad', lengths=(1, 18)),
     ),
 )
+
+
+def robot_config(values):
+    """The simulation settings of :class:`~hexfft_bringup.sim.fake_robot.FakeRobot` from the
+    node's parameters.
+
+    Parameters
+    ----------
+    values : dict
+        ``{name: value}`` of this schema (missing names take their defaults).
+
+    Returns
+    -------
+    hexfft_bringup.sim.fake_robot.FakeRobotConfig
+
+    Raises
+    ------
+    ValueError
+        For a value that is not finite and > 0 (the message names it).
+    """
+    from hexfft_bringup.sim.fake_robot import FakeRobotConfig
+
+    p = {**SCHEMA.defaults(), **values}
+    return FakeRobotConfig(**{name: p[name] for name in (
+        'physics_dt_s', 'foot_radius_m', 'servo_time_constant_s', 'servo_slew_rate_rad_s',
+        'touch_tolerance_m', 'release_height_m', 'path_log_period_s', 'slide_threshold_m')})

@@ -12,7 +12,6 @@ Run: ``python -m hexfft_bringup.sim.mujoco_node --ros-args --params-file
 config/mujoco_robot.yaml``, or ``python -m hexfft_bringup.run --robot mujoco``.
 """
 
-import math
 import sys
 
 from hexfft_bringup.sim.fake_robot_node import FakeRobotNode
@@ -31,36 +30,10 @@ class MujocoRobotNode(FakeRobotNode):
     SCHEMA = SCHEMA
 
     def _build_simulation(self, p, positive, files_and_world):
-        from hexfft_bringup.sim.mjcf import MjcfConfig
-        from hexfft_bringup.sim.mujoco_plant import MujocoPlantConfig, build_mujoco_simulation
+        from hexfft_bringup.sim.mujoco_plant import build_mujoco_simulation
+        from hexfft_bringup.sim.mujoco_robot_parameters import plant_config
 
-        def non_negative(name):
-            value = float(p[name])
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f'{name} must be a finite number >= 0, got {p[name]!r}')
-            return value
-
-        mjcf = MjcfConfig(
-            foot_radius_m=positive('foot_radius_m'), body_mass_kg=positive('body_mass_kg'),
-            coxa_mass_kg=positive('coxa_mass_kg'), femur_mass_kg=positive('femur_mass_kg'),
-            tibia_mass_kg=positive('tibia_mass_kg'),
-            armature_kg_m2=positive('joint_armature_kg_m2'),
-            damping_nm_s=positive('joint_damping_nm_s'),
-            friction_loss_nm=positive('joint_friction_nm'),
-            max_torque_nm=positive('servo_max_torque_nm'),
-            ground_friction=positive('ground_friction'),
-            contact_time_constant_s=positive('contact_time_constant_s'))
-        config = MujocoPlantConfig(
-            physics_dt_s=positive('physics_dt_s'),
-            servo_time_constant_s=positive('servo_time_constant_s'),
-            servo_slew_rate_rad_s=positive('servo_slew_rate_rad_s'),
-            servo_deadband_rad=non_negative('servo_deadband_rad'),
-            servo_backlash_rad=non_negative('servo_backlash_rad'),
-            servo_stiffness_nm_rad=positive('servo_stiffness_nm_rad'),
-            joint_readback=bool(p['joint_readback']), settle_s=non_negative('settle_s'),
-            release_height_m=positive('release_height_m'),
-            path_log_period_s=positive('path_log_period_s'), mjcf=mjcf)
-        return build_mujoco_simulation(plant_config=config, **files_and_world)
+        return build_mujoco_simulation(plant_config=plant_config(p), **files_and_world)
 
 
 def main(args=None):

@@ -75,3 +75,41 @@ SCHEMA = NodeSchema(
                       'kg', **_POSITIVE),
     ),
 )
+
+
+def plant_config(values):
+    """The MuJoCo plant's settings from the node's parameters.
+
+    Parameters
+    ----------
+    values : dict
+        ``{name: value}`` of this schema (missing names take their defaults).
+
+    Returns
+    -------
+    hexfft_bringup.sim.mujoco_plant.MujocoPlantConfig
+
+    Raises
+    ------
+    ValueError
+        For a value out of its range (the message names it).
+    """
+    from hexfft_bringup.sim.mjcf import MjcfConfig
+    from hexfft_bringup.sim.mujoco_plant import MujocoPlantConfig
+
+    p = {**SCHEMA.defaults(), **values}
+    mjcf = MjcfConfig(
+        foot_radius_m=p['foot_radius_m'], body_mass_kg=p['body_mass_kg'],
+        coxa_mass_kg=p['coxa_mass_kg'], femur_mass_kg=p['femur_mass_kg'],
+        tibia_mass_kg=p['tibia_mass_kg'], armature_kg_m2=p['joint_armature_kg_m2'],
+        damping_nm_s=p['joint_damping_nm_s'], friction_loss_nm=p['joint_friction_nm'],
+        max_torque_nm=p['servo_max_torque_nm'], ground_friction=p['ground_friction'],
+        contact_time_constant_s=p['contact_time_constant_s'])
+    return MujocoPlantConfig(
+        physics_dt_s=p['physics_dt_s'], servo_time_constant_s=p['servo_time_constant_s'],
+        servo_slew_rate_rad_s=p['servo_slew_rate_rad_s'],
+        servo_deadband_rad=p['servo_deadband_rad'], servo_backlash_rad=p['servo_backlash_rad'],
+        servo_stiffness_nm_rad=p['servo_stiffness_nm_rad'],
+        joint_readback=bool(p['joint_readback']), settle_s=p['settle_s'],
+        release_height_m=p['release_height_m'], path_log_period_s=p['path_log_period_s'],
+        mjcf=mjcf)

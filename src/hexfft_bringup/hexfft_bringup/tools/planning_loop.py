@@ -73,9 +73,25 @@ def gait_manager_parameters(path=None, overrides=None):
     return params
 
 
+def fake_robot_config(path=None):
+    """The fake robot's settings (servo lag and slew, physics step, ...): the shipped
+    ``config/fake_robot.yaml``, then the ``fake_robot`` section of the file at ``path`` (a
+    ``run --params`` file, such as a robustness row's), as the ROS graph would run them.
+
+    Returns
+    -------
+    FakeRobotConfig
+    """
+    from hexfft_bringup.sim.fake_robot_parameters import robot_config
+    from hexfft_interfaces.parameter_files import node_parameters
+
+    files = [config_path('fake_robot.yaml')] + ([path] if path else [])
+    return robot_config(node_parameters('fake_robot', files))
+
+
 def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
          log=None, perception='truth', holes=None, planning_process=False, world_file=None,
-         pose_diagnostics=False):
+         pose_diagnostics=False, robot_config=None):
     """Walk ``steps`` on a uniform field of period ``spacing_m``; returns a summary dict.
 
     Parameters
@@ -105,6 +121,8 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
     pose_diagnostics : bool
         With ``perception='camera'``: the camera pose of each photograph against the
         calibration's (module docstring), in the summary's ``photographs``.
+    robot_config : FakeRobotConfig, optional
+        The fake robot's settings (default :func:`fake_robot_config`: the shipped ones).
     """
     if perception not in ('truth', 'camera'):
         raise ValueError(f"perception must be 'truth' or 'camera', got {perception!r}")
@@ -117,14 +135,15 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         build_planner(params, twin)
     try:
         return _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes,
-                     twin, planning, world_file, pose_diagnostics)
+                     twin, planning, world_file, pose_diagnostics,
+                     robot_config or fake_robot_config())
     finally:
         if planning_process:
             planning.close()
 
 
 def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes, twin,
-          planning, world_file, pose_diagnostics=False):
+          planning, world_file, pose_diagnostics, robot_config):
     def plan_ahead(period, spacing):
         plan = planning.plan_ahead(period, spacing)
         # As the node's planning process does between requests, but all of them (repeatable).
@@ -136,11 +155,13 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
                           plan_ahead=plan_ahead if params['plan_ahead'] else None)
     cpg = build_twin(params)  # the CPG node's controller, ticked
     sim = build_simulation(world_file, period_override_m=spacing_m, noise=True, seed=seed,
-                           initial_q=cpg.ready_q, holes_override=holes)
+                           initial_q=cpg.ready_q, holes_override=holes,
+                           robot_config=robot_config)
     robot, world = sim.robot, sim.world
     camera = _CameraPerception(
-        sim, _calibration_camera_pose(world_file, params) if pose_diagnostics else None) \
-        if perception == 'camera' else None
+        sim, world_file, robot_config,
+        _calibration_camera_pose(world_file, params, robot_config) if pose_diagnostics
+        else None) if perception == 'camera' else None
     rng = np.random.default_rng(seed + 7)
     pending, state, footprint, settled_at = StrokeRequest(), None, None, math.inf
     view_x = None  # what the stand-in reports: found at the first photograph
@@ -241,7 +262,7 @@ def _observe(manager, world, footprint, view_x, t, rng):
 class _CameraPerception:
     """The rendered camera and the real pipeline in place of the perception node."""
 
-    def __init__(self, sim, calibration_pose=None):
+    def __init__(self, sim, world_file, robot_config, calibration_pose=None):
         from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
         from hexfft_interfaces.config import node_parameters
         from hexfft_perception.birdseye import load_calibration
@@ -253,7 +274,10 @@ class _CameraPerception:
         p = node_parameters(config_path('perception.yaml'), 'perception_node')
         segmentation = SegmentationConfig(hsv_lower=tuple(p['hsv_lower']),
                                           hsv_upper=tuple(p['hsv_upper']))
-        self._pipeline = HolePipeline(load_calibration(calibrate_fake_robot_camera()),
+        # Calibrated as the run does: this world's camera, this robot's servos.
+        calibration = calibrate_fake_robot_camera(world_file=world_file,
+                                                  robot_config=robot_config)
+        self._pipeline = HolePipeline(load_calibration(calibration),
                                       PipelineConfig(segmentation=segmentation,
                                                      method=p['method']))
         self._min_confidence = float(p['min_confidence'])
@@ -340,7 +364,7 @@ def _level_footprint(body):
                        (body[0, 3], body[1, 3], 0.0))
 
 
-def _calibration_camera_pose(world_file, params):
+def _calibration_camera_pose(world_file, params, robot_config):
     """``T_footprint_camera`` (4, 4) of the in-loop calibration's photograph: the plant's true
     camera in the photograph posture the CPG takes from the ready posture, settled as
     :func:`~hexfft_bringup.sim.calibration_loop.calibrate_fake_robot_camera` settles it, in the
@@ -348,7 +372,8 @@ def _calibration_camera_pose(world_file, params):
     from hexfft_bringup.sim.calibration_loop import take_photograph_posture
 
     controller = build_twin(params)
-    sim = build_simulation(world_file, noise=True, initial_q=controller.ready_q)
+    sim = build_simulation(world_file, noise=True, initial_q=controller.ready_q,
+                           robot_config=robot_config)
     robot = sim.robot
     footprint = _level_footprint(take_photograph_posture(controller, robot, DT_S))
     return np.linalg.inv(footprint) @ sim.camera.pose_in_world(robot.body_transform)
@@ -383,7 +408,9 @@ def main(argv=None):
                         "without --spacing its segments as they are")
     parser.add_argument('--steps', type=int, default=50)
     parser.add_argument('--seed', type=int, default=1)
-    parser.add_argument('--params', metavar='FILE', help='gait_manager YAML (default: config/)')
+    parser.add_argument('--params', metavar='FILE',
+                        help='a run --params YAML: its gait_manager and fake_robot sections '
+                             '(servo lag and slew) apply (default: config/)')
     parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                         help='override gait_manager parameters')
     parser.add_argument('--no-phase-correction', action='store_true')
@@ -409,6 +436,7 @@ def main(argv=None):
     if args.no_phase_correction:
         overrides['phase_correction'] = False
     params = gait_manager_parameters(args.params, overrides)
+    robot_config = fake_robot_config(args.params)
     failed = False
     spacings = args.spacing or ([None] if args.world else [0.095])
     for spacing in spacings:
@@ -416,7 +444,8 @@ def main(argv=None):
                       plan_time_s=args.plan_time,
                       log=print if args.verbose else None, perception=args.perception,
                       holes=args.holes, world_file=args.world,
-                      pose_diagnostics=args.pose_diagnostics)
+                      pose_diagnostics=args.pose_diagnostics,
+                      robot_config=robot_config)
         print(json.dumps(result), flush=True)
         failed |= result['footfalls_in_holes'] > 0
     return 1 if failed else 0
