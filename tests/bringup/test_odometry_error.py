@@ -9,7 +9,12 @@ from test_footfall_planner import FEET, PERIOD, WIDTH, WORLD_HOLES, IdealWalk
 
 from hexfft_bringup.gait.error_estimate import OdometryError
 from hexfft_bringup.gait.footfall_planner import FootfallPlanner
-from hexfft_bringup.gait.hole_map import HolesObservation, hole_margins
+from hexfft_bringup.gait.hole_map import (
+    SCALE_MISMATCH_M,
+    HolesObservation,
+    hole_margins,
+    scale_mismatch,
+)
 from hexfft_bringup.gait.planner_config import PlannerConfig
 
 
@@ -188,3 +193,43 @@ def test_the_plan_log_line_says_how_far_the_holes_were_grown():
     assert 'measured odometry error' not in describe_plan(plans[0], 0.0)
     line = describe_plan(dataclasses.replace(plans[-1], uncertainty_m=0.003), 0.0)
     assert 'holes grown 3.0 mm by the measured odometry error' in line
+
+
+def test_scale_mismatch_is_the_shift_difference_across_the_matched_holes():
+    carried = 0.4 + PERIOD * np.arange(3)
+    # A common shift (the body walked short) is no mismatch.
+    assert scale_mismatch(carried, carried + 0.003) == pytest.approx(0.0, abs=1e-12)
+    # Seen 3 % nearer with the distance from 0.2 m: the far hole 5.7 mm more than the near.
+    seen = 0.2 + 0.97 * (carried - 0.2)
+    assert scale_mismatch(carried, seen) == pytest.approx(-0.03 * 2 * PERIOD)
+    assert scale_mismatch(carried[:1], seen[:1]) == 0.0
+    assert scale_mismatch([0.4, 0.4], [0.41, 0.42]) == 0.0
+
+
+def test_a_photograph_scaled_against_the_map_is_not_an_odometry_error():
+    def second(scale):
+        planner = FootfallPlanner(PlannerConfig(), IdealWalk())
+        plan = planner.plan(PERIOD, PERIOD - WIDTH, holes_from(0.0315, 6), FEET)
+        feet = plan.touchdowns_x_m - plan.body_advance_m
+        # The body walked as predicted; the camera reads the holes nearer with the distance
+        # from 0.2 m (tilted off its calibration, as a body on four feet of six does).
+        true = 0.0315 - plan.body_advance_m + PERIOD * np.arange(6)
+        view = true[(true > 0.3) & (true < 0.6)]
+        seen = HolesObservation(centres_x=0.2 + scale * (view - 0.2), stamp_s=1.0)
+        planner.plan(PERIOD, PERIOD - WIDTH, seen, feet)
+        return planner, true
+
+    # 3 %: 5.7 mm across two periods, the holes 3-12 mm nearer. The median shift would move
+    # the carried map by 6 mm and count it as the robot's own error.
+    planner, true = second(0.97)
+    assert planner.scale_mismatches == 1
+    assert planner.map_drift_m == 0.0
+    assert planner.odometry_error.count == 0
+    centres = 0.5 * (planner._map_lo + planner._map_hi)
+    behind = true[true < 0.3]
+    assert behind.size and all(np.min(np.abs(centres - c)) < 1e-9 for c in behind)
+    # Within the centres' noise it is odometry as before: the map moves by the median shift.
+    planner, _ = second(1.0 + 0.5 * SCALE_MISMATCH_M / (2 * PERIOD))
+    assert planner.scale_mismatches == 0
+    assert planner.odometry_error.count == 1
+    assert planner.map_drift_m != 0.0

@@ -164,6 +164,7 @@ class FootfallPlanner(HoleMap, HeadingHold, StepSearch, OffsetChoice, Forecasts)
         self._known_x = -np.inf
         self.map_drift_m = 0.0
         self._drifts = []  # map drift per step at the last photographs (m)
+        self.scale_mismatches = 0  # photographs whose scale disagreed with the carried map
         self._steps_since_photo = 0
         self._slip_carried = 0.0  # the slip the map was carried with since the photograph (m)
         self._odometry_error = OdometryError(window=config.error_window)

@@ -23,6 +23,38 @@ FIELD_CHANGE_M = 0.004
 a carried map scatters by a millimetre or two, a change is centimetres."""
 
 
+SCALE_MISMATCH_M = 0.0015
+"""Largest difference (m), end to end, between the shifts of the holes a photograph sees again
+(a line fitted through them against the carried centres) for the shifts to be odometry: a body
+that walked short moves every hole alike, a camera posed off its calibration scales the view
+(tilted 0.2-0.3 degree, the body resting on four feet of six, it read the holes 2-4 % nearer
+with the distance: 1.7-4.5 mm over one or two periods). Centres are measured to about 0.5 mm."""
+
+
+def scale_mismatch(carried_x, seen_x):
+    """How far a photograph's holes disagree with the carried ones they match in scale.
+
+    Parameters
+    ----------
+    carried_x, seen_x : array_like, shape (N,)
+        Centres (m) of the same holes in the carried map and in the photograph.
+
+    Returns
+    -------
+    float
+        The least-squares slope of the shifts ``seen - carried`` against ``carried`` times the
+        span of ``carried`` (m; 0.003: the farthest hole moved 3 mm more than the nearest);
+        0 with fewer than two distinct holes.
+    """
+    carried = np.asarray(carried_x, dtype=float)
+    shift = np.asarray(seen_x, dtype=float) - carried
+    if carried.size < 2 or np.ptp(carried) <= 0:
+        return 0.0
+    centred = carried - carried.mean()
+    slope = centred @ (shift - shift.mean()) / (centred @ centred)
+    return float(slope * np.ptp(carried))
+
+
 def field_changes(centres_x):
     """The runs of a hole map when it holds a change of spacing, else None.
 
@@ -125,7 +157,17 @@ class HoleMap:
             nearest = old[np.argmin(np.abs(old[:, None] - seen[None, :]), axis=0)]
             shift = seen - nearest
             matched = np.abs(shift) < period / 4
-            if matched.any():
+            if matched.any() and abs(scale_mismatch(nearest[matched], seen[matched])) > \
+                    SCALE_MISMATCH_M:
+                # The photograph and the map disagree on the distance between the same holes:
+                # a camera posed off its calibration (or a map made from such a photograph),
+                # not the body's advance, which the shifts then cannot tell apart from it. The
+                # carried map stays where odometry put it, and the odometry error is not fed a
+                # false one (a 9.5 -> 12 cm walk stopped on 10.8 mm per step of it, the body
+                # 1-2 mm off).
+                self.map_drift_m = 0.0
+                self.scale_mismatches += 1
+            elif matched.any():
                 drift = float(np.median(shift[matched]))
                 self._map_lo, self._map_hi = self._map_lo + drift, self._map_hi + drift
                 old = old + drift
