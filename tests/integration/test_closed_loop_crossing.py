@@ -76,9 +76,8 @@ def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path, 
     if not crossed:
         assert summary['outcome'] == 'stopped' and summary['reason']
         # A stop is allowed only where the far field could not be measured (issue 23). Once it
-        # was, the walk should cross; end to end it still stops there in most runs, after a
-        # photograph taken astride the change finds the holes 7-16 mm from the carried map
-        # (docs/known_issues.md): the unfinished part, said so and not counted as a crossing.
+        # was, the walk should cross: a stop there is the unfinished part, said so and not
+        # counted as a crossing (docs/known_issues.md).
         if measured:
             pytest.xfail(f'unfinished: stopped at the change although the far field '
                          f'({second:.3f} m) was measured: {summary["reason"][:200]}; step '
