@@ -43,6 +43,10 @@ noise:
   camera_jpeg_quality: 85           # JPEG round trip, as HEXA's camera (0 = off)
   camera_pitch_error_rad: 0.005     # true camera mount pitched 0.29 deg further down than nominal
   camera_height_error_m: 0.001      # and 1 mm higher
+  # The mount moved after calibration (a knock): pitched further down and raised by these on
+  # top (rad, m); the in-loop calibration does not see them, the walk does.
+  camera_pitch_shift_rad: 0.0
+  camera_height_shift_m: 0.0
   # The in-loop calibration's ground chessboard lies 3 mm from where the user is told to put it
   # (direction from the seed); the calibration assumes it does not. Its yaw error is 0 here:
   # with 1 degree (0.0175) the walk through the HEXA bridge stops or puts feet in holes (see

@@ -141,3 +141,24 @@ def test_a_still_camera_reuses_its_optical_image_and_draws_fresh_noise():
         npt.assert_array_equal(frame, render.render(DEFAULT_INTRINSICS, pose @ camera.true_mount,
                                                     camera.scene, effects, rng=rng))
     assert not np.array_equal(frames[0], frames[1])  # the sensor noise is new in every frame
+
+
+def test_a_mount_shifted_after_calibration_is_in_the_walk_but_not_in_the_calibration(
+        tmp_path):
+    import yaml
+
+    from hexfft_interfaces.config import config_path
+
+    world = yaml.safe_load(config_path('world.yaml').read_text())
+    world['noise'].update(camera_pitch_shift_rad=0.01, camera_height_shift_m=0.002)
+    path = tmp_path / 'shifted.yaml'
+    path.write_text(yaml.safe_dump(world))
+    walk = build_simulation(path).camera.true_mount
+    calibrated = build_simulation(path, at_calibration=True).camera.true_mount
+    shipped = build_simulation().camera.true_mount
+    npt.assert_allclose(calibrated, shipped, atol=1e-12)
+    # Raised by the height shift, turned by the pitch shift.
+    assert walk[2, 3] - calibrated[2, 3] == pytest.approx(0.002, abs=1e-9)
+    turned = calibrated[:3, :3].T @ walk[:3, :3]
+    assert math.acos(np.clip((np.trace(turned) - 1) / 2, -1, 1)) == pytest.approx(0.01,
+                                                                                abs=1e-9)

@@ -266,10 +266,11 @@ def calibrate_fake_robot_camera(noise=True, cpg_file=None, world_file=None, cach
         from hexfft_bringup.sim.mujoco_plant import build_mujoco_simulation
 
         sim = build_mujoco_simulation(world_file=world_path, noise=noise,
-                                      initial_q=controller.ready_q, plant_config=robot_config)
+                                      initial_q=controller.ready_q, plant_config=robot_config,
+                                      at_calibration=True)
     else:
         sim = build_simulation(world_file=world_path, noise=noise, initial_q=controller.ready_q,
-                               robot_config=robot_config)
+                               robot_config=robot_config, at_calibration=True)
     robot = sim.robot
     camera_info = _calibrate_intrinsics(sim.camera, log)
     info_target = cache / f'fake_robot_{key}_camera_info.yaml'

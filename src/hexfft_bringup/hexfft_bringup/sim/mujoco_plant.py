@@ -389,7 +389,7 @@ class MujocoPlant(PlantRecords):
 def build_mujoco_simulation(world_file=None, hexa_file=None, camera_file=None,
                             plant_config=None, period_override_m=None, width_override_m=None,
                             noise=True, seed=None, initial_q=None, start=None,
-                            holes_override=None):
+                            holes_override=None, at_calibration=False):
     """The MuJoCo plant and its camera from the configuration files.
 
     Parameters are those of :func:`hexfft_bringup.sim.simulation.build_simulation`, with
@@ -403,7 +403,8 @@ def build_mujoco_simulation(world_file=None, hexa_file=None, camera_file=None,
         Its ``robot`` is the :class:`MujocoPlant`.
     """
     world_file, config, world, noise_config = load_world(
-        world_file, period_override_m, width_override_m, holes_override, noise, seed)
+        world_file, period_override_m, width_override_m, holes_override, noise, seed,
+        at_calibration)
     model = load_hexa_model(hexa_file)
     q0 = standing_posture(model) if initial_q is None else initial_q
     plant = MujocoPlant(noise_config.plant_model(model), world, q0, config=plant_config,

@@ -55,7 +55,7 @@ def camera_effects(noise):
 
 def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_config=None,
                      period_override_m=None, width_override_m=None, noise=True, seed=None,
-                     initial_q=None, start=None, holes_override=None):
+                     initial_q=None, start=None, holes_override=None, at_calibration=False):
     """Build the fake robot's simulation from configuration files.
 
     Parameters
@@ -77,6 +77,9 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
         Starting posture (rad); the model's standing posture by default.
     start : hexfft_bringup.sim.world.StartPose, optional
         Replaces the world file's start pose.
+    at_calibration : bool
+        The camera as it was calibrated: without the mount's later shift
+        (:meth:`~hexfft_bringup.sim.world.NoiseConfig.at_calibration`).
 
     The robot's kinematics are the model's with the world's plant errors
     (:meth:`~hexfft_bringup.sim.world.NoiseConfig.plant_model`); ``Simulation.model`` stays
@@ -92,7 +95,8 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
         On a bad configuration (the message names the file and key).
     """
     world_file, config, world, noise_config = load_world(
-        world_file, period_override_m, width_override_m, holes_override, noise, seed)
+        world_file, period_override_m, width_override_m, holes_override, noise, seed,
+        at_calibration)
     model = load_hexa_model(hexa_file)
     q0 = standing_posture(model) if initial_q is None else initial_q
     robot = FakeRobot.from_model(noise_config.plant_model(model), world, q0,
@@ -104,7 +108,7 @@ def build_simulation(world_file=None, hexa_file=None, camera_file=None, robot_co
 
 
 def load_world(world_file=None, period_override_m=None, width_override_m=None,
-               holes_override=None, noise=True, seed=None):
+               holes_override=None, noise=True, seed=None, at_calibration=False):
     """The world file with the overrides of :func:`build_simulation` applied.
 
     Returns
@@ -116,7 +120,8 @@ def load_world(world_file=None, period_override_m=None, width_override_m=None,
     world : hexfft_bringup.sim.world.HoleWorld
         With the overrides.
     noise_config : hexfft_bringup.sim.world.NoiseConfig
-        Without noise when ``noise`` is false, with ``seed`` when given.
+        Without noise when ``noise`` is false, with ``seed`` when given, without the camera
+        mount's later shift when ``at_calibration``.
     """
     world_file = config_path('world.yaml') if world_file is None else world_file
     config = load_world_config(world_file)
@@ -125,6 +130,8 @@ def load_world(world_file=None, period_override_m=None, width_override_m=None,
     noise_config = config.noise if noise else config.noise.without_noise()
     if seed is not None:
         noise_config = dataclasses.replace(noise_config, seed=int(seed))
+    if at_calibration:
+        noise_config = noise_config.at_calibration()
     return world_file, config, world, noise_config
 
 
@@ -146,6 +153,6 @@ def build_camera(model, world, noise_config, camera_file=None):
     intrinsics, _ = load_camera_config(camera_file)
     mount = mount_from_body(model.camera_mount_xyz, model.camera_mount_pitch)
     return FakeCamera(intrinsics, mount, world, camera_effects(noise_config),
-                      pitch_error_rad=noise_config.camera_pitch_error_rad,
-                      height_error_m=noise_config.camera_height_error_m,
+                      pitch_error_rad=noise_config.camera_pitch_rad,
+                      height_error_m=noise_config.camera_height_m,
                       seed=noise_config.seed + 1)

@@ -404,7 +404,13 @@ class NoiseConfig:
     camera_pitch_error_rad, camera_height_error_m : float
         Error of the true camera mount against the nominal calibration: the renderer uses
         the nominal mount pitched down by ``camera_pitch_error_rad`` and raised by
-        ``camera_height_error_m``; the perception side only knows the nominal mount.
+        ``camera_height_error_m``; the perception side only knows the nominal mount. The
+        in-loop calibration sees this error (and so takes it out).
+    camera_pitch_shift_rad, camera_height_shift_m : float
+        How far the camera mount moved after the calibration (a knock, a loose screw): pitched
+        further down by ``camera_pitch_shift_rad`` and raised by ``camera_height_shift_m`` on
+        top of the errors above. The walk's camera has it; the in-loop calibration's does not
+        (:meth:`at_calibration`).
     calibration_board_position_error_m, calibration_board_yaw_error_rad : float
         How far (m, >= 0) from where the user is told to put it the ground chessboard of the
         in-loop calibration lies, and how much it is turned (rad, >= 0); direction and sign
@@ -437,6 +443,8 @@ class NoiseConfig:
     camera_jpeg_quality: int = 0
     camera_pitch_error_rad: float = 0.0
     camera_height_error_m: float = 0.0
+    camera_pitch_shift_rad: float = 0.0
+    camera_height_shift_m: float = 0.0
     calibration_board_position_error_m: float = 0.0
     calibration_board_yaw_error_rad: float = 0.0
     servo_deadband_rad: float = 0.0
@@ -457,7 +465,7 @@ class NoiseConfig:
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f'noise {name} must be finite and >= 0, got {value!r}')
         for name in ('foot_slip_bias_m', 'camera_pitch_error_rad', 'camera_height_error_m',
-                     *self.PLANT_ERRORS):
+                     'camera_pitch_shift_rad', 'camera_height_shift_m', *self.PLANT_ERRORS):
             _finite(f'noise {name}', getattr(self, name))
         if not isinstance(self.joint_readback, bool):
             raise ValueError(f'noise joint_readback must be true or false, got '
@@ -485,6 +493,21 @@ class NoiseConfig:
             else:
                 values[name] = int(value) if kind in (int, 'int') else float(value)
         return cls(**values)
+
+    def at_calibration(self):
+        """The configuration as it was when the camera was calibrated: the mount's later
+        shift (``camera_*_shift_*``) not there yet."""
+        return dataclasses.replace(self, camera_pitch_shift_rad=0.0, camera_height_shift_m=0.0)
+
+    @property
+    def camera_pitch_rad(self):
+        """float: the camera's pitch off the nominal mount during the walk (rad, + down)."""
+        return self.camera_pitch_error_rad + self.camera_pitch_shift_rad
+
+    @property
+    def camera_height_m(self):
+        """float: the camera's height off the nominal mount during the walk (m, + up)."""
+        return self.camera_height_error_m + self.camera_height_shift_m
 
     def without_noise(self):
         """The same configuration with every noise and error set to zero (seed kept)."""

@@ -60,7 +60,8 @@ class Row:
 
 
 _SERVO = (0.1, 4.0)
-_CAMERA = {'camera_pitch_error_rad': math.radians(0.5), 'camera_height_error_m': 0.003}
+# The mount moved after calibration (the in-loop calibration does not see a shift).
+_CAMERA = {'camera_pitch_shift_rad': math.radians(0.5), 'camera_height_shift_m': 0.003}
 _SLIP = {'foot_slip_sigma_m': 0.003, 'foot_slip_bias_m': 0.001}
 _MODEL = {'plant_femur_length_error_m': 0.002, 'plant_tibia_length_error_m': 0.002,
           'plant_hip_radius_error_m': 0.003}
