@@ -41,11 +41,10 @@ perception_node:
     # with joint feedback, frames count from the first joint_states within this of the
     # joint_commands in the posture; 0: the settle time alone [rad]; 0 .. 1
     posture_tolerance_rad: 0.01
-    # check the camera's pitch against the calibration's from the holes' spacing, correct the
-    # period for it, and publish no frame whose period it cannot pin (needs a calibration with
-    # intrinsics; status says what it found; off by default: it reads 0.2-0.7 mm short without
-    # a real error)
-    pitch_check: false
+    # check the camera's pitch against the calibration's from the holes' spacing, afresh in
+    # each photograph posture, correct the period for it, and publish no frame whose period it
+    # cannot pin (needs a calibration with intrinsics; status says what it found)
+    pitch_check: true
     # largest pitch error the check corrects; beyond it frames are refused (recalibrate) [rad];
     # > 0, <= 0.06
     max_pitch_error_rad: 0.026

@@ -142,3 +142,20 @@ def test_half_a_degree_of_pitch_costs_at_most_half_a_millimetre_after_correction
     assert min(uncorrected) > 3.0
     assert pitch == pytest.approx(pitch_deg, abs=0.1)
     assert len(corrected) >= 7 and max(corrected) <= 0.5
+
+
+def test_a_new_photograph_posture_starts_the_pitch_check_afresh(calibration):
+    # The body stands on other feet in each posture: frames of an earlier one must not pull
+    # this one's pitch (a moved mount shows again in every posture).
+    pipeline = HolePipeline(calibration, PipelineConfig(pitch_check=PitchCheckConfig()))
+    rng = np.random.default_rng(31)
+    hole_scene = scenes.random_hole_scene(rng)
+    frame = render.render(DEFAULT_INTRINSICS, DEFAULT_MOUNT.pose(), hole_scene.scene,
+                          scenes.HARD_EFFECTS, rng=rng)
+    for _ in range(3):
+        pipeline.process(frame, pose_key=1.0)
+    assert len(pipeline.pitch_tracker._frames) == 3
+    pipeline.process(frame)  # no key: the same pose as before
+    assert len(pipeline.pitch_tracker._frames) == 4
+    pipeline.process(frame, pose_key=2.0)
+    assert len(pipeline.pitch_tracker._frames) == 1

@@ -42,6 +42,16 @@ def test_gate_accepts_only_the_settled_posture_and_remembers_past_ones():
     assert gate.check(2.9) == ''
 
 
+def test_each_photograph_posture_is_its_own_camera_pose():
+    gate = PoseGate(GateConfig(settle_time_s=0.1))
+    gate.on_gait_state('photograph', 2.0)
+    gate.on_gait_state('walking', 3.0)
+    gate.on_gait_state('photograph', 4.0)
+    assert gate.posture_of(2.5) == 2.0
+    assert gate.posture_of(4.5) == 4.0
+    assert gate.posture_of(3.5) is None and gate.posture_of(1.0) is None
+
+
 def test_a_refused_gait_state_ends_the_known_posture_until_the_owner_speaks_again():
     gate = PoseGate(GateConfig(settle_time_s=0.1))
     gate.on_gait_state('photograph', 1.0)

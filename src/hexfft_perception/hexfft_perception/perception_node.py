@@ -116,9 +116,9 @@ def _exit_with_parent(parent_pid, poll_s=0.5):
     os._exit(0)
 
 
-def _process_in_worker(image, keep_images):
+def _process_in_worker(image, keep_images, pose_key):
     """Child process: one frame through the pipeline."""
-    return _WORKER_PIPELINE.process(image, keep_images=keep_images)
+    return _WORKER_PIPELINE.process(image, keep_images=keep_images, pose_key=pose_key)
 
 
 def _worker_pid():
@@ -292,10 +292,10 @@ class PerceptionNode(Node):
                 f'pipeline_process false to run the pipeline in this process') from None
         return pool, pid
 
-    def _process_in_child(self, image, want_debug):
+    def _process_in_child(self, image, want_debug, pose_key):
         """One frame through the child; a child that died or hangs is replaced
         (:class:`PipelineChildError`: this frame is skipped)."""
-        future = self._pool.submit(_process_in_worker, image, want_debug)
+        future = self._pool.submit(_process_in_worker, image, want_debug, pose_key)
         try:
             return future.result(timeout=self._child_timeout)
         except BrokenProcessPool:
@@ -412,6 +412,13 @@ class PerceptionNode(Node):
                 self._last_refusal = reason
         return reason
 
+    def _pose_key(self, msg):
+        """The photograph posture a frame belongs to (None: every frame measured)."""
+        if not self._require_pose:
+            return None
+        with self._condition:
+            return self._gate.posture_of(stamp_to_seconds(msg.header.stamp))
+
     def _work(self):
         next_allowed = 0.0
         while True:
@@ -449,10 +456,12 @@ class PerceptionNode(Node):
         try:
             image = self._to_bgr(msg)
             want_debug = self._debug_pub.get_subscription_count() > 0
+            pose_key = self._pose_key(msg)
             if self._pool is not None:
-                result = self._process_in_child(image, want_debug)
+                result = self._process_in_child(image, want_debug, pose_key)
             else:
-                result = self._pipeline.process(image, keep_images=want_debug)
+                result = self._pipeline.process(image, keep_images=want_debug,
+                                                pose_key=pose_key)
         except ValueError as exc:  # bad encoding, truncated data, size, ... (and calibration)
             with self._condition:
                 self._stats['errors'] += 1

@@ -58,11 +58,11 @@ SCHEMA = NodeSchema(
         ParameterSpec('posture_tolerance_rad', 'float', 0.01, 'with joint feedback, frames '
                       'count from the first joint_states within this of the joint_commands in '
                       'the posture; 0: the settle time alone', 'rad', range=(0.0, 1.0)),
-        ParameterSpec('pitch_check', 'bool', False, "check the camera's pitch against the "
-                      "calibration's from the holes' spacing, correct the period for it, and "
-                      'publish no frame whose period it cannot pin (needs a calibration with '
-                      'intrinsics; status says what it found; off by default: it reads '
-                      '0.2-0.7 mm short without a real error)'),
+        ParameterSpec('pitch_check', 'bool', True, "check the camera's pitch against the "
+                      "calibration's from the holes' spacing, afresh in each photograph "
+                      'posture, correct the period for it, and publish no frame whose period '
+                      'it cannot pin (needs a calibration with intrinsics; status says what '
+                      'it found)'),
         ParameterSpec('max_pitch_error_rad', 'float', 0.026, 'largest pitch error the check '
                       'corrects; beyond it frames are refused (recalibrate)', 'rad',
                       range=(0.0, 0.06), min_exclusive=True),

@@ -286,6 +286,7 @@ class HolePipeline:
         if not isinstance(self.config, PipelineConfig):
             raise ValueError('config must be a PipelineConfig')
         self.pitch_tracker = PitchTracker()
+        self._pose_key = None  # the camera pose the pitch tracker's frames were taken from
         self._camera_centre = None
         if self.config.pitch_check is not None:
             if self.config.pinhole is not None:
@@ -302,7 +303,7 @@ class HolePipeline:
             return self.config.pinhole.metres_per_birdseye_px(self.calibration, image_size)
         return 1.0 / self.calibration.scale
 
-    def process(self, image, keep_images=False):
+    def process(self, image, keep_images=False, pose_key=None):
         """Estimate the hole period in one camera frame.
 
         Parameters
@@ -311,6 +312,11 @@ class HolePipeline:
             BGR camera frame, at the calibrated size or a resized version of it.
         keep_images : bool
             Keep the bird's-eye image, profile and segmentation in the result (debug, plots).
+        pose_key : hashable, optional
+            Which camera pose the frame was taken from (the photograph posture it belongs
+            to). A new key starts the pitch check afresh: the body stands on other feet in
+            each posture, so its pitch is its own; a moved mount shows again in every one.
+            None: the same pose as the frame before.
 
         Returns
         -------
@@ -325,6 +331,9 @@ class HolePipeline:
             cannot serve.
         """
         check_bgr_image(image)
+        if pose_key is not None and pose_key != self._pose_key:
+            self.pitch_tracker.reset()
+            self._pose_key = pose_key
         t0 = time.perf_counter()
         bird = warp_to_birdseye(image, self.calibration)
         t1 = time.perf_counter()

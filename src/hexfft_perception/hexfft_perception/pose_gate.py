@@ -108,6 +108,14 @@ class PoseGate:
                 error_rad <= self.config.posture_tolerance_rad:
             current[2] = float(stamp_s)
 
+    def posture_of(self, stamp_s):
+        """Start (s) of the photograph posture the stamp lies in (None: in none known): a
+        key for the camera pose a frame was taken from."""
+        for start, end, _ in reversed(self._intervals):
+            if start <= stamp_s and (end is None or stamp_s < end):
+                return start
+        return None
+
     def check(self, stamp_s, joints_expected=False):
         """Whether a frame stamped ``stamp_s`` shows the calibrated pose.
 

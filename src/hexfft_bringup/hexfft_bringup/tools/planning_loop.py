@@ -91,7 +91,7 @@ def fake_robot_config(path=None):
 
 def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
          log=None, perception='truth', holes=None, planning_process=False, world_file=None,
-         pose_diagnostics=False, robot_config=None):
+         pose_diagnostics=False, robot_config=None, params_file=None):
     """Walk ``steps`` on a uniform field of period ``spacing_m``; returns a summary dict.
 
     Parameters
@@ -123,6 +123,9 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
         calibration's (module docstring), in the summary's ``photographs``.
     robot_config : FakeRobotConfig, optional
         The fake robot's settings (default :func:`fake_robot_config`: the shipped ones).
+    params_file : str or os.PathLike, optional
+        A ``run --params`` file whose ``perception_node`` section the camera perception takes
+        (over ``config/perception.yaml``).
     """
     if perception not in ('truth', 'camera'):
         raise ValueError(f"perception must be 'truth' or 'camera', got {perception!r}")
@@ -136,14 +139,14 @@ def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.
     try:
         return _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes,
                      twin, planning, world_file, pose_diagnostics,
-                     robot_config or fake_robot_config())
+                     robot_config or fake_robot_config(), params_file)
     finally:
         if planning_process:
             planning.close()
 
 
 def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, holes, twin,
-          planning, world_file, pose_diagnostics, robot_config):
+          planning, world_file, pose_diagnostics, robot_config, params_file):
     def plan_ahead(period, spacing):
         plan = planning.plan_ahead(period, spacing)
         # As the node's planning process does between requests, but all of them (repeatable).
@@ -161,7 +164,7 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
     camera = _CameraPerception(
         sim, world_file, robot_config,
         _calibration_camera_pose(world_file, params, robot_config) if pose_diagnostics
-        else None) if perception == 'camera' else None
+        else None, params_file) if perception == 'camera' else None
     rng = np.random.default_rng(seed + 7)
     pending, state, footprint, settled_at = StrokeRequest(), None, None, math.inf
     view_x = None  # what the stand-in reports: found at the first photograph
@@ -262,24 +265,33 @@ def _observe(manager, world, footprint, view_x, t, rng):
 class _CameraPerception:
     """The rendered camera and the real pipeline in place of the perception node."""
 
-    def __init__(self, sim, world_file, robot_config, calibration_pose=None):
+    def __init__(self, sim, world_file, robot_config, calibration_pose=None,
+                 params_file=None):
         from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
-        from hexfft_interfaces.config import node_parameters
+        from hexfft_interfaces.parameter_files import node_parameters
         from hexfft_perception.birdseye import load_calibration
         from hexfft_perception.pipeline import HolePipeline, PipelineConfig
+        from hexfft_perception.pose_check import PitchCheckConfig
         from hexfft_perception.segmentation import SegmentationConfig
 
         self._sim = sim
-        # The perception node's own settings (config/perception.yaml).
-        p = node_parameters(config_path('perception.yaml'), 'perception_node')
+        # The perception node's own settings (config/perception.yaml, then the --params
+        # file's perception_node section).
+        p = node_parameters('perception_node', [config_path('perception.yaml')] +
+                            ([params_file] if params_file else []))
         segmentation = SegmentationConfig(hsv_lower=tuple(p['hsv_lower']),
                                           hsv_upper=tuple(p['hsv_upper']))
         # Calibrated as the run does: this world's camera, this robot's servos.
-        calibration = calibrate_fake_robot_camera(world_file=world_file,
-                                                  robot_config=robot_config)
-        self._pipeline = HolePipeline(load_calibration(calibration),
-                                      PipelineConfig(segmentation=segmentation,
-                                                     method=p['method']))
+        calibration = load_calibration(calibrate_fake_robot_camera(world_file=world_file,
+                                                                   robot_config=robot_config))
+        pitch_check = PitchCheckConfig(max_pitch_error_rad=p['max_pitch_error_rad'],
+                                       max_period_sigma_m=p['max_period_sigma_m']) \
+            if p['pitch_check'] and calibration.has_intrinsics else None
+        self._pipeline = HolePipeline(calibration, PipelineConfig(
+            segmentation=segmentation, method=p['method'], pitch_check=pitch_check))
+        # As the node: frames of the posture before it settled are not measured (the pitch
+        # check fuses the frames it measures).
+        self._settled_only = bool(p['require_photograph_posture'])
         self._min_confidence = float(p['min_confidence'])
         self.errors = []   # measured minus true centre (m), every hole of every settled frame
         self.rejected = 0
@@ -292,7 +304,10 @@ class _CameraPerception:
         """Measure a frame and hand it to the manager (which drops frames taken before the
         posture settled, by their stamp: only settled frames count in ``errors``);
         ``pause_pose`` (4, 4), the body before the posture, for the pose diagnostics."""
-        result = self._pipeline.process(self._sim.camera.render(self._sim.robot.body_transform))
+        if self._settled_only and not settled:
+            return
+        result = self._pipeline.process(self._sim.camera.render(self._sim.robot.body_transform),
+                                        pose_key=footprint if self._settled_only else None)
         if settled and self._calibration_pose is not None and pause_pose is not None:
             self._diagnose(result, t, pause_pose)
         if not result.ok or result.confidence < self._min_confidence:
@@ -373,7 +388,7 @@ def _calibration_camera_pose(world_file, params, robot_config):
 
     controller = build_twin(params)
     sim = build_simulation(world_file, noise=True, initial_q=controller.ready_q,
-                           robot_config=robot_config)
+                           robot_config=robot_config, at_calibration=True)
     robot = sim.robot
     footprint = _level_footprint(take_photograph_posture(controller, robot, DT_S))
     return np.linalg.inv(footprint) @ sim.camera.pose_in_world(robot.body_transform)
@@ -409,8 +424,8 @@ def main(argv=None):
     parser.add_argument('--steps', type=int, default=50)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--params', metavar='FILE',
-                        help='a run --params YAML: its gait_manager and fake_robot sections '
-                             '(servo lag and slew) apply (default: config/)')
+                        help='a run --params YAML: its gait_manager, fake_robot (servo lag '
+                             'and slew) and perception_node sections apply (default: config/)')
     parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                         help='override gait_manager parameters')
     parser.add_argument('--no-phase-correction', action='store_true')
@@ -445,7 +460,7 @@ def main(argv=None):
                       log=print if args.verbose else None, perception=args.perception,
                       holes=args.holes, world_file=args.world,
                       pose_diagnostics=args.pose_diagnostics,
-                      robot_config=robot_config)
+                      robot_config=robot_config, params_file=args.params)
         print(json.dumps(result), flush=True)
         failed |= result['footfalls_in_holes'] > 0
     return 1 if failed else 0
