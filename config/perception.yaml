@@ -41,9 +41,9 @@ perception_node:
     # with joint feedback, frames count from the first joint_states within this of the
     # joint_commands in the posture; 0: the settle time alone [rad]; 0 .. 1
     posture_tolerance_rad: 0.01
-    # check the camera's pitch against the calibration's from the holes' spacing, afresh in
-    # each photograph posture, correct the period for it, and publish no frame whose period it
-    # cannot pin (needs a calibration with intrinsics; status says what it found)
+    # check the camera's pitch against the calibration's from the holes' spacing, correct the
+    # period for it, and publish no frame whose period it cannot pin (needs a calibration with
+    # intrinsics; status says what it found)
     pitch_check: true
     # largest pitch error the check corrects; beyond it frames are refused (recalibrate) [rad];
     # > 0, <= 0.06
@@ -51,3 +51,7 @@ perception_node:
     # largest period uncertainty (1 sigma) after the pitch correction that is published [m]; >
     # 0, <= 0.01
     max_period_sigma_m: 0.0005
+    # photograph postures whose frames measure the pitch, the first ones (the robot stands as
+    # for the calibration: a pitch there is the mount's); later ones are corrected by it, since
+    # each has the body's own tilt; 0: every posture afresh; >= 0
+    pitch_check_postures: 1

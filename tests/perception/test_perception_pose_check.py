@@ -144,18 +144,45 @@ def test_half_a_degree_of_pitch_costs_at_most_half_a_millimetre_after_correction
     assert len(corrected) >= 7 and max(corrected) <= 0.5
 
 
-def test_a_new_photograph_posture_starts_the_pitch_check_afresh(calibration):
-    # The body stands on other feet in each posture: frames of an earlier one must not pull
-    # this one's pitch (a moved mount shows again in every posture).
-    pipeline = HolePipeline(calibration, PipelineConfig(pitch_check=PitchCheckConfig()))
-    rng = np.random.default_rng(31)
+def _pitched_frame(pitch_deg, seed):
+    mount = dataclasses.replace(DEFAULT_MOUNT, pitch=DEFAULT_MOUNT.pitch
+                                + math.radians(pitch_deg))
+    rng = np.random.default_rng(seed)
     hole_scene = scenes.random_hole_scene(rng)
-    frame = render.render(DEFAULT_INTRINSICS, DEFAULT_MOUNT.pose(), hole_scene.scene,
+    frame = render.render(DEFAULT_INTRINSICS, mount.pose(), hole_scene.scene,
                           scenes.HARD_EFFECTS, rng=rng)
+    return frame, hole_scene.field.period
+
+
+def test_with_measured_postures_0_each_posture_starts_the_pitch_check_afresh(calibration):
+    pipeline = HolePipeline(calibration, PipelineConfig(
+        pitch_check=PitchCheckConfig(measured_postures=0)))
+    frame, _ = _pitched_frame(0.0, 31)
     for _ in range(3):
         pipeline.process(frame, pose_key=1.0)
     assert len(pipeline.pitch_tracker._frames) == 3
-    pipeline.process(frame)  # no key: the same pose as before
+    pipeline.process(frame)  # no key: the same posture as before
     assert len(pipeline.pitch_tracker._frames) == 4
     pipeline.process(frame, pose_key=2.0)
     assert len(pipeline.pitch_tracker._frames) == 1
+
+
+def test_the_first_posture_measures_the_mount_and_later_ones_are_corrected_by_it(
+        calibration):
+    # The first posture stands as at calibration: a pitch there is the mount's. Later
+    # postures (the body's own tilt on other feet) are not measured: corrected by the mount's
+    # pitch when it moved, not checked at all when it did not.
+    for pitch_deg, moved in ((0.5, True), (0.0, False)):
+        pipeline = HolePipeline(calibration, PipelineConfig(pitch_check=PitchCheckConfig()))
+        for seed in range(6):
+            frame, _ = _pitched_frame(pitch_deg, 700 + seed)
+            pipeline.process(frame, pose_key='first')
+        frames = len(pipeline.pitch_tracker._frames)
+        frame, truth = _pitched_frame(pitch_deg, 800)
+        result = pipeline.process(frame, pose_key='second')
+        assert len(pipeline.pitch_tracker._frames) == frames  # not measured again
+        if moved:
+            assert result.pitch_check is not None and result.ok
+            assert abs(result.period_m - truth) <= 0.5e-3
+        else:
+            assert result.pitch_check is None and result.ok

@@ -266,7 +266,8 @@ class PerceptionNode(Node):
             else:
                 pitch_check = PitchCheckConfig(
                     max_pitch_error_rad=p['max_pitch_error_rad'],
-                    max_period_sigma_m=p['max_period_sigma_m'])
+                    max_period_sigma_m=p['max_period_sigma_m'],
+                    measured_postures=p['pitch_check_postures'])
         pipeline = HolePipeline(calibration, PipelineConfig(
             segmentation=segmentation, method=p['method'], pinhole=pinhole,
             pitch_check=pitch_check))

@@ -59,15 +59,19 @@ SCHEMA = NodeSchema(
                       'count from the first joint_states within this of the joint_commands in '
                       'the posture; 0: the settle time alone', 'rad', range=(0.0, 1.0)),
         ParameterSpec('pitch_check', 'bool', True, "check the camera's pitch against the "
-                      "calibration's from the holes' spacing, afresh in each photograph "
-                      'posture, correct the period for it, and publish no frame whose period '
-                      'it cannot pin (needs a calibration with intrinsics; status says what '
-                      'it found)'),
+                      "calibration's from the holes' spacing, correct the period for it, and "
+                      'publish no frame whose period it cannot pin (needs a calibration with '
+                      'intrinsics; status says what it found)'),
         ParameterSpec('max_pitch_error_rad', 'float', 0.026, 'largest pitch error the check '
                       'corrects; beyond it frames are refused (recalibrate)', 'rad',
                       range=(0.0, 0.06), min_exclusive=True),
         ParameterSpec('max_period_sigma_m', 'float', 0.0005, 'largest period uncertainty '
                       '(1 sigma) after the pitch correction that is published', 'm',
                       range=(0.0, 0.01), min_exclusive=True),
+        ParameterSpec('pitch_check_postures', 'int', 1, 'photograph postures whose frames '
+                      "measure the pitch, the first ones (the robot stands as for the "
+                      "calibration: a pitch there is the mount's); later ones are corrected "
+                      "by it, since each has the body's own tilt; 0: every posture afresh",
+                      range=(0, None)),
     ),
 )

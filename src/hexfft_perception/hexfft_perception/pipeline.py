@@ -114,7 +114,7 @@ class PipelineConfig:
         Convert by Eqs. 9-10 instead of the calibration's scale.
     pitch_check : PitchCheckConfig or None
         Check the camera's pitch against the calibration's from the holes
-        (:mod:`hexfft_perception.pose_check`, over the frames this pipeline has seen), correct
+        (:mod:`hexfft_perception.pose_check`, over the frames of the postures it measures), correct
         the period and the hole centres for it, and refuse frames whose period it cannot pin;
         None (the default) skips it. Needs a calibration with intrinsics.
     run_tolerance : float
@@ -286,7 +286,8 @@ class HolePipeline:
         if not isinstance(self.config, PipelineConfig):
             raise ValueError('config must be a PipelineConfig')
         self.pitch_tracker = PitchTracker()
-        self._pose_key = None  # the camera pose the pitch tracker's frames were taken from
+        self._pose_key = None  # the photograph posture of the last frame
+        self._postures = 0     # postures seen (pose keys)
         self._camera_centre = None
         if self.config.pitch_check is not None:
             if self.config.pinhole is not None:
@@ -296,6 +297,16 @@ class HolePipeline:
                 self._camera_centre = camera_centre_from_calibration(calibration)
             except ValueError as exc:
                 raise ValueError(f'pitch_check: {exc}') from None
+
+    def _mount_moved(self):
+        """Whether the postures measured found the mount pitched off the calibration beyond
+        three standard deviations of both (then later postures are corrected by it; else
+        they are not checked: their pitch is the body's own)."""
+        prior = self.pitch_tracker.prior()
+        if prior is None:
+            return False
+        pitch, sigma = prior
+        return abs(pitch) > 3.0 * math.hypot(sigma, self.config.pitch_check.calibration_sigma_rad)
 
     def metres_per_px(self, image_size):
         """Metres per bird's-eye pixel for camera images of ``(width, height)``."""
@@ -313,10 +324,10 @@ class HolePipeline:
         keep_images : bool
             Keep the bird's-eye image, profile and segmentation in the result (debug, plots).
         pose_key : hashable, optional
-            Which camera pose the frame was taken from (the photograph posture it belongs
-            to). A new key starts the pitch check afresh: the body stands on other feet in
-            each posture, so its pitch is its own; a moved mount shows again in every one.
-            None: the same pose as the frame before.
+            The photograph posture the frame belongs to (a new key: the next posture). The
+            pitch check measures in the first ``measured_postures`` postures and corrects
+            later ones by what it found (:class:`~.pose_check.PitchCheckConfig`). None: the
+            same posture as the frame before.
 
         Returns
         -------
@@ -332,8 +343,11 @@ class HolePipeline:
         """
         check_bgr_image(image)
         if pose_key is not None and pose_key != self._pose_key:
-            self.pitch_tracker.reset()
             self._pose_key = pose_key
+            self._postures += 1
+            if self.config.pitch_check is not None and \
+                    self.config.pitch_check.measured_postures == 0:
+                self.pitch_tracker.reset()
         t0 = time.perf_counter()
         bird = warp_to_birdseye(image, self.calibration)
         t1 = time.perf_counter()
@@ -418,14 +432,17 @@ class HolePipeline:
         line_yaw = math.atan2(1.0, float(np.median(_soft_slopes(alpha, complete, row_lo,
                                                                  seg.crop[2]))))
         ok, reason, pitch = True, '', None
-        if self._camera_centre is not None:
+        limit = self.config.pitch_check.measured_postures if self.config.pitch_check else 0
+        measuring = self._pose_key is None or limit == 0 or self._postures <= limit
+        if self._camera_centre is not None and (measuring or self._mount_moved()):
             # Edges from each hole's centre and area width (on rendered frames these gave
             # a smaller bias than the profile's half-plateau crossings).
             # The run the feet meet next only: a change of spacing is not a bend of the view.
             pitch = check_pitch(np.column_stack([xs - widths_m / 2, xs + widths_m / 2])[near],
                                 ys[near], period_m, self._camera_centre,
                                 self.config.pitch_check, prior=self.pitch_tracker.prior())
-            self.pitch_tracker.update(pitch)
+            if measuring:
+                self.pitch_tracker.update(pitch)
             if pitch.ok:
                 period_m, width_m = pitch.period_m, pitch.hole_width_m
                 corrected = correct_points(np.column_stack([xs, ys]), self._camera_centre,

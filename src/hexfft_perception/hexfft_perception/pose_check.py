@@ -66,6 +66,14 @@ class PitchCheckConfig:
         How well the calibration knows the pitch (rad): the estimate is fused with a pitch
         error of 0 at this uncertainty unless the holes disagree beyond three standard
         deviations of the two.
+    measured_postures : int
+        Photograph postures whose frames measure the pitch (the first ones, >= 0): the robot
+        stands there as it stood for the calibration, so a pitch seen there is the mount's.
+        Later postures are corrected by what those found, not measured again: the body
+        stands on other feet in each, and its own tilt (a few tenths of a degree where the
+        legs are off the model) would be taken for the mount's. 0: every posture measured
+        afresh. (:meth:`hexfft_perception.pipeline.HolePipeline.process` is told the
+        posture of each frame; frames with no posture are all measured.)
     """
 
     max_pitch_error_rad: float = math.radians(1.5)
@@ -74,9 +82,16 @@ class PitchCheckConfig:
     search_rad: float = math.radians(4.0)
     min_pitch_sigma_rad: float = math.radians(0.01)
     calibration_sigma_rad: float = math.radians(0.03)
+    measured_postures: int = 1
 
     def __post_init__(self):
+        postures = self.measured_postures
+        if isinstance(postures, bool) or int(postures) != postures or postures < 0:
+            raise ValueError(f'measured_postures must be an integer >= 0, got {postures!r}')
+        object.__setattr__(self, 'measured_postures', int(postures))
         for field in dataclasses.fields(self):
+            if field.name == 'measured_postures':
+                continue
             value = float(getattr(self, field.name))
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f'{field.name} must be a finite positive number, got '

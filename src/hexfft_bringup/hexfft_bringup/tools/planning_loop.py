@@ -285,7 +285,8 @@ class _CameraPerception:
         calibration = load_calibration(calibrate_fake_robot_camera(world_file=world_file,
                                                                    robot_config=robot_config))
         pitch_check = PitchCheckConfig(max_pitch_error_rad=p['max_pitch_error_rad'],
-                                       max_period_sigma_m=p['max_period_sigma_m']) \
+                                       max_period_sigma_m=p['max_period_sigma_m'],
+                                       measured_postures=p['pitch_check_postures']) \
             if p['pitch_check'] and calibration.has_intrinsics else None
         self._pipeline = HolePipeline(calibration, PipelineConfig(
             segmentation=segmentation, method=p['method'], pitch_check=pitch_check))
