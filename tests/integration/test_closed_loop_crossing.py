@@ -75,13 +75,11 @@ def test_sudden_change_of_spacing_is_crossed_safely_or_stopped_before(tmp_path, 
     assert summary['footfalls_in_holes'] == 0, _unsafe(footfalls, summary)
     if not crossed:
         assert summary['outcome'] == 'stopped' and summary['reason']
-        # A stop is allowed only where the far field could not be measured (issue 23). Once it
-        # was, the walk should cross: a stop there is the unfinished part, said so and not
-        # counted as a crossing (docs/known_issues.md).
-        if measured:
-            pytest.xfail(f'unfinished: stopped at the change although the far field '
-                         f'({second:.3f} m) was measured: {summary["reason"][:200]}; step '
-                         f'lengths {summary.get("step_lengths_m")}')
+        # A stop is allowed only where the far field could not be measured (issue 23): once
+        # it was, the walk must cross.
+        assert not measured, (f'stopped at the change although the far field ({second:.3f} '
+                              f'm) was measured: {summary["reason"][:300]}; step lengths '
+                              f'{summary.get("step_lengths_m")}')
         pytest.xfail(f'stopped before the far field ({second:.3f} m) could be measured: '
                      f'{summary["reason"][:200]}')
     assert measured, summary
