@@ -30,8 +30,10 @@ noise:
   camera_noise_sigma: 3.0
   camera_blur_sigma_px: 0.7
   camera_jpeg_quality: 85
-  camera_pitch_error_rad: 0.008726646259971648
-  camera_height_error_m: 0.003
+  camera_pitch_error_rad: 0.005
+  camera_height_error_m: 0.001
+  camera_pitch_shift_rad: 0.008726646259971648
+  camera_height_shift_m: 0.003
   calibration_board_position_error_m: 0.003
   calibration_board_yaw_error_rad: 0.0
   servo_deadband_rad: 0.005

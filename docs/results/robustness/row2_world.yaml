@@ -32,6 +32,8 @@ noise:
   camera_jpeg_quality: 85
   camera_pitch_error_rad: 0.005
   camera_height_error_m: 0.001
+  camera_pitch_shift_rad: 0.0
+  camera_height_shift_m: 0.0
   calibration_board_position_error_m: 0.003
   calibration_board_yaw_error_rad: 0.0
   servo_deadband_rad: 0.005
