@@ -8,7 +8,7 @@ import yaml
 
 from hexfft_interfaces.parameter_files import (
     check_parameter_file,
-    node_parameters,
+    parameters_from_files,
     write_checked_parameter_file,
 )
 from hexfft_interfaces.parameters import (
@@ -198,7 +198,7 @@ def test_module_cli_check_and_check_file(tmp_path, capsys):
     assert main(['--check', '--root', str(stale)]) == 1
 
 
-def test_node_parameters_are_the_defaults_then_each_files_section_in_order(tmp_path):
+def test_parameters_from_files_are_the_defaults_then_each_files_section_in_order(tmp_path):
     first = tmp_path / 'first.yaml'
     first.write_text('/fake_robot:\n  ros__parameters:\n    servo_time_constant_s: 0.1\n'
                      '    servo_slew_rate_rad_s: 4\n'
@@ -206,7 +206,7 @@ def test_node_parameters_are_the_defaults_then_each_files_section_in_order(tmp_p
     second = tmp_path / 'second.yaml'
     second.write_text('/**:\n  ros__parameters:\n    warn_period_s: 3.0\n'
                       'fake_robot:\n  ros__parameters:\n    servo_slew_rate_rad_s: 5.0\n')
-    values = node_parameters('fake_robot', [first, second], SCHEMAS)
+    values = parameters_from_files('fake_robot', [first, second], SCHEMAS)
     defaults = SCHEMAS['fake_robot'].defaults()
     assert set(values) == set(defaults)
     assert values['servo_time_constant_s'] == 0.1

@@ -274,16 +274,16 @@ def simulated_robot_config(args):
     -------
     FakeRobotConfig or MujocoPlantConfig
     """
-    from hexfft_interfaces.parameter_files import node_parameters
+    from hexfft_interfaces.parameter_files import parameters_from_files
 
     files = [*default_parameter_files(), *args.params]
     if args.robot == 'mujoco':
         from hexfft_bringup.sim.mujoco_robot_parameters import plant_config
 
-        return plant_config(node_parameters('mujoco_robot', files))
+        return plant_config(parameters_from_files('mujoco_robot', files))
     from hexfft_bringup.sim.fake_robot_parameters import robot_config
 
-    return robot_config(node_parameters('fake_robot', files))
+    return robot_config(parameters_from_files('fake_robot', files))
 
 
 def check_configuration(args):

@@ -87,7 +87,7 @@ def check_parameter_file(path, schemas=None):
     return checked
 
 
-def node_parameters(node, paths, schemas=None):
+def parameters_from_files(node, paths, schemas=None):
     """The parameters a node starts with from these files, as ``--params-file`` would give
     them: the schema's defaults, then each file's section for the node (and its ``/**``
     section's names the node has), in order.

@@ -77,9 +77,8 @@ from hexfft_interfaces.stamps import stamp_to_seconds
 
 from .birdseye import CalibrationError, load_calibration
 from .debug_view import annotate_crop
-from .perception_parameters import SCHEMA
+from .perception_parameters import SCHEMA, pitch_check_config
 from .pipeline import HolePipeline, PinholeScale, PipelineConfig
-from .pose_check import PitchCheckConfig
 from .pose_gate import PHOTOGRAPH_STATE, REASONS, GateConfig, PoseGate
 from .segmentation import SegmentationConfig
 
@@ -264,10 +263,7 @@ class PerceptionNode(Node):
             elif pinhole is not None:
                 self._pitch_note = 'off: metric pinhole'
             else:
-                pitch_check = PitchCheckConfig(
-                    max_pitch_error_rad=p['max_pitch_error_rad'],
-                    max_period_sigma_m=p['max_period_sigma_m'],
-                    measured_postures=p['pitch_check_postures'])
+                pitch_check = pitch_check_config(p)
         pipeline = HolePipeline(calibration, PipelineConfig(
             segmentation=segmentation, method=p['method'], pinhole=pinhole,
             pitch_check=pitch_check))

@@ -75,3 +75,20 @@ SCHEMA = NodeSchema(
                       range=(0, None)),
     ),
 )
+
+
+def pitch_check_config(values):
+    """The pitch check's settings from the node's parameters (None when ``pitch_check`` is
+    false).
+
+    Returns
+    -------
+    hexfft_perception.pose_check.PitchCheckConfig or None
+    """
+    from hexfft_perception.pose_check import PitchCheckConfig
+
+    if not values['pitch_check']:
+        return None
+    return PitchCheckConfig(max_pitch_error_rad=values['max_pitch_error_rad'],
+                            max_period_sigma_m=values['max_period_sigma_m'],
+                            measured_postures=values['pitch_check_postures'])

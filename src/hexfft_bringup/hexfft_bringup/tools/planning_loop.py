@@ -83,10 +83,10 @@ def fake_robot_config(path=None):
     FakeRobotConfig
     """
     from hexfft_bringup.sim.fake_robot_parameters import robot_config
-    from hexfft_interfaces.parameter_files import node_parameters
+    from hexfft_interfaces.parameter_files import parameters_from_files
 
     files = [config_path('fake_robot.yaml')] + ([path] if path else [])
-    return robot_config(node_parameters('fake_robot', files))
+    return robot_config(parameters_from_files('fake_robot', files))
 
 
 def walk(spacing_m, steps, seed=1, params=None, plan_time_s=0.3, max_time_s=600.0,
@@ -268,26 +268,23 @@ class _CameraPerception:
     def __init__(self, sim, world_file, robot_config, calibration_pose=None,
                  params_file=None):
         from hexfft_bringup.sim.calibration_loop import calibrate_fake_robot_camera
-        from hexfft_interfaces.parameter_files import node_parameters
+        from hexfft_interfaces.parameter_files import parameters_from_files
         from hexfft_perception.birdseye import load_calibration
+        from hexfft_perception.perception_parameters import pitch_check_config
         from hexfft_perception.pipeline import HolePipeline, PipelineConfig
-        from hexfft_perception.pose_check import PitchCheckConfig
         from hexfft_perception.segmentation import SegmentationConfig
 
         self._sim = sim
         # The perception node's own settings (config/perception.yaml, then the --params
         # file's perception_node section).
-        p = node_parameters('perception_node', [config_path('perception.yaml')] +
+        p = parameters_from_files('perception_node', [config_path('perception.yaml')] +
                             ([params_file] if params_file else []))
         segmentation = SegmentationConfig(hsv_lower=tuple(p['hsv_lower']),
                                           hsv_upper=tuple(p['hsv_upper']))
         # Calibrated as the run does: this world's camera, this robot's servos.
         calibration = load_calibration(calibrate_fake_robot_camera(world_file=world_file,
                                                                    robot_config=robot_config))
-        pitch_check = PitchCheckConfig(max_pitch_error_rad=p['max_pitch_error_rad'],
-                                       max_period_sigma_m=p['max_period_sigma_m'],
-                                       measured_postures=p['pitch_check_postures']) \
-            if p['pitch_check'] and calibration.has_intrinsics else None
+        pitch_check = pitch_check_config(p) if calibration.has_intrinsics else None
         self._pipeline = HolePipeline(calibration, PipelineConfig(
             segmentation=segmentation, method=p['method'], pitch_check=pitch_check))
         # As the node: frames of the posture before it settled are not measured (the pitch
