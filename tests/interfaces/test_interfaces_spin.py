@@ -188,6 +188,36 @@ def test_an_executor_whose_start_was_interrupted_is_collected_quietly():
     half_built.__del__()  # raised AttributeError before
 
 
+class _RacingExecutor:
+    """Spins until shut down, then fails as rclpy's spin does when shutdown() destroyed its
+    guard condition first (ros2/rclpy#968); ``fail_early`` fails at once instead, as a
+    raising callback does."""
+
+    def __init__(self, fail_early=False):
+        self._stop = threading.Event()
+        self._fail_early = fail_early
+
+    def spin(self):
+        if self._fail_early:
+            raise RuntimeError('a callback raised')
+        self._stop.wait(5.0)
+        raise AttributeError("'NoneType' object has no attribute 'handle'")
+
+    def shutdown(self, timeout_sec=None):
+        self._stop.set()
+        return True
+
+
+def test_rclpys_shutdown_race_is_not_a_callback_error_but_a_real_one_is():
+    spinners = ExecutorSet()
+    spinners._executors.extend([(_RacingExecutor(), 'racing'),
+                                (_RacingExecutor(fail_early=True), 'raising')])
+    spinners.start()
+    assert wait_until(lambda: len(spinners.errors) == 1, timeout_s=5.0)
+    assert spinners.shutdown(timeout_sec=5.0)
+    assert [type(e) for e in spinners.errors] == [RuntimeError]
+
+
 class _Cycle:
     def __init__(self):
         self.me = self

@@ -211,6 +211,7 @@ class ExecutorSet:
         self._threads = []
         self._errors = []
         self._started = False
+        self._stopping = False
         self._lock = threading.Lock()
 
     @property
@@ -290,6 +291,11 @@ class ExecutorSet:
         except ExternalShutdownException:
             pass
         except Exception as exc:  # a callback raised: keep it, keep the other threads up
+            if self._stopping:
+                # rclpy's own shutdown race (ros2/rclpy#968): shutdown() destroys the guard
+                # condition while spin() may still build its next wait set, which then
+                # raises AttributeError on the destroyed handle. Not a callback's error.
+                return
             self._errors.append(exc)
             print(f'hexfft: executor thread {threading.current_thread().name} stopped: '
                   f'{exc!r}', file=sys.stderr)
@@ -324,6 +330,7 @@ class ExecutorSet:
         bool
             Whether every thread finished within ``timeout_sec`` (each).
         """
+        self._stopping = True
         for executor, _name in self._executors:
             executor.shutdown(timeout_sec=timeout_sec)
         finished = True
