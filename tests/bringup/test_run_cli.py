@@ -196,3 +196,15 @@ def test_bad_world_files_stop_with_one_line(tmp_path, capsys, world, needle):
     line = _run_main_expecting_exit_2(['--world', str(path)], capsys)
     assert needle in line
     assert str(path) in line
+
+
+def test_the_summary_names_the_footfalls_nearest_a_hole_least_margin_first():
+    # Columns t_s, leg, x, y, z, in_hole, margin (hexfft_interfaces.footfalls).
+    rows = np.array([[1.0, 0, 0.20, 0.1, 0.0, 0.0, 0.012],
+                     [2.0, 1, 0.27, -0.1, -0.03, 1.0, -0.002],
+                     [3.0, 4, 0.05, 0.1, 0.0, 0.0, 0.004]])
+    closest = run._closest_footfalls(rows, count=2)
+    assert [c['leg'] for c in closest] == ['rf', 'lr']
+    assert closest[0] == {'t_s': 2.0, 'leg': 'rf', 'x_m': 0.27, 'margin_m': -0.002,
+                          'in_hole': True}
+    assert run._closest_footfalls(np.zeros((0, 7))) == []

@@ -326,6 +326,21 @@ def _world_for(args):
                                 holes=args.holes)
 
 
+def _closest_footfalls(footfalls, count=6):
+    """The ``count`` footfalls of least margin, least first: robot time (s), leg, foot x (m),
+    margin (m) and whether it is in a hole (JSON-able list of dicts)."""
+    import numpy as np
+
+    from hexfft_interfaces.joints import LEGS
+
+    if not len(footfalls):
+        return []
+    order = np.argsort(footfalls[:, 6], kind='stable')[:count]
+    return [{'t_s': round(float(row[0]), 3), 'leg': LEGS[int(row[1])],
+             'x_m': round(float(row[2]), 4), 'margin_m': round(float(row[6]), 4),
+             'in_hole': bool(row[5] > 0.5)} for row in footfalls[order]]
+
+
 def summarise(args, nodes, monitor, world, interrupted='', wall_time_s=None):
     """The run's summary (JSON-able dict).
 
@@ -349,6 +364,8 @@ def summarise(args, nodes, monitor, world, interrupted='', wall_time_s=None):
         'footfalls': int(len(footfalls)),
         'footfalls_in_holes': int(np.count_nonzero(in_hole)),
         'min_margin_m': float(footfalls[:, 6].min()) if len(footfalls) else None,
+        # The footfalls nearest a hole edge (or in a hole), so a walk's weakest leg shows.
+        'closest_footfalls': _closest_footfalls(footfalls),
         'estimated_periods_m': [float(p) for p in (
             manager.accepted_periods if manager else monitor.periods)],
         'step_lengths_m': [float(s) for s in (manager.step_lengths if manager else [])],
