@@ -1,5 +1,6 @@
 """The closed loop without ROS: the node's gait manager and planner on the fake robot's physics."""
 
+import numpy as np
 import pytest
 
 from hexfft_bringup.gait.step_planning import GAIT_MANAGER_PARAMETERS
@@ -124,3 +125,26 @@ def test_a_params_file_sets_the_fake_robots_servos_as_the_ros_graph_would(tmp_pa
     config = planning_loop.fake_robot_config(path)
     assert (config.servo_time_constant_s, config.servo_slew_rate_rad_s) == (0.1, 4.0)
     assert config.physics_dt_s == shipped.physics_dt_s
+
+
+def test_margin_errors_compare_each_plans_promise_with_the_legs_least_true_margin():
+    from types import SimpleNamespace
+
+    inf = float('inf')
+    promised = SimpleNamespace(margins_m=np.array([0.010, 0.008, inf, inf, inf, inf]),
+                               uncertainty_m=0.002)
+    later = SimpleNamespace(margins_m=np.full(6, 0.012), uncertainty_m=0.0)
+    # Columns t_s, leg, x, y, z, in_hole, margin: rf landed with 9 mm, then was set down
+    # again 2 mm into a hole within the same step; lf landed as promised.
+    falls = np.array([[1.0, 1, 0.2, -0.1, 0.0, 0.0, 0.009],
+                      [1.6, 1, 0.21, -0.1, -0.03, 1.0, -0.002],
+                      [1.5, 0, 0.2, 0.1, 0.0, 0.0, 0.012],
+                      [3.0, 0, 0.3, 0.1, 0.0, 0.0, 0.011]])
+    errors = planning_loop.margin_errors([(0.5, promised), (2.0, later)], falls)
+    worst = errors['worst'][0]
+    assert (worst['step'], worst['leg']) == (0, 'rf')
+    assert worst['planned_m'] == pytest.approx(0.010)
+    assert worst['error_m'] == pytest.approx(-0.012)
+    assert errors['per_leg_min_m']['lf'] == pytest.approx(-0.001)  # 11 mm of 12 promised
+    assert errors['per_leg_min_m']['lm'] is None  # no hole near: nothing promised
+    assert planning_loop.margin_errors([], np.zeros((0, 7)))['worst'] == []

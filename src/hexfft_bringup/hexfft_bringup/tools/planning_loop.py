@@ -22,7 +22,10 @@ that reads the plant's truth (nothing in the loop uses it).
 It runs about 5 times faster than the ROS graph (a 50-step walk in about 45 s on one core), so
 a sweep of planner settings takes minutes. What it does not test: DDS, timing, and perception
 unless ``--perception camera``.
-The figures it prints are the fake robot's own (footfalls in holes, least margin).
+The figures it prints are the fake robot's own (footfalls in holes, least margin), and
+``margin_errors``: per plan and leg, the least true margin of the leg's footfalls until the
+next plan against the margin the plan promised on its map (a diagnostic that reads the plant's
+truth, like ``unsafe``: where the plans are too hopeful, and by how much).
 """
 
 import argparse
@@ -153,7 +156,14 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
         planning.plan_alternates()
         return plan
 
-    manager = GaitManager(manager_config(params, twin), planning.plan,
+    plans = []  # (robot time, plan) of every plan the manager was given
+
+    def plan_and_keep(*args, **kwargs):
+        plan = planning.plan(*args, **kwargs)
+        plans.append((t, plan))
+        return plan
+
+    manager = GaitManager(manager_config(params, twin), plan_and_keep,
                           on_standing=planning.record_feet,
                           plan_ahead=plan_ahead if params['plan_ahead'] else None)
     cpg = build_twin(params)  # the CPG node's controller, ticked
@@ -227,7 +237,54 @@ def _walk(spacing_m, seed, params, plan_time_s, max_time_s, log, perception, hol
                                       if manager.photograph_pauses else None),
         'unsafe': [{'t_s': round(f[0], 2), 'leg': int(f[1]), 'x_m': round(f[2], 4),
                     'margin_m': round(f[6], 4)} for f in falls[falls[:, 5] > 0]],
+        'margin_errors': margin_errors(plans, falls),
     }
+
+
+def margin_errors(plans, falls):
+    """How much less ground each leg had than its plan promised (a diagnostic that reads the
+    plant's truth: the fake robot's footfalls).
+
+    For every plan walked and every leg with a hole near it, the least true margin of that
+    leg's footfalls from the plan to the next one (a stance foot set down again counts too)
+    against the plan's margin on the holes as the map held them (``margins_m`` plus the growth
+    ``uncertainty_m``): negative where the plan promised more than the leg had.
+
+    Parameters
+    ----------
+    plans : list of (float, Plan)
+        Robot time (s) each plan was made, and the plan, in order.
+    falls : numpy.ndarray, shape (N, 7)
+        The fake robot's footfalls (columns ``FOOTFALL_COLUMNS``).
+
+    Returns
+    -------
+    dict
+        ``worst``: the 6 most negative, each with the step (index of the plan), leg name,
+        planned and true margin (m); ``per_leg_min_m``: the most negative per leg (m, None
+        where no footfall was compared).
+    """
+    from hexfft_interfaces.joints import LEGS
+
+    rows = []
+    for k, (t, plan) in enumerate(plans):
+        until = plans[k + 1][0] if k + 1 < len(plans) else math.inf
+        during = falls[(falls[:, 0] > t) & (falls[:, 0] <= until)] if len(falls) else falls
+        for leg in range(len(LEGS)):
+            mine = during[during[:, 1] == leg] if len(during) else during
+            planned = float(plan.margins_m[leg]) + float(plan.uncertainty_m)
+            if not len(mine) or not math.isfinite(planned):
+                continue
+            true = float(mine[:, 6].min())
+            rows.append((true - planned, k, leg, planned, true))
+    rows.sort()
+    per_leg = {}
+    for error, _, leg, _, _ in rows:
+        per_leg.setdefault(LEGS[leg], round(error, 4))
+    return {'worst': [{'step': k, 'leg': LEGS[leg], 'planned_m': round(planned, 4),
+                       'true_m': round(true, 4), 'error_m': round(error, 4)}
+                      for error, k, leg, planned, true in rows[:6]],
+            'per_leg_min_m': {leg: per_leg.get(leg) for leg in LEGS}}
 
 
 def _view_x(sim, pause_pose):
