@@ -298,11 +298,11 @@ class HolePipeline:
             except ValueError as exc:
                 raise ValueError(f'pitch_check: {exc}') from None
 
-    def _mount_moved(self):
+    def _mount_moved(self, prior):
         """Whether the postures measured found the mount pitched off the calibration beyond
         three standard deviations of both (then later postures are corrected by it; else
-        they are not checked: their pitch is the body's own)."""
-        prior = self.pitch_tracker.prior()
+        they are not checked: their pitch is the body's own); ``prior`` is the tracker's
+        ``(pitch, sigma)`` or None."""
         if prior is None:
             return False
         pitch, sigma = prior
@@ -434,13 +434,14 @@ class HolePipeline:
         ok, reason, pitch = True, '', None
         limit = self.config.pitch_check.measured_postures if self.config.pitch_check else 0
         measuring = self._pose_key is None or limit == 0 or self._postures <= limit
-        if self._camera_centre is not None and (measuring or self._mount_moved()):
+        prior = self.pitch_tracker.prior() if self._camera_centre is not None else None
+        if self._camera_centre is not None and (measuring or self._mount_moved(prior)):
             # Edges from each hole's centre and area width (on rendered frames these gave
             # a smaller bias than the profile's half-plateau crossings).
             # The run the feet meet next only: a change of spacing is not a bend of the view.
             pitch = check_pitch(np.column_stack([xs - widths_m / 2, xs + widths_m / 2])[near],
                                 ys[near], period_m, self._camera_centre,
-                                self.config.pitch_check, prior=self.pitch_tracker.prior())
+                                self.config.pitch_check, prior=prior)
             if measuring:
                 self.pitch_tracker.update(pitch)
             if pitch.ok:
